@@ -85,7 +85,7 @@ $(BUILD)/src/live.o: src/live.c $(LCM_GEN_C) | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -I$(BUILD)/lcm $(PKG_CFLAGS) $(LCM_CFLAGS) -c $< -o $@
 
-$(FDI): $(BUILD)/src/fdi_main.o $(BUILD)/src/live.o $(BUILD)/src/mc.o $(LCM_OBJ) $(STATIC_LIB)
+$(FDI): $(BUILD)/src/fdi_main.o $(BUILD)/src/live.o $(BUILD)/src/wire.o $(BUILD)/src/mc.o $(LCM_OBJ) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -rdynamic -o $@ $^ $(LIBS) $(LCM_LIBS)
 
 # Python and Java bindings (lcm-spy reads the jar: see docs/live.md).

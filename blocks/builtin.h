@@ -9,6 +9,8 @@
 
 extern const fdi_block_type fdi_type_constant;
 extern const fdi_block_type fdi_type_input;
+/* Whether the input block refuses value v for element elem (not finite, or outside lo/hi). */
+int fdi_input_refuses(const fdi_param_value *p, int elem, double v);
 extern const fdi_block_type fdi_type_gain;
 extern const fdi_block_type fdi_type_sum;
 extern const fdi_block_type fdi_type_product;

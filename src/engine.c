@@ -434,6 +434,8 @@ fdi_status fdi_engine_write(fdi_engine *e, fdi_ref ref, double value, fdi_qualit
   if ((unsigned)q > FDI_BAD) return FDI_ERR_ARG;
   s->v = value;
   s->q = (uint8_t)q;
+  /* Not finite, or outside the block's lo/hi: stored, but BAD, so that no block takes it. */
+  if (fdi_input_refuses(e->blocks[ref.block].params, ref.element, value)) s->q = FDI_BAD;
   return FDI_OK;
 }
 

@@ -595,6 +595,7 @@ static const char *const plant_usage =
     "  -e, --every N        status line every N samples\n"
     "  -D, --set B.P=V      set a parameter (repeatable);  -s, --seed N  override the seed\n"
     "      --drop K         do not publish sample K (to test loss handling; repeatable)\n"
+    "      --loss F         do not publish a fraction F of the samples, at random (seeded)\n"
     "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 config.\n";
 
 static const char *const run_usage =
@@ -657,6 +658,7 @@ static int cmd_live(int argc, char **argv, int is_plant) {
                                        {"set", required_argument, 0, 'D'},
                                        {"seed", required_argument, 0, 's'},
                                        {"drop", required_argument, 0, 'X'},
+                                       {"loss", required_argument, 0, 'L'},
                                        {"peer-timeout", required_argument, 0, 'P'},
                                        {"period", required_argument, 0, 'T'},
                                        {"help", no_argument, 0, 'h'},
@@ -708,6 +710,11 @@ static int cmd_live(int argc, char **argv, int is_plant) {
       o.use_seed = 1;
       break;
     case 'X': drop[o.n_drop++] = atoi(optarg); break;
+    case 'L':
+      o.loss = strtod(optarg, NULL);
+      if (!(o.loss >= 0.0 && o.loss < 1.0))
+        fprintf(stderr, "fdi: --loss wants a fraction in [0, 1)\n"), rc = EXIT_USAGE;
+      break;
     case 'h':
       fputs(usage, stdout);
       rc = 0;

@@ -40,8 +40,9 @@
 #include "fdi_residuals_t.h"
 #include "fdi_signals_t.h"
 #include "live.h"
+#include "wire.h"
 
-enum { MAX_LINKS = 16, MAX_SIG = 64 };
+enum { MAX_LINKS = 16, MAX_SIG = 64, RING = 1024, MAX_REJECT_LINES = 10 };
 enum { T_SIGNALS, T_COMMANDS, T_RESIDUALS, T_ALARM };
 
 typedef struct {
@@ -69,14 +70,22 @@ typedef struct {
   char channel[128];
   int block, width;
   fdi_ref ref[MAX_SIG];
-  /* latest message */
-  int have;     /* a message not yet consumed */
-  int64_t seq;  /* of the latest message */
-  int64_t want; /* lockstep: the sample awaited */
-  double values[MAX_SIG];
-  uint8_t quality[MAX_SIG];
+  /* Samples by sequence number: slot seq % RING holds sample seq, or -1 (ring_seq). */
+  int64_t *ring_seq;
+  double *ring_v; /* RING x width */
+  uint8_t *ring_q;
+  int64_t next;    /* the next sample to consume: older ones are duplicates or late */
+  int64_t newest;  /* the newest accepted, -1 before */
+  int64_t applied; /* plant: the sample whose commands were applied last, -1 before */
+  int64_t skip_to; /* diagram: scans before this were skipped to catch up */
+  int64_t far_seq; /* the last sequence number far ahead of `next` */
+  int far_count;   /* how many of those in a row */
+  double held_v[MAX_SIG];
+  uint8_t held_q[MAX_SIG];
+  double fallback[MAX_SIG]; /* plant: commands applied once the held ones are too old */
+  int n_fallback;
   double last_rx; /* wall time of the last accepted message */
-  long accepted, rejected, lost, comm_alarms;
+  long accepted, rejected, lost, duplicates, skipped, out_of_range, stale, fell_back, comm_alarms;
   int in_alarm;
   int repeat; /* the peer sent a sample we had answered already: it missed our answer */
 } sub_link;
@@ -95,6 +104,10 @@ struct live {
   int n_sub;
   FILE *log;         /* operator messages */
   int64_t last_done; /* diagram: the last sample answered, -1 before */
+  int64_t current;   /* the sample of the scan under way */
+  int is_plant;
+  long overruns, not_sent;
+  double worst_late;
   double last_t;
   int status_every;
   fdi_ref status[MAX_SIG];
@@ -153,7 +166,7 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
       return fail(err, len, L->path, line, "a subscription needs channel and block", NULL);
     config_setting_lookup_string(s, "type", &type);
     sub_link *k = &L->sub[L->n_sub];
-    *k = (sub_link){.L = L, .want = 0};
+    *k = (sub_link){.L = L, .newest = -1, .applied = -1, .far_seq = -1};
     snprintf(k->channel, sizeof k->channel, "%s", ch);
     k->type = strcmp(type, "commands") == 0 ? T_COMMANDS : T_SIGNALS;
     if (strcmp(type, "commands") && strcmp(type, "signals"))
@@ -171,6 +184,32 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
       k->width = j + 1;
     }
     L->n_sub++;
+    k->ring_seq = malloc(RING * sizeof *k->ring_seq);
+    k->ring_v = malloc((size_t)RING * (size_t)k->width * sizeof *k->ring_v);
+    k->ring_q = malloc((size_t)RING * (size_t)k->width);
+    if (!k->ring_seq || !k->ring_v || !k->ring_q)
+      return fail(err, len, L->path, line, "out of memory", NULL);
+    for (int j = 0; j < RING; j++) k->ring_seq[j] = -1;
+    const config_setting_t *fb = config_setting_get_member(s, "fallback");
+    if (fb) {
+      int n = config_setting_is_array(fb) ? config_setting_length(fb) : -1;
+      if (n != k->width)
+        return fail(err, len, L->path, (int)config_setting_source_line(fb),
+                    "fallback must be an array with one number per element of the input block",
+                    blk);
+      for (int j = 0; j < n; j++) {
+        const config_setting_t *el = config_setting_get_elem(fb, (unsigned)j);
+        int et = config_setting_type(el);
+        double x = et == CONFIG_TYPE_FLOAT ? config_setting_get_float(el)
+                   : et == CONFIG_TYPE_INT ? config_setting_get_int(el)
+                                           : NAN;
+        if (!isfinite(x))
+          return fail(err, len, L->path, (int)config_setting_source_line(el),
+                      "fallback values must be finite numbers", NULL);
+        k->fallback[j] = x;
+      }
+      k->n_fallback = n;
+    }
   }
   const config_setting_t *pubs = config_setting_get_member(g, "publish");
   for (int i = 0; pubs && i < config_setting_length(pubs); i++) {
@@ -270,109 +309,219 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
 
 /* ---- Receiving ---------------------------------------------------------------------------- */
 
-/* Raw handler: decode here, so a message of the wrong type or a truncated one is counted and
- * rejected instead of reaching the diagram. */
+static void reject(sub_link *k, size_t size, const char *why, long long a, long long b) {
+  k->rejected++;
+  /* Say what each of the first rejections was, then only count them: a flood of garbage must
+   * not flood the operator's log. */
+  if (!k->L->log || k->rejected > MAX_REJECT_LINES) return;
+  fprintf(k->L->log, "lcm: %s: rejected a message (%zu bytes): ", k->channel, size);
+  fprintf(k->L->log, why, a, b);
+  fputc('\n', k->L->log);
+  if (k->rejected == MAX_REJECT_LINES)
+    fprintf(k->L->log, "lcm: %s: further rejections are counted, not shown\n", k->channel);
+}
+
+/* Raw handler: our own checked decoder (wire.c), so that no length field from the network is
+ * trusted. A sample is placed in the ring by its sequence number: a lost sample leaves a gap
+ * there, a late one still finds its place, a duplicate is recognised. */
 static void on_message(const lcm_recv_buf_t *rb, const char *channel, void *user) {
   (void)channel;
   sub_link *k = user;
-  int n = -1;
-  int64_t seq = 0;
-  const double *v = NULL;
-  const int8_t *q = NULL;
-  fdi_signals_t s;
-  fdi_commands_t c;
-  if (k->type == T_SIGNALS) {
-    if (fdi_signals_t_decode(rb->data, 0, (int)rb->data_size, &s) >= 0)
-      n = s.n, seq = s.seq, v = s.values, q = s.quality;
-  } else if (fdi_commands_t_decode(rb->data, 0, (int)rb->data_size, &c) >= 0) {
-    n = c.n, seq = c.seq, v = c.values, q = c.quality;
+  live *L = k->L;
+  double v[MAX_SIG];
+  int8_t q[MAX_SIG];
+  fdi_wire_vector m;
+  int64_t hash = k->type == T_SIGNALS ? __fdi_signals_t_get_hash() : __fdi_commands_t_get_hash();
+  fdi_wire_error we = fdi_wire_decode_vector(rb->data, rb->data_size, hash, MAX_SIG, &m, v, q);
+  if (we == FDI_WIRE_COUNT && m.n >= 0)
+    return reject(k, rb->data_size, "n = %lld values; at most %lld are carried", m.n, MAX_SIG);
+  if (we != FDI_WIRE_OK) return reject(k, rb->data_size, fdi_wire_error_text(we), 0, 0);
+  if (m.n != k->width)
+    return reject(k, rb->data_size, "wrong number of values: %lld, the input block has %lld", m.n,
+                  k->width);
+  int64_t seq = m.seq;
+  if (seq < k->next) {
+    /* Older than what was consumed. A repeat of the sample we answered last means the peer
+     * missed our answer (lockstep): answer again. */
+    if (seq == L->last_done) k->repeat = 1;
+    k->duplicates++;
+    return;
   }
-  if (n != k->width) {
-    k->rejected++;
-    if (k->L->log)
-      fprintf(k->L->log, "lcm: %s: rejected a message (%d bytes): %s\n", k->channel,
-              (int)rb->data_size,
-              n < 0 ? "not a valid fdi message of this channel's type" : "wrong number of values");
-  } else {
-    for (int i = 0; i < n; i++) {
-      k->values[i] = v[i];
-      k->quality[i] = (uint8_t)(q[i] >= 0 && q[i] <= 2 ? q[i] : FDI_BAD);
-    }
-    if (k->accepted > 0 && seq > k->seq + 1) k->lost += seq - k->seq - 1;
-    if (seq <= k->L->last_done) {
-      k->repeat = 1; /* not new: do not count or apply it again */
-      if (k->type == T_SIGNALS)
-        fdi_signals_t_decode_cleanup(&s);
-      else
-        fdi_commands_t_decode_cleanup(&c);
-      return;
-    }
-    k->seq = seq;
-    k->have = 1;
-    k->accepted++;
-    k->last_rx = wall();
+  if (L->is_plant && seq > L->current) {
+    /* Commands answer samples: one for a sample not yet sent is forged or from another run. */
+    return reject(k, rb->data_size, "answers sample %lld, not yet sent (the current one is %lld)",
+                  seq, L->current);
   }
-  if (n >= 0) {
-    if (k->type == T_SIGNALS)
-      fdi_signals_t_decode_cleanup(&s);
-    else
-      fdi_commands_t_decode_cleanup(&c);
+  if (seq - k->next >= RING) {
+    /* Far ahead of what we expect. In real time a stalled diagram sees this when it resumes:
+     * after three consecutive such samples it skips ahead (the skipped scans are overruns).
+     * In lockstep the peer cannot be ahead, and a single forged number changes nothing. */
+    k->far_count = k->far_seq < INT64_MAX && seq == k->far_seq + 1 ? k->far_count + 1 : 1;
+    k->far_seq = seq;
+    if (L->lockstep || k->far_count < 3)
+      return reject(k, rb->data_size, "sequence number %lld far from the expected %lld", seq,
+                    k->next);
+    k->skip_to = seq;
+    k->next = seq;
+    for (int i = 0; i < RING; i++) k->ring_seq[i] = -1;
   }
+  int slot = (int)(seq % RING);
+  if (k->ring_seq[slot] == seq) {
+    k->duplicates++;
+    return;
+  }
+  k->ring_seq[slot] = seq;
+  for (int i = 0; i < k->width; i++) {
+    k->ring_v[slot * k->width + i] = v[i];
+    k->ring_q[slot * k->width + i] = (uint8_t)(q[i] >= 0 && q[i] <= 2 ? q[i] : FDI_BAD);
+  }
+  if (seq > k->newest) k->newest = seq;
+  k->accepted++;
+  k->last_rx = wall();
+}
+
+static int has_sample(const sub_link *k, int64_t seq) {
+  return seq >= 0 && k->ring_seq[seq % RING] == seq;
 }
 
 static void publish_all(live *L, int64_t seq, double t);
 
-/* Handles messages until every subscription has sample `seq` (lockstep) or until `deadline`.
- * A repeated sample means the peer missed our answer: send it again. */
-static void wait_for(live *L, int64_t seq, double deadline) {
+/* Handles messages until `ready(L, seq)` or until `deadline`. With a gap window, a sample that
+ * is still missing when a later one has been there for `gap` seconds is given up (lost, or so
+ * late that its scan is due). A repeated sample means the peer missed our answer: answer it. */
+static void wait_for(live *L, int (*ready)(live *, int64_t), int64_t seq, double deadline,
+                     double gap) {
+  double gap_deadline = 0.0;
   for (;;) {
-    int ready = 1, repeat = 0;
-    for (int i = 0; i < L->n_sub; i++) {
-      ready &= L->sub[i].have && L->sub[i].seq >= seq;
-      repeat |= L->sub[i].repeat;
-      L->sub[i].repeat = 0;
-    }
+    int repeat = 0;
+    for (int i = 0; i < L->n_sub; i++) repeat |= L->sub[i].repeat, L->sub[i].repeat = 0;
     if (repeat && L->last_done >= 0) publish_all(L, L->last_done, L->last_t);
-    if (ready || stop_requested) return;
-    double left = deadline - wall();
-    if (left <= 0.0) return;
-    int ms = (int)fmin(left * 1000.0 + 1.0, 100.0);
+    if ((ready && ready(L, seq)) || stop_requested) return;
+    double now = wall();
+    if (gap > 0.0 && gap_deadline == 0.0)
+      for (int i = 0; i < L->n_sub; i++)
+        if (L->sub[i].newest > seq) gap_deadline = now + gap;
+    double until = gap_deadline > 0.0 ? fmin(deadline, gap_deadline) : deadline;
+    if (now >= until) return;
+    int ms = (int)fmin((until - now) * 1000.0 + 1.0, 100.0);
     if (lcm_handle_timeout(L->lcm, ms) < 0) return;
   }
 }
 
-/* Writes the latest samples into the input blocks. A sample that did not come is written BAD
- * with a communication alarm, or, with hold (a plant's commands in real time), left as it was:
- * an actuator keeps its last command. seq < 0 takes whatever is newest. */
-static void apply_inputs(live *L, int64_t seq, double t, int hold) {
+/* Every subscription has sample seq, or has given it up (skipped past it). */
+static int all_have(live *L, int64_t seq) {
+  for (int i = 0; i < L->n_sub; i++)
+    if (!has_sample(&L->sub[i], seq) && seq >= L->sub[i].next) return 0;
+  return 1;
+}
+
+static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *what) {
+  k->in_alarm = 1;
+  k->comm_alarms++;
+  if (L->log) fprintf(L->log, "t = %.2f s: COMMUNICATION ALARM: %s: %s\n", t, k->channel, what);
+  fdi_alarm_t a = {.utime = (int64_t)llround(t * 1e6),
+                   .seq = seq,
+                   .fault_id = -100,
+                   .fault_name = "communication lost",
+                   .n_candidates = 0,
+                   .candidates = NULL,
+                   .t_detect = t,
+                   .block = k->channel};
+  if (!L->readonly) fdi_alarm_t_publish(L->lcm, "FDI_COMM_ALARMS", &a);
+}
+
+/* Writes values into the input block; a value the block refuses (outside its lo/hi, or not
+ * finite) is stored BAD by fdi_engine_write: say so for the first few, count them all. */
+static void write_inputs(live *L, sub_link *k, const double *v, const uint8_t *q, uint8_t worst,
+                         int64_t seq, double t) {
+  for (int j = 0; j < k->width; j++) {
+    uint8_t qj = fdi_worst(q ? q[j] : FDI_GOOD, worst);
+    fdi_engine_write(L->e, k->ref[j], v[j], (fdi_quality)qj);
+    if (qj != FDI_BAD && fdi_engine_read(L->e, k->ref[j]).q == FDI_BAD) {
+      k->out_of_range++;
+      if (L->log && k->out_of_range <= MAX_REJECT_LINES)
+        fprintf(L->log,
+                "t = %.2f s: %s: sample %lld: element %d = %g refused by '%s' (outside its "
+                "lo/hi, or not finite): BAD\n",
+                t, k->channel, (long long)seq, j, v[j], fdi_engine_block_name(L->e, k->block));
+    }
+  }
+}
+
+/* Diagram: writes sample seq into the input blocks; a missing sample is a gap, written BAD with
+ * a communication alarm. The sample is consumed. */
+static void apply_sample(live *L, int64_t seq, double t) {
   for (int i = 0; i < L->n_sub; i++) {
     sub_link *k = &L->sub[i];
-    int fresh = k->have && (seq < 0 || k->seq == seq);
-    if (!fresh && hold) continue;
-    for (int j = 0; j < k->width; j++)
-      fdi_engine_write(L->e, k->ref[j], k->values[j], fresh ? (fdi_quality)k->quality[j] : FDI_BAD);
-    if (!fresh && !k->in_alarm) {
-      k->in_alarm = 1;
-      k->comm_alarms++;
-      if (L->log)
-        fprintf(L->log,
-                "t = %.2f s: COMMUNICATION ALARM: %s: sample %lld missing, inputs of '%s' BAD\n", t,
-                k->channel, (long long)(seq >= 0 ? seq : k->seq + 1),
-                fdi_engine_block_name(L->e, k->block));
-      fdi_alarm_t a = {.utime = (int64_t)(t * 1e6),
-                       .seq = seq,
-                       .fault_id = -100,
-                       .fault_name = "communication lost",
-                       .n_candidates = 0,
-                       .candidates = NULL,
-                       .t_detect = t,
-                       .block = k->channel};
-      if (!L->readonly) fdi_alarm_t_publish(L->lcm, "FDI_COMM_ALARMS", &a);
-    } else if (fresh && k->in_alarm) {
-      k->in_alarm = 0;
-      if (L->log) fprintf(L->log, "t = %.2f s: communication on %s restored\n", t, k->channel);
+    int fresh = has_sample(k, seq);
+    int slot = (int)(seq % RING);
+    if (fresh) {
+      write_inputs(L, k, &k->ring_v[slot * k->width], &k->ring_q[slot * k->width], FDI_GOOD, seq,
+                   t);
+      k->ring_seq[slot] = -1;
+      if (k->in_alarm) {
+        k->in_alarm = 0;
+        if (L->log) fprintf(L->log, "t = %.2f s: communication on %s restored\n", t, k->channel);
+      }
+    } else {
+      for (int j = 0; j < k->width; j++)
+        fdi_engine_write(L->e, k->ref[j], fdi_engine_read(L->e, k->ref[j]).v, FDI_BAD);
+      if (seq < k->skip_to)
+        k->skipped++;
+      else
+        k->lost++;
+      if (!k->in_alarm) {
+        char what[256];
+        snprintf(what, sizeof what, "sample %lld missing, inputs of '%s' BAD", (long long)seq,
+                 fdi_engine_block_name(L->e, k->block));
+        comm_alarm(L, k, seq, t, what);
+      }
     }
-    if (fresh) k->have = 0;
+    if (seq + 1 > k->next) k->next = seq + 1;
+  }
+}
+
+/* Plant: applies the newest commands (lockstep: those answering sample seq). Real time: the
+ * commands answering the previous sample are fresh; older ones are held as UNCERTAIN while they
+ * are at most `timeout` old, then replaced by the subscription's fallback (UNCERTAIN) or, with
+ * none, written BAD: the plant model then holds its last good command and marks its outputs
+ * UNCERTAIN. */
+static void apply_commands(live *L, int64_t seq, double t) {
+  for (int i = 0; i < L->n_sub; i++) {
+    sub_link *k = &L->sub[i];
+    if (k->newest >= k->next && has_sample(k, k->newest)) {
+      int slot = (int)(k->newest % RING);
+      write_inputs(L, k, &k->ring_v[slot * k->width], &k->ring_q[slot * k->width], FDI_GOOD,
+                   k->newest, t);
+      memcpy(k->held_v, &k->ring_v[slot * k->width], (size_t)k->width * sizeof(double));
+      memcpy(k->held_q, &k->ring_q[slot * k->width], (size_t)k->width);
+      k->applied = k->newest;
+      k->next = k->newest + 1;
+      if (k->in_alarm) {
+        k->in_alarm = 0;
+        if (L->log) fprintf(L->log, "t = %.2f s: communication on %s restored\n", t, k->channel);
+      }
+      continue;
+    }
+    if (L->lockstep) continue; /* lockstep waited for them: only the end of a run gets here */
+    int64_t age = k->applied < 0 ? seq : seq - 1 - k->applied; /* samples behind */
+    if (age <= 0) continue;
+    k->stale++;
+    if ((double)age * fdi_engine_base_tick(L->e) <= L->timeout) {
+      if (k->applied >= 0) write_inputs(L, k, k->held_v, k->held_q, FDI_UNCERTAIN, seq, t);
+      continue;
+    }
+    if (k->n_fallback)
+      write_inputs(L, k, k->fallback, NULL, FDI_UNCERTAIN, seq, t), k->fell_back++;
+    else
+      write_inputs(L, k, k->held_v, NULL, FDI_BAD, seq, t);
+    if (!k->in_alarm) {
+      char what[256];
+      snprintf(what, sizeof what, "commands stale: the newest answers sample %lld, %.3g s ago; %s",
+               (long long)k->applied, (double)age * fdi_engine_base_tick(L->e),
+               k->n_fallback ? "fallback applied" : "written BAD: the plant holds its last good");
+      comm_alarm(L, k, seq, t, what);
+    }
   }
 }
 
@@ -456,83 +605,115 @@ static void print_status(live *L, double t) {
   fflush(L->log);
 }
 
+static int all_commands_for(live *L, int64_t seq) {
+  for (int i = 0; i < L->n_sub; i++)
+    if (!has_sample(&L->sub[i], seq)) return 0;
+  return 1;
+}
+
+/* A scan that ends later than `due + P` is an overrun: counted, the worst kept, the first few
+ * said. `slack` allows for the transport between the two processes. */
+static void check_overrun(live *L, double due, double P, int64_t seq, double t) {
+  double late = wall() - (due + P);
+  if (late <= 0.0) return;
+  L->overruns++;
+  if (late > L->worst_late) L->worst_late = late;
+  if (L->log && L->overruns <= MAX_REJECT_LINES)
+    fprintf(L->log, "t = %.2f s: OVERRUN: sample %lld finished %.3g s after its period\n", t,
+            (long long)seq, late);
+}
+
 static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_ref *rec, int n_rec,
-                    const int *drop, int n_drop) {
+                    const fdi_live_options *o) {
   double start = wall(), last_peer = start,
          P = fdi_engine_base_tick(L->e) / (L->speed > 0 ? L->speed : 1.0);
   /* Lockstep with --pace: at least Pmin between samples, so that a logger keeps up. */
   double Pmin = L->lockstep && L->pace > 0 ? fdi_engine_base_tick(L->e) / L->pace : 0.0,
          last_release = start;
+  /* Real time, diagram: sample k is due at anchor + k P (the plant starts its clock when the
+   * answer to sample 0 reaches it); allow a twentieth of a period for the transport. */
+  double anchor = 0.0, slack = 0.05 * P;
+  uint64_t loss_rng = 0x9e3779b97f4a7c15ull ^ fdi_engine_seed(L->e);
   for (uint64_t k = 0; k < ticks && !stop_requested; k++) {
     double t = fdi_engine_time(L->e);
     int64_t seq = (int64_t)k;
+    L->current = seq;
     if (is_plant) {
-      if (!L->lockstep) {
-        double release = start + (double)k * P;
-        double now = wall();
-        if (release > now) wait_for(L, INT64_MAX, release); /* pace, taking commands meanwhile */
+      double release = wall();
+      if (!L->lockstep && k > 0) {
+        release = start + (double)k * P;
+        if (release > wall()) wait_for(L, NULL, seq, release, 0.0); /* pace, taking commands */
       } else if (Pmin > 0 && k > 0) {
-        double release = last_release + Pmin;
-        if (release > wall()) wait_for(L, INT64_MAX, release);
+        release = last_release + Pmin;
+        if (release > wall()) wait_for(L, NULL, seq, release, 0.0);
       }
       last_release = wall();
       if (fdi_engine_tick_begin(L->e) != FDI_OK) goto fault;
       int skip = 0;
-      for (int i = 0; i < n_drop; i++) skip |= drop[i] == (int)k;
+      for (int i = 0; i < o->n_drop; i++) skip |= o->drop[i] == (int)k;
+      if (o->loss > 0.0) {
+        /* --loss: this sample is never sent, in real time a true loss */
+        loss_rng ^= loss_rng << 13, loss_rng ^= loss_rng >> 7, loss_rng ^= loss_rng << 17;
+        skip |= (double)(loss_rng >> 11) * 0x1p-53 < o->loss && k > 0;
+      }
       if (!skip)
         publish_all(L, seq, t);
-      else if (L->log)
+      else if (L->log && o->n_drop)
         fprintf(L->log, "t = %.2f s: sample %lld not sent (--drop)\n", t, (long long)seq);
+      if (skip) L->not_sent++;
       if (L->lockstep || k == 0) {
         /* Until the commands for sample k arrive, say it again every 0.1 s: the diagram may
          * start after us, or a message may be lost. In real time only the first sample waits,
          * so that both sides start on the same sample; the clock starts then. */
         double deadline = wall() + L->peer_timeout;
         for (;;) {
-          double resend = wall() + 0.1;
-          wait_for(L, seq, fmin(resend, deadline));
-          int ready = 1;
-          for (int i = 0; i < L->n_sub; i++) ready &= L->sub[i].have && L->sub[i].seq >= seq;
-          if (ready || stop_requested || wall() >= deadline) break;
+          wait_for(L, all_commands_for, seq, fmin(wall() + 0.1, deadline), 0.0);
+          if (all_commands_for(L, seq) || stop_requested || wall() >= deadline) break;
           if (!skip) publish_all(L, seq, t);
         }
         for (int i = 0; i < L->n_sub; i++)
-          if (!(L->sub[i].have && L->sub[i].seq >= seq) && !stop_requested) {
+          if (!has_sample(&L->sub[i], seq) && !stop_requested) {
             fprintf(stderr, "fdi plant: no commands for sample %lld on %s within %g s: peer lost\n",
                     (long long)seq, L->sub[i].channel, L->peer_timeout);
             return 1;
           }
-        apply_inputs(L, seq, t, 0);
-        if (!L->lockstep) start = wall() - P; /* the pace counts from the handshake */
+        apply_commands(L, seq, t);
+        if (!L->lockstep) start = wall(); /* the pace counts from the handshake */
       } else {
         lcm_handle_timeout(L->lcm, 0);
         for (int i = 0; i < L->n_sub; i++)
           if (L->sub[i].accepted) last_peer = fmax(last_peer, L->sub[i].last_rx);
-        apply_inputs(L, -1, t, 1);
+        apply_commands(L, seq, t);
         if (wall() - last_peer > L->peer_timeout) {
           fprintf(stderr, "fdi plant: no commands for %g s: peer lost\n", L->peer_timeout);
           return 1;
         }
       }
       if (fdi_engine_tick_end(L->e) != FDI_OK) goto fault;
+      if (!L->lockstep && k > 0) check_overrun(L, release, P, seq, t);
     } else {
-      /* Diagram: wait for sample k; late or lost, run anyway with BAD inputs. */
+      /* Diagram: wait for sample k. Lost (a later one came and k did not follow within a
+       * quarter period) or late beyond `timeout`: the scan runs with the inputs BAD. */
       double deadline = wall() + (k == 0 ? L->peer_timeout : L->timeout);
-      wait_for(L, seq, deadline);
+      wait_for(L, all_have, seq, deadline, L->lockstep || k == 0 ? 0.0 : 0.25 * P);
       int any = 0;
       for (int i = 0; i < L->n_sub; i++) {
-        any |= L->sub[i].have;
+        any |= has_sample(&L->sub[i], seq) || L->sub[i].newest > seq;
         if (L->sub[i].accepted) last_peer = fmax(last_peer, L->sub[i].last_rx);
       }
       if (!any && wall() - last_peer > L->peer_timeout) {
         fprintf(stderr, "fdi run: nothing received for %g s: peer lost\n", L->peer_timeout);
         return 1;
       }
-      apply_inputs(L, L->lockstep ? seq : -1, t, 0);
+      int complete = all_have(L, seq);
+      apply_sample(L, seq, t);
       if (fdi_engine_tick(L->e) != FDI_OK) goto fault;
       publish_all(L, seq, t);
       L->last_done = seq;
       L->last_t = t;
+      if (!L->lockstep && k == 0) anchor = wall();
+      if (!L->lockstep && k > 0 && complete)
+        check_overrun(L, anchor + (double)k * P + slack, P, seq, t);
     }
     if (csv) {
       fprintf(csv, "%.17g", t);
@@ -558,6 +739,7 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
             .pace = o->pace,
             .log = stderr,
             .status_every = o->status_every,
+            .is_plant = is_plant,
             .last_done = -1};
   fdi_load_options lo = {.overrides = o->overrides,
                          .n_overrides = o->n_overrides,
@@ -627,15 +809,28 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   sigaction(SIGTERM, &sa, NULL);
   uint64_t ticks = o->ticks ? o->ticks : fdi_engine_sim_ticks(L.e);
   if (!ticks) ticks = UINT64_MAX;
-  rc = run_loop(&L, is_plant, ticks, csv, rec, n_rec, o->drop, o->n_drop);
-  long lost = 0, rejected = 0, alarms = 0;
-  for (int i = 0; i < L.n_sub; i++)
-    lost += L.sub[i].lost, rejected += L.sub[i].rejected, alarms += L.sub[i].comm_alarms;
+  rc = run_loop(&L, is_plant, ticks, csv, rec, n_rec, o);
+  long lost = 0, rejected = 0, alarms = 0, dup = 0, refused = 0, stale = 0, skipped = 0;
+  for (int i = 0; i < L.n_sub; i++) {
+    const sub_link *k = &L.sub[i];
+    lost += k->lost, rejected += k->rejected, alarms += k->comm_alarms, dup += k->duplicates;
+    refused += k->out_of_range, stale += k->stale, skipped += k->skipped;
+  }
   fprintf(stderr,
           "fdi %s: %s after %.2f s of process time: %ld messages lost, %ld rejected, %ld "
           "communication alarms\n",
           is_plant ? "plant" : "run", stop_requested ? "stopped" : "ended", fdi_engine_time(L.e),
           lost, rejected, alarms);
+  if (is_plant)
+    fprintf(stderr,
+            "fdi plant: %ld samples not sent, %ld on stale commands, %ld duplicate or late, %ld "
+            "values refused, %ld overruns (worst %.3g s late)\n",
+            L.not_sent, stale, dup, refused, L.overruns, L.worst_late);
+  else
+    fprintf(stderr,
+            "fdi run: %ld duplicate or late, %ld values refused, %ld overruns (worst %.3g s "
+            "late), %ld scans skipped to catch up\n",
+            dup, refused, L.overruns, L.worst_late, skipped);
 done:
   if (csv) fclose(csv);
   if (L.lcm) lcm_destroy(L.lcm);
@@ -643,6 +838,8 @@ done:
     for (int j = 0; j < L.pub[i].n; j++) free(L.pub[i].names[j]);
     for (int j = 0; j < L.pub[i].n_fault_names; j++) free(L.pub[i].fault_names[j]);
   }
+  for (int i = 0; i < L.n_sub; i++)
+    free(L.sub[i].ring_seq), free(L.sub[i].ring_v), free(L.sub[i].ring_q);
   fdi_engine_free(L.e);
   return rc;
 }

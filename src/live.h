@@ -23,6 +23,7 @@ typedef struct {
   int status_every; /* ticks between status lines, 0 none */
   const int *drop;  /* plant: samples not published (to test loss handling) */
   int n_drop;
+  double loss; /* plant: fraction of samples not sent, at random (seeded): real-time loss */
 } fdi_live_options;
 
 /* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or a signal

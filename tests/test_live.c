@@ -152,8 +152,7 @@ static void test_malformed_messages_are_counted_and_rejected(void **state) {
   assert_int_equal(wait_exit(plant), 0);
   snprintf(path, sizeof path, "%s/tests/live3_diagram.log", build_dir());
   char *log = read_text(path);
-  assert_non_null(
-      strstr(log, "rejected a message (17 bytes): not a valid fdi message of this channel's type"));
+  assert_non_null(strstr(log, "rejected a message (17 bytes): shorter than a message header"));
   assert_non_null(strstr(log, "0 messages lost, 3 rejected, 0 communication alarms"));
   free(log);
 }

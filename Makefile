@@ -112,8 +112,9 @@ $(BUILD)/tests/test_alloc: $(BUILD)/tests/test_alloc.o $(BUILD)/tests/alloc_coun
 	$(CC) $(LDFLAGS_ALL) $(WRAP_ALLOC) -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
 # test_live talks LCM itself (it sends malformed messages).
-$(BUILD)/tests/test_live.o: ALL_CFLAGS += $(LCM_CFLAGS)
-$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(STATIC_LIB) $(FDI)
+$(BUILD)/tests/test_live.o: ALL_CFLAGS += $(LCM_CFLAGS) -I$(BUILD)/lcm
+$(BUILD)/tests/test_live.o: $(LCM_GEN_C)
+$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(LCM_OBJ) $(STATIC_LIB) $(FDI)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
 
 $(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_live,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(STATIC_LIB)

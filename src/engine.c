@@ -178,6 +178,7 @@ fdi_status fdi_init_blocks(fdi_engine *e, char *err, size_t len, int *err_line, 
 
 void fdi_engine_reset(fdi_engine *e) {
   if (!e) return;
+  e->pace_anchor = 0.0; /* a paced run after a reset starts a new schedule */
   for (int i = 0; i < e->n_blocks; i++) {
     fdi_block *b = &e->blocks[i];
     preset_outputs(b);
@@ -339,15 +340,21 @@ fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed) {
   }
   /* Paced: tick i is released at anchor + i * P. A task released at r has until r + its period;
    * finishing later is an overrun. After a lateness of more than one base tick the schedule is
-   * re-anchored rather than run in a burst to catch up, as a PLC's cyclic task does. */
-  double P = e->base_tick / speed, anchor = now_s();
-  uint64_t base = 0;
+   * re-anchored rather than run in a burst to catch up, as a PLC's cyclic task does. The
+   * schedule carries over from the previous call when it continues it (same speed, next tick). */
+  double P = e->base_tick / speed;
+  if (e->pace_speed != speed || e->pace_next != e->tick || e->pace_anchor == 0.0) {
+    e->pace_anchor = now_s();
+    e->pace_tick0 = e->tick;
+    e->pace_speed = speed;
+  }
   for (uint64_t i = 0; i < n_ticks; i++) {
-    double release = anchor + (double)(i - base) * P;
-    sleep_until(release);
     uint64_t tick = e->tick;
+    double release = e->pace_anchor + (double)(tick - e->pace_tick0) * P;
+    sleep_until(release);
     fdi_status st = fdi_engine_tick(e);
     double end = now_s();
+    e->pace_next = e->tick;
     for (int k = 0; k < e->n_tasks; k++) {
       fdi_task *t = &e->tasks[k];
       if (tick % t->ticks) continue;
@@ -359,8 +366,8 @@ fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed) {
     }
     if (st != FDI_OK) return st;
     if (end > release + 2.0 * P) {
-      anchor = end;
-      base = i + 1;
+      e->pace_anchor = end;
+      e->pace_tick0 = e->tick;
     }
   }
   return FDI_OK;

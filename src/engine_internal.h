@@ -57,6 +57,10 @@ struct fdi_engine {
   int n_tasks;
   double base_tick;
   uint64_t tick;
+  /* Paced runs: tick pace_tick0 + i is released at pace_anchor + i * base_tick / pace_speed.
+   * Kept between calls of fdi_engine_run, so a caller that runs one tick at a time is paced too. */
+  double pace_anchor, pace_speed;
+  uint64_t pace_tick0, pace_next;
   uint64_t seed;
   char **record;
   int n_record;

@@ -421,7 +421,8 @@ static int cmd_sim(int argc, char **argv) {
     }
     fputc('\n', out);
   }
-  if (stats) {
+  if (stats || speed > 0.0) {
+    /* A paced run always says whether it kept its periods. */
     for (int k = 0; k < fdi_engine_task_count(e); k++) {
       fdi_task_info ti;
       fdi_task_stats ts;

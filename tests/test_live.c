@@ -11,6 +11,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "fdi_commands_t.h"
+#include "fdi_signals_t.h"
 #include "support.h"
 
 static const char *plant_cfg = "configs/live/three_tank_plant.cfg";
@@ -272,6 +274,319 @@ static void test_a_plant_model_runs_by_name(void **state) {
   free(text);
 }
 
+/* ---- Fault injection: the test plays the plant or the diagram ----------------------------- */
+
+static const char *echo_diagram = "tests/data/live_echo_diagram.cfg";
+static const char *echo_plant = "tests/data/live_echo_plant.cfg";
+
+typedef struct {
+  int64_t last_seq; /* of the newest message heard, -1 none */
+  int count;
+} heard;
+
+static void on_commands(const lcm_recv_buf_t *rb, const char *ch, void *user) {
+  (void)ch;
+  heard *h = user;
+  fdi_commands_t c;
+  if (fdi_commands_t_decode(rb->data, 0, (int)rb->data_size, &c) < 0) return;
+  h->last_seq = c.seq;
+  h->count++;
+  fdi_commands_t_decode_cleanup(&c);
+}
+
+static void on_signals(const lcm_recv_buf_t *rb, const char *ch, void *user) {
+  (void)ch;
+  heard *h = user;
+  fdi_signals_t s;
+  if (fdi_signals_t_decode(rb->data, 0, (int)rb->data_size, &s) < 0) return;
+  h->last_seq = s.seq;
+  h->count++;
+  fdi_signals_t_decode_cleanup(&s);
+}
+
+/* Sample seq of the echo diagram's sensors, encoded by lcm-gen: values (v0, v1). */
+static int encode_sample(unsigned char *buf, int len, int64_t seq, double v0, double v1, int n) {
+  double v[3] = {v0, v1, 0.0};
+  int8_t q[3] = {0, 0, 0};
+  char *names[3] = {"a", "b", "c"};
+  fdi_signals_t m = {
+      .utime = seq * 50000, .seq = seq, .n = n, .values = v, .quality = q, .names = names};
+  return fdi_signals_t_encode(buf, 0, len, &m);
+}
+
+static void send_sample(lcm_t *lcm, int64_t seq, double v0, double v1) {
+  unsigned char buf[256];
+  int n = encode_sample(buf, sizeof buf, seq, v0, v1, 2);
+  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n);
+}
+
+static void put_be(unsigned char *p, uint64_t x, int bytes) {
+  for (int i = bytes - 1; i >= 0; i--) p[i] = (unsigned char)(x & 0xff), x >>= 8;
+}
+
+/* Every kind of bad datagram, each a valid message mutated in one place. Returns how many. */
+static int send_forgeries(lcm_t *lcm, int64_t seq) {
+  unsigned char buf[256];
+  int n = encode_sample(buf, sizeof buf, seq, 1.0, 2.0, 2), sent = 0;
+  const uint32_t counts[] = {0x7fffffffu, 0xffffffffu, 1u << 20}; /* huge, negative, 8 MB */
+  for (int i = 0; i < 3; i++) {
+    unsigned char m[256];
+    memcpy(m, buf, (size_t)n);
+    put_be(m + 24, counts[i], 4);
+    lcm_publish(lcm, "FDI_SENSORS", m, (unsigned)n), sent++;
+  }
+  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n - 5), sent++; /* truncated */
+  unsigned char longer[260];
+  memcpy(longer, buf, (size_t)n);
+  memset(longer + n, 0, 4);
+  lcm_publish(lcm, "FDI_SENSORS", longer, (unsigned)n + 4), sent++; /* trailing bytes */
+  const uint64_t seqs[] = {0x7fffffffffffffffull, (uint64_t)-5};    /* INT64_MAX, negative */
+  for (int i = 0; i < 2; i++) {
+    unsigned char m[256];
+    memcpy(m, buf, (size_t)n);
+    put_be(m + 16, seqs[i], 8);
+    lcm_publish(lcm, "FDI_SENSORS", m, (unsigned)n), sent++;
+  }
+  n = encode_sample(buf, sizeof buf, seq, 1.0, 2.0, 3); /* three values for a width of two */
+  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n), sent++;
+  return sent;
+}
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void sleep_until_s(double when) {
+  double left = when - now_s();
+  if (left > 0) sleep_ms((long)(left * 1000.0));
+}
+
+/* The handshake of a real-time run: sample 0 until the diagram answers it. */
+static void handshake(lcm_t *lcm, heard *h) {
+  for (int i = 0; i < 100 && h->count == 0; i++) {
+    send_sample(lcm, 0, 0.0, 0.0);
+    lcm_handle_timeout(lcm, 100);
+  }
+  assert_true(h->count > 0);
+}
+
+/* One row of an echo CSV: t, v0, q0, v1, q1. */
+typedef struct {
+  double t, v[2];
+  int q[2];
+} echo_row;
+
+static int read_echo_csv(const char *path, echo_row *rows, int max) {
+  char *text = read_text(path);
+  int n = 0;
+  for (char *line = strchr(text, '\n'); line && line[1] && n < max; line = strchr(line + 1, '\n')) {
+    echo_row *r = &rows[n++];
+    r->v[1] = NAN, r->q[1] = -1;
+    int got = sscanf(line + 1, "%lf,%lf,%d,%lf,%d", &r->t, &r->v[0], &r->q[0], &r->v[1], &r->q[1]);
+    assert_true(got == 5 || got == 3);
+  }
+  free(text);
+  return n;
+}
+
+static void
+test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void **state) {
+  (void)state;
+  char url[128], cmd[2048], path[512], csv[512];
+  url_for(7, url, sizeof url);
+  snprintf(csv, sizeof csv, "%s/tests/live7.csv", build_dir());
+  snprintf(path, sizeof path, "%s/tests/live7.log", build_dir());
+  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' -o %s %s 2> %s", build_dir(),
+           url, csv, echo_diagram, path);
+  pid_t diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  heard h = {.last_seq = -1};
+  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
+  handshake(lcm, &h);
+  /* Samples 1..49 at 0.05 s, then the plant "dies". */
+  double start = now_s();
+  int forged = 0;
+  for (int k = 1; k < 50; k++) {
+    sleep_until_s(start + 0.05 * (k - 1));
+    if (k == 5 || (k >= 40 && k <= 42) || k == 10) continue; /* lost (10 comes late) */
+    if (k == 11) {
+      send_sample(lcm, 11, 11.0, 22.0);
+      send_sample(lcm, 10, 10.0, 20.0); /* reordered */
+      continue;
+    }
+    double v0 = k, v1 = 2.0 * k;
+    if (k == 20) v0 = 1e300; /* outside hi = 1e6 */
+    if (k == 22) v1 = NAN;   /* not finite, sent as GOOD */
+    send_sample(lcm, k, v0, v1);
+    if (k == 15) send_sample(lcm, k, v0, v1); /* duplicate */
+    if (k == 25) forged += send_forgeries(lcm, k);
+    if (k == 30) { /* one forged far-ahead sequence number: refused, changes nothing */
+      unsigned char buf[256];
+      int n = encode_sample(buf, sizeof buf, 1000000000000LL, 7.0, 7.0, 2);
+      lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n), forged++;
+    }
+    lcm_handle_timeout(lcm, 0);
+  }
+  int rc = wait_exit(diagram);
+  lcm_destroy(lcm);
+  assert_int_equal(rc, 1); /* the peer fell silent: "peer lost" */
+  echo_row rows[100];
+  int n = read_echo_csv(csv, rows, 100);
+  assert_true(n >= 50);
+  for (int k = 0; k < n; k++) {
+    assert_near(rows[k].t, 0.05 * k, 1e-9); /* scan k is sample k's time, whatever came */
+    int lost = k == 5 || (k >= 40 && k <= 42) || k >= 50;
+    if (lost) {
+      assert_int_equal(rows[k].q[0], 2);
+      assert_int_equal(rows[k].q[1], 2);
+      continue;
+    }
+    if (k == 0) continue;
+    if (k == 20)
+      assert_int_equal(rows[k].q[0], 2);
+    else {
+      assert_int_equal(rows[k].q[0], 0);
+      assert_near(rows[k].v[0], k, 0.0); /* sample k landed in scan k */
+    }
+    if (k == 22)
+      assert_int_equal(rows[k].q[1], 2);
+    else {
+      assert_int_equal(rows[k].q[1], 0);
+      assert_near(rows[k].v[1], 2.0 * k, 0.0);
+    }
+  }
+  char *log = read_text(path);
+  char want[256];
+  assert_non_null(strstr(log, "t = 0.25 s: COMMUNICATION ALARM: FDI_SENSORS: sample 5 missing"));
+  assert_non_null(strstr(log, "sample 20: element 0 = 1e+300 refused by 'meas'"));
+  assert_non_null(strstr(log, "sample 22: element 1 = nan refused by 'meas'"));
+  assert_non_null(strstr(log, "n = 2147483647 values; at most 64 are carried"));
+  assert_non_null(strstr(log, "element count n out of range"));
+  assert_non_null(strstr(log, "truncated"));
+  assert_non_null(strstr(log, "bytes after the end of the message"));
+  assert_non_null(strstr(log, "sequence number 9223372036854775807 far from the expected"));
+  assert_non_null(strstr(log, "negative sequence number"));
+  assert_non_null(strstr(log, "wrong number of values: 3, the input block has 2"));
+  assert_non_null(strstr(log, "nothing received for 2 s: peer lost"));
+  snprintf(want, sizeof want, "%d messages lost, %d rejected", 4 + (n - 50), forged);
+  if (!strstr(log, want)) fail_msg("no '%s' in:\n%s", want, log);
+  free(log);
+}
+
+static void test_a_stalled_diagram_reports_its_overruns_and_catches_up(void **state) {
+  (void)state;
+  char url[128], cmd[2048], path[512], csv[512];
+  url_for(8, url, sizeof url);
+  snprintf(csv, sizeof csv, "%s/tests/live8.csv", build_dir());
+  snprintf(path, sizeof path, "%s/tests/live8.log", build_dir());
+  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' -o %s %s 2> %s", build_dir(),
+           url, csv, echo_diagram, path);
+  pid_t diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  heard h = {.last_seq = -1};
+  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
+  handshake(lcm, &h);
+  double start = now_s();
+  for (int k = 1; k < 60; k++) {
+    sleep_until_s(start + 0.05 * (k - 1));
+    if (k == 20) kill(diagram, SIGSTOP); /* the diagram misses six periods */
+    if (k == 26) kill(diagram, SIGCONT);
+    send_sample(lcm, k, k, 2.0 * k);
+    lcm_handle_timeout(lcm, 0);
+  }
+  assert_int_equal(wait_exit(diagram), 0);
+  lcm_destroy(lcm);
+  echo_row rows[100];
+  assert_int_equal(read_echo_csv(csv, rows, 100), 60);
+  for (int k = 1; k < 60; k++) assert_near(rows[k].v[0], k, 0.0); /* nothing lost */
+  char *log = read_text(path);
+  long overruns = -1;
+  const char *s = strstr(log, "values refused, ");
+  assert_non_null(s);
+  assert_int_equal(sscanf(s, "values refused, %ld overruns", &overruns), 1);
+  /* Stopped for six periods from sample 20: samples 20 to 25 queued, and those whose scan ended
+   * more than a period after they were due (20 to 23; 24 and 25 are caught up in time) are
+   * overruns. */
+  if (overruns < 3 || overruns > 6) fail_msg("%ld overruns:\n%s", overruns, log);
+  assert_non_null(strstr(log, "OVERRUN: sample 20 finished"));
+  free(log);
+}
+
+static void test_a_real_time_plant_holds_stale_commands_then_falls_back(void **state) {
+  (void)state;
+  char url[128], cmd[2048], path[512], csv[512];
+  url_for(9, url, sizeof url);
+  snprintf(csv, sizeof csv, "%s/tests/live9.csv", build_dir());
+  snprintf(path, sizeof path, "%s/tests/live9.log", build_dir());
+  snprintf(cmd, sizeof cmd, "exec %s/fdi plant --realtime --lcm '%s' -o %s %s 2> %s", build_dir(),
+           url, csv, echo_plant, path);
+  pid_t plant = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  heard h = {.last_seq = -1};
+  lcm_subscribe(lcm, "FDI_SENSORS", on_signals, &h);
+  /* The diagram: answer samples 0..15 with 100 + k, forge one from the future, then silence. */
+  int64_t answered = -1;
+  double until = now_s() + 10.0;
+  while (now_s() < until && answered < 15) {
+    lcm_handle_timeout(lcm, 50);
+    if (h.count == 0 || h.last_seq <= answered) continue;
+    answered = h.last_seq;
+    double v = 100.0 + (double)answered;
+    int8_t q = 0;
+    char *names[1] = {"u"};
+    fdi_commands_t c = {
+        .utime = 0, .seq = answered, .n = 1, .values = &v, .quality = &q, .names = names};
+    fdi_commands_t_publish(lcm, "FDI_COMMANDS", &c);
+    if (answered == 10) {
+      c.seq = 1010;
+      fdi_commands_t_publish(lcm, "FDI_COMMANDS", &c);
+    }
+  }
+  assert_int_equal(wait_exit(plant), 0);
+  lcm_destroy(lcm);
+  echo_row rows[100];
+  int n = read_echo_csv(csv, rows, 100);
+  assert_int_equal(n, 40);
+  int held = 0;
+  for (int k = 1; k < n; k++) {
+    if (k <= 16) { /* the answer to the previous sample (one later on a slow turn) */
+      assert_int_equal(rows[k].q[0], 0);
+      assert_true(rows[k].v[0] == 99.0 + k || rows[k].v[0] == 98.0 + k);
+    } else if (rows[k].q[0] == 1 && rows[k].v[0] == 115.0) {
+      held++;
+    } else {
+      assert_int_equal(rows[k].q[0], 1);
+      assert_near(rows[k].v[0], -5.0, 0.0); /* the fallback */
+    }
+  }
+  /* Held while at most lcm.timeout = 0.25 s (5 samples) old, then the fallback. */
+  if (held < 4 || held > 6) fail_msg("held %d samples", held);
+  assert_near(rows[n - 1].v[0], -5.0, 0.0);
+  char *log = read_text(path);
+  assert_non_null(strstr(log, "answers sample 1010, not yet sent"));
+  assert_non_null(strstr(log, "COMMUNICATION ALARM: FDI_COMMANDS: commands stale: the newest "
+                              "answers sample 15"));
+  assert_non_null(strstr(log, "fallback applied"));
+  free(log);
+}
+
+static void test_fdi_sim_realtime_paces_by_the_wall_clock(void **state) {
+  (void)state;
+  char cmd[512], out[4096];
+  snprintf(cmd, sizeof cmd, "%s/fdi sim --realtime -n 20 -q %s meas.OUT[0] 2>&1", build_dir(),
+           echo_diagram);
+  double t0 = now_s();
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  double took = now_s() - t0;
+  /* 20 ticks of 0.05 s: ticks 0..19 are released at 0, 0.05, ..., 0.95 s. */
+  if (took < 0.95) fail_msg("20 ticks of 0.05 s in %.3f s", took);
+}
+
 int main(void) {
   signal(SIGPIPE, SIG_IGN);
   const struct CMUnitTest tests[] = {
@@ -281,6 +596,10 @@ int main(void) {
       cmocka_unit_test(test_a_lost_peer_ends_the_run_with_status_1),
       cmocka_unit_test(test_a_run_recorded_by_lcm_logger_replays_to_the_same_diagnosis),
       cmocka_unit_test(test_a_plant_model_runs_by_name),
+      cmocka_unit_test(test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery),
+      cmocka_unit_test(test_a_stalled_diagram_reports_its_overruns_and_catches_up),
+      cmocka_unit_test(test_a_real_time_plant_holds_stale_commands_then_falls_back),
+      cmocka_unit_test(test_fdi_sim_realtime_paces_by_the_wall_clock),
   };
   return cmocka_run_group_tests_name("live", tests, NULL, NULL);
 }

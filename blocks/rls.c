@@ -9,7 +9,10 @@
  *
  * P is kept as U D U^T (Bierman's UD factorisation: U unit upper triangular, D > 0), so it stays
  * symmetric and positive definite whatever the rounding; its trace is bounded by trace_max
- * (D scaled down when it would exceed it), and a rising RESET input sets P back to G I.
+ * (D scaled down when it would exceed it), and a rising RESET input restarts the
+ * identification as after init (theta0, P = G I). A sample too large to square (1e150) is
+ * skipped, and an update that would leave U, D or theta non-finite is undone: a wild sample
+ * leaves the estimate as it was, never NaN.
  *
  * Forgetting factor per output:
  *   constant     lambda = lambda0
@@ -238,7 +241,9 @@ static int theta_width(const fdi_param_value *p) {
 static const fdi_port_desc inputs[] = {
     {.name = "Y", .width_param = "outputs", .description = "measured outputs"},
     {.name = "U", .width_param = "inputs", .optional = 1, .description = "inputs"},
-    {.name = "RESET", .optional = 1, .description = "rising edge: P back to G I"},
+    {.name = "RESET",
+     .optional = 1,
+     .description = "rising edge: restart the identification (theta0, P = G I, history cleared)"},
 };
 static const fdi_port_desc outputs[] = {
     {.name = "YHAT", .width_param = "outputs", .description = "one-step predictions"},
@@ -467,6 +472,33 @@ static void ud_update(rls_state *s, int j, const double *phi, double lambda, dou
     for (int a = 0; a < n; a++) D[a] *= s->trace_max / tr;
 }
 
+/* Samples at or beyond this magnitude are not used: their squares would overflow. */
+#define HUGE_SAMPLE 1e150
+
+/* The measurement update of channel j as a transaction: when anything it produces is not
+ * finite (an ill-conditioned covariance meeting a wild sample), the channel's U, D and theta
+ * are left as they were. Returns 1 when the update was kept. */
+static int update_channel(rls_state *s, int j, double e, double *K) {
+  int n = s->nth;
+  double U0[MAX_THETA * MAX_THETA], D0[MAX_THETA];
+  memcpy(U0, s->U[j], (size_t)(n * n) * sizeof(double));
+  memcpy(D0, s->D[j], (size_t)n * sizeof(double));
+  ud_update(s, j, s->phi, s->lambda[j], K);
+  int ok = 1;
+  for (int a = 0; a < n && ok; a++) {
+    ok = isfinite(s->D[j][a]) && s->D[j][a] >= 0.0 && isfinite(K[a] * e) &&
+         isfinite(s->theta[j][a] + K[a] * e);
+    for (int b = a + 1; b < n && ok; b++) ok = isfinite(s->U[j][a * n + b]);
+  }
+  if (!ok) {
+    memcpy(s->U[j], U0, (size_t)(n * n) * sizeof(double));
+    memcpy(s->D[j], D0, (size_t)n * sizeof(double));
+    return 0;
+  }
+  for (int a = 0; a < n; a++) s->theta[j][a] += K[a] * e;
+  return 1;
+}
+
 /* Solves R x = r by Cholesky (R symmetric positive definite, n x n); 0 on success. */
 static int cholesky_solve(const double *R, const double *r, double *x, int n) {
   double L[MAX_THETA * MAX_THETA];
@@ -519,8 +551,14 @@ static void rls_step(void *state, const fdi_io *io) {
   q = fdi_worst(q, qu);
   if (s->batch_failed) q = fdi_worst(q, FDI_UNCERTAIN);
   if (io->in_connected[2] && fdi_usable(&io->in[2][0])) {
-    if (io->in[2][0].v > 0.5 && s->last_reset <= 0.5)
-      for (int j = 0; j < s->ny; j++) reset_covariance(s, j);
+    /* An operator's reset restarts the identification: theta0, P = G I, history cleared. */
+    if (io->in[2][0].v > 0.5 && s->last_reset <= 0.5) {
+      rls_reset(s);
+      s->last_reset = 1.0;
+      for (int p = 0; p < 7; p++)
+        for (int i = 0; i < io->out_width[p]; i++) io->out[p][i].q = FDI_BAD;
+      return;
+    }
     s->last_reset = io->in[2][0].v;
   }
   if (!ok) {
@@ -534,6 +572,12 @@ static void rls_step(void *state, const fdi_io *io) {
   int moved = 0;
   for (int i = 0; i < s->nu && have_u; i++)
     moved |= fabs(Uin[i].v - s->hu[0][i]) / s->umax[i] > s->su;
+  /* A sample whose square would overflow cannot enter the normal equations or the UD update:
+   * it is skipped (the scan says UNCERTAIN), the state stays as it was. */
+  int huge = 0;
+  for (int a = 0; a < s->nth && usable; a++) huge |= !(fabs(s->phi[a]) < HUGE_SAMPLE);
+  for (int j = 0; j < s->ny; j++) huge |= !(fabs(Y[j].v) < HUGE_SAMPLE);
+  if (huge) usable = 0, q = fdi_worst(q, FDI_UNCERTAIN);
   int counted = 0;
   for (int j = 0; j < s->ny; j++) {
     double yh = 0.0;
@@ -549,10 +593,7 @@ static void rls_step(void *state, const fdi_io *io) {
     } else if (usable) {
       m = (s->su <= 0.0 && s->sy <= 0.0) || moved || fabs(e) / s->yn[j] > s->sy;
       double K[MAX_THETA];
-      if (m) {
-        ud_update(s, j, s->phi, s->lambda[j], K);
-        for (int a = 0; a < s->nth; a++) s->theta[j][a] += K[a] * e;
-      }
+      if (m && !update_channel(s, j, e, K)) q = fdi_worst(q, FDI_UNCERTAIN);
       double l = next_lambda(s, j, e);
       if (isfinite(l)) s->lambda[j] = l;
       counted = 1;
@@ -567,7 +608,7 @@ static void rls_step(void *state, const fdi_io *io) {
     io->out[2][j] = (fdi_signal){.v = s->lambda[j], .q = q};
     io->out[3][j] = (fdi_signal){.v = 1.0 - s->lambda[j], .q = q};
     io->out[5][j] = (fdi_signal){.v = m, .q = q};
-    io->out[6][j] = (fdi_signal){.v = trace_of(s, j), .q = q};
+    fdi_set(&io->out[6][j], trace_of(s, j), q);
   }
   if (counted) s->ecount++;
   if (usable && s->batch_left > 0 && --s->batch_left == 0)
@@ -579,8 +620,7 @@ static void rls_step(void *state, const fdi_io *io) {
         s->batch_failed = 1; /* not enough excitation for a fit: theta0 stays */
     }
   for (int j = 0; j < s->ny; j++)
-    for (int a = 0; a < s->nth; a++)
-      io->out[4][j * s->nth + a] = (fdi_signal){.v = s->theta[j][a], .q = q};
+    for (int a = 0; a < s->nth; a++) fdi_set(&io->out[4][j * s->nth + a], s->theta[j][a], q);
   /* Push y(k), u(k) and form phi(k) for the next scan. */
   memmove(&s->hy[1], &s->hy[0], sizeof s->hy[0] * MAX_D);
   memmove(&s->hu[1], &s->hu[0], sizeof s->hu[0] * MAX_D);

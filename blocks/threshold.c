@@ -7,7 +7,7 @@
  *                a rising LEARN input learns them again; learn = 0 takes the given mu, sigma
  *   cusum        two-sided CUSUM of z = (R - mu) / sigma:
  *                  S+ = max(0, S+ + z - k),  S- = max(0, S- - z - k),  candidate when
- *                  max(S+, S-) > h,  RN = max(S+, S-) / h
+ *                  max(S+, S-) > h,  RN = max(S+, S-) / h; each sum capped at 2 h
  *                h from the target in-control average run length arl0 (Siegmund's
  *                approximation) unless given; k is half the shift to detect, in sigmas
  *
@@ -35,6 +35,8 @@ enum {
   P_H,
   P_ARL0
 };
+
+#define CUSUM_CAP 2.0
 
 static const char *const methods[] = {"fixed", "statistical", "cusum", 0};
 enum { M_FIXED, M_STAT, M_CUSUM };
@@ -294,9 +296,13 @@ static void threshold_step(void *state, const fdi_io *io) {
       level = fabs(v - c->mu) / (s->delta * c->sigma);
       break;
     default: {
-      double z = (v - c->mu) / c->sigma;
-      c->sp = fmax(0.0, c->sp + z - s->k);
-      c->sn = fmax(0.0, c->sn - z - s->k);
+      /* Each sum is capped at CUSUM_CAP h: past h it has raised the symptom already, and the
+       * cap bounds the time to clear once the residual is back ((CUSUM_CAP - clear) h / k
+       * samples) however long or wild the excursion was (one 1e308 sample otherwise kept it
+       * raised for ever). */
+      double z = (v - c->mu) / c->sigma, cap = CUSUM_CAP * s->h;
+      c->sp = fmin(cap, fmax(0.0, c->sp + fmin(z, cap) - s->k));
+      c->sn = fmin(cap, fmax(0.0, c->sn - fmax(z, -cap) - s->k));
       level = norm = fmax(c->sp, c->sn) / s->h;
     }
     }

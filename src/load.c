@@ -5,7 +5,9 @@
  * without reading code. The loader allocates everything the scans will touch; after it
  * returns, scans allocate nothing.
  */
+#include <ctype.h>
 #include <errno.h>
+#include <math.h>
 #include <libconfig.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -130,6 +132,93 @@ static char *dup_str(const char *s) {
   return p;
 }
 
+/* A double as a long without undefined behaviour: saturated, NaN as 0. */
+static long to_long(double x) {
+  if (!(x == x)) return 0;
+  if (x >= 0x1p62) return 0x3fffffffffffffffL;
+  if (x <= -0x1p62) return -0x3fffffffffffffffL;
+  return (long)x;
+}
+
+/* Periods: from a microsecond to about four months; a tick count: at most 2^53 (exact in a
+ * double, so times stay exact multiples of the base tick). */
+#define MIN_PERIOD 1e-6
+#define MAX_PERIOD 1e7
+#define MAX_TICKS  0x1p53
+
+/* Every real number in the tree is finite: libconfig reads 1e999 (or a 400-digit literal with a
+ * decimal point) as infinity without a word. */
+static fdi_status check_finite(loader *L, const config_setting_t *s) {
+  if (config_setting_type(s) == CONFIG_TYPE_FLOAT && !isfinite(config_setting_get_float(s))) {
+    const char *name = config_setting_name(s);
+    return fail(L, line_of(L, s),
+                "%s%s%sthe number is too large for a double (it overflows to infinity); "
+                "give a finite value",
+                name ? "'" : "", name ? name : "", name ? "': " : "");
+  }
+  if (config_setting_is_aggregate(s))
+    for (int i = 0; i < config_setting_length(s); i++) {
+      fdi_status st = check_finite(L, config_setting_get_elem(s, (unsigned)i));
+      if (st != FDI_OK) return st;
+    }
+  return FDI_OK;
+}
+
+/* libconfig 1.5 reads an integer literal with atoi-like wrapping: 4294967297 becomes 1, a
+ * 40-digit number -1. Before trusting any integer, find every integer literal in the text
+ * (outside strings and comments) and refuse those beyond 32 bits that lack the L suffix of a
+ * 64-bit integer, and 64-bit ones beyond 64 bits. */
+static fdi_status check_integer_literals(loader *L, const char *text) {
+  const char *p = text;
+  int line = 1;
+  if (!p) return FDI_OK;
+  while (*p) {
+    if (*p == '\n') {
+      line++, p++;
+    } else if (*p == '"') { /* a string, with escapes */
+      for (p++; *p && *p != '"'; p++) {
+        if (*p == '\\' && p[1]) p++;
+        if (*p == '\n') line++;
+      }
+      if (*p) p++;
+    } else if (*p == '#' || (p[0] == '/' && p[1] == '/')) {
+      while (*p && *p != '\n') p++;
+    } else if (p[0] == '/' && p[1] == '*') {
+      for (p += 2; *p && !(p[0] == '*' && p[1] == '/'); p++)
+        if (*p == '\n') line++;
+      if (*p) p += 2;
+    } else if (isdigit((unsigned char)*p) &&
+               (p == text || !(isalnum((unsigned char)p[-1]) || p[-1] == '_' || p[-1] == '.'))) {
+      const char *start = p;
+      int hex = p[0] == '0' && (p[1] == 'x' || p[1] == 'X');
+      if (hex) p += 2;
+      while (hex ? isxdigit((unsigned char)*p) : isdigit((unsigned char)*p)) p++;
+      if (!hex && (*p == '.' || *p == 'e' || *p == 'E')) { /* a real number: skip it */
+        while (isalnum((unsigned char)*p) || *p == '.' || *p == '+' || *p == '-') p++;
+        continue;
+      }
+      int is64 = *p == 'L';
+      int neg = start > text && start[-1] == '-';
+      errno = 0;
+      unsigned long long u = strtoull(start, NULL, hex ? 16 : 10);
+      int over =
+          errno == ERANGE || (is64 ? u > (neg ? 0x8000000000000000ull : 0x7fffffffffffffffull)
+                                   : u > (neg ? 0x80000000ull : 0x7fffffffull));
+      if (over)
+        return fail(L, line,
+                    "the integer %s%.*s%s does not fit in %s bits: libconfig would read it "
+                    "wrapped around%s",
+                    neg ? "-" : "", (int)(p - start) > 40 ? 40 : (int)(p - start), start,
+                    p - start > 40 ? "..." : "", is64 ? "64" : "32",
+                    is64 ? "" : "; write it with an L suffix (64-bit) or as a real number");
+      while (*p == 'L') p++;
+    } else {
+      p++;
+    }
+  }
+  return FDI_OK;
+}
+
 /* ---- Parameters ----------------------------------------------------------------------------- */
 
 static void describe_range(const fdi_param_desc *d, char *buf, size_t len) {
@@ -169,7 +258,7 @@ static fdi_status set_default(loader *L, fdi_block *b, int i) {
   case FDI_PARAM_INT:
   case FDI_PARAM_BOOL:
     v->real = d->def;
-    v->integer = (long)d->def;
+    v->integer = to_long(d->def); /* a default may be infinite (no limit) */
     break;
   case FDI_PARAM_STRING:
   case FDI_PARAM_ENUM:
@@ -204,14 +293,19 @@ static fdi_status set_param(loader *L, fdi_block *b, int i, const config_setting
     if (get_number(s, &x)) return WRONG_KIND();
     if (!in_range(d, x)) return range_error(L, line, b, d, x);
     v->real = x;
-    v->integer = (long)x;
+    v->integer = to_long(x);
     b->param_line[i] = line;
     return FDI_OK;
   case FDI_PARAM_INT:
     if (get_number(s, &x)) return WRONG_KIND();
-    if (x != (double)(long)x)
+    if (x != floor(x))
       return fail(L, line, "block '%s' (%s): parameter '%s' must be an integer, not %g", b->name,
                   b->type->name, d->name, x);
+    if (!(fabs(x) <= 2147483647.0))
+      return fail(L, line,
+                  "block '%s' (%s): parameter '%s' = %.17g is too large: an integer parameter "
+                  "is at most 2147483647 in magnitude",
+                  b->name, b->type->name, d->name, x);
     if (!in_range(d, x)) return range_error(L, line, b, d, x);
     v->real = x;
     v->integer = (long)x;
@@ -254,9 +348,17 @@ static fdi_status set_param(loader *L, fdi_block *b, int i, const config_setting
       if (type != CONFIG_TYPE_ARRAY && type != CONFIG_TYPE_LIST) return WRONG_KIND();
       n = config_setting_length(s);
     }
-    if (n < d->min_len || (d->max_len > 0 && n > d->max_len))
-      return fail(L, line, "block '%s' (%s): parameter '%s' has %d elements; it needs %d to %d",
-                  b->name, b->type->name, d->name, n, d->min_len, d->max_len > 0 ? d->max_len : n);
+    if (n < d->min_len || (d->max_len > 0 && n > d->max_len)) {
+      char need[64];
+      if (d->max_len <= 0)
+        snprintf(need, sizeof need, "at least %d", d->min_len);
+      else if (d->max_len == d->min_len)
+        snprintf(need, sizeof need, "%d", d->min_len);
+      else
+        snprintf(need, sizeof need, "%d to %d", d->min_len, d->max_len);
+      return fail(L, line, "block '%s' (%s): parameter '%s' has %d element%s; it needs %s", b->name,
+                  b->type->name, d->name, n, n == 1 ? "" : "s", need);
+    }
     double *a = malloc((size_t)(n > 0 ? n : 1) * sizeof *a);
     if (!a) return fail(L, line, "out of memory");
     v->array = a;
@@ -621,8 +723,9 @@ static fdi_status load_tasks(loader *L) {
   const config_setting_t *bt = config_lookup(&L->cfg, "base_tick");
   double base = 0.0;
   if (bt) {
-    if (get_number(bt, &base) || !(base > 0.0))
-      return fail(L, line_of(L, bt), "base_tick must be a positive number of seconds");
+    if (get_number(bt, &base) || !(base >= MIN_PERIOD && base <= MAX_PERIOD))
+      return fail(L, line_of(L, bt), "base_tick must be a number of seconds from %g to %g",
+                  MIN_PERIOD, MAX_PERIOD);
   }
   if (!tasks) {
     if (!bt)
@@ -665,11 +768,11 @@ static fdi_status load_tasks(loader *L) {
         break;
       }
       const config_setting_t *per = config_setting_get_member(g, "period");
-      if (!per || get_number(per, &t->period) || !(t->period > 0.0)) {
+      if (!per || get_number(per, &t->period) ||
+          !(t->period >= MIN_PERIOD && t->period <= MAX_PERIOD)) {
         st = fail(L, per ? line_of(L, per) : t->line,
-                  "task '%s': period must be a positive number "
-                  "of seconds",
-                  name);
+                  "task '%s': period must be a number of seconds from %g to %g", name, MIN_PERIOD,
+                  MAX_PERIOD);
         break;
       }
       const config_setting_t *bl = config_setting_get_member(g, "blocks");
@@ -777,12 +880,15 @@ static fdi_status load_sim(loader *L) {
     const char *key = config_setting_name(s);
     double x;
     if (strcmp(key, "ticks") == 0) {
-      if (get_number(s, &x) || x < 0 || x != floor(x))
-        return fail(L, line_of(L, s), "sim.ticks must be a non-negative integer");
+      if (get_number(s, &x) || !(x >= 0 && x <= MAX_TICKS) || x != floor(x))
+        return fail(L, line_of(L, s), "sim.ticks must be an integer from 0 to 2^53");
       e->sim_ticks = (uint64_t)x;
     } else if (strcmp(key, "duration") == 0) {
-      if (get_number(s, &x) || !(x >= 0))
-        return fail(L, line_of(L, s), "sim.duration must be a non-negative number of seconds");
+      if (get_number(s, &x) || !(x >= 0) || !(x / e->base_tick < MAX_TICKS))
+        return fail(L, line_of(L, s),
+                    "sim.duration must be a non-negative number of seconds, at most 2^53 base "
+                    "ticks (%g s)",
+                    MAX_TICKS * e->base_tick);
       e->sim_ticks = (uint64_t)floor(x / e->base_tick + 0.5) + 1;
     } else if (strcmp(key, "record") == 0) {
       if (!config_setting_is_aggregate(s) || config_setting_is_group(s))
@@ -847,13 +953,20 @@ static fdi_status parse_overrides(loader *L, const fdi_load_options *opt) {
                      config_error_text(&o->cfg)),
              FDI_ERR_CONFIG;
     o->value = config_lookup(&o->cfg, "v");
+    L->context = o->text;
+    fdi_status st = check_integer_literals(L, eq + 1);
+    if (st == FDI_OK) st = check_finite(L, o->value);
+    L->context = NULL;
+    if (st != FDI_OK) return st;
   }
   return FDI_OK;
 }
 
 static fdi_status build(loader *L, const fdi_load_options *opt) {
   fdi_engine *e = L->e;
-  fdi_status st = check_top_keys(L);
+  fdi_status st = check_integer_literals(L, L->text);
+  if (st == FDI_OK) st = check_finite(L, config_root_setting(&L->cfg));
+  if (st == FDI_OK) st = check_top_keys(L);
   if (st == FDI_OK) st = parse_overrides(L, opt);
   if (st != FDI_OK) return st;
 
@@ -861,8 +974,8 @@ static fdi_status build(loader *L, const fdi_load_options *opt) {
   const config_setting_t *seed = config_lookup(&L->cfg, "seed");
   if (seed) {
     double x;
-    if (get_number(seed, &x) || x < 0 || x != floor(x))
-      return fail(L, line_of(L, seed), "seed must be a non-negative integer");
+    if (get_number(seed, &x) || !(x >= 0 && x < 0x1p64) || x != floor(x))
+      return fail(L, line_of(L, seed), "seed must be a non-negative integer below 2^64");
     e->seed = config_setting_type(seed) == CONFIG_TYPE_INT64
                   ? (uint64_t)config_setting_get_int64(seed)
                   : (uint64_t)x;

@@ -273,6 +273,32 @@ static double mean_run_length(double mean, int runs) {
   return (double)total / runs;
 }
 
+/* One wild sample (1e308) raises the symptom; the capped sum (2 h) drains by k a sample on a
+ * residual back at mu, so the symptom clears when S reaches h: (7.5 - 4) / 0.5 = 7 samples. */
+static void test_cusum_clears_after_a_wild_sample(void **state) {
+  (void)state;
+  fdi_engine *e = load_ok("blocks = ( { name = \"r\"; type = \"input\"; },\n"
+                          "  { name = \"c\"; type = \"threshold\"; method = \"cusum\"; learn = 0; "
+                          "cusum_k = 0.5; cusum_h = 4.0; } );\n"
+                          "connections = [ \"r.OUT -> c.R\" ];\nbase_tick = 1.0;\n");
+  fdi_ref r = ref_of(e, "r.OUT"), sym = ref_of(e, "c.SYMPTOM"), rn = ref_of(e, "c.RN");
+  fdi_signal out;
+  for (int k = 0; k < 5; k++) fdi_engine_write(e, r, 0.0, FDI_GOOD), fdi_engine_tick(e);
+  /* Not through the input block's check: a block upstream could pass 1e308 on as GOOD. */
+  fdi_engine_write(e, r, 1e308, FDI_GOOD);
+  fdi_engine_tick(e);
+  assert_near(fdi_engine_read(e, sym).v, 1.0, 0.0);
+  assert_near(fdi_engine_read(e, rn).v, 7.5 / 4.0, 1e-15);
+  for (int k = 1; k <= 7; k++) {
+    fdi_engine_write(e, r, 0.0, FDI_GOOD);
+    fdi_engine_tick(e);
+    out = fdi_engine_read(e, sym);
+    assert_int_equal(out.q, FDI_GOOD);
+    assert_near(out.v, k < 7 ? 1.0 : 0.0, 0.0);
+  }
+  fdi_engine_free(e);
+}
+
 static void test_cusum_run_lengths_match_the_design(void **state) {
   (void)state;
   /* k = 0.25 (to detect 0.5 sigma), h from a target ARL0 of 400 samples. */
@@ -503,6 +529,7 @@ int main(void) {
       cmocka_unit_test(test_statistical_bound_is_learned_then_frozen),
       cmocka_unit_test(test_hysteresis_and_bad_input),
       cmocka_unit_test(test_cusum_run_lengths_match_the_design),
+      cmocka_unit_test(test_cusum_clears_after_a_wild_sample),
       cmocka_unit_test(test_signature_isolates_a_generalised_observer_bank),
       cmocka_unit_test(test_signature_reports_ambiguity),
       cmocka_unit_test(test_symptom_tree_names_the_most_probable_cause),

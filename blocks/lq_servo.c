@@ -125,6 +125,14 @@ static void lq_reset(void *state) {
   memset(s->z, 0, sizeof s->z);
 }
 
+/* The unclamped command u_j for integrator states z. */
+static double control(const lq_state *s, const fdi_signal *y, const double *z, int j) {
+  double v = s->u_op[j];
+  for (int i = 0; i < s->ny; i++)
+    v -= s->kx[j * s->ny + i] * (y[i].v - s->y_op[i]) + s->ki[j * s->ny + i] * z[i];
+  return v;
+}
+
 static void lq_step(void *state, const fdi_io *io) {
   lq_state *s = state;
   const fdi_signal *y = io->in[0], *sp = io->in[1];
@@ -136,21 +144,32 @@ static void lq_step(void *state, const fdi_io *io) {
     return;
   }
   q = fdi_worst(q, qs);
-  double u[MAX_DIM];
+  double u[MAX_DIM], excess[MAX_DIM];
   int saturated = 0;
   for (int j = 0; j < s->nu; j++) {
-    double v = s->u_op[j];
-    for (int i = 0; i < s->ny; i++)
-      v -= s->kx[j * s->ny + i] * (y[i].v - s->y_op[i]) + s->ki[j * s->ny + i] * s->z[i];
-    double lo = fdi_param_elem(s->u_min, j), hi = fdi_param_elem(s->u_max, j);
-    if (v < lo) v = lo, saturated = 1;
-    if (v > hi) v = hi, saturated = 1;
-    u[j] = v;
+    double v = control(s, y, s->z, j), lo = fdi_param_elem(s->u_min, j),
+           hi = fdi_param_elem(s->u_max, j);
+    excess[j] = fmax(0.0, fmax(lo - v, v - hi));
+    saturated |= excess[j] > 0.0;
+    u[j] = fmin(fmax(v, lo), hi);
   }
   for (int j = 0; j < s->nu; j++) fdi_set(&io->out[0][j], u[j], q);
-  for (int i = 0; i < s->ny && !saturated; i++)
-    if (fdi_param_elem(s->integrate, i) != 0.0)
-      s->z[i] += io->dt * (y[i].v - (have_sp ? sp[i].v : s->y_op[i]));
+  /* Anti-windup by conditional integration: the integrators move unless a command is on a
+   * limit and the step would push it further beyond. A step that brings a saturated command
+   * back is taken, so a wound-up integrator (a setpoint glitch) unwinds once the error turns. */
+  double z[MAX_DIM];
+  for (int i = 0; i < s->ny; i++)
+    z[i] = s->z[i] + (fdi_param_elem(s->integrate, i) != 0.0
+                          ? io->dt * (y[i].v - (have_sp ? sp[i].v : s->y_op[i]))
+                          : 0.0);
+  int take = 1;
+  for (int j = 0; j < s->nu && saturated && take; j++) {
+    double v = control(s, y, z, j), lo = fdi_param_elem(s->u_min, j),
+           hi = fdi_param_elem(s->u_max, j);
+    take = fmax(0.0, fmax(lo - v, v - hi)) <= excess[j];
+  }
+  for (int i = 0; i < s->ny && take; i++)
+    if (isfinite(z[i])) s->z[i] = z[i];
   for (int i = 0; i < s->ny; i++) fdi_set(&io->out[1][i], s->z[i], q);
 }
 

@@ -325,8 +325,9 @@ static void pfc_step(void *state, const fdi_io *io) {
   int pv_ok = fdi_usable(pv);
   /* Mode: the MODE input when wired and good, else the one in force. */
   if (io->in_connected[I_MODE] && fdi_usable(&io->in[I_MODE][0])) {
-    int m = (int)floor(io->in[I_MODE][0].v + 0.5);
-    if (m >= M_MAN && m <= M_CAS) s->mode = m;
+    /* Compared as a double first: a wild MODE (1e308) is ignored, never converted to int. */
+    double mv = floor(io->in[I_MODE][0].v + 0.5);
+    if (mv >= M_MAN && mv <= M_CAS) s->mode = (int)mv;
   }
   if (!pv_ok && s->bad_manual) s->mode = M_MAN;
   /* Back-calculation: when the previous OUT was not achieved downstream (a slave limited or in

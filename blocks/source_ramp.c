@@ -52,8 +52,8 @@ static void ramp_step(void *state, const fdi_io *io) {
   const ramp_state *s = state;
   double dt = 0.0;
   if (fdi_reached(io->t, s->t0, io->dt)) dt = fmin(fmax(io->t - s->t0, 0.0), s->duration);
-  io->out[0][0].v = s->initial + s->slope * dt;
-  io->out[0][0].q = FDI_GOOD;
+  /* fdi_set: parameters near the double's limits can overflow (initial + slope dt = Inf). */
+  fdi_set(&io->out[0][0], s->initial + s->slope * dt, FDI_GOOD);
 }
 
 const fdi_block_type fdi_type_source_ramp = {

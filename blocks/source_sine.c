@@ -51,8 +51,8 @@ static fdi_status sine_init(void *state, fdi_init_ctx *ctx) {
 
 static void sine_step(void *state, const fdi_io *io) {
   const sine_state *s = state;
-  io->out[0][0].v = s->offset + s->amplitude * sin(s->omega * io->t + s->phase);
-  io->out[0][0].q = FDI_GOOD;
+  /* fdi_set: offset + amplitude can overflow, a huge omega t loses all meaning (sin(Inf)). */
+  fdi_set(&io->out[0][0], s->offset + s->amplitude * sin(s->omega * io->t + s->phase), FDI_GOOD);
 }
 
 const fdi_block_type fdi_type_source_sine = {

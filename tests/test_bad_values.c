@@ -249,10 +249,32 @@ static void test_input_block_refuses_non_finite_and_implausible_writes(void **st
   assert_non_null(strstr(msg, "block 'in' (input): parameter 'hi': hi[1] must exceed lo[1]"));
 }
 
+/* Sources with parameters near the double's limits overflow: the output is BAD, never Inf. */
+static void test_sources_with_extreme_parameters_never_publish_inf(void **state) {
+  (void)state;
+  fdi_engine *e = load_ok(
+      "blocks = ( { name = \"r\"; type = \"source.ramp\"; initial = 1e308; slope = 1e308; },\n"
+      "  { name = \"s\"; type = \"source.sine\"; offset = 1e308; amplitude = 1e308; frequency = 0.1; } );\n"
+      "base_tick = 1.0;\n");
+  fdi_ref r = ref_of(e, "r.OUT"), sn = ref_of(e, "s.OUT");
+  int bad_r = 0, bad_s = 0;
+  for (int k = 0; k < 10; k++) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    fdi_signal a = fdi_engine_read(e, r), b = fdi_engine_read(e, sn);
+    assert_true(a.q == FDI_BAD || isfinite(a.v));
+    assert_true(b.q == FDI_BAD || isfinite(b.v));
+    bad_r += a.q == FDI_BAD, bad_s += b.q == FDI_BAD;
+  }
+  assert_true(bad_r >= 8); /* 1e308 + 1e308 t overflows from t = 1 s */
+  assert_true(bad_s >= 1); /* where sin > 0 */
+  fdi_engine_free(e);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_block_type_survives_bad_values_and_recovers),
       cmocka_unit_test(test_input_block_refuses_non_finite_and_implausible_writes),
+      cmocka_unit_test(test_sources_with_extreme_parameters_never_publish_inf),
   };
   return cmocka_run_group_tests_name("bad_values", tests, NULL, NULL);
 }

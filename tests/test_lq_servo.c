@@ -2,6 +2,9 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <stdlib.h>
+#include <string.h>
+
 #include "support.h"
 
 /* Two measured outputs from an input block, one plant input; Ts = 0.5 s. */
@@ -67,6 +70,42 @@ static void test_saturation_stops_the_integrators(void **state) {
   fdi_engine_free(e);
 }
 
+/* The three-tank loop (configs/three_tank_lq.cfg) with a setpoint glitch of +1e4 mm (and
+ * -1e3) for 3.4 s: the pumps saturate, and once the setpoint is back the integrators unwind
+ * and h1 returns to 400 mm (it stayed saturated for good when integration simply stopped on a
+ * limit). */
+static void test_a_setpoint_glitch_does_not_leave_the_pumps_saturated(void **state) {
+  (void)state;
+  const double glitches[] = {1e4, -1e3};
+  for (int g = 0; g < 2; g++) {
+    char *text = read_text("configs/three_tank_lq.cfg");
+    const char *old = "{ name = \"sp_h1\"; type = \"source.step\"; t0 = 68.0; initial = 400.0; "
+                      "final = 400.0; }";
+    char *at = strstr(text, old);
+    assert_non_null(at);
+    const char *rep = "{ name = \"sp_h1\"; type = \"input\"; }";
+    size_t n = strlen(text) + 1;
+    char *cfg = malloc(n);
+    snprintf(cfg, n, "%.*s%s%s", (int)(at - text), text, rep, at + strlen(old));
+    free(text);
+    fdi_engine *e = load_ok(cfg);
+    free(cfg);
+    fdi_ref sp = ref_of(e, "sp_h1.OUT"), h1 = ref_of(e, "tank.H1"), u0 = ref_of(e, "lq.U[0]");
+    int saturated = 0;
+    for (int k = 0; k < 1500; k++) {
+      fdi_engine_write(e, sp, k >= 100 && k < 105 ? glitches[g] : 400.0, FDI_GOOD);
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      saturated |= k >= 100 && k < 110 && (fdi_engine_read(e, u0).v <= 0.0 ||
+                                            fdi_engine_read(e, u0).v >= 100.0 - 1e-9);
+    }
+    assert_true(saturated); /* the glitch did drive the pump to a limit */
+    assert_near(fdi_engine_read(e, h1).v, 400.0, 2.0);
+    double u = fdi_engine_read(e, u0).v;
+    assert_true(u > 0.0 && u < 100.0);
+    fdi_engine_free(e);
+  }
+}
+
 static void test_bad_measurement_holds_the_command(void **state) {
   (void)state;
   fdi_engine *e = servo("");
@@ -106,6 +145,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_control_law_matches_hand_computation),
       cmocka_unit_test(test_saturation_stops_the_integrators),
+      cmocka_unit_test(test_a_setpoint_glitch_does_not_leave_the_pumps_saturated),
       cmocka_unit_test(test_bad_measurement_holds_the_command),
       cmocka_unit_test(test_gain_sizes_are_checked),
   };

@@ -68,6 +68,13 @@ static fdi_status check_type(const fdi_block_type *t, char *err, size_t len) {
     fdi_fmt(err, len, "block type '%s' %s", t->name ? t->name : "?", what);
     return FDI_ERR_ARG;
   }
+  for (int dir = 0; dir < 2; dir++)
+    for (int i = 0; i < (dir ? t->n_outputs : t->n_inputs); i++)
+      if (!(dir ? t->outputs : t->inputs)[i].name) {
+        fdi_fmt(err, len, "block type '%s': %s %d has no name", t->name, dir ? "output" : "input",
+                i);
+        return FDI_ERR_ARG;
+      }
   for (int i = 0; i < t->n_params; i++) {
     const fdi_param_desc *p = &t->params[i];
     if (!p->name || (p->kind == FDI_PARAM_ENUM && !p->enum_values)) {
@@ -133,6 +140,14 @@ fdi_status fdi_registry_load_plugin(fdi_registry *reg, const char *path, char *e
     fdi_fmt(err, len,
             "plugin '%s' was built for block ABI version %u, this program has %u: rebuild it", path,
             (unsigned)pl->abi_version, (unsigned)FDI_ABI_VERSION);
+    dlclose(h);
+    return FDI_ERR_PLUGIN;
+  }
+  /* What the plugin hands back is checked before it is used: a count without a table, or a
+   * count no table could have, is refused. */
+  if (pl->n_types < 0 || pl->n_types > 4096 || (pl->n_types > 0 && !pl->types)) {
+    fdi_fmt(err, len, "plugin '%s': %s() returned %d types and %s", path, FDI_PLUGIN_ENTRY,
+            pl->n_types, pl->types ? "a table" : "no table of them (types = NULL)");
     dlclose(h);
     return FDI_ERR_PLUGIN;
   }

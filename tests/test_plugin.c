@@ -1,5 +1,7 @@
 /* test_plugin.c - plugins loaded from a config: one that works, and each way one can be wrong. */
+#define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "support.h"
@@ -43,6 +45,29 @@ static void test_plugin_load_errors_name_line_and_cause(void **state) {
     if (strncmp(msg, "test.cfg:3: ", 12) || !strstr(msg, cases[i].expect))
       fail_msg("plugin %s: unexpected message: %s", cases[i].plugin, msg);
   }
+  /* A plugin whose tables are broken: refused with the cause, by the loader, `fdi check` and
+   * `fdi blocks --plugin` alike (these crashed on types = NULL with n_types = 1). */
+  static const struct {
+    const char *mode, *expect;
+  } bad[] = {
+      {"none", "fdi_plugin_entry() returned 1 types and no table of them (types = NULL)"},
+      {"negative", "fdi_plugin_entry() returned -3 types"},
+      {"port", "block type 'bad.unnamed_output': output 0 has no name"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    setenv("FDI_TEST_BAD_PLUGIN", bad[i].mode, 1);
+    char cfg[1024], cmd[1024], out[4096];
+    plugin_config(cfg, sizeof cfg, "bad_tables",
+                  "blocks = ( { name = \"u\"; type = \"constant\"; value = 3.0; } );\n");
+    const char *msg = load_fails(cfg);
+    if (!strstr(msg, bad[i].expect)) fail_msg("bad_tables %s: %s", bad[i].mode, msg);
+    snprintf(cmd, sizeof cmd, "%s/fdi blocks --plugin %s/tests/plugins/bad_tables.so 2>&1",
+             build_dir(), build_dir());
+    int rc = run_command(cmd, out, sizeof out);
+    if (rc == 0 || rc > 3 || !strstr(out, bad[i].expect))
+      fail_msg("fdi blocks --plugin (%s): status %d: %s", bad[i].mode, rc, out);
+  }
+  unsetenv("FDI_TEST_BAD_PLUGIN");
 }
 
 static void test_refused_plugin_leaves_registry_unchanged(void **state) {

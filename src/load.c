@@ -150,7 +150,7 @@ static long to_long(double x) {
  * decimal point) as infinity without a word. */
 static fdi_status check_finite(loader *L, const config_setting_t *s) {
   if (config_setting_type(s) == CONFIG_TYPE_FLOAT && !isfinite(config_setting_get_float(s))) {
-    const char *name = config_setting_name(s);
+    const char *name = L->context ? NULL : config_setting_name(s); /* an override's is "v" */
     return fail(L, line_of(L, s),
                 "%s%s%sthe number is too large for a double (it overflows to infinity); "
                 "give a finite value",

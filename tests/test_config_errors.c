@@ -219,7 +219,67 @@ static void test_task_errors(void **state) {
   expect_error(cfg, 3, "task 'fast': unknown block 'x'", NULL);
   snprintf(cfg, sizeof cfg,
            "%stasks = ( { name = \"fast\"; period = -1.0; blocks = [\"a\", \"b\"]; } );\n", blocks);
-  expect_error(cfg, 3, "period must be a positive number", NULL);
+  expect_error(cfg, 3, "task 'fast': period must be a number of seconds from 1e-06 to 1e+07", NULL);
+  snprintf(cfg, sizeof cfg,
+           "%stasks = ( { name = \"fast\"; period = 1e-300; blocks = [\"a\", \"b\"]; } );\n",
+           blocks);
+  expect_error(cfg, 3, "task 'fast': period must be a number of seconds from 1e-06", NULL);
+}
+
+/* Numbers libconfig would take silently but wrongly: every one refused, with its line. */
+static void test_numbers_that_overflow_are_refused(void **state) {
+  (void)state;
+  const char *tail = "tasks = ( { name = \"t\"; period = 0.1; blocks = [\"a\"]; } );\n";
+  char cfg[12000], digits[6000];
+  /* A period, a gain, a duration written as 1e999 (infinity to libconfig). */
+  snprintf(cfg, sizeof cfg,
+           "blocks = ( { name = \"a\"; type = \"lag\"; T = 1.0;\n  K = 1e999; } );\n%s", tail);
+  expect_error(cfg, 2, "'K': the number is too large for a double", NULL);
+  snprintf(cfg, sizeof cfg,
+           "blocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; } );\n%s"
+           "sim = { duration = 1e999; };\n",
+           tail);
+  expect_error(cfg, 3, "'duration': the number is too large for a double", NULL);
+  /* A 5000-digit literal, as a real and as an integer. */
+  memset(digits, '9', 5000);
+  digits[5000] = '\0';
+  snprintf(cfg, sizeof cfg,
+           "blocks = ( { name = \"a\"; type = \"lag\"; T = %s.0; } );\n%s", digits, tail);
+  expect_error(cfg, 1, "'T': the number is too large for a double", NULL);
+  snprintf(cfg, sizeof cfg, "seed = %s;\nblocks = ( { name = \"a\"; type = \"lag\"; T = 1.0; } );\n%s",
+           digits, tail);
+  expect_error(cfg, 1, "the integer 9999999999999999999999999999999999999999... does not fit in 32 bits",
+               NULL);
+  /* Integers beyond 32 bits wrap in libconfig 1.5 unless written with L. */
+  snprintf(cfg, sizeof cfg,
+           "blocks = ( { name = \"a\"; type = \"moving_average\";\n  window = 4294967297; } );\n%s",
+           tail);
+  expect_error(cfg, 2, "the integer 4294967297 does not fit in 32 bits", "write it with an L suffix");
+  snprintf(cfg, sizeof cfg,
+           "seed = 4294967296;\nblocks = ( { name = \"a\"; type = \"lag\"; T = 1.0; } );\n%s",
+           tail);
+  expect_error(cfg, 1, "the integer 4294967296 does not fit in 32 bits", NULL);
+  snprintf(cfg, sizeof cfg,
+           "seed = 1;\nblocks = ( { name = \"a\"; type = \"moving_average\"; window = 0x1FFFFFFFF; "
+           "} );\n%s",
+           tail);
+  expect_error(cfg, 2, "the integer 0x1FFFFFFFF does not fit in 32 bits", NULL);
+  /* With L: a 64-bit seed is read as written; in a string or a comment nothing is checked. */
+  snprintf(cfg, sizeof cfg,
+           "seed = 4294967296L; # 99999999999\ndescription = \"99999999999\";\n"
+           "blocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; } );\n%s",
+           tail);
+  fdi_engine *e = load_ok(cfg);
+  assert_true(fdi_engine_seed(e) == 4294967296ull);
+  fdi_engine_free(e);
+  /* An integer parameter too large for its kind, a real one near the double's limit. */
+  snprintf(cfg, sizeof cfg,
+           "blocks = ( { name = \"a\"; type = \"moving_average\"; window = 1e12; } );\n%s", tail);
+  expect_error(cfg, 1, "parameter 'window' = 1000000000000 is too large", NULL);
+  /* Arrays: the length rule says what it needs ("at least 1", not "1 to 0"). */
+  snprintf(cfg, sizeof cfg, "blocks = ( { name = \"a\"; type = \"constant\"; value = []; } );\n%s",
+           tail);
+  expect_error(cfg, 1, "parameter 'value' has 0 elements; it needs at least 1", NULL);
 }
 
 static void test_unknown_record_signal(void **state) {
@@ -258,6 +318,9 @@ static void test_parameter_overrides_are_checked_like_the_file(void **state) {
   expect_override_error("lag.T=\"slow\"", "parameter 'T' must be a real number, not a string");
   expect_override_error("lag.T=[1.0", "--set lag.T=[1.0: cannot read the value '[1.0'");
   expect_override_error("lagT=1.0", "--set lagT=1.0: write block.param=value");
+  expect_override_error("lag.K=1e999", "--set lag.K=1e999: the number is too large for a double");
+  expect_override_error("lag.K=4294967297", "--set lag.K=4294967297: the integer 4294967297 does "
+                                            "not fit in 32 bits");
   /* A value the block's init refuses is named by its --set too, not by the block's line. */
   {
     char err[FDI_ERR_LEN];
@@ -304,6 +367,7 @@ int main(void) {
       cmocka_unit_test(test_bad_connection_syntax),
       cmocka_unit_test(test_unknown_top_level_setting),
       cmocka_unit_test(test_task_errors),
+      cmocka_unit_test(test_numbers_that_overflow_are_refused),
       cmocka_unit_test(test_unknown_record_signal),
       cmocka_unit_test(test_missing_file_names_the_file),
       cmocka_unit_test(test_parameter_overrides_are_checked_like_the_file),

@@ -4,6 +4,7 @@
 #   make test       build and run every test
 #   make check      the same built with AddressSanitizer and UndefinedBehaviorSanitizer
 #   make valgrind   the tests under valgrind (memcheck)
+#   make fuzz       libFuzzer on the config loader and the LCM decoder (FUZZ_SECONDS each)
 #   make bench      the benchmark program
 #   make run        the main job: plant and FDI diagram as two processes over LCM
 #   make docs       regenerate docs/blocks.md from the block descriptors
@@ -45,7 +46,7 @@ STATIC_LIB := $(BUILD)/libfdi.a
 SHARED_LIB := $(BUILD)/libfdi.so
 FDI := $(BUILD)/fdi
 
-.PHONY: all deps test check valgrind bench run demo study docs plots format format-check install clean lcm-bindings
+.PHONY: all deps test check valgrind bench run demo study docs plots format format-check install clean lcm-bindings fuzz
 
 all: $(STATIC_LIB) $(SHARED_LIB) $(FDI) $(TEST_BIN) $(PLUGIN_SO) $(EXAMPLE_BIN) lcm-bindings
 
@@ -117,7 +118,11 @@ $(BUILD)/tests/test_live.o: $(LCM_GEN_C)
 $(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(LCM_OBJ) $(STATIC_LIB) $(FDI)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
 
-$(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_live,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(STATIC_LIB)
+# test_fuzz_replay replays tests/fuzz/ through the fuzz targets (fuzz/targets.c).
+$(BUILD)/tests/test_fuzz_replay: $(BUILD)/tests/test_fuzz_replay.o $(BUILD)/tests/support.o $(BUILD)/fuzz/targets.o $(BUILD)/src/wire.o $(STATIC_LIB)
+	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS)
+
+$(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_live $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -rdynamic -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
 $(BUILD)/tests/plugins/%.so: tests/plugins/%.c include/fdi/plugin.h include/fdi/block.h | deps
@@ -138,6 +143,25 @@ check:
 
 valgrind: all
 	$(MAKE) TEST_WRAPPER="valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite" test
+
+# libFuzzer on the config loader and the LCM decoder, FUZZ_SECONDS each (clang: install-deps.sh
+# --fuzz). New corpus entries go to build/fuzz/corpus, crashers to build/fuzz/crashes; copy a
+# crasher into tests/fuzz/<target>/ once fixed, so make test replays it for ever.
+FUZZ_SECONDS ?= 60
+FUZZ_CC ?= clang-14
+FUZZ_SAN := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+fuzz:
+	@[ -n "$(FDI_NO_DEPS)" ] || scripts/install-deps.sh --fuzz
+	$(MAKE) BUILD=build/fuzz CC=$(FUZZ_CC) SAN="$(FUZZ_SAN) -fsanitize=fuzzer-no-link" CFLAGS="-O1 -g" \
+	  build/fuzz/libfdi.a build/fuzz/fuzz/targets.o build/fuzz/src/wire.o \
+	  build/fuzz/fuzz/fuzz_config.o build/fuzz/fuzz/fuzz_wire.o
+	@mkdir -p build/fuzz/corpus/config build/fuzz/corpus/wire build/fuzz/crashes
+	for t in config wire; do \
+	  $(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer -o build/fuzz/fuzz_$$t build/fuzz/fuzz/fuzz_$$t.o \
+	    build/fuzz/fuzz/targets.o build/fuzz/src/wire.o build/fuzz/libfdi.a $(LIBS) || exit 1; \
+	  build/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=build/fuzz/crashes/$$t- \
+	    -print_final_stats=1 build/fuzz/corpus/$$t tests/fuzz/$$t || exit 1; \
+	done
 
 BENCH_BIN := $(BUILD)/bench/bench
 $(BENCH_BIN): $(BUILD)/bench/bench.o $(BUILD)/tests/alloc_counter.o $(STATIC_LIB)
@@ -202,7 +226,7 @@ plots: $(FDI)
 	  --panel "slave.OUT" --ylabel "reactor (degC)" --ylabel "jacket (degC)" --ylabel "valve %" \
 	  --title "PFC cascade on the reactor, cooling water 5 K warmer at 3600 s"
 
-FORMATTED := $(wildcard include/fdi/*.h blocks/*.[ch] sim/*.[ch] src/*.[ch] tests/*.[ch] \
+FORMATTED := $(wildcard include/fdi/*.h blocks/*.[ch] sim/*.[ch] src/*.[ch] tests/*.[ch] fuzz/*.[ch] \
   tests/plugins/*.c docs/examples/*.c bench/*.c bench/*.cpp)
 format:
 	clang-format -i $(FORMATTED)

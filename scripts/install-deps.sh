@@ -14,6 +14,10 @@ packages=(
   libfuzzylite-dev     # make bench: the Mamdani box against fuzzylite
   valgrind clang-format
 )
+# `make fuzz` only (libFuzzer comes with clang): scripts/install-deps.sh --fuzz
+if [ "${1:-}" = "--fuzz" ]; then
+  packages+=(clang-14 libclang-rt-14-dev libfuzzer-14-dev)
+fi
 
 if [ "$(id -u)" -ne 0 ]; then
   SUDO=sudo

@@ -254,7 +254,8 @@ static void test_sources_with_extreme_parameters_never_publish_inf(void **state)
   (void)state;
   fdi_engine *e = load_ok(
       "blocks = ( { name = \"r\"; type = \"source.ramp\"; initial = 1e308; slope = 1e308; },\n"
-      "  { name = \"s\"; type = \"source.sine\"; offset = 1e308; amplitude = 1e308; frequency = 0.1; } );\n"
+      "  { name = \"s\"; type = \"source.sine\"; offset = 1e308; amplitude = 1e308; frequency = "
+      "0.1; } );\n"
       "base_tick = 1.0;\n");
   fdi_ref r = ref_of(e, "r.OUT"), sn = ref_of(e, "s.OUT");
   int bad_r = 0, bad_s = 0;

@@ -243,18 +243,21 @@ static void test_numbers_that_overflow_are_refused(void **state) {
   /* A 5000-digit literal, as a real and as an integer. */
   memset(digits, '9', 5000);
   digits[5000] = '\0';
-  snprintf(cfg, sizeof cfg,
-           "blocks = ( { name = \"a\"; type = \"lag\"; T = %s.0; } );\n%s", digits, tail);
+  snprintf(cfg, sizeof cfg, "blocks = ( { name = \"a\"; type = \"lag\"; T = %s.0; } );\n%s", digits,
+           tail);
   expect_error(cfg, 1, "'T': the number is too large for a double", NULL);
-  snprintf(cfg, sizeof cfg, "seed = %s;\nblocks = ( { name = \"a\"; type = \"lag\"; T = 1.0; } );\n%s",
-           digits, tail);
-  expect_error(cfg, 1, "the integer 9999999999999999999999999999999999999999... does not fit in 32 bits",
+  snprintf(cfg, sizeof cfg,
+           "seed = %s;\nblocks = ( { name = \"a\"; type = \"lag\"; T = 1.0; } );\n%s", digits,
+           tail);
+  expect_error(cfg, 1,
+               "the integer 9999999999999999999999999999999999999999... does not fit in 32 bits",
                NULL);
   /* Integers beyond 32 bits wrap in libconfig 1.5 unless written with L. */
   snprintf(cfg, sizeof cfg,
            "blocks = ( { name = \"a\"; type = \"moving_average\";\n  window = 4294967297; } );\n%s",
            tail);
-  expect_error(cfg, 2, "the integer 4294967297 does not fit in 32 bits", "write it with an L suffix");
+  expect_error(cfg, 2, "the integer 4294967297 does not fit in 32 bits",
+               "write it with an L suffix");
   snprintf(cfg, sizeof cfg,
            "seed = 4294967296;\nblocks = ( { name = \"a\"; type = \"lag\"; T = 1.0; } );\n%s",
            tail);

@@ -95,8 +95,8 @@ static void test_a_setpoint_glitch_does_not_leave_the_pumps_saturated(void **sta
     for (int k = 0; k < 1500; k++) {
       fdi_engine_write(e, sp, k >= 100 && k < 105 ? glitches[g] : 400.0, FDI_GOOD);
       assert_int_equal(fdi_engine_tick(e), FDI_OK);
-      saturated |= k >= 100 && k < 110 && (fdi_engine_read(e, u0).v <= 0.0 ||
-                                            fdi_engine_read(e, u0).v >= 100.0 - 1e-9);
+      saturated |= k >= 100 && k < 110 &&
+                   (fdi_engine_read(e, u0).v <= 0.0 || fdi_engine_read(e, u0).v >= 100.0 - 1e-9);
     }
     assert_true(saturated); /* the glitch did drive the pump to a limit */
     assert_near(fdi_engine_read(e, h1).v, 400.0, 2.0);

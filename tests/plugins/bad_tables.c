@@ -16,9 +16,11 @@ static fdi_status init(void *state, fdi_init_ctx *ctx) {
 }
 
 static const fdi_port_desc unnamed_port[] = {{.name = NULL}};
-static const fdi_block_type unnamed_output = {
-    .name = "bad.unnamed_output", .outputs = unnamed_port, .n_outputs = 1, .init = init,
-    .step = step};
+static const fdi_block_type unnamed_output = {.name = "bad.unnamed_output",
+                                              .outputs = unnamed_port,
+                                              .n_outputs = 1,
+                                              .init = init,
+                                              .step = step};
 static const fdi_block_type *const one_type[] = {&unnamed_output};
 
 static const fdi_plugin no_table = {.abi_version = FDI_ABI_VERSION, .name = "bad", .n_types = 1};

@@ -159,6 +159,7 @@ fuzz:
 	for t in config wire; do \
 	  $(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer -o build/fuzz/fuzz_$$t build/fuzz/fuzz/fuzz_$$t.o \
 	    build/fuzz/fuzz/targets.o build/fuzz/src/wire.o build/fuzz/libfdi.a $(LIBS) || exit 1; \
+	  LSAN_OPTIONS=suppressions=fuzz/lsan.supp \
 	  build/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=build/fuzz/crashes/$$t- \
 	    -print_final_stats=1 build/fuzz/corpus/$$t tests/fuzz/$$t || exit 1; \
 	done

@@ -391,21 +391,32 @@ static int read_echo_csv(const char *path, echo_row *rows, int max) {
   return n;
 }
 
+/* Starts the echo diagram in real time on test's own port and plays its plant up to the
+ * handshake; csv and log get the run's record and its log. */
+static lcm_t *start_echo_diagram(int test, pid_t *diagram, char *csv, char *log, size_t len,
+                                 heard *h) {
+  char url[128], cmd[2048];
+  url_for(test, url, sizeof url);
+  snprintf(csv, len, "%s/tests/live%d.csv", build_dir(), test);
+  snprintf(log, len, "%s/tests/live%d.log", build_dir(), test);
+  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' -o %s %s 2> %s", build_dir(),
+           url, csv, echo_diagram, log);
+  *diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  *h = (heard){.last_seq = -1};
+  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, h);
+  handshake(lcm, h);
+  return lcm;
+}
+
 static void
 test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void **state) {
   (void)state;
-  char url[128], cmd[2048], path[512], csv[512];
-  url_for(7, url, sizeof url);
-  snprintf(csv, sizeof csv, "%s/tests/live7.csv", build_dir());
-  snprintf(path, sizeof path, "%s/tests/live7.log", build_dir());
-  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' -o %s %s 2> %s", build_dir(),
-           url, csv, echo_diagram, path);
-  pid_t diagram = spawn(cmd);
-  lcm_t *lcm = lcm_create(url);
-  assert_non_null(lcm);
-  heard h = {.last_seq = -1};
-  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
-  handshake(lcm, &h);
+  char path[512], csv[512];
+  pid_t diagram;
+  heard h;
+  lcm_t *lcm = start_echo_diagram(7, &diagram, csv, path, sizeof csv, &h);
   /* Samples 1..49 at 0.05 s, then the plant "dies". */
   double start = now_s();
   int forged = 0;
@@ -478,18 +489,10 @@ test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void
 
 static void test_a_stalled_diagram_reports_its_overruns_and_catches_up(void **state) {
   (void)state;
-  char url[128], cmd[2048], path[512], csv[512];
-  url_for(8, url, sizeof url);
-  snprintf(csv, sizeof csv, "%s/tests/live8.csv", build_dir());
-  snprintf(path, sizeof path, "%s/tests/live8.log", build_dir());
-  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' -o %s %s 2> %s", build_dir(),
-           url, csv, echo_diagram, path);
-  pid_t diagram = spawn(cmd);
-  lcm_t *lcm = lcm_create(url);
-  assert_non_null(lcm);
-  heard h = {.last_seq = -1};
-  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
-  handshake(lcm, &h);
+  char path[512], csv[512];
+  pid_t diagram;
+  heard h;
+  lcm_t *lcm = start_echo_diagram(8, &diagram, csv, path, sizeof csv, &h);
   double start = now_s();
   for (int k = 1; k < 60; k++) {
     sleep_until_s(start + 0.05 * (k - 1));
@@ -554,9 +557,10 @@ static void test_a_real_time_plant_holds_stale_commands_then_falls_back(void **s
   assert_int_equal(n, 40);
   int held = 0;
   for (int k = 1; k < n; k++) {
-    if (k <= 16) { /* the answer to the previous sample (one later on a slow turn) */
+    if (k <= 16) { /* the answer to the previous sample; on a slow turn the one before, on a fast
+                    * one (answered before the plant looked) this sample's own */
       assert_int_equal(rows[k].q[0], 0);
-      assert_true(rows[k].v[0] == 99.0 + k || rows[k].v[0] == 98.0 + k);
+      assert_true(rows[k].v[0] >= 98.0 + k && rows[k].v[0] <= 100.0 + k);
     } else if (rows[k].q[0] == 1 && rows[k].v[0] == 115.0) {
       held++;
     } else {

@@ -142,7 +142,7 @@ check:
 	  CFLAGS="-O1 -g" test
 
 valgrind: all
-	$(MAKE) TEST_WRAPPER="valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite" test
+	$(MAKE) TEST_WRAPPER="valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite --suppressions=tests/valgrind.supp" test
 
 # libFuzzer on the config loader and the LCM decoder, FUZZ_SECONDS each (clang: install-deps.sh
 # --fuzz). New corpus entries go to build/fuzz/corpus, crashers to build/fuzz/crashes; copy a

@@ -11,8 +11,8 @@
  * symmetric and positive definite whatever the rounding; its trace is bounded by trace_max
  * (D scaled down when it would exceed it), and a rising RESET input restarts the
  * identification as after init (theta0, P = G I). A sample too large to square (1e150) is
- * skipped, and an update that would leave U, D or theta non-finite is undone: a wild sample
- * leaves the estimate as it was, never NaN.
+ * skipped, and an update that would leave U, D or theta non-finite is dropped (theta kept, P
+ * back to G I): a wild sample never makes the estimate NaN.
  *
  * Forgetting factor per output:
  *   constant     lambda = lambda0
@@ -475,24 +475,20 @@ static void ud_update(rls_state *s, int j, const double *phi, double lambda, dou
 /* Samples at or beyond this magnitude are not used: their squares would overflow. */
 #define HUGE_SAMPLE 1e150
 
-/* The measurement update of channel j as a transaction: when anything it produces is not
- * finite (an ill-conditioned covariance meeting a wild sample), the channel's U, D and theta
- * are left as they were. Returns 1 when the update was kept. */
+/* The measurement update of channel j. When anything it produces is not finite (an
+ * ill-conditioned covariance meeting a wild sample), theta is left as it was and the channel's
+ * covariance goes back to G I, as a RESET would: no copy of U and D on every scan, and the
+ * estimator adapts afresh. Returns 1 when the update was kept. */
 static int update_channel(rls_state *s, int j, double e, double *K) {
   int n = s->nth;
-  double U0[MAX_THETA * MAX_THETA], D0[MAX_THETA];
-  memcpy(U0, s->U[j], (size_t)(n * n) * sizeof(double));
-  memcpy(D0, s->D[j], (size_t)n * sizeof(double));
   ud_update(s, j, s->phi, s->lambda[j], K);
   int ok = 1;
   for (int a = 0; a < n && ok; a++) {
-    ok = isfinite(s->D[j][a]) && s->D[j][a] >= 0.0 && isfinite(K[a] * e) &&
-         isfinite(s->theta[j][a] + K[a] * e);
+    ok = isfinite(s->D[j][a]) && s->D[j][a] >= 0.0 && isfinite(s->theta[j][a] + K[a] * e);
     for (int b = a + 1; b < n && ok; b++) ok = isfinite(s->U[j][a * n + b]);
   }
   if (!ok) {
-    memcpy(s->U[j], U0, (size_t)(n * n) * sizeof(double));
-    memcpy(s->D[j], D0, (size_t)n * sizeof(double));
+    reset_covariance(s, j);
     return 0;
   }
   for (int a = 0; a < n; a++) s->theta[j][a] += K[a] * e;

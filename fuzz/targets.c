@@ -36,7 +36,7 @@ int fdi_fuzz_wire(const uint8_t *data, size_t size) {
   for (int h = 0; h < 2; h++)
     if (fdi_wire_decode_vector(data, size, hashes[h], 64, &m, v, q) == FDI_WIRE_OK) {
       /* Accepted: every element lies inside the datagram. */
-      if (m.n < 0 || m.n > 64 || (size_t)m.n * 14 + 28 > size) abort();
+      if (m.n < 0 || m.n > 64 || FDI_WIRE_MIN_SIZE(m.n) > size) abort();
     }
   return 0;
 }

@@ -29,6 +29,7 @@
 #include <lcm/lcm.h>
 #include <math.h>
 #include <signal.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -39,6 +40,7 @@
 #include "fdi_commands_t.h"
 #include "fdi_residuals_t.h"
 #include "fdi_signals_t.h"
+#include "../blocks/rng.h"
 #include "live.h"
 #include "wire.h"
 
@@ -85,7 +87,7 @@ typedef struct {
   double fallback[MAX_SIG]; /* plant: commands applied once the held ones are too old */
   int n_fallback;
   double last_rx; /* wall time of the last accepted message */
-  long accepted, rejected, lost, duplicates, skipped, out_of_range, stale, fell_back, comm_alarms;
+  long accepted, rejected, lost, duplicates, skipped, out_of_range, stale, comm_alarms;
   int in_alarm;
   int repeat; /* the peer sent a sample we had answered already: it missed our answer */
 } sub_link;
@@ -309,14 +311,23 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
 
 /* ---- Receiving ---------------------------------------------------------------------------- */
 
-static void reject(sub_link *k, size_t size, const char *why, long long a, long long b) {
+static void reject(sub_link *k, size_t size, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static void reject(sub_link *k, size_t size, const char *fmt, ...) {
   k->rejected++;
   /* Say what each of the first rejections was, then only count them: a flood of garbage must
    * not flood the operator's log. */
   if (!k->L->log || k->rejected > MAX_REJECT_LINES) return;
+  va_list ap;
+  va_start(ap, fmt);
   fprintf(k->L->log, "lcm: %s: rejected a message (%zu bytes): ", k->channel, size);
-  fprintf(k->L->log, why, a, b);
+  vfprintf(k->L->log, fmt, ap);
   fputc('\n', k->L->log);
+  va_end(ap);
   if (k->rejected == MAX_REJECT_LINES)
     fprintf(k->L->log, "lcm: %s: further rejections are counted, not shown\n", k->channel);
 }
@@ -334,10 +345,10 @@ static void on_message(const lcm_recv_buf_t *rb, const char *channel, void *user
   int64_t hash = k->type == T_SIGNALS ? __fdi_signals_t_get_hash() : __fdi_commands_t_get_hash();
   fdi_wire_error we = fdi_wire_decode_vector(rb->data, rb->data_size, hash, MAX_SIG, &m, v, q);
   if (we == FDI_WIRE_COUNT && m.n >= 0)
-    return reject(k, rb->data_size, "n = %lld values; at most %lld are carried", m.n, MAX_SIG);
-  if (we != FDI_WIRE_OK) return reject(k, rb->data_size, fdi_wire_error_text(we), 0, 0);
+    return reject(k, rb->data_size, "n = %d values; at most %d are carried", (int)m.n, MAX_SIG);
+  if (we != FDI_WIRE_OK) return reject(k, rb->data_size, "%s", fdi_wire_error_text(we));
   if (m.n != k->width)
-    return reject(k, rb->data_size, "wrong number of values: %lld, the input block has %lld", m.n,
+    return reject(k, rb->data_size, "wrong number of values: %d, the input block has %d", (int)m.n,
                   k->width);
   int64_t seq = m.seq;
   if (seq < k->next) {
@@ -350,7 +361,7 @@ static void on_message(const lcm_recv_buf_t *rb, const char *channel, void *user
   if (L->is_plant && seq > L->current) {
     /* Commands answer samples: one for a sample not yet sent is forged or from another run. */
     return reject(k, rb->data_size, "answers sample %lld, not yet sent (the current one is %lld)",
-                  seq, L->current);
+                  (long long)seq, (long long)L->current);
   }
   if (seq - k->next >= RING) {
     /* Far ahead of what we expect. In real time a stalled diagram sees this when it resumes:
@@ -359,8 +370,8 @@ static void on_message(const lcm_recv_buf_t *rb, const char *channel, void *user
     k->far_count = k->far_seq < INT64_MAX && seq == k->far_seq + 1 ? k->far_count + 1 : 1;
     k->far_seq = seq;
     if (L->lockstep || k->far_count < 3)
-      return reject(k, rb->data_size, "sequence number %lld far from the expected %lld", seq,
-                    k->next);
+      return reject(k, rb->data_size, "sequence number %lld far from the expected %lld",
+                    (long long)seq, (long long)k->next);
     k->skip_to = seq;
     k->next = seq;
     for (int i = 0; i < RING; i++) k->ring_seq[i] = -1;
@@ -512,7 +523,7 @@ static void apply_commands(live *L, int64_t seq, double t) {
       continue;
     }
     if (k->n_fallback)
-      write_inputs(L, k, k->fallback, NULL, FDI_UNCERTAIN, seq, t), k->fell_back++;
+      write_inputs(L, k, k->fallback, NULL, FDI_UNCERTAIN, seq, t);
     else
       write_inputs(L, k, k->held_v, NULL, FDI_BAD, seq, t);
     if (!k->in_alarm) {
@@ -633,7 +644,8 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
   /* Real time, diagram: sample k is due at anchor + k P (the plant starts its clock when the
    * answer to sample 0 reaches it); allow a twentieth of a period for the transport. */
   double anchor = 0.0, slack = 0.05 * P;
-  uint64_t loss_rng = 0x9e3779b97f4a7c15ull ^ fdi_engine_seed(L->e);
+  fdi_rng loss_rng;
+  fdi_rng_seed(&loss_rng, fdi_engine_seed(L->e) ^ 0x6c6f7373ull); /* "loss": its own stream */
   for (uint64_t k = 0; k < ticks && !stop_requested; k++) {
     double t = fdi_engine_time(L->e);
     int64_t seq = (int64_t)k;
@@ -651,11 +663,8 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
       if (fdi_engine_tick_begin(L->e) != FDI_OK) goto fault;
       int skip = 0;
       for (int i = 0; i < o->n_drop; i++) skip |= o->drop[i] == (int)k;
-      if (o->loss > 0.0) {
-        /* --loss: this sample is never sent, in real time a true loss */
-        loss_rng ^= loss_rng << 13, loss_rng ^= loss_rng >> 7, loss_rng ^= loss_rng << 17;
-        skip |= (double)(loss_rng >> 11) * 0x1p-53 < o->loss && k > 0;
-      }
+      /* --loss: this sample is never sent, in real time a true loss */
+      if (o->loss > 0.0 && fdi_rng_uniform(&loss_rng) < o->loss && k > 0) skip = 1;
       if (!skip)
         publish_all(L, seq, t);
       else if (L->log && o->n_drop)

@@ -39,7 +39,7 @@ static uint32_t be32(const unsigned char *p) {
 static int64_t s64(uint64_t x) { return x <= INT64_MAX ? (int64_t)x : -(int64_t)(~x) - 1; }
 static int32_t s32(uint32_t x) { return x <= INT32_MAX ? (int32_t)x : -(int32_t)(~x) - 1; }
 
-enum { HEADER = 8 + 8 + 8 + 4, PER_ELEMENT = 8 + 1 + 4 + 1 };
+enum { HEADER = 8 + 8 + 8 + 4 };
 
 fdi_wire_error fdi_wire_decode_vector(const void *buf, size_t len, int64_t hash, int max_n,
                                       fdi_wire_vector *v, double *values, int8_t *quality) {
@@ -51,7 +51,7 @@ fdi_wire_error fdi_wire_decode_vector(const void *buf, size_t len, int64_t hash,
   v->n = s32(be32(p + 24));
   if (v->n < 0 || v->n > max_n) return FDI_WIRE_COUNT;
   size_t n = (size_t)v->n;
-  if ((len - HEADER) / PER_ELEMENT < n) return FDI_WIRE_TRUNCATED;
+  if (len < FDI_WIRE_MIN_SIZE(n)) return FDI_WIRE_TRUNCATED;
   /* Names first: the message is refused whole before any value is stored. */
   size_t pos = HEADER + 9 * n;
   for (size_t i = 0; i < n; i++) {

@@ -24,6 +24,10 @@ typedef enum {
 #undef FDI_WIRE_ENUM
 } fdi_wire_error;
 
+/* The fewest bytes a vector message of n elements takes: header 28, then per element a
+ * double, a quality byte and a name of at least the 4-byte length and its NUL. */
+#define FDI_WIRE_MIN_SIZE(n) (28 + 14 * (size_t)(n))
+
 /* One decoded vector message; values and quality point into the caller's arrays. */
 typedef struct {
   int64_t utime, seq;

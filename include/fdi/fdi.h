@@ -82,7 +82,9 @@ typedef struct {
 fdi_status fdi_engine_find(fdi_engine *e, const char *name, fdi_ref *ref);
 /* Reads an output or input element. */
 fdi_signal fdi_engine_read(const fdi_engine *e, fdi_ref ref);
-/* Writes an output of an `input` block: how a host feeds the diagram. Refused elsewhere. */
+/* Writes an output of an `input` block: how a host feeds the diagram. Refused elsewhere. A value
+ * that is not finite, or outside the block's lo/hi, is stored with quality BAD (read it back to
+ * see whether it was taken). */
 fdi_status fdi_engine_write(fdi_engine *e, fdi_ref ref, double value, fdi_quality q);
 
 /* Advances one base tick: runs every task due at this tick, in the order the config declares
@@ -97,7 +99,9 @@ fdi_status fdi_engine_tick_end(fdi_engine *e);
 /* Runs one scan of one task now, whatever the tick. */
 fdi_status fdi_engine_run_task(fdi_engine *e, int task);
 /* Runs n ticks, in virtual time (speed <= 0: as fast as possible) or paced by the wall clock
- * (speed > 0: 1 = real time, 2 = twice as fast). Stops early on a fault. */
+ * (speed > 0: 1 = real time, 2 = twice as fast). Stops early on a fault. A paced schedule
+ * carries over from the previous call when this one continues it (same speed, next tick), so
+ * calling it one tick at a time is paced too. */
 fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed);
 /* Back to the state after load: every block reset, time zero, statistics cleared. */
 void fdi_engine_reset(fdi_engine *e);

@@ -30,6 +30,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     /* identification */
     &fdi_type_rls,
     &fdi_type_ts,
+    &fdi_type_frm,
     /* residual generation and evaluation, isolation, alarms */
     &fdi_type_parity,
     &fdi_type_parity_space,

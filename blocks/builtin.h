@@ -38,6 +38,7 @@ extern const fdi_block_type fdi_type_symptom_tree;
 extern const fdi_block_type fdi_type_alarm;
 extern const fdi_block_type fdi_type_rls;
 extern const fdi_block_type fdi_type_ts;
+extern const fdi_block_type fdi_type_frm;
 
 extern const fdi_block_type *const fdi_builtin_types[];
 extern const int fdi_builtin_count;

@@ -14,7 +14,9 @@
  * (the model extrapolates).
  *
  * mode one_step feeds the measured Y into the regressor (a predictor); simulation feeds yhat (a
- * parallel model, which does not follow a faulty measurement). The regressor is filled with the
+ * parallel model, which does not follow a faulty measurement); switched is seed 001's observer
+ * switch (observer_switch.h): one step until |RN| > limit, then (1 - gamma_f) Y + gamma_f yhat
+ * until RESET. The regressor is filled with the
  * first good sample (rest assumed) and the outputs are UNCERTAIN for the first n scans. A BAD or
  * non-finite input freezes the model and marks YHAT and R BAD; it starts again from the next good
  * sample, so a gap never enters the regressor.
@@ -23,6 +25,7 @@
 #include <string.h>
 
 #include "builtin.h"
+#include "observer_switch.h"
 
 enum { MAX_ORDER = 8, MAX_INPUTS = 16, MAX_RULES = 32 };
 enum { MAX_P = MAX_ORDER * (MAX_INPUTS + 1) };
@@ -36,16 +39,15 @@ enum {
   P_NORMS,
   P_FUZZINESS,
   P_THETA,
-  P_MODE,
-  P_MIN_ACT
+  P_MIN_ACT,
+  P_MODE, /* and on: the observer switch */
+  N_PARAMS = P_MODE + FDI_OBSERVER_SWITCH_N_PARAMS
 };
 enum { MF_GAUSSIAN, MF_INVERSE };
-enum { MODE_ONE_STEP, MODE_SIMULATION };
 
 static const char *const memberships[] = {"gaussian", "inverse_distance", 0};
-static const char *const modes[] = {"one_step", "simulation", 0};
 
-static const fdi_param_desc params[] = {
+static const fdi_param_desc params[N_PARAMS] = {
     [P_INPUTS] = {.name = "inputs",
                   .kind = FDI_PARAM_INT,
                   .required = 1,
@@ -101,11 +103,6 @@ static const fdi_param_desc params[] = {
                  .required = 1,
                  .min_len = 1,
                  .description = "consequents, rules x (p + 1): a_i^T then the offset b_i"},
-    [P_MODE] = {.name = "mode",
-                .kind = FDI_PARAM_ENUM,
-                .def_str = "one_step",
-                .enum_values = modes,
-                .description = "one_step (measured Y in the regressor) or simulation (yhat)"},
     [P_MIN_ACT] = {.name = "min_activation",
                    .kind = FDI_PARAM_REAL,
                    .def = 1e-6,
@@ -114,6 +111,7 @@ static const fdi_param_desc params[] = {
                    .max = 1.0,
                    .description = "gaussian: below this best membership the estimate is "
                                   "UNCERTAIN (outside the identified region)"},
+    FDI_OBSERVER_SWITCH_PARAMS(P_MODE),
 };
 
 static int rules_of(const fdi_param_value *p) { return (int)p[P_RULES].integer; }
@@ -121,15 +119,18 @@ static int rules_of(const fdi_param_value *p) { return (int)p[P_RULES].integer; 
 static const fdi_port_desc inputs[] = {
     {.name = "Y", .description = "measured output"},
     {.name = "U", .width_param = "inputs", .description = "inputs u_1 .. u_m"},
+    FDI_OBSERVER_SWITCH_RESET,
 };
 static const fdi_port_desc outputs[] = {
     {.name = "YHAT", .description = "estimated output"},
     {.name = "R", .description = "residual Y - YHAT"},
     {.name = "MU", .width_of = rules_of, .description = "normalised rule activations"},
+    FDI_OBSERVER_SWITCH_OUTPUTS,
 };
 
 typedef struct {
-  int m, n, K, p, mf, simulation;
+  int m, n, K, p, mf;
+  fdi_observer_switch sw;
   double expo; /* inverse distance: 1 / (fuzziness - 1) */
   double log_min_act;
   const double *v, *norms, *theta;
@@ -160,7 +161,7 @@ static fdi_status ts_init(void *state, fdi_init_ctx *ctx) {
   s->K = (int)p[P_RULES].integer;
   s->p = s->n * (s->m + 1);
   s->mf = (int)p[P_MEMBERSHIP].integer;
-  s->simulation = p[P_MODE].integer == MODE_SIMULATION;
+  fdi_observer_switch_init(&s->sw, &p[P_MODE]);
   s->expo = 1.0 / (p[P_FUZZINESS].real - 1.0);
   s->log_min_act = p[P_MIN_ACT].real > 0.0 ? log(p[P_MIN_ACT].real) : -INFINITY;
   char shape[64];
@@ -189,6 +190,7 @@ static fdi_status ts_init(void *state, fdi_init_ctx *ctx) {
 static void ts_reset(void *state) {
   ts_state *s = state;
   s->primed = 0;
+  fdi_observer_switch_reset(&s->sw);
 }
 
 /* Inverse-distance memberships of x into mu[], normalised (no extrapolation measure). The
@@ -237,10 +239,13 @@ static void shift_in(ts_state *s, double y, const fdi_signal *u) {
 static void ts_step(void *state, const fdi_io *io) {
   ts_state *s = state;
   const fdi_signal *y = &io->in[0][0], *u = io->in[1];
+  const fdi_signal *reset = io->in_connected[2] ? &io->in[2][0] : NULL;
   fdi_signal *yhat = &io->out[0][0], *r = &io->out[1][0], *mu = io->out[2];
+  fdi_signal *rn = &io->out[3][0], *gamma = &io->out[4][0];
   uint8_t q;
   if (!fdi_usable(y) || !fdi_all_usable(u, s->m, &q)) {
-    yhat->q = r->q = FDI_BAD;
+    yhat->q = r->q = rn->q = FDI_BAD;
+    fdi_set(gamma, s->sw.gamma, FDI_GOOD);
     for (int i = 0; i < s->K; i++) mu[i].q = FDI_BAD;
     s->primed = 0; /* start again from the next good sample */
     return;
@@ -290,13 +295,15 @@ static void ts_step(void *state, const fdi_io *io) {
     }
   }
   uint8_t qo = q;
-  if (s->warm > 0) {
+  int settling = s->warm > 0;
+  if (settling) {
     s->warm--;
     qo = fdi_worst(qo, FDI_UNCERTAIN);
   }
   if (best < s->log_min_act) qo = fdi_worst(qo, FDI_UNCERTAIN);
   if (!isfinite(est)) {
-    yhat->q = r->q = FDI_BAD;
+    yhat->q = r->q = rn->q = FDI_BAD;
+    fdi_set(gamma, s->sw.gamma, FDI_GOOD);
     for (int i = 0; i < s->K; i++) mu[i].q = FDI_BAD;
     s->primed = 0;
     return;
@@ -304,7 +311,8 @@ static void ts_step(void *state, const fdi_io *io) {
   fdi_set(yhat, est, qo);
   fdi_set(r, y->v - est, qo);
   for (int i = 0; i < s->K; i++) fdi_set(&mu[i], w[i], qo);
-  shift_in(s, s->simulation ? est : y->v, u);
+  fdi_observer_switch_step(&s->sw, y->v - est, qo, settling, reset, rn, gamma);
+  shift_in(s, fdi_observer_feedback(&s->sw, y->v, est), u);
 }
 
 const fdi_block_type fdi_type_ts = {

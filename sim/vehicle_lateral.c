@@ -11,7 +11,8 @@
  * delta is the road-wheel angle, STEER / steering_ratio. Below the grip limit the model is the
  * linear bicycle model (cornering stiffnesses c_f, c_r); when the rear tyres saturate first
  * (mu_r < mu_f, or a sharp turn at speed) the yaw rate and the side slip grow while the steering
- * stays constant: the car oversteers. a_y depends on delta directly: it is computed with the
+ * stays constant: the car oversteers; GRIP_R lowers the rear friction during a run (a wet
+ * patch). a_y depends on delta directly: it is computed with the
  * steering angle applied over the last interval.
  */
 #include "fdi/plant.h"
@@ -61,6 +62,10 @@ static const fdi_param_desc params[] = {
 
 static const fdi_port_desc inputs[] = {
     {.name = "STEER", .unit = "deg", .description = "steering-wheel angle"},
+    {.name = "GRIP_R",
+     .optional = 1,
+     .description = "rear grip factor on mu_r (1 = as set; a wet patch lowers it), clamped to "
+                    "[0.05, 2]"},
 };
 static const fdi_port_desc outputs[] = {
     {.name = "YAW_RATE", .unit = "deg/s", .description = "yaw rate"},
@@ -95,25 +100,29 @@ static fdi_status car_setup(void *data, double *x0, double *u0, fdi_init_ctx *ct
   d->B[1] = p[P_CR].real / (d->C * d->D[1]);
   x0[X_BETA] = x0[X_R] = 0.0;
   u0[0] = 0.0;
+  u0[1] = 1.0;
   return FDI_OK;
 }
 
-static double tyre(const car_data *d, int axle, double alpha) {
-  return d->D[axle] * sin(d->C * atan(d->B[axle] * alpha));
+/* Tyre force with the friction scaled by grip: the peak scales, the cornering stiffness
+ * (B D C) does not, as on a wet road. */
+static double tyre(const car_data *d, int axle, double alpha, double grip) {
+  return grip * d->D[axle] * sin(d->C * atan(d->B[axle] / grip * alpha));
 }
 
-static void forces(const car_data *d, const double *x, double steer, double *ff, double *fr,
+static void forces(const car_data *d, const double *x, const double *u, double *ff, double *fr,
                    double *delta) {
-  *delta = steer * DEG / d->ratio;
-  *ff = tyre(d, 0, *delta - x[X_BETA] - d->lf * x[X_R] / d->v);
-  *fr = tyre(d, 1, -x[X_BETA] + d->lr * x[X_R] / d->v);
+  double grip = fmin(fmax(u[1], 0.05), 2.0);
+  *delta = u[0] * DEG / d->ratio;
+  *ff = tyre(d, 0, *delta - x[X_BETA] - d->lf * x[X_R] / d->v, 1.0);
+  *fr = tyre(d, 1, -x[X_BETA] + d->lr * x[X_R] / d->v, grip);
 }
 
 static int car_rhs(double t, const double *x, const double *u, double *dx, const void *data) {
   (void)t;
   const car_data *d = data;
   double ff, fr, delta;
-  forces(d, x, u[0], &ff, &fr, &delta);
+  forces(d, x, u, &ff, &fr, &delta);
   dx[X_BETA] = (ff * cos(delta) + fr) / (d->m * d->v) - x[X_R];
   dx[X_R] = (d->lf * ff * cos(delta) - d->lr * fr) / d->Iz;
   return 0;
@@ -123,7 +132,7 @@ static void car_output(double t, const double *x, const double *u, double *y, co
   (void)t;
   const car_data *d = data;
   double ff, fr, delta;
-  forces(d, x, u[0], &ff, &fr, &delta);
+  forces(d, x, u, &ff, &fr, &delta);
   y[0] = x[X_R] / DEG;
   y[1] = (ff * cos(delta) + fr) / d->m;
   y[2] = x[X_BETA] / DEG;

@@ -104,3 +104,14 @@ out:
   fclose(f);
   return rc;
 }
+
+void fdi_cfg_write_array(FILE *f, const char *name, const double *a, long n, int per_line) {
+  fprintf(f, "%s = [", name);
+  for (long i = 0; i < n; i++) {
+    char num[40];
+    snprintf(num, sizeof num, "%.17g", a[i]);
+    if (!strpbrk(num, ".eE")) strcat(num, ".0");
+    fprintf(f, "%s%s%s", i ? "," : "", i % per_line == 0 ? "\n  " : " ", num);
+  }
+  fprintf(f, " ];\n");
+}

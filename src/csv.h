@@ -3,11 +3,16 @@
 #define FDI_CSV_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 /* Reads the columns `names[0..n-1]` of `path` into *cols, column-major (n x *rows), keeping the
  * rows whose time column `t` (when there is one) is at least `skip`. Returns 0, or -1 with a
  * message naming the file, and the line for a bad cell, in err. *cols is malloc'd. */
 int fdi_csv_read(const char *path, const char *const *names, int n, double skip, long *rows,
                  double **cols, char *err, size_t len);
+
+/* Writes `name = [ ... ];` for a config fragment, per_line values a line, every value with 17
+ * digits and a decimal point (a libconfig array holds one type: 0 must read as 0.0). */
+void fdi_cfg_write_array(FILE *f, const char *name, const double *a, long n, int per_line);
 
 #endif

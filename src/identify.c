@@ -64,7 +64,9 @@ const char *const fdi_identify_usage =
     "                          consequents by bias-compensated least squares (eqs. 9-15)\n"
     "      --noise SY,S1,..    the same with known noise sigmas (output, then each input)\n"
     "  -o, --out FILE          write the fragment here (default: standard output)\n"
-    "The report (clusters, PPCRE one-step and simulation) goes to standard error.\n";
+    "The report (clusters, PPCRE one-step and simulation) goes to standard error.\n"
+    "\n"
+    "fdi identify frm (fuzzy relational models, seed 001): fdi identify frm --help\n";
 
 typedef struct {
   const char *path;
@@ -748,23 +750,12 @@ out:
   return rc;
 }
 
-static void write_array(FILE *f, const char *name, const double *a, long n, int per_line) {
-  fprintf(f, "%s = [", name);
-  for (long i = 0; i < n; i++) {
-    /* libconfig arrays hold one type: a whole number must still read as a float ("0.0") */
-    char num[40];
-    snprintf(num, sizeof num, "%.17g", a[i]);
-    if (!strpbrk(num, ".eE")) strcat(num, ".0");
-    fprintf(f, "%s%s%s", i ? "," : "", i % per_line == 0 ? "\n  " : " ", num);
-  }
-  fprintf(f, " ];\n");
-}
-
 int fdi_identify_main(int argc, char **argv) {
   if (argc == 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"))) {
     fputs(fdi_identify_usage, stdout);
     return 0;
   }
+  if (argc >= 2 && !strcmp(argv[1], "frm")) return fdi_identify_frm_main(argc - 1, argv + 1);
   if (argc < 2 || strcmp(argv[1], "ts")) {
     fputs(fdi_identify_usage, stderr);
     return 2;
@@ -933,12 +924,12 @@ int fdi_identify_main(int argc, char **argv) {
       fprintf(f, "inputs = %d;\norder = %d;\nrules = %d;\nmembership = \"%s\";\n", md.m, md.n, md.K,
               md.gaussian ? "gaussian" : "inverse_distance");
       if (!md.gaussian) fprintf(f, "fuzziness = %.17g;\n", md.fuzz);
-      write_array(f, "centers", md.v, (long)md.K * md.p, md.p);
+      fdi_cfg_write_array(f, "centers", md.v, (long)md.K * md.p, md.p);
       if (md.gaussian)
-        write_array(f, "sigmas", md.s, (long)md.K * md.p, md.p);
+        fdi_cfg_write_array(f, "sigmas", md.s, (long)md.K * md.p, md.p);
       else
-        write_array(f, "norms", md.A, (long)md.K * md.p * md.p, md.p);
-      write_array(f, "theta", md.theta, (long)md.K * (md.p + 1), md.p + 1);
+        fdi_cfg_write_array(f, "norms", md.A, (long)md.K * md.p * md.p, md.p);
+      fdi_cfg_write_array(f, "theta", md.theta, (long)md.K * (md.p + 1), md.p + 1);
       if (out_path) fclose(f);
     }
   }

@@ -1,0 +1,34 @@
+/*
+ * frm.h - the computations of a fuzzy relational model (seed 001 section 2.1), shared by the frm
+ * block and `fdi identify frm` so that the tool fits exactly the model the block evaluates.
+ *
+ * Each regressor x_i is fuzzified by a partition of unity of s_i triangular sets with cores
+ * c_i1 < .. < c_is (a set peaks at its core and reaches 0 at its neighbours' cores; the end sets
+ * stay at 1 beyond the universe). At most two sets of each partition are non-zero, so the fuzzy
+ * input X = x_1 x .. x_n (outer product, product t-norm) has at most 2^n non-zero cells, found
+ * without visiting the others. A cell's index is mixed-radix, the first regressor's set most
+ * significant: ((j_1 s_2 + j_2) s_3 + j_3) ...
+ */
+#ifndef FDI_BLOCKS_FRM_H
+#define FDI_BLOCKS_FRM_H
+
+enum { FDI_FRM_MAX_REGRESSORS = 8, FDI_FRM_MAX_SETS = 16, FDI_FRM_MAX_FIRED = 256 };
+
+/* Membership of x in the partition c[0..s-1]: sets *lo (1 - *w) and *lo + 1 (*w), w in [0, 1);
+ * w = 0 means set *lo alone. Returns 1 when x lies outside [c[0], c[s-1]] (then clamped). */
+int fdi_frm_fuzzify(const double *c, int s, double x, int *lo, double *w);
+
+/* The fired cells of X for regressor values x[0..n-1] (cores of regressor i at cores +
+ * offset[i], s[i] sets): cell indices and product memberships (summing to 1), their count as the
+ * return value; *outside is set when some x_i left its universe. */
+int fdi_frm_fire(int n, const int *s, const double *cores, const int *offset, const double *x,
+                 int *cell, double *w, int *outside);
+
+/* Output fuzzy set Y_j = min(1, sum_fired w R[cell][j]) (product, bounded sum) over s_y sets
+ * with cores yc, and its centroid sum Y_j yc_j / sum Y_j into *yhat when that sum is positive.
+ * Returns sum Y_j (about 1 inside the identified region, 0 where no identified cell fired).
+ * Y may be NULL. */
+double fdi_frm_compose(const double *R, int s_y, const double *yc, int fired, const int *cell,
+                       const double *w, double *Y, double *yhat);
+
+#endif

@@ -1,0 +1,39 @@
+/* observer_switch.c - the observer / parallel-model switch of seed 001 (see observer_switch.h). */
+#include "observer_switch.h"
+
+const char *const fdi_observer_modes[] = {"one_step", "simulation", "switched", 0};
+
+void fdi_observer_switch_init(fdi_observer_switch *sw, const fdi_param_value *p) {
+  sw->mode = (int)p[0].integer;
+  sw->gamma_f = p[1].real;
+  sw->mu = p[2].real;
+  sw->inv_3sigma = 1.0 / (3.0 * p[3].real);
+  sw->limit = p[4].real;
+  sw->persist = (int)p[5].integer;
+  fdi_observer_switch_reset(sw);
+}
+
+void fdi_observer_switch_reset(fdi_observer_switch *sw) {
+  sw->gamma = sw->mode == FDI_OBS_SIMULATION ? 1.0 : 0.0;
+  sw->beyond = 0;
+}
+
+void fdi_observer_switch_step(fdi_observer_switch *sw, double r, uint8_t q, int settling,
+                              const fdi_signal *reset, fdi_signal *rn, fdi_signal *gamma) {
+  double z = (r - sw->mu) * sw->inv_3sigma;
+  int usable = q != FDI_BAD && isfinite(z);
+  if (sw->mode == FDI_OBS_SWITCHED) {
+    if (reset && fdi_usable(reset) && reset->v >= 0.5) {
+      sw->gamma = 0.0; /* held in observer mode while the reset is high */
+      sw->beyond = 0;
+    } else if (usable && !settling) {
+      sw->beyond = fabs(z) > sw->limit ? sw->beyond + 1 : 0;
+      if (sw->beyond >= sw->persist) sw->gamma = sw->gamma_f;
+    }
+  }
+  if (usable)
+    fdi_set(rn, z, q);
+  else
+    rn->q = FDI_BAD;
+  fdi_set(gamma, sw->gamma, FDI_GOOD);
+}

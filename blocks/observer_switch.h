@@ -1,0 +1,106 @@
+/*
+ * observer_switch.h - seed 001's switch between observer and parallel-model operation (section
+ * 3), shared by the estimators whose regressor holds past outputs (frm, ts):
+ *
+ *   fed back into the regressor:  (1 - gamma) y_measured + gamma y_estimated
+ *   normalised residual:          r_n = (r - mu) / (3 sigma)       (mu, sigma from validation)
+ *
+ * mode one_step keeps gamma = 0 (a one-step predictor), simulation gamma = 1 (a parallel model),
+ * switched starts at 0 and moves to gamma_f (0.8 to 0.9 in the seed) on the first scan with
+ * |r_n| > limit (or after `persist` such scans in a row: the seed switches on the first, which
+ * noise alone does every few hundred scans), so that the estimator does not learn the fault; it
+ * stays there until the
+ * operator resets (RESET >= 0.5, good), which brings it back to 0 and holds it there while RESET
+ * is high. A block declares the parameters with FDI_OBSERVER_SWITCH_PARAMS, the RESET input
+ * with FDI_OBSERVER_SWITCH_RESET and the RN and GAMMA outputs with FDI_OBSERVER_SWITCH_OUTPUTS.
+ */
+#ifndef FDI_BLOCKS_OBSERVER_SWITCH_H
+#define FDI_BLOCKS_OBSERVER_SWITCH_H
+
+#include "fdi/block.h"
+
+enum { FDI_OBS_ONE_STEP, FDI_OBS_SIMULATION, FDI_OBS_SWITCHED };
+
+extern const char *const fdi_observer_modes[]; /* "one_step", "simulation", "switched" */
+
+/* The parameter descriptors, at indices MODE .. MODE + FDI_OBSERVER_SWITCH_N_PARAMS - 1. */
+enum { FDI_OBSERVER_SWITCH_N_PARAMS = 6 };
+#define FDI_OBSERVER_SWITCH_PARAMS(MODE)                                                           \
+  [(MODE)] = {.name = "mode",                                                                      \
+              .kind = FDI_PARAM_ENUM,                                                              \
+              .def_str = "one_step",                                                               \
+              .enum_values = fdi_observer_modes,                                                   \
+              .description = "one_step (measured Y fed back, gamma 0), simulation (the estimate, " \
+                             "gamma 1) or switched (0, then gamma_f once |RN| > limit)"},          \
+  [(MODE) + 1] = {.name = "gamma_f",                                                               \
+                  .kind = FDI_PARAM_REAL,                                                          \
+                  .def = 0.85,                                                                     \
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX,                                             \
+                  .min = 0.0,                                                                      \
+                  .max = 1.0,                                                                      \
+                  .description = "switched: share of the estimate fed back once a fault is "       \
+                                 "flagged"},                                                       \
+  [(MODE) + 2] = {.name = "mu",                                                                    \
+                  .kind = FDI_PARAM_REAL,                                                          \
+                  .def = 0.0,                                                                      \
+                  .description = "mean of the nominal residual (RN = (R - mu) / (3 sigma))"},      \
+  [(MODE) + 3] = {.name = "sigma",                                                                 \
+                  .kind = FDI_PARAM_REAL,                                                          \
+                  .def = 1.0,                                                                      \
+                  .limits = FDI_HAS_MIN | FDI_MIN_OPEN,                                            \
+                  .min = 0.0,                                                                      \
+                  .description = "standard deviation of the nominal residual"},                    \
+  [(MODE) + 4] = {.name = "limit",                                                                 \
+                  .kind = FDI_PARAM_REAL,                                                          \
+                  .def = 1.0,                                                                      \
+                  .limits = FDI_HAS_MIN | FDI_MIN_OPEN,                                            \
+                  .min = 0.0,                                                                      \
+                  .description = "switched: |RN| above which the estimator goes parallel"},        \
+  [(MODE) + 5] = {.name = "persist",                                                               \
+                  .kind = FDI_PARAM_INT,                                                           \
+                  .def = 1,                                                                        \
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX,                                             \
+                  .min = 1,                                                                        \
+                  .max = 1000,                                                                     \
+                  .description = "switched: successive scans beyond the limit before the switch "  \
+                                 "(1 = the seed's rule)"}
+
+#define FDI_OBSERVER_SWITCH_RESET                                                                  \
+  {                                                                                                \
+    .name = "RESET", .optional = 1,                                                                \
+    .description = "operator reset: >= 0.5 brings a switched estimator back to gamma 0"            \
+  }
+
+#define FDI_OBSERVER_SWITCH_OUTPUTS                                                                \
+  {.name = "RN", .description = "normalised residual (R - mu) / (3 sigma)"}, {                     \
+    .name = "GAMMA", .description = "share of the estimate fed back into the regressor"            \
+  }
+
+typedef struct {
+  int mode;
+  double gamma_f, mu, inv_3sigma, limit;
+  int persist, beyond; /* scans needed beyond the limit, and so far */
+  double gamma;        /* now */
+} fdi_observer_switch;
+
+/* From the parameters starting at p[0]; gamma starts at its mode's initial value. */
+void fdi_observer_switch_init(fdi_observer_switch *sw, const fdi_param_value *p);
+
+/* Back to the state after init (gamma 0 when switched). */
+void fdi_observer_switch_reset(fdi_observer_switch *sw);
+
+/* The value fed back into the regressor for this scan. */
+static inline double fdi_observer_feedback(const fdi_observer_switch *sw, double y_meas,
+                                           double y_est) {
+  return sw->gamma == 0.0 ? y_meas : y_meas + sw->gamma * (y_est - y_meas);
+}
+
+/* Updates gamma from residual r of quality q (a usable residual beyond the limit latches
+ * gamma_f, a usable RESET >= 0.5 releases it; reset may be NULL when not connected) and writes
+ * RN and GAMMA. While `settling` (a regressor still filling from the assumed rest) the
+ * residual moves nothing. Call it after the estimate and before feeding this scan's output back, so
+ * that the sample that shows the fault already enters the regressor mostly as its estimate. */
+void fdi_observer_switch_step(fdi_observer_switch *sw, double r, uint8_t q, int settling,
+                              const fdi_signal *reset, fdi_signal *rn, fdi_signal *gamma);
+
+#endif

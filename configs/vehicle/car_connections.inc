@@ -1,0 +1,1 @@
+  "driver.OUT -> car.STEER", "car.YAW_RATE -> gyro.IN", "car.AY -> accel.IN"

@@ -261,6 +261,234 @@ static void test_switch_ts(void **state) {
   switch_sequence("ts");
 }
 
+/* ---- fdi identify frm ----------------------------------------------------------------------- */
+
+/* y(k) = g(u(k-1)), g piecewise linear through (0, 0), (1, 1), (2, 2), (3, 1): with 4 sets on u
+ * (cores 0..3) and 3 on y (cores 0, 1, 2) the fuzzified target is exactly R^T X with R's rows
+ * the unit vectors e0, e1, e2, e1, so least squares must find that R and eps = 0. */
+static const char *exact_csv(void) {
+  static char path[512];
+  snprintf(path, sizeof path, "%s/frm_exact.csv", build_dir());
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "t,u,y\n");
+  uint64_t r = 5;
+  double up = 0.0;
+  for (int k = 0; k < 400; k++) {
+    double u = k == 0 ? 0.0 : k == 1 ? 3.0 : k == 2 ? 2.0 : 3.0 * lcg(&r);
+    double g = up <= 2.0 ? up : 4.0 - up;
+    fprintf(f, "%g,%.17g,%.17g\n", 0.1 * k, u, k == 0 ? 0.0 : g);
+    up = u;
+  }
+  fclose(f);
+  return path;
+}
+
+static double *read_array(const char *text, const char *name, int *n) {
+  char key[64];
+  snprintf(key, sizeof key, "%s = [", name);
+  const char *at = strstr(text, key);
+  assert_non_null(at);
+  at += strlen(key);
+  static double v[8192];
+  *n = 0;
+  char *end;
+  for (;;) {
+    double x = strtod(at, &end);
+    if (end == at) break;
+    v[(*n)++] = x;
+    at = end;
+    while (*at == ',' || *at == ' ' || *at == '\n') at++;
+  }
+  return v;
+}
+
+static void test_identify_ls_exact(void **state) {
+  (void)state;
+  const char *dir = build_dir(), *csv = exact_csv();
+  char cmd[2048], out[8192], path[512];
+  snprintf(path, sizeof path, "%s/frm_exact.frm", dir);
+  snprintf(cmd, sizeof cmd, "%s/fdi identify frm -y y -u u -r u1:1 -s 4 --out-sets 3 -o %s %s 2>&1",
+           dir, path, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  char *text = read_text(path);
+  int n;
+  const double *R = read_array(text, "relation", &n);
+  const double want[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 0};
+  assert_int_equal(n, 12);
+  for (int i = 0; i < 12; i++) assert_near(R[i], want[i], 1e-9);
+  const double *c = read_array(text, "centers", &n);
+  assert_int_equal(n, 4);
+  assert_near(c[3], 3.0, 0.0);
+  free(text);
+  /* Jang's RLS from S0 = 10 I, R0 = 0 converges to it; the gradient never increases eps */
+  double last = 1.0;
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi identify frm -y y -u u -r u1:1 -s 4 --out-sets 3 -M rls --iterations 30 "
+           "--history %s/frm_rls.csv -o /dev/null %s 2>&1",
+           dir, dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  snprintf(path, sizeof path, "%s/frm_rls.csv", dir);
+  text = read_text(path);
+  int rows = 0;
+  for (char *line = strchr(text, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
+    int it;
+    double eps, rms;
+    assert_int_equal(sscanf(line + 1, "%d,%lf,%lf", &it, &eps, &rms), 3);
+    assert_true(eps <= last * (1.0 + 1e-9)); /* passes over consistent data only improve */
+    last = eps, rows++;
+  }
+  free(text);
+  assert_int_equal(rows, 31);
+  assert_true(last < 1e-8);
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi identify frm -y y -u u -r u1:1 -s 4 --out-sets 3 -M gradient --iterations 300 "
+           "--history %s/frm_grad.csv -o /dev/null %s 2>&1",
+           dir, dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  snprintf(path, sizeof path, "%s/frm_grad.csv", dir);
+  text = read_text(path);
+  last = 1.0, rows = 0;
+  for (char *line = strchr(text, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
+    int it;
+    double eps, rms;
+    assert_int_equal(sscanf(line + 1, "%d,%lf,%lf", &it, &eps, &rms), 3);
+    assert_true(eps <= last);
+    last = eps, rows++;
+  }
+  free(text);
+  assert_int_equal(rows, 301);
+  assert_true(last < 1e-6);
+}
+
+/* The same data through the tool and through the block: the block's one-step residual has the
+ * mean and standard deviation the tool wrote (mu, sigma) and the RMS it reported. */
+static void test_identify_and_block_agree(void **state) {
+  (void)state;
+  const char *dir = build_dir();
+  char cmd[4096], out[8192], path[512];
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi sim tests/data/identify_check.cfg > %s/frm_check.csv && %s/fdi identify frm "
+           "-y y.OUT -u u.OUT -r u1:1,y:1,y:2 -s 4 -M rls -o %s/frm_check.frm %s/frm_check.csv "
+           "2>&1",
+           dir, dir, dir, dir, dir);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  double rms;
+  const char *at = strstr(out, "estimation RMS one step");
+  assert_non_null(at);
+  assert_int_equal(sscanf(at, "estimation RMS one step %lf", &rms), 1);
+  snprintf(path, sizeof path, "%s/frm_check.frm", dir);
+  char *frag = read_text(path);
+  double mu, sigma;
+  assert_int_equal(sscanf(strstr(frag, "mu = "), "mu = %lf", &mu), 1);
+  assert_int_equal(sscanf(strstr(frag, "sigma = "), "sigma = %lf", &sigma), 1);
+  free(frag);
+  char *base = read_text("tests/data/identify_check.cfg");
+  char *b = strstr(base, "  { name = \"y\"; type = \"fault.noise\"; sigma = 0.05; }");
+  assert_non_null(b);
+  snprintf(path, sizeof path, "%s/frm_check.cfg", dir);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f,
+          "%.*s  { name = \"y\"; type = \"fault.noise\"; sigma = 0.05; },\n"
+          "  { name = \"m\"; type = \"frm\";\n@include \"frm_check.frm\"\n  }\n);\n"
+          "connections = [ \"u.OUT -> lag.IN\", \"lag.OUT -> y.IN\", \"y.OUT -> m.Y\","
+          " \"u.OUT -> m.U\" ];\n"
+          "tasks = ( { name = \"a\"; period = 0.1; blocks = [\"u\", \"lag\", \"y\", \"m\"]; } );\n",
+          (int)(b - base), base);
+  fclose(f);
+  free(base);
+  fdi_engine *e = load_file_ok(path, NULL);
+  double s1 = 0.0, s2 = 0.0, rn_max = 0.0;
+  long n = 0;
+  for (int k = 0; k <= 3000; k++) { /* the CSV's rows: t = 0 .. 300 s */
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (k < 2) continue; /* the tool starts at the largest delay */
+    double r = value_of(e, "m.R");
+    s1 += r, s2 += r * r, n++;
+    double z = fabs(value_of(e, "m.RN"));
+    if (z > rn_max) rn_max = z;
+  }
+  fdi_engine_free(e);
+  double mean = s1 / n, sd = sqrt((s2 - s1 * s1 / n) / (n - 1));
+  assert_true(rms > 0.04);                    /* the noise is there */
+  assert_near(sqrt(s2 / n), rms, 1e-5 * rms); /* printed with 6 digits */
+  assert_near(mean, mu, 1e-9);
+  assert_near(sd, sigma, 1e-9);
+  assert_true(rn_max > 0.5 && rn_max < 2.0); /* normalised by its own spread */
+}
+
+static void test_identify_errors_are_named(void **state) {
+  (void)state;
+  const char *dir = build_dir(), *csv = exact_csv();
+  char cmd[2048], out[8192];
+  /* more cells than samples */
+  snprintf(cmd, sizeof cmd,
+           "head -40 %s > %s/frm_short.csv && %s/fdi identify frm -y y -u u -r u1:1,u1:2,y:1 "
+           "-s 5 -o /dev/null %s/frm_short.csv 2>&1",
+           csv, dir, dir, dir);
+  assert_int_equal(run_command(cmd, out, sizeof out), 3);
+  assert_non_null(strstr(out, "37 samples for 125 cells"));
+  /* least squares on data that leave cells unexcited: y(k-1) = g(u(k-2)) ties the two */
+  snprintf(cmd, sizeof cmd, "%s/fdi identify frm -y y -u u -r u1:1,y:1 -s 4 -o /dev/null %s 2>&1",
+           dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0); /* independent: u(k-1), g(u(k-2)) */
+  snprintf(cmd, sizeof cmd, "%s/fdi identify frm -y y -u u -r u1:2,y:1 -s 4 -o /dev/null %s 2>&1",
+           dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 3);
+  assert_non_null(strstr(out, "do not excite"));
+  assert_non_null(strstr(out, "--ridge"));
+  /* with a ridge it goes through (the unexcited cells stay without support) */
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi identify frm -y y -u u -r u1:2,y:1 -s 4 --ridge 1e-6 -o /dev/null %s 2>&1", dir,
+           csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  /* a constant input cannot be fuzzified */
+  snprintf(cmd, sizeof cmd,
+           "awk -F, 'NR == 1 { print; next } { print $1 \",1.0,\" $3 }' %s > %s/frm_const.csv && "
+           "%s/fdi identify frm -y y -u u -r u1:1 -o /dev/null %s/frm_const.csv 2>&1",
+           csv, dir, dir, dir);
+  assert_int_equal(run_command(cmd, out, sizeof out), 3);
+  assert_non_null(strstr(out, "u is constant"));
+  /* usage errors */
+  snprintf(cmd, sizeof cmd, "%s/fdi identify frm -y y -u u -r u2:1 %s 2>&1", dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 2);
+  assert_non_null(strstr(out, "--regressor is a list"));
+  snprintf(cmd, sizeof cmd, "%s/fdi identify frm -y y -u u -r y:0 %s 2>&1", dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 2);
+  snprintf(cmd, sizeof cmd, "%s/fdi identify frm -y y -u u --search 2 %s 2>&1", dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 2);
+  assert_non_null(strstr(out, "--search needs --validate"));
+}
+
+/* The rear grip input: a steady 60 deg turn at 20 m/s settles on a dry road and keeps turning
+ * in (yaw rate and side slip growing at constant steering) when the rear grip falls to 80 %. */
+static void test_vehicle_rear_grip(void **state) {
+  (void)state;
+  double yaw[2], beta[2];
+  for (int wet = 0; wet < 2; wet++) {
+    char cfg[1024];
+    snprintf(cfg, sizeof cfg,
+             "blocks = ( { name = \"s\"; type = \"constant\"; value = 60.0; },"
+             " { name = \"g\"; type = \"constant\"; value = %g; },"
+             " { name = \"car\"; type = \"plant.vehicle_lateral\"; } );"
+             "connections = [ \"s.OUT -> car.STEER\", \"g.OUT -> car.GRIP_R\" ];"
+             "tasks = ( { name = \"a\"; period = 0.04; blocks = [\"s\", \"g\", \"car\"]; } );",
+             wet ? 0.8 : 1.0);
+    fdi_engine *e = load_ok(cfg);
+    for (int k = 0; k < 75; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK); /* 3 s */
+    yaw[wet] = value_of(e, "car.YAW_RATE"), beta[wet] = value_of(e, "car.BETA");
+    double y3 = yaw[wet];
+    for (int k = 0; k < 25; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (!wet)
+      assert_near(value_of(e, "car.YAW_RATE"), y3, 1e-3); /* settled */
+    else
+      assert_true(value_of(e, "car.YAW_RATE") > y3 + 5.0); /* still turning in */
+    fdi_engine_free(e);
+  }
+  assert_true(yaw[1] > yaw[0] && beta[1] < beta[0]);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_fuzzify_partition_of_unity),
@@ -269,6 +497,10 @@ int main(void) {
       cmocka_unit_test(test_block_without_support_is_bad),
       cmocka_unit_test(test_switch_frm),
       cmocka_unit_test(test_switch_ts),
+      cmocka_unit_test(test_identify_ls_exact),
+      cmocka_unit_test(test_identify_and_block_agree),
+      cmocka_unit_test(test_identify_errors_are_named),
+      cmocka_unit_test(test_vehicle_rear_grip),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,8 +1,8 @@
 # fuzzy relational model of accel.OUT: accel.OUT(k) = f{u1(k-4), y(k-1), y(k-4)}
-# fdi identify frm: /tmp/w/lap1.csv, Jang's recursive least squares, 125 cells x 7 output sets; eps 0.005638
-#   estimation /tmp/w/lap1.csv: RMS one step 0.120201, simulation 0.1277; |RN| <= 1 in 99.60 %
-#   validation /tmp/w/lap2.csv: RMS one step 0.119657, simulation 0.129145; |RN| <= 1 in 99.60 %
-#   test       /tmp/w/os.csv: RMS one step 0.981201, simulation 1.68848; |RN| <= 1 in 89.23 %
+# fdi identify frm: build/vehicle/lap1.csv, Jang's recursive least squares, 125 cells x 7 output sets; eps 0.005638
+#   estimation build/vehicle/lap1.csv: RMS one step 0.120201, simulation 0.1277; |RN| <= 1 in 99.60 %
+#   validation build/vehicle/lap2.csv: RMS one step 0.119657, simulation 0.129145; |RN| <= 1 in 99.60 %
+#   test       build/vehicle/oversteer.csv: RMS one step 0.981201, simulation 1.68848; |RN| <= 1 in 89.23 %
 # RN = (r - mu) / (3 sigma), mu and sigma of the one-step residual on the validation data
 inputs = 1;
 signals = [

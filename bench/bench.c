@@ -116,6 +116,58 @@ static void bench_ts(void) {
          s * 1e6, 1.0 / s, 0.1 / s);
 }
 
+static double run_seconds(const char *cmd) {
+  double t0 = now_s();
+  if (system(cmd) != 0) return -1.0;
+  return now_s() - t0;
+}
+
+/* The frm block at seed 001's size (3 regressors of 5 sets, 7 output sets: configs/vehicle/
+ * ay.frm), switched mode, driven by a sine; and `fdi identify frm` per iteration on a 120 s lap
+ * (2997 samples): RLS passes (125 cells) and gradient steps, from the difference of two runs. */
+static void bench_frm(void) {
+  FILE *f = fopen("configs/vehicle/ay.frm", "r");
+  if (!f) {
+    fprintf(stderr, "bench: cannot open configs/vehicle/ay.frm\n");
+    return;
+  }
+  static char params[1 << 16], cfg[1 << 17];
+  size_t n = fread(params, 1, sizeof params - 1, f);
+  fclose(f);
+  params[n] = '\0';
+  snprintf(cfg, sizeof cfg,
+           "base_tick = 0.04;\n"
+           "blocks = ( { name = \"src\"; type = \"source.sine\"; frequency = 0.2; "
+           "amplitude = 40.0; },\n"
+           "{ name = \"g\"; type = \"gain\"; k = 0.1; },\n"
+           "{ name = \"b\"; type = \"frm\"; mode = \"switched\";\n%s\n} );\n"
+           "connections = [ \"src.OUT -> g.IN\", \"g.OUT -> b.Y\", \"src.OUT -> b.U\" ];\n",
+           params);
+  double with = ns_per_tick(cfg);
+  double without = ns_per_tick("base_tick = 0.04;\n"
+                               "blocks = ( { name = \"src\"; type = \"source.sine\"; "
+                               "frequency = 0.2; }, { name = \"g\"; type = \"gain\"; } );\n"
+                               "connections = [ \"src.OUT -> g.IN\" ];\n");
+  printf("bench %-24s %8.1f ns/evaluation (scan %.1f minus source and gain %.1f)\n",
+         "block.frm(3x5,7 out)", with - without, with, without);
+  if (system("build/fdi sim --seed 1 configs/vehicle/lap.cfg > build/bench_lap.csv") != 0) return;
+  const char *base = "build/fdi identify frm -y accel.OUT -u driver.OUT -r u1:4,y:1,y:4 -s 5 "
+                     "-o /dev/null build/bench_lap.csv 2>/dev/null";
+  char cmd[512];
+  double t[2][2];
+  const char *method[2] = {"rls", "gradient"};
+  const int iters[2][2] = {{1, 21}, {1, 201}};
+  for (int m = 0; m < 2; m++)
+    for (int k = 0; k < 2; k++) {
+      snprintf(cmd, sizeof cmd, "%s -M %s --iterations %d", base, method[m], iters[m][k]);
+      t[m][k] = run_seconds(cmd);
+    }
+  printf("bench %-24s %8.2f ms/pass over 2997 samples, 125 cells (%.3f us/sample)\n",
+         "identify.frm.rls", 1e3 * (t[0][1] - t[0][0]) / 20, 1e6 * (t[0][1] - t[0][0]) / 20 / 2997);
+  printf("bench %-24s %8.2f ms/step over 2997 samples\n", "identify.frm.gradient",
+         1e3 * (t[1][1] - t[1][0]) / 200);
+}
+
 /* Bytes per instance, for the blocks of the closed-loop FDI diagram and the demo. */
 static void memory_per_instance(void) {
   const char *configs[] = {"configs/three_tank_fuzzy_rls.cfg", "configs/reactor_pfc.cfg"};
@@ -148,12 +200,6 @@ static void allocations_during_scans(void) {
   printf("bench %-24s %8ld calls in 10000 scans of the three-tank FDI diagram\n",
          "heap.during_scans", calls);
   fdi_engine_free(e);
-}
-
-static double run_seconds(const char *cmd) {
-  double t0 = now_s();
-  if (system(cmd) != 0) return -1.0;
-  return now_s() - t0;
 }
 
 /* The lockstep loop over udpm on loopback: plant and diagram processes, 2000 samples, against
@@ -218,6 +264,7 @@ int main(void) {
               "\"src.OUT -> b.IN[0]\", \"src.OUT -> b.IN[1]\", \"src.OUT -> b.IN[2]\"");
 
   bench_ts();
+  bench_frm();
 
   /* RLS, 3 outputs x 5 regressors (y(k-1) of 3 outputs, u(k-1) of 2 inputs), fuzzy forgetting:
    * per output a UD update of 5 parameters and a Mamdani inference. */

@@ -186,11 +186,11 @@ static void frm_step(void *state, const fdi_io *io) {
   const fdi_signal *y = &io->in[0][0], *u = io->in[1];
   const fdi_signal *reset = io->in_connected[2] ? &io->in[2][0] : NULL;
   fdi_signal *yhat = &io->out[0][0], *r = &io->out[1][0], *rn = &io->out[2][0],
-             *gamma = &io->out[3][0], *support = &io->out[4][0];
+             *gamma = &io->out[3][0], *flag = &io->out[4][0], *support = &io->out[5][0];
   uint8_t q;
   if (!fdi_usable(y) || !fdi_all_usable(u, s->m, &q)) {
     yhat->q = r->q = rn->q = support->q = FDI_BAD;
-    fdi_set(gamma, s->sw.gamma, FDI_GOOD);
+    fdi_observer_switch_hold(&s->sw, gamma, flag);
     s->primed = 0; /* a gap never enters the regressor */
     return;
   }
@@ -222,13 +222,13 @@ static void frm_step(void *state, const fdi_io *io) {
   if (!(sum > 1e-6) || !isfinite(est)) {
     /* no identified rule covers this point: no estimate; the measurement is fed back */
     yhat->q = r->q = rn->q = FDI_BAD;
-    fdi_set(gamma, s->sw.gamma, FDI_GOOD);
+    fdi_observer_switch_hold(&s->sw, gamma, flag);
     shift(s->hist[0], s->maxd[0], y->v, 1);
     return;
   }
   fdi_set(yhat, est, qo);
   fdi_set(r, y->v - est, qo);
-  fdi_observer_switch_step(&s->sw, y->v - est, qo, settling, reset, rn, gamma);
+  fdi_observer_switch_step(&s->sw, y->v - est, qo, settling, reset, rn, gamma, flag);
   shift(s->hist[0], s->maxd[0], fdi_observer_feedback(&s->sw, y->v, est), 1);
 }
 

@@ -16,24 +16,30 @@ void fdi_observer_switch_init(fdi_observer_switch *sw, const fdi_param_value *p)
 void fdi_observer_switch_reset(fdi_observer_switch *sw) {
   sw->gamma = sw->mode == FDI_OBS_SIMULATION ? 1.0 : 0.0;
   sw->beyond = 0;
+  sw->flagged = 0;
 }
 
 void fdi_observer_switch_step(fdi_observer_switch *sw, double r, uint8_t q, int settling,
-                              const fdi_signal *reset, fdi_signal *rn, fdi_signal *gamma) {
+                              const fdi_signal *reset, fdi_signal *rn, fdi_signal *gamma,
+                              fdi_signal *flag) {
   double z = (r - sw->mu) * sw->inv_3sigma;
   int usable = q != FDI_BAD && isfinite(z);
-  if (sw->mode == FDI_OBS_SWITCHED) {
-    if (reset && fdi_usable(reset) && reset->v >= 0.5) {
-      sw->gamma = 0.0; /* held in observer mode while the reset is high */
-      sw->beyond = 0;
-    } else if (usable && !settling) {
-      sw->beyond = fabs(z) > sw->limit ? sw->beyond + 1 : 0;
-      if (sw->beyond >= sw->persist) sw->gamma = sw->gamma_f;
-    }
+  if (reset && fdi_usable(reset) && reset->v >= 0.5) {
+    sw->flagged = 0; /* held released while the reset is high */
+    sw->beyond = 0;
+  } else if (usable && !settling) {
+    sw->beyond = fabs(z) > sw->limit ? sw->beyond + 1 : 0;
+    if (sw->beyond >= sw->persist) sw->flagged = 1;
   }
+  if (sw->mode == FDI_OBS_SWITCHED) sw->gamma = sw->flagged ? sw->gamma_f : 0.0;
   if (usable)
     fdi_set(rn, z, q);
   else
     rn->q = FDI_BAD;
+  fdi_observer_switch_hold(sw, gamma, flag);
+}
+
+void fdi_observer_switch_hold(const fdi_observer_switch *sw, fdi_signal *gamma, fdi_signal *flag) {
   fdi_set(gamma, sw->gamma, FDI_GOOD);
+  fdi_set(flag, sw->flagged, FDI_GOOD);
 }

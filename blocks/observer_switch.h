@@ -72,15 +72,19 @@ enum { FDI_OBSERVER_SWITCH_N_PARAMS = 6 };
   }
 
 #define FDI_OBSERVER_SWITCH_OUTPUTS                                                                \
-  {.name = "RN", .description = "normalised residual (R - mu) / (3 sigma)"}, {                     \
-    .name = "GAMMA", .description = "share of the estimate fed back into the regressor"            \
+  {.name = "RN", .description = "normalised residual (R - mu) / (3 sigma)"},                       \
+      {.name = "GAMMA", .description = "share of the estimate fed back into the regressor"}, {     \
+    .name = "FLAG",                                                                                \
+    .description = "1 once |RN| stayed beyond the limit `persist` scans in a row, until RESET "    \
+                   "(in every mode)"                                                               \
   }
 
 typedef struct {
   int mode;
   double gamma_f, mu, inv_3sigma, limit;
   int persist, beyond; /* scans needed beyond the limit, and so far */
-  double gamma;        /* now */
+  int flagged;
+  double gamma; /* now */
 } fdi_observer_switch;
 
 /* From the parameters starting at p[0]; gamma starts at its mode's initial value. */
@@ -95,12 +99,17 @@ static inline double fdi_observer_feedback(const fdi_observer_switch *sw, double
   return sw->gamma == 0.0 ? y_meas : y_meas + sw->gamma * (y_est - y_meas);
 }
 
-/* Updates gamma from residual r of quality q (a usable residual beyond the limit latches
- * gamma_f, a usable RESET >= 0.5 releases it; reset may be NULL when not connected) and writes
- * RN and GAMMA. While `settling` (a regressor still filling from the assumed rest) the
- * residual moves nothing. Call it after the estimate and before feeding this scan's output back, so
- * that the sample that shows the fault already enters the regressor mostly as its estimate. */
+/* Updates the flag and gamma from residual r of quality q (`persist` usable residuals beyond
+ * the limit in a row latch the flag, and gamma_f when switched; a usable RESET >= 0.5 releases
+ * both; reset may be NULL when not connected) and writes RN, GAMMA and FLAG. While `settling` (a
+ * regressor still filling from the assumed rest) the residual moves nothing. Call it after the
+ * estimate and before feeding this scan's output back, so that the sample that shows the fault
+ * already enters the regressor mostly as its estimate. */
 void fdi_observer_switch_step(fdi_observer_switch *sw, double r, uint8_t q, int settling,
-                              const fdi_signal *reset, fdi_signal *rn, fdi_signal *gamma);
+                              const fdi_signal *reset, fdi_signal *rn, fdi_signal *gamma,
+                              fdi_signal *flag);
+
+/* The GAMMA and FLAG outputs as they stand (a scan without an estimate). */
+void fdi_observer_switch_hold(const fdi_observer_switch *sw, fdi_signal *gamma, fdi_signal *flag);
 
 #endif

@@ -241,11 +241,11 @@ static void ts_step(void *state, const fdi_io *io) {
   const fdi_signal *y = &io->in[0][0], *u = io->in[1];
   const fdi_signal *reset = io->in_connected[2] ? &io->in[2][0] : NULL;
   fdi_signal *yhat = &io->out[0][0], *r = &io->out[1][0], *mu = io->out[2];
-  fdi_signal *rn = &io->out[3][0], *gamma = &io->out[4][0];
+  fdi_signal *rn = &io->out[3][0], *gamma = &io->out[4][0], *flag = &io->out[5][0];
   uint8_t q;
   if (!fdi_usable(y) || !fdi_all_usable(u, s->m, &q)) {
     yhat->q = r->q = rn->q = FDI_BAD;
-    fdi_set(gamma, s->sw.gamma, FDI_GOOD);
+    fdi_observer_switch_hold(&s->sw, gamma, flag);
     for (int i = 0; i < s->K; i++) mu[i].q = FDI_BAD;
     s->primed = 0; /* start again from the next good sample */
     return;
@@ -303,7 +303,7 @@ static void ts_step(void *state, const fdi_io *io) {
   if (best < s->log_min_act) qo = fdi_worst(qo, FDI_UNCERTAIN);
   if (!isfinite(est)) {
     yhat->q = r->q = rn->q = FDI_BAD;
-    fdi_set(gamma, s->sw.gamma, FDI_GOOD);
+    fdi_observer_switch_hold(&s->sw, gamma, flag);
     for (int i = 0; i < s->K; i++) mu[i].q = FDI_BAD;
     s->primed = 0;
     return;
@@ -311,7 +311,7 @@ static void ts_step(void *state, const fdi_io *io) {
   fdi_set(yhat, est, qo);
   fdi_set(r, y->v - est, qo);
   for (int i = 0; i < s->K; i++) fdi_set(&mu[i], w[i], qo);
-  fdi_observer_switch_step(&s->sw, y->v - est, qo, settling, reset, rn, gamma);
+  fdi_observer_switch_step(&s->sw, y->v - est, qo, settling, reset, rn, gamma, flag);
   shift_in(s, fdi_observer_feedback(&s->sw, y->v, est), u);
 }
 

@@ -25,6 +25,11 @@ static const struct {
     {"ts", "inputs = 1; order = 2; rules = 2; membership = \"inverse_distance\";"
            " mode = \"simulation\"; centers = [0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0];"
            " theta = [0.5, 0.0, 0.2, 0.0, 0.1, 0.3, 0.0, 0.1, 0.0, 0.0];"},
+    {"frm", "signals = [1.0, 0.0]; delays = [0.0, 1.0]; sets = 2; centers = [0.0, 2.0, 0.0, "
+            "2.0]; out_centers = [0.0, 2.0]; relation = [1.0, 0.0, 0.6, 0.4, 0.4, 0.6, 0.0, 1.0];"
+            " mode = \"switched\";"},
+    {"ts", "inputs = 1; order = 1; rules = 1; centers = [0.0, 0.0]; sigmas = [1.0, 1.0];"
+           " theta = [0.5, 0.5, 0.0]; mode = \"switched\"; persist = 2;"},
     {"source.profile", "columns = 2; points = [0.0, 1.0, 2.0, 3.0]; hold = 1.0; ramp = 0.5;"
                        " order = \"random\"; dither = 0.1;"},
     {"fault.ramp_rel", "rate = 5.0;"},

@@ -227,6 +227,7 @@ static void switch_sequence(const char *type) {
       if (beyond >= 2) gamma = 0.8;
     }
     assert_near(value_of(e, "m.GAMMA"), gamma, 0.0);
+    assert_near(value_of(e, "m.FLAG"), gamma > 0.0 ? 1.0 : 0.0, 0.0);
     if (k == 5) assert_near(gamma, 0.0, 0.0);
     if (k == 7) assert_near(gamma, 0.8, 0.0); /* on the second faulty scan (persist = 2) */
     if (k == 15) assert_near(gamma, 0.0, 0.0);
@@ -246,6 +247,8 @@ static void switch_sequence(const char *type) {
     double want = 0.5 * fb + 1.0;
     assert_near(value_of(e, "m.YHAT"), want, 1e-12);
     assert_near(value_of(e, "m.GAMMA"), 1.0, 0.0);
+    /* the flag works in every mode: RN = (5k - 5k/2 ...) / 1.8 passes 1 twice from k = 2 */
+    if (k >= 3) assert_near(value_of(e, "m.FLAG"), 1.0, 0.0);
     fb = want;
   }
   fdi_engine_free(e);
@@ -489,6 +492,103 @@ static void test_vehicle_rear_grip(void **state) {
   assert_true(yaw[1] > yaw[0] && beta[1] < beta[0]);
 }
 
+/* Shapes init checks, each named with what it needed. */
+static void test_block_rejects_bad_shapes(void **state) {
+  (void)state;
+  static const struct {
+    const char *params, *param, *text;
+  } cases[] = {
+      {"signals = [1.0, 0.0]; delays = [1.0]; sets = 2; centers = [0.0, 1.0]; out_centers = "
+       "[0.0, 1.0]; relation = [1.0];",
+       "'delays'", "signals has 2"},
+      {"signals = [2.0]; delays = [1.0]; sets = 2; centers = [0.0, 1.0]; out_centers = [0.0, "
+       "1.0]; relation = [1.0, 0.0, 0.0, 1.0];",
+       "'signals'", "1..1 (an input)"},
+      {"signals = [0.0]; delays = [0.0]; sets = 2; centers = [0.0, 1.0]; out_centers = [0.0, "
+       "1.0]; relation = [1.0, 0.0, 0.0, 1.0];",
+       "'delays'", ">= 1 for the output"},
+      {"signals = [1.0]; delays = [1.5]; sets = 2; centers = [0.0, 1.0]; out_centers = [0.0, "
+       "1.0]; relation = [1.0, 0.0, 0.0, 1.0];",
+       "'delays'", "whole number"},
+      {"signals = [1.0, 0.0]; delays = [0.0, 1.0]; sets = [2.0, 3.0]; centers = [0.0, 1.0, "
+       "0.0, 1.0]; out_centers = [0.0, 1.0]; relation = [1.0];",
+       "'centers'", "the sets need 5"},
+      {"signals = [1.0]; delays = [0.0]; sets = 3; centers = [0.0, 1.0, 1.0]; out_centers = "
+       "[0.0, 1.0]; relation = [1.0, 0.0, 0.0, 1.0, 0.0, 1.0];",
+       "'centers'", "cores must increase"},
+      {"signals = [1.0]; delays = [0.0]; sets = 2; centers = [0.0, 1.0]; out_centers = [1.0, "
+       "0.0]; relation = [1.0, 0.0, 0.0, 1.0];",
+       "'out_centers'", "cores must increase"},
+      {"signals = [1.0, 0.0]; delays = [0.0, 1.0]; sets = 2; centers = [0.0, 1.0, 0.0, 1.0]; "
+       "out_centers = [0.0, 1.0, 2.0]; relation = [1.0, 0.0];",
+       "'relation'", "cells x output sets = 4 x 3"},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    char cfg[1024];
+    snprintf(cfg, sizeof cfg,
+             "blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },"
+             " { name = \"m\"; type = \"frm\"; %s } );"
+             "connections = [ \"c.OUT -> m.Y\", \"c.OUT -> m.U\" ]; base_tick = 1.0;",
+             cases[i].params);
+    const char *msg = load_fails(cfg);
+    if (!strstr(msg, cases[i].param) || !strstr(msg, cases[i].text))
+      fail_msg("case %zu: '%s' lacks %s / %s", i, msg, cases[i].param, cases[i].text);
+  }
+}
+
+/* Seed 001 section 5 with the shipped observers (configs/vehicle): on the validation lap the
+ * normalised residuals stay in [-1, 1] (the seed's figure 12) and neither observer flags; in
+ * the oversteer run (figure 13) the yaw-rate observer flags within a few samples of the moment
+ * the car turns unstable, and the lateral-acceleration observer later. The instability time is
+ * the plant's, from its states: the first sample where the rear tyres' tangent stiffness makes
+ * the linearised single-track model unstable (computed here, not taken from a run). */
+static const double DEG = 0.017453292519943295;
+
+static double tangent(double B, double D, double C, double a) {
+  return D * cos(C * atan(B * a)) * C * B / (1.0 + (B * a) * (B * a));
+}
+
+static void test_oversteer_experiment(void **state) {
+  (void)state;
+  fdi_engine *e = load_file_ok("configs/vehicle/lap_diagnosis.cfg",
+                               &(fdi_load_options){.use_seed = 1, .seed = 2});
+  long n = 0, in[2] = {0, 0};
+  for (int k = 0; k < 3000; k++) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (k < 10) continue;
+    n++;
+    in[0] += fabs(value_of(e, "ay_obs.RN")) <= 1.0;
+    in[1] += fabs(value_of(e, "yaw_obs.RN")) <= 1.0;
+    assert_near(value_of(e, "ay_obs.FLAG") + value_of(e, "yaw_obs.FLAG"), 0.0, 0.0);
+  }
+  fdi_engine_free(e);
+  assert_true(in[0] >= 0.99 * n && in[1] >= 0.99 * n);
+
+  e = load_file_ok("configs/vehicle/oversteer_diagnosis.cfg", NULL);
+  const double m = 1500, Iz = 2500, lf = 1.2, lr = 1.4, v = 20, L = lf + lr, C = 1.3;
+  const double Df = m * 9.81 * lr / L, Dr = m * 9.81 * lf / L;
+  const double Bf = 80000 / (C * Df), Br = 90000 / (C * Dr);
+  double t_unstable = -1, t_yaw = -1, t_ay = -1;
+  for (int k = 0; k < 300; k++) {
+    double t = fdi_engine_time(e);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    double beta = value_of(e, "car.BETA") * DEG, r = value_of(e, "car.YAW_RATE") * DEG;
+    double delta = value_of(e, "driver.OUT") * DEG / 16, grip = value_of(e, "wet.OUT");
+    double cf = tangent(Bf, Df, C, delta - beta - lf * r / v) * cos(delta);
+    double cr = tangent(Br / grip, Dr * grip, C, -beta + lr * r / v);
+    double a11 = -(cf + cr) / (m * v), a12 = (cr * lr - cf * lf) / (m * v * v) - 1.0;
+    double a21 = (cr * lr - cf * lf) / Iz, a22 = -(cf * lf * lf + cr * lr * lr) / (Iz * v);
+    if (t_unstable < 0 && (a11 + a22 > 0 || a11 * a22 - a12 * a21 < 0)) t_unstable = t;
+    if (t_yaw < 0 && value_of(e, "yaw_obs.FLAG") > 0) t_yaw = t;
+    if (t_ay < 0 && value_of(e, "ay_obs.FLAG") > 0) t_ay = t;
+    if (t < 8.0) assert_near(value_of(e, "yaw_obs.FLAG") + value_of(e, "ay_obs.FLAG"), 0.0, 0.0);
+  }
+  fdi_engine_free(e);
+  assert_true(t_unstable > 8.0 && t_unstable < 9.0); /* before the driver counter-steers */
+  assert_true(t_yaw >= 8.0 && fabs(t_yaw - t_unstable) <= 5 * 0.04); /* within 5 samples */
+  assert_true(t_ay > t_yaw);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_fuzzify_partition_of_unity),
@@ -501,6 +601,8 @@ int main(void) {
       cmocka_unit_test(test_identify_and_block_agree),
       cmocka_unit_test(test_identify_errors_are_named),
       cmocka_unit_test(test_vehicle_rear_grip),
+      cmocka_unit_test(test_block_rejects_bad_shapes),
+      cmocka_unit_test(test_oversteer_experiment),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

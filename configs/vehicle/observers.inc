@@ -3,9 +3,9 @@
 #   psi'(k)    = f2{alpha_V(k-2), alpha_V(k-3), alpha_V(k-4); psi'(k-1), psi'(k-2)}
 # Both run as observers (gamma 0) and switch to gamma_f = 0.85 once their normalised residual
 # leaves [-1, 1], so that they do not learn the oversteer.
-  { name = "ay_obs"; type = "frm"; mode = "switched"; gamma_f = 0.85;
+  { name = "ay_obs"; type = "frm"; mode = "switched"; gamma_f = 0.85; persist = 3;
 @include "ay.frm"
   },
-  { name = "yaw_obs"; type = "frm"; mode = "switched"; gamma_f = 0.85;
+  { name = "yaw_obs"; type = "frm"; mode = "switched"; gamma_f = 0.85; persist = 3;
 @include "yaw.frm"
   }

@@ -70,7 +70,7 @@ print("fig3: eps LS %.5g, RLS pass 1 %.5g, pass 5 %.5g, pass 20 %.5g, gradient 2
 
 
 # ---- figures 12 and 13 ----
-def observers_panel(d, title, path, marks=(), xlim=None):
+def observers_panel(d, title, path, marks=(), xlim=None, rn_lim=(-4, 12)):
     t = d["t"]
     fig, axes = plt.subplots(5, 1, sharex=True, figsize=(9, 9))
     axes[0].plot(t, d["driver.OUT"], color="black", lw=0.8)
@@ -88,7 +88,7 @@ def observers_panel(d, title, path, marks=(), xlim=None):
     for ax in (axes[2], axes[4]):
         ax.axhline(1.0, color="black", lw=0.6, ls=":")
         ax.axhline(-1.0, color="black", lw=0.6, ls=":")
-        ax.set_ylim(-4, 12)
+        ax.set_ylim(*rn_lim)
     for x, colour, label in marks:
         for i, ax in enumerate(axes):
             ax.axvline(x, color=colour, lw=0.9, ls="--", label="%s %.2f s" % (label, x) if i == 0 else None)
@@ -152,7 +152,7 @@ def unstable_from(d):
 
 lap = sim("configs/vehicle/lap_diagnosis.cfg", seed=2)
 observers_panel(lap, "Figure 12: nominal residuals, validation lap (seed 2)",
-                os.path.join(a.out, "vehicle_nominal.png"))
+                os.path.join(a.out, "vehicle_nominal.png"), rn_lim=(-2, 2))
 print("validation lap: |RN| <= 1 in %.2f %% (gamma_t), %.2f %% (psi'); flags %s, %s"
       % (share_inside(lap, "ay_obs.RN"), share_inside(lap, "yaw_obs.RN"),
          first_flag(lap, "ay_obs.FLAG"), first_flag(lap, "yaw_obs.FLAG")))

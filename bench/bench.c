@@ -75,19 +75,25 @@ static void bench_config(const char *name, const char *path) {
   printf("bench %-24s %8.1f ns/scan (%.2g scans/s)\n", name, ns, 1e9 / ns);
 }
 
+/* A parameter fragment (an identified model) into buf; 0 when it cannot be read. */
+static int read_fragment(const char *path, char *buf, size_t len) {
+  FILE *f = fopen(path, "r");
+  if (!f) {
+    fprintf(stderr, "bench: cannot open %s\n", path);
+    return 0;
+  }
+  size_t n = fread(buf, 1, len - 1, f);
+  fclose(f);
+  buf[n] = '\0';
+  return 1;
+}
+
 /* The ts block at seed 002's size (K = 7, n = 3, 5 inputs: 18 regressors), the parameters of
  * configs/diesel/r3.ts, one-step mode, driven by a sine on every input; and the whole diesel
  * bank diagram (plant, noise, three estimators, thresholds, isolation) in scans per second. */
 static void bench_ts(void) {
-  FILE *f = fopen("configs/diesel/r3.ts", "r");
-  if (!f) {
-    fprintf(stderr, "bench: cannot open configs/diesel/r3.ts\n");
-    return;
-  }
   static char params[1 << 16], cfg[1 << 17];
-  size_t n = fread(params, 1, sizeof params - 1, f);
-  fclose(f);
-  params[n] = '\0';
+  if (!read_fragment("configs/diesel/r3.ts", params, sizeof params)) return;
   snprintf(cfg, sizeof cfg,
            "base_tick = 0.1;\n"
            "blocks = ( { name = \"src\"; type = \"source.sine\"; frequency = 0.01; "
@@ -126,15 +132,8 @@ static double run_seconds(const char *cmd) {
  * ay.frm), switched mode, driven by a sine; and `fdi identify frm` per iteration on a 120 s lap
  * (2997 samples): RLS passes (125 cells) and gradient steps, from the difference of two runs. */
 static void bench_frm(void) {
-  FILE *f = fopen("configs/vehicle/ay.frm", "r");
-  if (!f) {
-    fprintf(stderr, "bench: cannot open configs/vehicle/ay.frm\n");
-    return;
-  }
   static char params[1 << 16], cfg[1 << 17];
-  size_t n = fread(params, 1, sizeof params - 1, f);
-  fclose(f);
-  params[n] = '\0';
+  if (!read_fragment("configs/vehicle/ay.frm", params, sizeof params)) return;
   snprintf(cfg, sizeof cfg,
            "base_tick = 0.04;\n"
            "blocks = ( { name = \"src\"; type = \"source.sine\"; frequency = 0.2; "

@@ -96,7 +96,9 @@ void fdi_observer_switch_reset(fdi_observer_switch *sw);
 /* The value fed back into the regressor for this scan. */
 static inline double fdi_observer_feedback(const fdi_observer_switch *sw, double y_meas,
                                            double y_est) {
-  return sw->gamma == 0.0 ? y_meas : y_meas + sw->gamma * (y_est - y_meas);
+  if (sw->gamma == 0.0) return y_meas;
+  if (sw->gamma == 1.0) return y_est; /* exactly: y + (yhat - y) can differ in the last bit */
+  return y_meas + sw->gamma * (y_est - y_meas);
 }
 
 /* Updates the flag and gamma from residual r of quality q (`persist` usable residuals beyond

@@ -306,6 +306,23 @@ static double *read_array(const char *text, const char *name, int *n) {
   return v;
 }
 
+/* Reads an --history CSV: fails unless eps never increases; returns the rows, *last the final
+ * eps. */
+static int history_never_increases(const char *path, double *last) {
+  char *text = read_text(path);
+  int rows = 0;
+  *last = INFINITY;
+  for (char *line = strchr(text, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
+    int it;
+    double eps, rms;
+    assert_int_equal(sscanf(line + 1, "%d,%lf,%lf", &it, &eps, &rms), 3);
+    assert_true(eps <= *last * (1.0 + 1e-9));
+    *last = eps, rows++;
+  }
+  free(text);
+  return rows;
+}
+
 static void test_identify_ls_exact(void **state) {
   (void)state;
   const char *dir = build_dir(), *csv = exact_csv();
@@ -324,25 +341,16 @@ static void test_identify_ls_exact(void **state) {
   assert_int_equal(n, 4);
   assert_near(c[3], 3.0, 0.0);
   free(text);
-  /* Jang's RLS from S0 = 10 I, R0 = 0 converges to it; the gradient never increases eps */
-  double last = 1.0;
+  /* Jang's RLS from S0 = 10 I, R0 = 0 converges to it (passes over consistent data only
+   * improve); the gradient never increases eps */
+  double last;
   snprintf(cmd, sizeof cmd,
            "%s/fdi identify frm -y y -u u -r u1:1 -s 4 --out-sets 3 -M rls --iterations 30 "
            "--history %s/frm_rls.csv -o /dev/null %s 2>&1",
            dir, dir, csv);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   snprintf(path, sizeof path, "%s/frm_rls.csv", dir);
-  text = read_text(path);
-  int rows = 0;
-  for (char *line = strchr(text, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
-    int it;
-    double eps, rms;
-    assert_int_equal(sscanf(line + 1, "%d,%lf,%lf", &it, &eps, &rms), 3);
-    assert_true(eps <= last * (1.0 + 1e-9)); /* passes over consistent data only improve */
-    last = eps, rows++;
-  }
-  free(text);
-  assert_int_equal(rows, 31);
+  assert_int_equal(history_never_increases(path, &last), 31);
   assert_true(last < 1e-8);
   snprintf(cmd, sizeof cmd,
            "%s/fdi identify frm -y y -u u -r u1:1 -s 4 --out-sets 3 -M gradient --iterations 300 "
@@ -350,17 +358,7 @@ static void test_identify_ls_exact(void **state) {
            dir, dir, csv);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   snprintf(path, sizeof path, "%s/frm_grad.csv", dir);
-  text = read_text(path);
-  last = 1.0, rows = 0;
-  for (char *line = strchr(text, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
-    int it;
-    double eps, rms;
-    assert_int_equal(sscanf(line + 1, "%d,%lf,%lf", &it, &eps, &rms), 3);
-    assert_true(eps <= last);
-    last = eps, rows++;
-  }
-  free(text);
-  assert_int_equal(rows, 301);
+  assert_int_equal(history_never_increases(path, &last), 301);
   assert_true(last < 1e-6);
 }
 

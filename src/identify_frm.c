@@ -435,8 +435,13 @@ static double score(frm_model *md, const dataset *est, const dataset *val, const
 /* Every subset of `avail` delays of size 1..kappa, as bit masks (delays up to 31). */
 static int subsets(int lo, int hi, int kappa, unsigned *out, int cap) {
   int count = 0;
-  for (unsigned mask = 1; mask < (1u << (hi - lo + 1)) && count < cap; mask++)
-    if (__builtin_popcount(mask) <= kappa) out[count++] = mask << lo;
+  for (unsigned mask = 1; mask < (1u << (hi - lo + 1)); mask++) {
+    int bits = 0;
+    for (unsigned m = mask; m; m &= m - 1) bits++;
+    if (bits > kappa) continue;
+    if (count == cap) return -1;
+    out[count++] = mask << lo;
+  }
   return count;
 }
 
@@ -449,6 +454,10 @@ static int search(frm_model *best, const dataset *est, const dataset *val, int k
   if (best->m != 1) return fail("--search handles one input");
   for (int kappa = 1; kappa <= kmax; kappa++) {
     int nu = subsets(0, du, kappa, us, CAP), ny = subsets(1, dy, kappa, ys, CAP);
+    if (nu < 0 || ny < 0)
+      return fail("kappa %d: more than %d delay subsets of one signal; lower --search or the "
+                  "--max-delay options",
+                  kappa, CAP);
     double kbest = INFINITY;
     frm_model kmodel = *best;
     long tried = 0;
@@ -615,6 +624,13 @@ int fdi_identify_frm_main(int argc, char **argv) {
     while (k < est.n && y[k] == y[0]) k++;
     if (k >= est.n) rc = fail("%s: %s is constant: nothing to model", est.path, ycol);
   }
+  for (int g = 1; !rc && g <= md.m; g++) {
+    const double *u = column(&est, g);
+    long k = 1;
+    while (k < est.n && u[k] == u[0]) k++;
+    if (k >= est.n)
+      rc = fail("%s: %s is constant: it cannot be fuzzified (no excitation)", est.path, names[g]);
+  }
   if (!rc) set_output_universe(&md, &est);
   if (!rc && kmax) rc = search(&md, &est, &vset, kmax, du, dy, setv[0], names);
   if (!rc) rc = set_universes(&md, &est, names);
@@ -647,10 +663,13 @@ int fdi_identify_frm_main(int argc, char **argv) {
     const dataset *nominal = val ? &vset : &est;
     run_stats st = run_model(&md, nominal, 0, 0.0, 1.0, NULL);
     double mu = st.mean, sigma = st.sd > 0.0 ? st.sd : 1.0;
-    FILE *f = out_path ? fopen(out_path, "w") : stdout;
-    if (!f) {
+    FILE *f = NULL;
+    if (st.n < 10)
+      rc = fail("%s: %ld samples with an estimate: too few for the residual's mean and spread",
+                nominal->path, st.n);
+    else if (!(f = out_path ? fopen(out_path, "w") : stdout))
       rc = fail("%s: %s", out_path, strerror(errno));
-    } else {
+    if (!rc) {
       char desc[256];
       describe(&md, desc, sizeof desc);
       const char *mname[] = {"least squares", "Jang's recursive least squares", "gradient"};

@@ -451,6 +451,13 @@ static void test_identify_errors_are_named(void **state) {
            csv, dir, dir, dir);
   assert_int_equal(run_command(cmd, out, sizeof out), 3);
   assert_non_null(strstr(out, "u is constant"));
+  /* validation data too short for the residual's spread */
+  snprintf(cmd, sizeof cmd,
+           "head -6 %s > %s/frm_val.csv && %s/fdi identify frm -y y -u u -r u1:1 --validate "
+           "%s/frm_val.csv -o /dev/null %s 2>&1",
+           csv, dir, dir, dir, csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 3);
+  assert_non_null(strstr(out, "too few for the residual's mean and spread"));
   /* usage errors */
   snprintf(cmd, sizeof cmd, "%s/fdi identify frm -y y -u u -r u2:1 %s 2>&1", dir, csv);
   assert_int_equal(run_command(cmd, out, sizeof out), 2);

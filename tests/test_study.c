@@ -144,6 +144,42 @@ static void test_diesel_study_agrees_with_its_page(void **state) {
   free(page);
 }
 
+/* Seed 001's oversteer and lap studies (docs/results-vehicle.md, 200 and 1000 runs) against 40
+ * and 200 runs: detection and false-alarm rates within 4 binomial standard errors. */
+static void vehicle_study_agrees(const char *study, int runs, int want_rows) {
+  char *page = read_text("docs/results-vehicle.md");
+  const char *raw = strstr(page, "## The studies as `fdi mc` prints them");
+  assert_non_null(raw);
+  static char out[1 << 16];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n %d %s 2>/dev/null", build_dir(), runs, study);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(raw, published_rows);
+  assert_int_equal(n, want_rows);
+  for (int i = 0; i < n; i++) {
+    const row *full = NULL;
+    for (int j = 0; j < np; j++)
+      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
+    if (!full) fail_msg("%s: not in docs/results-vehicle.md", rows[i].key);
+    const double got[2] = {rows[i].detected, rows[i].false_alarms};
+    const double want[2] = {full->detected, full->false_alarms};
+    for (int k = 0; k < 2; k++) {
+      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / runs);
+      if (fabs(got[k] - want[k]) > 4.0 * sd)
+        fail_msg("%s: %s %.1f %% in %d runs, %.1f %% published (stale page? rerun the study)",
+                 rows[i].key, k ? "false alarms" : "detected", 100 * got[k], runs, 100 * want[k]);
+    }
+  }
+  free(page);
+}
+
+static void test_vehicle_studies_agree_with_their_page(void **state) {
+  (void)state;
+  vehicle_study_agrees("configs/study/vehicle_oversteer.study", 40, 6);
+  vehicle_study_agrees("configs/study/vehicle_laps.study", 200, 2);
+}
+
 /* The study's estimators start from a theta0 pasted in its config; the config names the run
  * that gives it (the last row of 300 samples of three_tank_fuzzy_rls.cfg). Rerun it. */
 static void test_the_study_theta0_comes_from_the_run_it_names(void **state) {
@@ -177,6 +213,7 @@ int main(void) {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
       cmocka_unit_test(test_the_study_theta0_comes_from_the_run_it_names),
       cmocka_unit_test(test_diesel_study_agrees_with_its_page),
+      cmocka_unit_test(test_vehicle_studies_agree_with_their_page),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

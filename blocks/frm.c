@@ -165,7 +165,8 @@ static fdi_status frm_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_RELATION, "has %d values; cells x output sets = %ld x %d",
                            p[P_RELATION].len, cells, s->sy);
   s->R = p[P_RELATION].array;
-  fdi_observer_switch_init(&s->sw, &p[P_MODE]);
+  if (fdi_observer_switch_check(ctx, P_MODE, 1) != FDI_OK) return FDI_ERR_PARAM;
+  fdi_observer_switch_init(&s->sw, &p[P_MODE], 0);
   s->primed = 0;
   return FDI_OK;
 }

@@ -2,15 +2,21 @@
 #include "observer_switch.h"
 
 const char *const fdi_observer_modes[] = {"one_step", "simulation", "switched", 0};
+const double fdi_observer_zero[1] = {0.0}, fdi_observer_one[1] = {1.0};
 
-void fdi_observer_switch_init(fdi_observer_switch *sw, const fdi_param_value *p) {
+void fdi_observer_switch_init(fdi_observer_switch *sw, const fdi_param_value *p, int channel) {
   sw->mode = (int)p[0].integer;
   sw->gamma_f = p[1].real;
-  sw->mu = p[2].real;
-  sw->inv_3sigma = 1.0 / (3.0 * p[3].real);
+  sw->mu = fdi_param_elem(&p[2], channel);
+  sw->inv_3sigma = 1.0 / (3.0 * fdi_param_elem(&p[3], channel));
   sw->limit = p[4].real;
   sw->persist = (int)p[5].integer;
   fdi_observer_switch_reset(sw);
+}
+
+fdi_status fdi_observer_switch_check(fdi_init_ctx *ctx, int mode_param, int channels) {
+  if (fdi_param_one_or_n(ctx, mode_param + 2, channels) != FDI_OK) return FDI_ERR_PARAM;
+  return fdi_param_one_or_n(ctx, mode_param + 3, channels);
 }
 
 void fdi_observer_switch_reset(fdi_observer_switch *sw) {

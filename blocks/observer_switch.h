@@ -22,6 +22,7 @@
 enum { FDI_OBS_ONE_STEP, FDI_OBS_SIMULATION, FDI_OBS_SWITCHED };
 
 extern const char *const fdi_observer_modes[]; /* "one_step", "simulation", "switched" */
+extern const double fdi_observer_zero[1], fdi_observer_one[1];
 
 /* The parameter descriptors, at indices MODE .. MODE + FDI_OBSERVER_SWITCH_N_PARAMS - 1. */
 enum { FDI_OBSERVER_SWITCH_N_PARAMS = 6 };
@@ -41,15 +42,21 @@ enum { FDI_OBSERVER_SWITCH_N_PARAMS = 6 };
                   .description = "switched: share of the estimate fed back once a fault is "       \
                                  "flagged"},                                                       \
   [(MODE) + 2] = {.name = "mu",                                                                    \
-                  .kind = FDI_PARAM_REAL,                                                          \
-                  .def = 0.0,                                                                      \
-                  .description = "mean of the nominal residual (RN = (R - mu) / (3 sigma))"},      \
+                  .kind = FDI_PARAM_REAL_ARRAY,                                                    \
+                  .def_array = fdi_observer_zero,                                                  \
+                  .def_array_len = 1,                                                              \
+                  .min_len = 1,                                                                    \
+                  .description = "mean of the nominal residual (RN = (R - mu) / (3 sigma)); one "  \
+                                 "value, or one per output"},                                      \
   [(MODE) + 3] = {.name = "sigma",                                                                 \
-                  .kind = FDI_PARAM_REAL,                                                          \
-                  .def = 1.0,                                                                      \
+                  .kind = FDI_PARAM_REAL_ARRAY,                                                    \
+                  .def_array = fdi_observer_one,                                                   \
+                  .def_array_len = 1,                                                              \
+                  .min_len = 1,                                                                    \
                   .limits = FDI_HAS_MIN | FDI_MIN_OPEN,                                            \
                   .min = 0.0,                                                                      \
-                  .description = "standard deviation of the nominal residual"},                    \
+                  .description = "standard deviation of the nominal residual; one value, or one "  \
+                                 "per output"},                                                    \
   [(MODE) + 4] = {.name = "limit",                                                                 \
                   .kind = FDI_PARAM_REAL,                                                          \
                   .def = 1.0,                                                                      \
@@ -65,19 +72,28 @@ enum { FDI_OBSERVER_SWITCH_N_PARAMS = 6 };
                   .description = "switched: successive scans beyond the limit before the switch "  \
                                  "(1 = the seed's rule)"}
 
-#define FDI_OBSERVER_SWITCH_RESET                                                                  \
+/* The reset input, named (RESET for frm and ts; rls calls it ACK, its RESET restarts the
+ * identification). */
+#define FDI_OBSERVER_SWITCH_RESET_NAMED(NAME)                                                      \
   {                                                                                                \
-    .name = "RESET", .optional = 1,                                                                \
-    .description = "operator reset: >= 0.5 brings a switched estimator back to gamma 0"            \
+    .name = NAME, .optional = 1,                                                                   \
+    .description = "operator reset: >= 0.5 clears FLAG and brings a switched estimator back to "   \
+                   "gamma 0"                                                                       \
   }
+#define FDI_OBSERVER_SWITCH_RESET FDI_OBSERVER_SWITCH_RESET_NAMED("RESET")
 
-#define FDI_OBSERVER_SWITCH_OUTPUTS                                                                \
-  {.name = "RN", .description = "normalised residual (R - mu) / (3 sigma)"},                       \
-      {.name = "GAMMA", .description = "share of the estimate fed back into the regressor"}, {     \
-    .name = "FLAG",                                                                                \
-    .description = "1 once |RN| stayed beyond the limit `persist` scans in a row, until RESET "    \
+/* RN, GAMMA and FLAG, WIDTH wide (an int parameter's name, or NULL for one element). */
+#define FDI_OBSERVER_SWITCH_OUTPUTS_OF(WIDTH)                                                      \
+  {.name = "RN", .width_param = WIDTH, .description = "normalised residual (R - mu) / (3 sigma)"}, \
+      {.name = "GAMMA",                                                                            \
+       .width_param = WIDTH,                                                                       \
+       .description = "share of the estimate fed back into the regressor"},                        \
+  {                                                                                                \
+    .name = "FLAG", .width_param = WIDTH,                                                          \
+    .description = "1 once |RN| stayed beyond the limit `persist` scans in a row, until reset "    \
                    "(in every mode)"                                                               \
   }
+#define FDI_OBSERVER_SWITCH_OUTPUTS FDI_OBSERVER_SWITCH_OUTPUTS_OF(NULL)
 
 typedef struct {
   int mode;
@@ -87,8 +103,12 @@ typedef struct {
   double gamma; /* now */
 } fdi_observer_switch;
 
-/* From the parameters starting at p[0]; gamma starts at its mode's initial value. */
-void fdi_observer_switch_init(fdi_observer_switch *sw, const fdi_param_value *p);
+/* Output `channel`'s switch from the parameters starting at p[0] (mu and sigma: that channel's
+ * element, or the one value); gamma starts at its mode's initial value. */
+void fdi_observer_switch_init(fdi_observer_switch *sw, const fdi_param_value *p, int channel);
+
+/* FDI_OK when mu and sigma (parameters MODE + 2 and + 3) have one value or `channels`. */
+fdi_status fdi_observer_switch_check(fdi_init_ctx *ctx, int mode_param, int channels);
 
 /* Back to the state after init (gamma 0 when switched). */
 void fdi_observer_switch_reset(fdi_observer_switch *sw);

@@ -31,9 +31,16 @@
  * theta(0) is theta0 (ny x n_theta, row-major) or, with batch > 0, the least-squares fit of the
  * first `batch` samples (normal equations accumulated on the fly, solved by Cholesky).
  *
+ * Observer switch (seed 001, observer_switch.h), per output: RN = (E - mu) / (3 sigma), FLAG
+ * once |RN| stays beyond the limit; mode switched then feeds (1 - gamma_f) y + gamma_f yhat back
+ * into the regressor and stops that output's adaptation, so that the estimator learns the fault
+ * neither through its regressor nor through theta, until ACK. one_step (the default) is the
+ * estimator as it was, with RN and FLAG beside it.
+ *
  * Quality: a BAD or non-finite Y or U freezes every update while it is in the regressor window
  * and marks the outputs BAD (held). Outputs: YHAT, E, LAMBDA, RPRIME = 1 - lambda (the fault
- * residual of seed 000, section 3.2), THETA (ny x n_theta), M (adaptation flags).
+ * residual of seed 000, section 3.2), THETA (ny x n_theta), M (adaptation flags), TRACE, RN,
+ * GAMMA, FLAG.
  */
 #include <string.h>
 
@@ -41,6 +48,7 @@
 
 #include "builtin.h"
 #include "fuzzy.h"
+#include "observer_switch.h"
 
 enum { MAX_Y = 8, MAX_U = 8, MAX_D = 8, MAX_THETA = 32, MAX_WIN = 64 };
 
@@ -65,14 +73,16 @@ enum {
   P_LPTS,
   P_RULES,
   P_SIGN,
-  P_WINDOW
+  P_WINDOW,
+  P_MODE, /* and on: the observer switch, per output */
+  N_PARAMS = P_MODE + FDI_OBSERVER_SWITCH_N_PARAMS
 };
 
 static const char *const forgetting[] = {"constant", "exponential", "fuzzy", 0};
 enum { F_CONST, F_EXP, F_FUZZY };
 static const double one_delay[] = {1.0}, zero[] = {0.0}, one[] = {1.0};
 
-static const fdi_param_desc params[] = {
+static const fdi_param_desc params[N_PARAMS] = {
     [P_OUTPUTS] = {.name = "outputs",
                    .kind = FDI_PARAM_INT,
                    .def = 1,
@@ -225,6 +235,7 @@ static const fdi_param_desc params[] = {
                   .min = 1,
                   .max = MAX_WIN - 1,
                   .description = "fuzzy: N of d_eps = (e(k) - e(k-N)) / N"},
+    FDI_OBSERVER_SWITCH_PARAMS(P_MODE),
 };
 
 /* n_theta = ny len(y_delays) + nu len(u_delays) + constant; THETA holds ny of them. */
@@ -244,6 +255,7 @@ static const fdi_port_desc inputs[] = {
     {.name = "RESET",
      .optional = 1,
      .description = "rising edge: restart the identification (theta0, P = G I, history cleared)"},
+    FDI_OBSERVER_SWITCH_RESET_NAMED("ACK"),
 };
 static const fdi_port_desc outputs[] = {
     {.name = "YHAT", .width_param = "outputs", .description = "one-step predictions"},
@@ -257,6 +269,7 @@ static const fdi_port_desc outputs[] = {
     {.name = "TRACE",
      .width_param = "outputs",
      .description = "trace of P (covariance wind-up shows here)"},
+    FDI_OBSERVER_SWITCH_OUTPUTS_OF("outputs"),
 };
 
 typedef struct {
@@ -279,6 +292,7 @@ typedef struct {
   int ecount;
   double last_reset;
   int batch_failed; /* the batch fit was singular: theta0 kept, outputs UNCERTAIN */
+  fdi_observer_switch sw[MAX_Y];
 } rls_state;
 
 /* Doubles of extra memory: per output theta, theta0, U, D, errors, r; and R once. */
@@ -330,6 +344,7 @@ static void rls_reset(void *state) {
   s->batch_left = s->batch;
   s->last_reset = 0.0;
   s->batch_failed = 0;
+  for (int j = 0; j < s->ny; j++) fdi_observer_switch_reset(&s->sw[j]);
 }
 
 static void build_fis(rls_state *s, const fdi_param_value *p) {
@@ -398,6 +413,8 @@ static fdi_status rls_init(void *state, fdi_init_ctx *ctx) {
   if (ctx->out_width[4] != s->ny * s->nth)
     return fdi_param_error(ctx, P_YD, "THETA width %d != ny x n_theta = %d", ctx->out_width[4],
                            s->ny * s->nth);
+  if (fdi_observer_switch_check(ctx, P_MODE, s->ny) != FDI_OK) return FDI_ERR_PARAM;
+  for (int j = 0; j < s->ny; j++) fdi_observer_switch_init(&s->sw[j], &p[P_MODE], j);
   build_fis(s, p);
   rls_reset(s);
   return FDI_OK;
@@ -538,6 +555,14 @@ static double next_lambda(rls_state *s, int j, double e) {
   }
 }
 
+/* Every output BAD (held), the switch's GAMMA and FLAG as they stand. */
+static void outputs_bad(const rls_state *s, const fdi_io *io) {
+  for (int p = 0; p < 8; p++)
+    for (int i = 0; i < io->out_width[p]; i++) io->out[p][i].q = FDI_BAD;
+  for (int j = 0; j < s->ny; j++)
+    fdi_observer_switch_hold(&s->sw[j], &io->out[8][j], &io->out[9][j]);
+}
+
 static void rls_step(void *state, const fdi_io *io) {
   rls_state *s = state;
   const fdi_signal *Y = io->in[0], *Uin = io->in[1];
@@ -551,16 +576,14 @@ static void rls_step(void *state, const fdi_io *io) {
     if (io->in[2][0].v > 0.5 && s->last_reset <= 0.5) {
       rls_reset(s);
       s->last_reset = 1.0;
-      for (int p = 0; p < 7; p++)
-        for (int i = 0; i < io->out_width[p]; i++) io->out[p][i].q = FDI_BAD;
+      outputs_bad(s, io);
       return;
     }
     s->last_reset = io->in[2][0].v;
   }
   if (!ok) {
     s->clean = 0;
-    for (int p = 0; p < 7; p++)
-      for (int i = 0; i < io->out_width[p]; i++) io->out[p][i].q = FDI_BAD;
+    outputs_bad(s, io);
     return;
   }
   /* Update with phi(k-1) and y(k), when the regressor holds only good samples. */
@@ -575,10 +598,18 @@ static void rls_step(void *state, const fdi_io *io) {
   for (int j = 0; j < s->ny; j++) huge |= !(fabs(Y[j].v) < HUGE_SAMPLE);
   if (huge) usable = 0, q = fdi_worst(q, FDI_UNCERTAIN);
   int counted = 0;
+  const fdi_signal *ack = io->in_connected[3] ? &io->in[3][0] : NULL;
+  double yhat[MAX_Y];
   for (int j = 0; j < s->ny; j++) {
     double yh = 0.0;
     for (int a = 0; a < s->nth; a++) yh += s->theta[j][a] * s->phi[a];
     double e = Y[j].v - yh;
+    yhat[j] = yh;
+    /* The switch judges this sample before it can be learnt: a switched channel whose fault is
+     * flagged stops adapting (seed 001's point for adaptive estimators, SPEC.md section 3). */
+    fdi_observer_switch_step(&s->sw[j], e, s->have_phi ? q : (uint8_t)FDI_BAD, !usable, ack,
+                             &io->out[7][j], &io->out[8][j], &io->out[9][j]);
+    int frozen = s->sw[j].mode == FDI_OBS_SWITCHED && s->sw[j].flagged;
     int m = 0;
     if (usable && s->batch_left > 0) {
       /* Batch phase: accumulate the normal equations, no recursion yet. */
@@ -587,7 +618,7 @@ static void rls_step(void *state, const fdi_io *io) {
           for (int b = 0; b < s->nth; b++) s->R[a * s->nth + b] += s->phi[a] * s->phi[b];
       for (int a = 0; a < s->nth; a++) s->r[j][a] += s->phi[a] * Y[j].v;
     } else if (usable) {
-      m = (s->su <= 0.0 && s->sy <= 0.0) || moved || fabs(e) / s->yn[j] > s->sy;
+      m = !frozen && ((s->su <= 0.0 && s->sy <= 0.0) || moved || fabs(e) / s->yn[j] > s->sy);
       double K[MAX_THETA];
       if (m && !update_channel(s, j, e, K)) q = fdi_worst(q, FDI_UNCERTAIN);
       double l = next_lambda(s, j, e);
@@ -620,7 +651,8 @@ static void rls_step(void *state, const fdi_io *io) {
   /* Push y(k), u(k) and form phi(k) for the next scan. */
   memmove(&s->hy[1], &s->hy[0], sizeof s->hy[0] * MAX_D);
   memmove(&s->hu[1], &s->hu[0], sizeof s->hu[0] * MAX_D);
-  for (int i = 0; i < s->ny; i++) s->hy[0][i] = Y[i].v;
+  for (int i = 0; i < s->ny; i++)
+    s->hy[0][i] = s->have_phi ? fdi_observer_feedback(&s->sw[i], Y[i].v, yhat[i]) : Y[i].v;
   for (int i = 0; i < s->nu; i++) s->hu[0][i] = have_u ? Uin[i].v : 0.0;
   if (s->filled <= s->depth) s->filled++;
   s->clean++;

@@ -161,7 +161,8 @@ static fdi_status ts_init(void *state, fdi_init_ctx *ctx) {
   s->K = (int)p[P_RULES].integer;
   s->p = s->n * (s->m + 1);
   s->mf = (int)p[P_MEMBERSHIP].integer;
-  fdi_observer_switch_init(&s->sw, &p[P_MODE]);
+  if (fdi_observer_switch_check(ctx, P_MODE, 1) != FDI_OK) return FDI_ERR_PARAM;
+  fdi_observer_switch_init(&s->sw, &p[P_MODE], 0);
   s->expo = 1.0 / (p[P_FUZZINESS].real - 1.0);
   s->log_min_act = p[P_MIN_ACT].real > 0.0 ? log(p[P_MIN_ACT].real) : -INFINITY;
   char shape[64];

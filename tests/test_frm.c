@@ -264,6 +264,57 @@ static void test_switch_ts(void **state) {
   switch_sequence("ts");
 }
 
+/* rls takes the same switch (per output; its operator input is ACK, since RESET restarts the
+ * identification): a switched channel stops adapting from the scan its fault is flagged (the
+ * sample is judged before it is learnt), feeds back (1 - gamma_f) y + gamma_f yhat, and adapts
+ * again from the acknowledgement; one_step keeps learning the fault. */
+static void test_switch_rls(void **state) {
+  (void)state;
+  for (int switched = 0; switched < 2; switched++) {
+    char cfg[2048];
+    snprintf(
+        cfg, sizeof cfg,
+        "blocks = ( { name = \"y\"; type = \"input\"; }, { name = \"u\"; type = \"input\"; },"
+        " { name = \"ack\"; type = \"input\"; },"
+        " { name = \"m\"; type = \"rls\"; forgetting = \"constant\"; lambda0 = 0.99; G = 1.0;"
+        "   theta0 = [0.5, 1.0]; mode = \"%s\"; gamma_f = 0.8; sigma = 0.6; } );"
+        "connections = [ \"y.OUT -> m.Y\", \"u.OUT -> m.U\", \"ack.OUT -> m.ACK\" ];"
+        "tasks = ( { name = \"a\"; period = 1.0; blocks = [\"y\", \"u\", \"ack\", \"m\"]; } );",
+        switched ? "switched" : "one_step");
+    fdi_engine *e = load_ok(cfg);
+    fdi_ref y = ref_of(e, "y.OUT"), u = ref_of(e, "u.OUT"), ack = ref_of(e, "ack.OUT");
+    double ytrue = 2.0, uprev = 1.0, fb = 2.0, th[2] = {0.5, 1.0};
+    for (int k = 0; k < 24; k++) {
+      double uk = 1.0 + 0.3 * sin(k);
+      if (k > 0) ytrue = 0.5 * ytrue + uprev;
+      double ymeas = ytrue + (k >= 10 ? 6.0 : 0.0);
+      assert_int_equal(fdi_engine_write(e, y, ymeas, FDI_GOOD), FDI_OK);
+      assert_int_equal(fdi_engine_write(e, u, uk, FDI_GOOD), FDI_OK);
+      assert_int_equal(fdi_engine_write(e, ack, k == 20 ? 1.0 : 0.0, FDI_GOOD), FDI_OK);
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      double t0 = value_of(e, "m.THETA[0]"), t1 = value_of(e, "m.THETA[1]");
+      if (k >= 1) {
+        double want = th[0] * fb + th[1] * uprev;
+        assert_near(value_of(e, "m.YHAT[0]"), want, 1e-12);
+        if (k < 10) assert_near(value_of(e, "m.E[0]"), 0.0, 1e-12); /* exact model */
+      }
+      int changed = t0 != th[0] || t1 != th[1];
+      if (k == 10) assert_int_equal(changed, !switched); /* one_step learns the fault at once */
+      if (switched && k > 10 && k < 20) assert_false(changed);
+      if (switched && k == 20) assert_true(changed); /* acknowledged: adapting again */
+      double flag = value_of(e, "m.FLAG[0]");
+      if (k >= 10 && k < 20) assert_near(flag, 1.0, 0.0);
+      if (k == 20) assert_near(flag, 0.0, 0.0);
+      double gamma = value_of(e, "m.GAMMA[0]");
+      assert_near(gamma, switched && flag > 0 ? 0.8 : 0.0, 0.0);
+      double yh = value_of(e, "m.YHAT[0]");
+      fb = k == 0 ? ymeas : ymeas + gamma * (yh - ymeas);
+      th[0] = t0, th[1] = t1, uprev = uk;
+    }
+    fdi_engine_free(e);
+  }
+}
+
 /* ---- fdi identify frm ----------------------------------------------------------------------- */
 
 /* y(k) = g(u(k-1)), g piecewise linear through (0, 0), (1, 1), (2, 2), (3, 1): with 4 sets on u
@@ -602,6 +653,7 @@ int main(void) {
       cmocka_unit_test(test_block_without_support_is_bad),
       cmocka_unit_test(test_switch_frm),
       cmocka_unit_test(test_switch_ts),
+      cmocka_unit_test(test_switch_rls),
       cmocka_unit_test(test_identify_ls_exact),
       cmocka_unit_test(test_identify_and_block_agree),
       cmocka_unit_test(test_identify_errors_are_named),

@@ -5,7 +5,9 @@
  *   x(k)  = chosen delays of the inputs and of the output (eq. 1), e.g. [u(k-4), y(k-1), y(k-4)]
  *   X(k)  = mu_1(x_1) x .. x mu_n(x_n)            triangular partitions, product t-norm
  *   Y(k)  = R^T o X(k),  Y_j = min(1, sum_i X_i R_ij)   (product and bounded sum)
- *   yhat  = sum_j Y_j c_j / sum_j Y_j             centroid over the output sets' cores
+ *   yhat  = sum_j Y_j c_j / sum_j Y_j             centroid over the output sets' cores, or
+ *         = sum_j Y_j a_j m_j / sum_j Y_j a_j     the exact centroid of sum_j Y_j mu_j(y)
+ *                                                 (defuzzification = "area")
  *   R     = Y - yhat,  RN = (R - mu) / (3 sigma)
  *
  * Exact: at most two sets of each partition fire, so a scan visits at most 2^n cells of R
@@ -34,9 +36,12 @@ enum {
   P_CENTERS,
   P_OUT_CENTERS,
   P_RELATION,
+  P_DEFUZZ,
   P_MODE, /* and on: the observer switch */
   N_PARAMS = P_MODE + FDI_OBSERVER_SWITCH_N_PARAMS
 };
+
+static const char *const defuzzifications[] = {"cores", "area", 0};
 
 static const fdi_param_desc params[N_PARAMS] = {
     [P_INPUTS] = {.name = "inputs",
@@ -86,6 +91,13 @@ static const fdi_param_desc params[N_PARAMS] = {
                     .min_len = 1,
                     .description = "relational matrix R, cells x output sets, row-major (cells "
                                    "mixed-radix, first regressor most significant)"},
+    [P_DEFUZZ] = {.name = "defuzzification",
+                  .kind = FDI_PARAM_ENUM,
+                  .def_str = "cores",
+                  .enum_values = defuzzifications,
+                  .description = "cores (the centroid over the output sets' cores, which inverts "
+                                 "the fuzzification) or area (the exact centroid of the output "
+                                 "fuzzy set on [first, last core])"},
     FDI_OBSERVER_SWITCH_PARAMS(P_MODE),
 };
 
@@ -108,6 +120,8 @@ typedef struct {
   int sig[FDI_FRM_MAX_REGRESSORS], del[FDI_FRM_MAX_REGRESSORS];
   int s[FDI_FRM_MAX_REGRESSORS], off[FDI_FRM_MAX_REGRESSORS];
   const double *cores, *yc, *R;
+  double ya[FDI_FRM_MAX_SETS], ym[FDI_FRM_MAX_SETS]; /* defuzzification: areas (area) and centres */
+  int area;
   fdi_observer_switch sw;
   /* hist[g][d]: signal g (0 = the output as fed back, i = U[i-1]) d samples ago; for the
    * inputs d = 0 is this scan */
@@ -165,6 +179,11 @@ static fdi_status frm_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_RELATION, "has %d values; cells x output sets = %ld x %d",
                            p[P_RELATION].len, cells, s->sy);
   s->R = p[P_RELATION].array;
+  s->area = p[P_DEFUZZ].integer == 1;
+  if (s->area)
+    fdi_frm_set_moments(s->yc, s->sy, s->ya, s->ym);
+  else
+    memcpy(s->ym, s->yc, (size_t)s->sy * sizeof *s->ym);
   if (fdi_observer_switch_check(ctx, P_MODE, 1) != FDI_OK) return FDI_ERR_PARAM;
   fdi_observer_switch_init(&s->sw, &p[P_MODE], 0);
   s->primed = 0;
@@ -211,7 +230,8 @@ static void frm_step(void *state, const fdi_io *io) {
   int cell[FDI_FRM_MAX_FIRED], outside = 0;
   for (int i = 0; i < s->n; i++) x[i] = s->hist[s->sig[i]][s->del[i]];
   int fired = fdi_frm_fire(s->n, s->s, s->cores, s->off, x, cell, w, &outside);
-  double sum = fdi_frm_compose(s->R, s->sy, s->yc, fired, cell, w, NULL, &est);
+  double sum =
+      fdi_frm_compose(s->R, s->sy, s->ym, s->area ? s->ya : NULL, fired, cell, w, NULL, &est);
   uint8_t qo = q;
   int settling = s->warm > 0;
   if (settling) {
@@ -274,19 +294,31 @@ int fdi_frm_fire(int n, const int *s, const double *cores, const int *offset, co
   return count;
 }
 
-double fdi_frm_compose(const double *R, int s_y, const double *yc, int fired, const int *cell,
-                       const double *w, double *Y, double *yhat) {
-  double num = 0.0, den = 0.0;
+double fdi_frm_compose(const double *R, int s_y, const double *m, const double *a, int fired,
+                       const int *cell, const double *w, double *Y, double *yhat) {
+  double num = 0.0, den = 0.0, sum = 0.0;
   for (int j = 0; j < s_y; j++) {
     double yj = 0.0;
     for (int k = 0; k < fired; k++) yj += w[k] * R[(long)cell[k] * s_y + j];
     if (yj > 1.0) yj = 1.0; /* bounded sum */
     if (Y) Y[j] = yj;
-    num += yj * yc[j];
-    den += yj;
+    double wj = a ? yj * a[j] : yj;
+    num += wj * m[j];
+    den += wj;
+    sum += yj;
   }
   if (den > 0.0) *yhat = num / den;
-  return den;
+  return sum;
+}
+
+void fdi_frm_set_moments(const double *c, int s, double *a, double *m) {
+  for (int j = 0; j < s; j++) {
+    double lo = j > 0 ? c[j - 1] : c[j], hi = j < s - 1 ? c[j + 1] : c[j];
+    a[j] = 0.5 * (hi - lo);
+    /* a triangle (lo, c, hi) has its centroid at (lo + c + hi) / 3; a half triangle with its
+     * right angle at c (lo = c or hi = c) too */
+    m[j] = (lo + c[j] + hi) / 3.0;
+  }
 }
 
 const fdi_block_type fdi_type_frm = {

@@ -24,11 +24,17 @@ int fdi_frm_fuzzify(const double *c, int s, double x, int *lo, double *w);
 int fdi_frm_fire(int n, const int *s, const double *cores, const int *offset, const double *x,
                  int *cell, double *w, int *outside);
 
-/* Output fuzzy set Y_j = min(1, sum_fired w R[cell][j]) (product, bounded sum) over s_y sets
- * with cores yc, and its centroid sum Y_j yc_j / sum Y_j into *yhat when that sum is positive.
- * Returns sum Y_j (about 1 inside the identified region, 0 where no identified cell fired).
- * Y may be NULL. */
-double fdi_frm_compose(const double *R, int s_y, const double *yc, int fired, const int *cell,
-                       const double *w, double *Y, double *yhat);
+/* Output fuzzy set Y_j = min(1, sum_fired w R[cell][j]) (product, bounded sum) over s_y sets,
+ * and its centroid sum Y_j a_j m_j / sum Y_j a_j into *yhat when that sum is positive: with
+ * a = NULL (weights 1) and m the cores, the centroid over the cores, which inverts the output
+ * fuzzification; with a and m from fdi_frm_set_moments, the exact centroid of the output fuzzy
+ * set sum_j Y_j mu_j(y) over the bounded universe [c_1, c_s]. Returns sum Y_j (about 1 inside
+ * the identified region, 0 where no identified cell fired). Y may be NULL. */
+double fdi_frm_compose(const double *R, int s_y, const double *m, const double *a, int fired,
+                       const int *cell, const double *w, double *Y, double *yhat);
+
+/* Area a_j and centroid m_j of each triangular set of partition c (s sets) on [c_1, c_s]: the
+ * end sets are half triangles. */
+void fdi_frm_set_moments(const double *c, int s, double *a, double *m);
 
 #endif

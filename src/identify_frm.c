@@ -50,6 +50,8 @@ const char *const fdi_identify_frm_usage =
     "  -r, --regressor LIST    the regressor, e.g. u1:4,y:1,y:4 for u1(k-4), y(k-1), y(k-4)\n"
     "  -s, --sets N[,N..]      triangular sets per regressor (default 5)\n"
     "      --out-sets N        sets of the output (default 7)\n"
+    "      --defuzzification D cores (default: the centroid over the cores) or area (the exact\n"
+    "                          centroid of the output fuzzy set), as the block's parameter\n"
     "  -M, --method M          ls (default), rls (Jang) or gradient\n"
     "      --iterations N      rls passes over the data (default 5) or gradient steps (200)\n"
     "      --gain G            rls: S_0 = G I (default 10)\n"
@@ -76,8 +78,10 @@ typedef struct {
 typedef struct {
   int m, n, sig[MAX_REG], del[MAX_REG], s[MAX_REG], off[MAX_REG], sy, maxd;
   double cores[MAX_REG * FDI_FRM_MAX_SETS], yc[FDI_FRM_MAX_SETS];
-  long P;    /* cells */
-  double *R; /* P x sy */
+  int area;                                          /* defuzzification: area, else cores */
+  double ya[FDI_FRM_MAX_SETS], ym[FDI_FRM_MAX_SETS]; /* its weights and centres */
+  long P;                                            /* cells */
+  double *R;                                         /* P x sy */
 } frm_model;
 
 /* The fuzzified data of one file for one structure. */
@@ -144,6 +148,10 @@ static void set_output_universe(frm_model *md, const dataset *ds) {
   double lo = y[0], hi = y[0];
   for (long k = 1; k < ds->n; k++) lo = fmin(lo, y[k]), hi = fmax(hi, y[k]);
   for (int j = 0; j < md->sy; j++) md->yc[j] = lo + (hi - lo) * j / (md->sy - 1);
+  if (md->area)
+    fdi_frm_set_moments(md->yc, md->sy, md->ya, md->ym);
+  else
+    memcpy(md->ym, md->yc, (size_t)md->sy * sizeof *md->ym);
 }
 
 static void fuzzy_free(fuzzy_data *fz) {
@@ -196,7 +204,8 @@ static void errors(const frm_model *md, const fuzzy_data *fz, double *eps, doubl
       e += d * d;
     }
     double yhat = 0.0;
-    double sum = fdi_frm_compose(md->R, md->sy, md->yc, fz->f, c, w, NULL, &yhat);
+    double sum =
+        fdi_frm_compose(md->R, md->sy, md->ym, md->area ? md->ya : NULL, fz->f, c, w, NULL, &yhat);
     double d = sum > 1e-6 ? fz->y[k] - yhat : fz->y[k]; /* no support: no estimate */
     o += d * d;
   }
@@ -369,7 +378,8 @@ static run_stats run_model(const frm_model *md, const dataset *ds, int sim, doub
     for (int i = 0; i < md->n; i++)
       x[i] = md->sig[i] ? column(ds, md->sig[i])[t - md->del[i]] : yfb[t - md->del[i]];
     int f = fdi_frm_fire(md->n, md->s, md->cores, md->off, x, cell, w, &outside);
-    double sum = fdi_frm_compose(md->R, md->sy, md->yc, f, cell, w, NULL, &yhat);
+    double sum =
+        fdi_frm_compose(md->R, md->sy, md->ym, md->area ? md->ya : NULL, f, cell, w, NULL, &yhat);
     if (!(sum > 1e-6)) {
       st.unsupported++;
       continue; /* no estimate: the measurement stays in the regressor */
@@ -500,6 +510,7 @@ static int read_set(dataset *ds, const char *path, const char *const *names, int
 int fdi_identify_frm_main(int argc, char **argv) {
   enum {
     O_OUTSETS = 256,
+    O_DEFUZZ,
     O_ITER,
     O_GAIN,
     O_STEP,
@@ -517,6 +528,7 @@ int fdi_identify_frm_main(int argc, char **argv) {
                                        {"regressor", required_argument, 0, 'r'},
                                        {"sets", required_argument, 0, 's'},
                                        {"out-sets", required_argument, 0, O_OUTSETS},
+                                       {"defuzzification", required_argument, 0, O_DEFUZZ},
                                        {"method", required_argument, 0, 'M'},
                                        {"iterations", required_argument, 0, O_ITER},
                                        {"gain", required_argument, 0, O_GAIN},
@@ -545,6 +557,13 @@ int fdi_identify_frm_main(int argc, char **argv) {
     case 'r': reg = optarg; break;
     case 's': sets = optarg; break;
     case O_OUTSETS: md.sy = atoi(optarg); break;
+    case O_DEFUZZ:
+      if (strcmp(optarg, "cores") && strcmp(optarg, "area")) {
+        fprintf(stderr, "fdi identify frm: --defuzzification is cores or area, not '%s'\n", optarg);
+        return 2;
+      }
+      md.area = !strcmp(optarg, "area");
+      break;
     case 'M':
       if (!strcmp(optarg, "ls"))
         method = M_LS;
@@ -705,6 +724,7 @@ int fdi_identify_frm_main(int argc, char **argv) {
       fdi_cfg_write_array(f, "sets", sv, md.n, 16);
       fdi_cfg_write_array(f, "centers", md.cores, (long)total, 8);
       fdi_cfg_write_array(f, "out_centers", md.yc, md.sy, 8);
+      fprintf(f, "defuzzification = \"%s\";\n", md.area ? "area" : "cores");
       fdi_cfg_write_array(f, "relation", md.R, md.P * md.sy, md.sy);
       fprintf(f, "mu = %.17g;\nsigma = %.17g;\n", mu, sigma);
       if (out_path) fclose(f);

@@ -142,6 +142,42 @@ static void test_block_reproduces_a_linear_map(void **state) {
   fdi_engine_free(e);
 }
 
+/* defuzzification = "area": the exact centroid of the output fuzzy set sum_j Y_j mu_j(y) on
+ * [c_1, c_s], against a fine trapezoid integration of it (uneven cores, end half-sets); and the
+ * block uses it when asked. */
+static void test_area_centroid_against_integration(void **state) {
+  (void)state;
+  const double yc[] = {-2.0, -0.5, 1.0, 4.0}, R[] = {0.2, 0.7, 0.4, 0.1};
+  double a[4], m[4], yhat = 0.0;
+  fdi_frm_set_moments(yc, 4, a, m);
+  int cell = 0;
+  double w = 1.0;
+  assert_near(fdi_frm_compose(R, 4, m, a, 1, &cell, &w, NULL, &yhat), 1.4, 1e-15);
+  double num = 0.0, den = 0.0;
+  const int N = 600000; /* the cores fall on the grid: y f(y) is quadratic between them */
+  for (int i = 0; i <= N; i++) {
+    double y = -2.0 + 6.0 * i / N, f = 0.0;
+    for (int j = 0; j < 4; j++) f += R[j] * triangle(yc, 4, j, y);
+    double h = i == 0 || i == N ? 0.5 : 1.0;
+    num += h * y * f, den += h * f;
+  }
+  assert_near(yhat, num / den, 1e-9);
+  double cores_only = 0.0;
+  fdi_frm_compose(R, 4, yc, NULL, 1, &cell, &w, NULL, &cores_only);
+  assert_true(fabs(cores_only - yhat) > 0.1); /* the two definitions differ here */
+  fdi_engine *e = load_ok(
+      "blocks = ( { name = \"y\"; type = \"constant\"; value = 0.0; },"
+      " { name = \"u\"; type = \"constant\"; value = 0.0; },"
+      " { name = \"m\"; type = \"frm\"; signals = [1.0]; delays = [0.0]; sets = 2;"
+      "   centers = [0.0, 1.0]; out_centers = [-2.0, -0.5, 1.0, 4.0];"
+      "   relation = [0.2, 0.7, 0.4, 0.1, 0.0, 0.0, 0.0, 1.0]; defuzzification = \"area\"; } );"
+      "connections = [ \"y.OUT -> m.Y\", \"u.OUT -> m.U\" ];"
+      "tasks = ( { name = \"a\"; period = 1.0; blocks = [\"y\", \"u\", \"m\"]; } );");
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "m.YHAT"), yhat, 1e-12);
+  fdi_engine_free(e);
+}
+
 /* A one-cell-per-node relation with no row for some cells (all zero): no rule fires there, the
  * estimate is BAD and SUPPORT 0. */
 static void test_block_without_support_is_bad(void **state) {
@@ -415,15 +451,14 @@ static void test_identify_ls_exact(void **state) {
 
 /* The same data through the tool and through the block: the block's one-step residual has the
  * mean and standard deviation the tool wrote (mu, sigma) and the RMS it reported. */
-static void test_identify_and_block_agree(void **state) {
-  (void)state;
+static void identify_and_block_agree(const char *defuzzification) {
   const char *dir = build_dir();
   char cmd[4096], out[8192], path[512];
   snprintf(cmd, sizeof cmd,
            "%s/fdi sim tests/data/identify_check.cfg > %s/frm_check.csv && %s/fdi identify frm "
-           "-y y.OUT -u u.OUT -r u1:1,y:1,y:2 -s 4 -M rls -o %s/frm_check.frm %s/frm_check.csv "
-           "2>&1",
-           dir, dir, dir, dir, dir);
+           "-y y.OUT -u u.OUT -r u1:1,y:1,y:2 -s 4 -M rls --defuzzification %s -o "
+           "%s/frm_check.frm %s/frm_check.csv 2>&1",
+           dir, dir, dir, defuzzification, dir, dir);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   double rms;
   const char *at = strstr(out, "estimation RMS one step");
@@ -468,6 +503,12 @@ static void test_identify_and_block_agree(void **state) {
   assert_near(mean, mu, 1e-9);
   assert_near(sd, sigma, 1e-9);
   assert_true(rn_max > 0.5 && rn_max < 2.0); /* normalised by its own spread */
+}
+
+static void test_identify_and_block_agree(void **state) {
+  (void)state;
+  identify_and_block_agree("cores");
+  identify_and_block_agree("area");
 }
 
 static void test_identify_errors_are_named(void **state) {
@@ -651,6 +692,7 @@ int main(void) {
       cmocka_unit_test(test_fire_matches_dense_outer_product),
       cmocka_unit_test(test_block_reproduces_a_linear_map),
       cmocka_unit_test(test_block_without_support_is_bad),
+      cmocka_unit_test(test_area_centroid_against_integration),
       cmocka_unit_test(test_switch_frm),
       cmocka_unit_test(test_switch_ts),
       cmocka_unit_test(test_switch_rls),

@@ -35,7 +35,7 @@ static const char *const main_usage =
     "  plant    run a plant config as its own process, exchanging signals over LCM\n"
     "  run      run a diagram live against a plant over LCM\n"
     "  mc       run a Monte-Carlo study over fault scenarios and seeds, on all cores\n"
-    "  identify identify a Takagi-Sugeno model (ts block) from recorded CSV\n"
+    "  identify identify a Takagi-Sugeno (ts) or fuzzy relational (frm) model from CSV\n"
     "  fmea     fault sensitivity analysis (normalised sensitivities, seed 002 table 1)\n"
     "  help     show the help of a command (fdi help sim)\n"
     "\n"

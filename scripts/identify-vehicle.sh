@@ -3,7 +3,7 @@
 # configs/vehicle/lap.cfg (seed 1: identification, seed 2: validation) and writes
 # configs/vehicle/ay.frm and yaw.frm. Also writes, under build/vehicle/, the estimation error
 # per iteration of the three methods for the alpha_V -> gamma_t model (figure 3) and the
-# structure search of section 2.3 (search.txt).
+# structure search of section 2.3 for both subsystems (search_accel.txt, search_gyro.txt).
 #   scripts/identify-vehicle.sh [FDI]
 set -euo pipefail
 fdi=${1:-build/fdi}
@@ -28,7 +28,10 @@ for m in ls rls gradient; do
     --method "$m" --iterations "$iters" --ridge 1e-6 --history "$data/fig3_$m.csv" \
     -o /dev/null "$data/lap1.csv" 2>/dev/null
 done
-# Section 2.3: the complete check, kappa = 1, 2, 3 samples per signal, delays u 0..8, y 1..4
-"$fdi" identify frm --output accel.OUT --inputs driver.OUT --search 3 --sets 3 --ridge 1e-6 \
-  --validate "$data/lap2.csv" -o /dev/null "$data/lap1.csv" 2> "$data/search.txt"
-cat "$data/search.txt" >&2
+# Section 2.3: the complete check, kappa = 1, 2, 3 samples per signal, delays u 0..8, y 1..4,
+# for both subsystems (about 30 s each)
+for y in accel gyro; do
+  "$fdi" identify frm --output "$y.OUT" --inputs driver.OUT --search 3 --sets 3 --ridge 1e-6 \
+    --validate "$data/lap2.csv" -o /dev/null "$data/lap1.csv" 2> "$data/search_$y.txt"
+  cat "$data/search_$y.txt" >&2
+done

@@ -212,11 +212,11 @@ static void errors(const frm_model *md, const fuzzy_data *fz, double *eps, doubl
   *eps = e / fz->N, *rms = sqrt(o / fz->N);
 }
 
-static int history_row(FILE *h, int it, const frm_model *md, const fuzzy_data *fz) {
+static void history_row(FILE *h, int it, const frm_model *md, const fuzzy_data *fz) {
+  if (!h) return;
   double eps, rms;
   errors(md, fz, &eps, &rms);
-  if (h) fprintf(h, "%d,%.10g,%.10g\n", it, eps, rms);
-  return 0;
+  fprintf(h, "%d,%.10g,%.10g\n", it, eps, rms);
 }
 
 static int fit_ls(frm_model *md, const fuzzy_data *fz, double ridge, int quiet) {

@@ -1,8 +1,9 @@
-/* block_util.c - helpers shared by block init functions. */
+/* block_util.c - helpers shared by blocks: parameter errors at init, a small linear solve. */
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 
-#include "fdi/block.h"
+#include "builtin.h"
 
 fdi_status fdi_param_one_or_n(fdi_init_ctx *ctx, int param, int n) {
   int len = ctx->params[param].len;
@@ -20,4 +21,59 @@ fdi_status fdi_param_error(fdi_init_ctx *ctx, int param, const char *fmt, ...) {
     va_end(ap);
   }
   return FDI_ERR_PARAM;
+}
+
+int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, double *L) {
+  for (int i = 0; i < n; i++)
+    for (int k = 0; k <= i; k++) {
+      double sum = R[i * n + k];
+      for (int m = 0; m < k; m++) sum -= L[i * n + m] * L[k * n + m];
+      if (i == k) {
+        if (!(sum > 1e-12 * (fabs(R[i * n + i]) + 1e-300))) return -1;
+        L[i * n + i] = sqrt(sum);
+      } else {
+        L[i * n + k] = sum / L[k * n + k];
+      }
+    }
+  for (int i = 0; i < n; i++) {
+    double sum = r[i];
+    for (int m = 0; m < i; m++) sum -= L[i * n + m] * x[m];
+    x[i] = sum / L[i * n + i];
+  }
+  for (int i = n - 1; i >= 0; i--) {
+    double sum = x[i];
+    for (int m = i + 1; m < n; m++) sum -= L[m * n + i] * x[m];
+    x[i] = sum / L[i * n + i];
+  }
+  return 0;
+}
+
+int fdi_lu_solve(double *A, double *b, double *x, int n) {
+  for (int c = 0; c < n; c++) { /* elimination with partial pivoting, in place */
+    int piv = c;
+    for (int r = c + 1; r < n; r++)
+      if (fabs(A[r * n + c]) > fabs(A[piv * n + c])) piv = r;
+    double scale = 0.0;
+    for (int k = 0; k < n; k++) scale = fmax(scale, fabs(A[piv * n + k]));
+    if (!(fabs(A[piv * n + c]) > 1e-13 * scale)) return -1;
+    if (piv != c) {
+      for (int k = 0; k < n; k++) {
+        double t = A[c * n + k];
+        A[c * n + k] = A[piv * n + k], A[piv * n + k] = t;
+      }
+      double t = b[c];
+      b[c] = b[piv], b[piv] = t;
+    }
+    for (int r = c + 1; r < n; r++) {
+      double f = A[r * n + c] / A[c * n + c];
+      for (int k = c; k < n; k++) A[r * n + k] -= f * A[c * n + k];
+      b[r] -= f * b[c];
+    }
+  }
+  for (int i = n - 1; i >= 0; i--) {
+    double sum = b[i];
+    for (int k = i + 1; k < n; k++) sum -= A[i * n + k] * x[k];
+    x[i] = sum / A[i * n + i];
+  }
+  return 0;
 }

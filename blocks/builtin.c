@@ -31,6 +31,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     &fdi_type_rls,
     &fdi_type_ts,
     &fdi_type_frm,
+    &fdi_type_param_estimate,
     /* residual generation and evaluation, isolation, alarms */
     &fdi_type_parity,
     &fdi_type_parity_space,

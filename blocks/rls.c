@@ -512,33 +512,6 @@ static int update_channel(rls_state *s, int j, double e, double *K) {
   return 1;
 }
 
-/* Solves R x = r by Cholesky (R symmetric positive definite, n x n); 0 on success. */
-static int cholesky_solve(const double *R, const double *r, double *x, int n) {
-  double L[MAX_THETA * MAX_THETA];
-  for (int i = 0; i < n; i++)
-    for (int k = 0; k <= i; k++) {
-      double sum = R[i * n + k];
-      for (int m = 0; m < k; m++) sum -= L[i * n + m] * L[k * n + m];
-      if (i == k) {
-        if (!(sum > 1e-12 * (fabs(R[i * n + i]) + 1e-300))) return -1;
-        L[i * n + i] = sqrt(sum);
-      } else {
-        L[i * n + k] = sum / L[k * n + k];
-      }
-    }
-  for (int i = 0; i < n; i++) {
-    double sum = r[i];
-    for (int m = 0; m < i; m++) sum -= L[i * n + m] * x[m];
-    x[i] = sum / L[i * n + i];
-  }
-  for (int i = n - 1; i >= 0; i--) {
-    double sum = x[i];
-    for (int m = i + 1; m < n; m++) sum -= L[m * n + i] * x[m];
-    x[i] = sum / L[i * n + i];
-  }
-  return 0;
-}
-
 static double next_lambda(rls_state *s, int j, double e) {
   double l = s->lambda[j];
   switch (s->forget) {
@@ -641,7 +614,8 @@ static void rls_step(void *state, const fdi_io *io) {
   if (usable && s->batch_left > 0 && --s->batch_left == 0)
     for (int j = 0; j < s->ny; j++) {
       double th[MAX_THETA];
-      if (cholesky_solve(s->R, s->r[j], th, s->nth) == 0)
+      double L[MAX_THETA * MAX_THETA];
+      if (fdi_cholesky_solve(s->R, s->r[j], th, s->nth, L) == 0)
         memcpy(s->theta[j], th, (size_t)s->nth * sizeof(double));
       else
         s->batch_failed = 1; /* not enough excitation for a fit: theta0 stays */

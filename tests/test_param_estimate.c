@@ -1,0 +1,191 @@
+/*
+ * test_param_estimate.c - seed 003 section 3.2: the param_estimate block recovers K, T1, T2 of
+ * the reactor's valve-to-temperature lag exactly from noise-free batches (output error and ARX),
+ * in batch and moving modes; the distance is the formula over its own outputs; its statuses are
+ * named; and the 40-batch experiment of configs/reactor_batches.cfg shows what figures 7 and 8
+ * show (the fouled batches leave the normal cluster, mainly along the fast time constant, and the
+ * distance crosses its limit before the maintenance and falls back after it).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "support.h"
+
+/* The reactor with a clean, noise-free sensor (its lag 1 ms) and batches of random valve steps;
+ * the estimator in the same task. */
+static fdi_engine *reactor(const char *pe_params) {
+  char cfg[4096];
+  snprintf(
+      cfg, sizeof cfg,
+      "blocks = ( { name = \"batch\"; type = \"source.profile\"; columns = 2;"
+      "   points = [40.0, 1.0, 40.0, 0.0]; hold = 3000.0; ramp = 0.0; dither = [8.0, 0.0];"
+      "   dither_period = 300.0; },"
+      " { name = \"reactor\"; type = \"plant.jacket_reactor\"; K = -0.5; T1 = 120.0;"
+      "   T2 = 900.0; dead_time = 30.0; tau_sensor = 0.001; fouling_lag = 0.0; },"
+      " { name = \"pe\"; type = \"param_estimate\"; dead_time = 30.0; %s } );"
+      "connections = [ \"batch.OUT[0] -> reactor.VALVE\", \"batch.OUT[0] -> pe.U\","
+      "  \"reactor.T_MEAS -> pe.Y\", \"batch.OUT[1] -> pe.TRIGGER\" ];"
+      "tasks = ( { name = \"a\"; period = 10.0; blocks = [\"batch\", \"reactor\", \"pe\"]; } );",
+      pe_params);
+  return load_ok(cfg);
+}
+
+static void recovers_exactly(const char *params, double tol) {
+  fdi_engine *e = reactor(params);
+  int seen = 0;
+  for (int k = 0; k < 3 * 600; k++) { /* three batches of 6000 s */
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (value_of(e, "pe.COUNT") > seen) {
+      seen = (int)value_of(e, "pe.COUNT");
+      assert_near(value_of(e, "pe.THETA[0]"), -0.5, 0.5 * tol);
+      assert_near(value_of(e, "pe.THETA[1]"), 120.0, 120.0 * tol);
+      assert_near(value_of(e, "pe.THETA[2]"), 900.0, 900.0 * tol);
+      assert_near(value_of(e, "pe.STATUS"), 1.0, 0.0); /* learning (5 by default) */
+    }
+  }
+  assert_int_equal(seen, 3);
+  fdi_engine_free(e);
+}
+
+/* Noise-free data of the exact model: the output-error fit from a guess far off (K = 1, T = 10
+ * and 100 s), and ARX's least squares, give Theta back. */
+static void test_recovers_k_t1_t2_exactly(void **state) {
+  (void)state;
+  recovers_exactly("", 1e-4);
+  recovers_exactly("method = \"arx\";", 1e-5); /* the plant is integrated to 1e-6 */
+}
+
+/* Moving mode: the last 300 samples (fewer at first), every 100 scans, no trigger wired. */
+static void test_moving_window(void **state) {
+  (void)state;
+  fdi_engine *e = load_ok(
+      "blocks = ( { name = \"v\"; type = \"source.profile\"; columns = 1; points = [40.0];"
+      "   hold = 1e6; dither = 8.0; dither_period = 300.0; },"
+      " { name = \"reactor\"; type = \"plant.jacket_reactor\"; tau_sensor = 0.001; dead_time = "
+      "30.0; },"
+      " { name = \"pe\"; type = \"param_estimate\"; mode = \"moving\"; window = 300; every = 100;"
+      "   dead_time = 30.0; } );"
+      "connections = [ \"v.OUT -> reactor.VALVE\", \"v.OUT -> pe.U\", \"reactor.T_MEAS -> pe.Y\" ];"
+      "tasks = ( { name = \"a\"; period = 10.0; blocks = [\"v\", \"reactor\", \"pe\"]; } );");
+  for (int k = 0; k < 1000; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pe.COUNT"), 10.0, 0.0); /* at 100, 200, .. 1000 samples */
+  assert_near(value_of(e, "pe.THETA[1]"), 120.0, 0.05);
+  assert_near(value_of(e, "pe.THETA[2]"), 900.0, 0.5);
+  assert_near(value_of(e, "pe.STATUS"), 0.0, 0.0);
+  fdi_engine_free(e);
+}
+
+/* With theta0 and spread given, DIST is the weighted distance of THETA, and SYMPTOM its
+ * comparison with the limit; a given spread that is not positive is refused. */
+static void test_distance_is_the_formula(void **state) {
+  (void)state;
+  fdi_engine *e = reactor("theta0 = [-0.45, 100.0, 1000.0]; spread = [0.01, 5.0, 20.0];"
+                          " distance = \"weighted\"; limit = 4.0;");
+  for (int k = 0; k < 600; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  double d = 0.0;
+  const double t0[3] = {-0.45, 100.0, 1000.0}, sd[3] = {0.01, 5.0, 20.0};
+  for (int i = 0; i < 3; i++) {
+    char name[32];
+    snprintf(name, sizeof name, "pe.THETA[%d]", i);
+    double th = value_of(e, name);
+    snprintf(name, sizeof name, "pe.DTHETA[%d]", i);
+    assert_near(value_of(e, name), th - t0[i], 1e-12);
+    d += pow((th - t0[i]) / sd[i], 2);
+  }
+  assert_near(value_of(e, "pe.DIST"), sqrt(d), 1e-9);
+  assert_true(sqrt(d) > 4.0); /* K is 5 sigma off, T_fast 4 */
+  assert_near(value_of(e, "pe.SYMPTOM"), 1.0, 0.0);
+  assert_near(value_of(e, "pe.STATUS"), 0.0, 0.0);
+  fdi_engine_free(e);
+  const char *msg =
+      load_fails("blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },"
+                 " { name = \"pe\"; type = \"param_estimate\"; theta0 = [1.0, 2.0, 3.0];"
+                 "   spread = [1.0, 0.0, 1.0]; } );"
+                 "connections = [ \"c.OUT -> pe.U\", \"c.OUT -> pe.Y\", \"c.OUT -> pe.TRIGGER\" ];"
+                 "base_tick = 1.0;");
+  assert_non_null(strstr(msg, "'spread'"));
+  assert_non_null(strstr(msg, "standard deviations are > 0"));
+}
+
+/* Statuses: batch mode without a trigger says so; a batch without excitation is singular; a
+ * batch longer than max_samples is used in part, and says so. */
+static void test_statuses_are_named(void **state) {
+  (void)state;
+  fdi_engine *e = load_ok("blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },"
+                          " { name = \"pe\"; type = \"param_estimate\"; } );"
+                          "connections = [ \"c.OUT -> pe.U\", \"c.OUT -> pe.Y\" ];"
+                          "tasks = ( { name = \"a\"; period = 1.0; blocks = [\"c\", \"pe\"]; } );");
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pe.STATUS"), 2.0, 0.0);
+  assert_int_equal(fdi_engine_read(e, ref_of(e, "pe.THETA[0]")).q, FDI_BAD);
+  fdi_engine_free(e);
+  /* constant valve: nothing to identify */
+  e = load_ok("blocks = ( { name = \"t\"; type = \"source.profile\"; columns = 1;"
+              "   points = [1.0, 0.0]; hold = 600.0; ramp = 0.0; },"
+              " { name = \"reactor\"; type = \"plant.jacket_reactor\"; },"
+              " { name = \"v\"; type = \"constant\"; value = 40.0; },"
+              " { name = \"pe\"; type = \"param_estimate\"; } );"
+              "connections = [ \"v.OUT -> reactor.VALVE\", \"v.OUT -> pe.U\","
+              "  \"reactor.T_MEAS -> pe.Y\", \"t.OUT -> pe.TRIGGER\" ];"
+              "tasks = ( { name = \"a\"; period = 10.0; blocks = [\"t\", \"v\", \"reactor\","
+              " \"pe\"]; } );");
+  for (int k = 0; k < 70; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pe.STATUS"), 4.0, 0.0);
+  assert_near(value_of(e, "pe.COUNT"), 0.0, 0.0);
+  fdi_engine_free(e);
+  e = reactor("max_samples = 100;");
+  for (int k = 0; k < 600; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pe.STATUS"), 6.0, 0.0);
+  assert_near(value_of(e, "pe.COUNT"), 1.0, 0.0);
+  assert_int_equal(fdi_engine_read(e, ref_of(e, "pe.THETA[0]")).q, FDI_UNCERTAIN);
+  assert_near(value_of(e, "pe.THETA[1]"), 120.0, 0.1); /* 100 samples still identify it */
+  fdi_engine_free(e);
+}
+
+/* Figures 7 and 8 (configs/reactor_batches.cfg, 40 batches, noise 0.05 K): the estimates of the
+ * 8 clean batches form the normal cluster; as the deposit grows the fast time constant rises far
+ * more than the others move; the distance is above its limit for every batch from 16 to 32 and
+ * below it for every batch after the maintenance. */
+static void test_forty_batches(void **state) {
+  (void)state;
+  fdi_engine *e = load_file_ok("configs/reactor_batches.cfg", NULL);
+  double th[41][3], dist[41];
+  int n = 0;
+  while (n < 40) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (value_of(e, "pe.COUNT") > n) {
+      n = (int)value_of(e, "pe.COUNT");
+      for (int i = 0; i < 3; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "pe.THETA[%d]", i);
+        th[n][i] = value_of(e, name);
+      }
+      dist[n] = value_of(e, "pe.DIST");
+    }
+  }
+  double limit = 7.5, clean[3] = {0, 0, 0};
+  for (int b = 1; b <= 8; b++)
+    for (int i = 0; i < 3; i++) clean[i] += th[b][i] / 8;
+  for (int b = 16; b <= 32; b++)
+    if (!(dist[b] > limit)) fail_msg("batch %d: distance %.2f, not above %.1f", b, dist[b], limit);
+  for (int b = 33; b <= 40; b++)
+    if (!(dist[b] < limit)) fail_msg("batch %d: distance %.2f after the cleaning", b, dist[b]);
+  /* along T_fast: at batch 32 it has more than doubled; K and T_slow moved by less than 25 % */
+  assert_true(th[32][1] > 2.0 * clean[1]);
+  assert_true(fabs(th[32][0] / clean[0] - 1.0) < 0.25);
+  assert_true(fabs(th[32][2] / clean[2] - 1.0) < 0.25);
+  fdi_engine_free(e);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_recovers_k_t1_t2_exactly),
+      cmocka_unit_test(test_moving_window),
+      cmocka_unit_test(test_distance_is_the_formula),
+      cmocka_unit_test(test_statuses_are_named),
+      cmocka_unit_test(test_forty_batches),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}

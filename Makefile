@@ -230,6 +230,7 @@ plots: $(FDI)
 	  --title "PFC cascade on the reactor, cooling water 5 K warmer at 3600 s"
 	scripts/plot_diesel.py --fdi $(FDI)
 	scripts/plot_vehicle.py --fdi $(FDI)
+	scripts/plot_batches.py --fdi $(FDI)
 
 FORMATTED := $(wildcard include/fdi/*.h blocks/*.[ch] sim/*.[ch] src/*.[ch] tests/*.[ch] fuzz/*.[ch] \
   tests/plugins/*.c docs/examples/*.c bench/*.c bench/*.cpp)

@@ -47,33 +47,3 @@ int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, doubl
   }
   return 0;
 }
-
-int fdi_lu_solve(double *A, double *b, double *x, int n) {
-  for (int c = 0; c < n; c++) { /* elimination with partial pivoting, in place */
-    int piv = c;
-    for (int r = c + 1; r < n; r++)
-      if (fabs(A[r * n + c]) > fabs(A[piv * n + c])) piv = r;
-    double scale = 0.0;
-    for (int k = 0; k < n; k++) scale = fmax(scale, fabs(A[piv * n + k]));
-    if (!(fabs(A[piv * n + c]) > 1e-13 * scale)) return -1;
-    if (piv != c) {
-      for (int k = 0; k < n; k++) {
-        double t = A[c * n + k];
-        A[c * n + k] = A[piv * n + k], A[piv * n + k] = t;
-      }
-      double t = b[c];
-      b[c] = b[piv], b[piv] = t;
-    }
-    for (int r = c + 1; r < n; r++) {
-      double f = A[r * n + c] / A[c * n + c];
-      for (int k = c; k < n; k++) A[r * n + k] -= f * A[c * n + k];
-      b[r] -= f * b[c];
-    }
-  }
-  for (int i = n - 1; i >= 0; i--) {
-    double sum = b[i];
-    for (int k = i + 1; k < n; k++) sum -= A[i * n + k] * x[k];
-    x[i] = sum / A[i * n + i];
-  }
-  return 0;
-}

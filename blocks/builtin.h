@@ -45,10 +45,6 @@ extern const fdi_block_type fdi_type_param_estimate;
  * array; 0 on success, -1 when R is not (numerically) positive definite. No allocation. */
 int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, double *L);
 
-/* Solves A x = b (n x n, row-major) by Gaussian elimination with partial pivoting; A and b are
- * overwritten. 0 on success, -1 when A is (numerically) singular. No allocation. */
-int fdi_lu_solve(double *A, double *b, double *x, int n);
-
 extern const fdi_block_type *const fdi_builtin_types[];
 extern const int fdi_builtin_count;
 

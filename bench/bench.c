@@ -264,6 +264,13 @@ int main(void) {
 
   bench_ts();
   bench_frm();
+  /* param_estimate in moving mode, 300 samples fitted by output error every 300 scans: the
+   * figure is the mean per scan (collecting, plus a fit's cost spread over its 300 scans) */
+  bench_block("block.param_estimate(300)",
+              "{ name = \"g\"; type = \"lag\"; K = -0.5; T = 20.0; }, "
+              "{ name = \"b\"; type = \"param_estimate\"; mode = \"moving\"; window = 300; "
+              "every = 300; }",
+              "\"src.OUT -> g.IN\", \"src.OUT -> b.U\", \"g.OUT -> b.Y\"");
 
   /* RLS, 3 outputs x 5 regressors (y(k-1) of 3 outputs, u(k-1) of 2 inputs), fuzzy forgetting:
    * per output a UD update of 5 parameters and a Mamdani inference. */

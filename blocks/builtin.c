@@ -32,6 +32,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     &fdi_type_ts,
     &fdi_type_frm,
     &fdi_type_param_estimate,
+    &fdi_type_static_limits,
     /* residual generation and evaluation, isolation, alarms */
     &fdi_type_parity,
     &fdi_type_parity_space,

@@ -40,6 +40,7 @@ extern const fdi_block_type fdi_type_rls;
 extern const fdi_block_type fdi_type_ts;
 extern const fdi_block_type fdi_type_frm;
 extern const fdi_block_type fdi_type_param_estimate;
+extern const fdi_block_type fdi_type_static_limits;
 
 /* Solves R x = r (R symmetric positive definite, n x n, row-major) by Cholesky, L an n x n work
  * array; 0 on success, -1 when R is not (numerically) positive definite. No allocation. */

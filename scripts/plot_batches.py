@@ -3,7 +3,7 @@
 [K, T_fast, T_slow] in parameter space (drawn in the T_fast, T_slow plane, where they move) (the 8 clean batches that define the normal cluster,
 the fouled batches 9-32, the cleaned batches 33-40), and the distance from the nominal
 parameters against the batch number with its limit. Prints the per-batch table quoted in
-docs/results-reactor.md.
+docs/results-seed003.md.
 
     scripts/plot_batches.py [--fdi build/fdi] [--out docs/images/reactor_batches.png]
 """

@@ -88,7 +88,7 @@ $(BUILD)/src/live.o: src/live.c $(LCM_GEN_C) | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -I$(BUILD)/lcm $(PKG_CFLAGS) $(LCM_CFLAGS) -c $< -o $@
 
-$(FDI): $(BUILD)/src/fdi_main.o $(BUILD)/src/live.o $(BUILD)/src/wire.o $(BUILD)/src/mc.o $(BUILD)/src/identify.o $(BUILD)/src/identify_frm.o $(BUILD)/src/fmea.o $(BUILD)/src/csv.o $(LCM_OBJ) $(STATIC_LIB)
+$(FDI): $(BUILD)/src/fdi_main.o $(BUILD)/src/live.o $(BUILD)/src/wire.o $(BUILD)/src/mc.o $(BUILD)/src/identify.o $(BUILD)/src/identify_frm.o $(BUILD)/src/fmea.o $(BUILD)/src/tree.o $(BUILD)/src/csv.o $(LCM_OBJ) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -rdynamic -o $@ $^ $(LIBS) $(LCM_LIBS) $(LAPACK_LIBS)
 
 # Python and Java bindings (lcm-spy reads the jar: see docs/live.md).

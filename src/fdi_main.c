@@ -16,6 +16,7 @@
 #include "fdi/fdi.h"
 #include "fdi/plant.h"
 #include "fmea.h"
+#include "tree.h"
 #include "identify.h"
 #include "live.h"
 #include "mc.h"
@@ -37,6 +38,7 @@ static const char *const main_usage =
     "  mc       run a Monte-Carlo study over fault scenarios and seeds, on all cores\n"
     "  identify identify a Takagi-Sugeno (ts) or fuzzy relational (frm) model from CSV\n"
     "  fmea     fault sensitivity analysis (normalised sensitivities, seed 002 table 1)\n"
+    "  tree     learn a symptom tree's weights from fdi mc's per-run CSV (seed 003 fig. 6)\n"
     "  help     show the help of a command (fdi help sim)\n"
     "\n"
     "exit status: 0 success, 1 run stopped by a block fault, 2 usage error, 3 invalid config\n";
@@ -837,6 +839,7 @@ static const command commands[] = {
     {"mc", cmd_mc, &mc_usage},
     {"identify", fdi_identify_main, &fdi_identify_usage},
     {"fmea", fdi_fmea_main, &fdi_fmea_usage},
+    {"tree", fdi_tree_main, &fdi_tree_usage},
 };
 
 static const char *usage_of(const char *name) {

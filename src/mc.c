@@ -11,6 +11,7 @@
  *     { name = "none"; },                  # fault-free: every event is a false alarm
  *     { name = "bias"; blocks = ["bias1", "bias2", "bias3"]; param = "bias";
  *       values = [-4.0, -8.0]; } );        # one cell per value and block; fault = block index
+ *   symptoms = "symptoms.OUT";             # optional: recorded per run, a 0/1 column each
  *   (`fault = N;` in a scenario names the expected fault when it is not the block's index there:
  *   one scenario per fault case, each with its own block)
  *
@@ -34,7 +35,7 @@
 #include "fdi/fdi.h"
 #include "mc.h"
 
-enum { MAX_METHODS = 8, MAX_CELLS = 512, MAX_WORKERS = 64 };
+enum { MAX_METHODS = 8, MAX_CELLS = 512, MAX_WORKERS = 64, MAX_SYMPTOMS = 64 };
 
 typedef struct {
   char scenario[64], block[64], param[64];
@@ -48,6 +49,8 @@ typedef struct {
   uint64_t ticks;
   double onset;
   char method_name[MAX_METHODS][64], method_signal[MAX_METHODS][128];
+  char symptom_signal[128]; /* optional: a vector port whose elements are recorded per run */
+  int n_symptoms;
   cell cells[MAX_CELLS];
 } study;
 
@@ -89,6 +92,9 @@ static int load_study(const char *path, study *s, char *err, size_t len) {
     snprintf(s->method_signal[i], 128, "%s", sig);
     s->n_methods = i + 1;
   }
+  const char *sym;
+  if (config_lookup_string(&cfg, "symptoms", &sym))
+    snprintf(s->symptom_signal, sizeof s->symptom_signal, "%s", sym);
   const config_setting_t *sc = config_lookup(&cfg, "scenarios");
   for (int i = 0; sc && i < config_setting_length(sc); i++) {
     const config_setting_t *g = config_setting_get_elem(sc, (unsigned)i);
@@ -136,8 +142,8 @@ out:
 /* One run: for each method, the first event's time and value (0 when none). */
 /* `o` carries the command line's overrides, applied to every run before the cell's own. */
 static int run_one(const study *s, const fdi_mc_options *o, const cell *c, int seed,
-                   double *t_event, int *v_event, double *t_iso, int *v_iso, char *err,
-                   size_t len) {
+                   double *t_event, int *v_event, double *t_iso, int *v_iso, int *symptom,
+                   char *err, size_t len) {
   char set[256];
   const char *sets[65];
   int n = 0;
@@ -158,6 +164,19 @@ static int run_one(const study *s, const fdi_mc_options *o, const cell *c, int s
     }
     t_event[m] = -1.0, v_event[m] = 0, t_iso[m] = -1.0, v_iso[m] = 0;
   }
+  /* the symptoms: each element of the port, active (> 0.5, not BAD) at some scan after the
+   * onset (at any scan in a fault-free cell) */
+  fdi_ref srefs[MAX_SYMPTOMS];
+  for (int i = 0; i < s->n_symptoms; i++) {
+    char name[160];
+    snprintf(name, sizeof name, "%s[%d]", s->symptom_signal, i);
+    if (fdi_engine_find(e, name, &srefs[i]) != FDI_OK) {
+      snprintf(err, len, "%.200s: symptoms: %.200s", s->config, fdi_engine_error(e));
+      fdi_engine_free(e);
+      return -1;
+    }
+    symptom[i] = 0;
+  }
   uint64_t ticks = s->ticks ? s->ticks : fdi_engine_sim_ticks(e);
   for (uint64_t k = 0; k < ticks; k++) {
     double t = fdi_engine_time(e);
@@ -175,6 +194,11 @@ static int run_one(const study *s, const fdi_mc_options *o, const cell *c, int s
        * decisions) after the onset; right or wrong is judged by the caller */
       if (t_iso[m] < 0.0 && f.v > 0.0 && t >= s->onset - 1e-9) t_iso[m] = t, v_iso[m] = (int)f.v;
     }
+    if (c->fault == 0 || t >= s->onset - 1e-9)
+      for (int i = 0; i < s->n_symptoms; i++) {
+        fdi_signal v = fdi_engine_read(e, srefs[i]);
+        if (v.q != FDI_BAD && v.v > 0.5) symptom[i] = 1;
+      }
   }
   fdi_engine_free(e);
   return 0;
@@ -194,6 +218,26 @@ int fdi_mc_main(const fdi_mc_options *o) {
     return 3;
   }
   if (o->runs > 0) s.runs = o->runs;
+  if (s.symptom_signal[0]) { /* the symptom port's width, from the config once */
+    fdi_engine *e = fdi_engine_load(s.config, NULL, err, sizeof err);
+    fdi_ref r;
+    if (!e) {
+      fprintf(stderr, "%s\n", err);
+      return 3;
+    }
+    if (fdi_engine_find(e, s.symptom_signal, &r) != FDI_OK) {
+      fprintf(stderr, "%s: symptoms: %s\n", o->study, fdi_engine_error(e));
+      fdi_engine_free(e);
+      return 3;
+    }
+    s.n_symptoms = fdi_engine_port_width(e, r);
+    fdi_engine_free(e);
+    if (s.n_symptoms > MAX_SYMPTOMS) {
+      fprintf(stderr, "%s: symptoms: %d elements, at most %d\n", o->study, s.n_symptoms,
+              MAX_SYMPTOMS);
+      return 3;
+    }
+  }
   int workers = o->workers > 0 ? o->workers : (int)sysconf(_SC_NPROCESSORS_ONLN);
   if (workers < 1) workers = 1;
   if (workers > MAX_WORKERS) workers = MAX_WORKERS;
@@ -201,8 +245,8 @@ int fdi_mc_main(const fdi_mc_options *o) {
   /* Check the config once in this process, for a clear error before forking. */
   {
     double t[MAX_METHODS], ti[MAX_METHODS];
-    int v[MAX_METHODS], vi[MAX_METHODS];
-    if (run_one(&s, o, &s.cells[0], 1, t, v, ti, vi, err, sizeof err)) {
+    int v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
+    if (run_one(&s, o, &s.cells[0], 1, t, v, ti, vi, sy, err, sizeof err)) {
       fprintf(stderr, "%s\n", err);
       return 3;
     }
@@ -220,19 +264,21 @@ int fdi_mc_main(const fdi_mc_options *o) {
       if (!f) _exit(1);
       for (long j = w; j < jobs; j += workers) {
         const cell *c = &s.cells[j / s.runs];
-        int seed = (int)(j % s.runs) + 1, v[MAX_METHODS], vi[MAX_METHODS];
+        int seed = (int)(j % s.runs) + 1, v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
         double t[MAX_METHODS], ti[MAX_METHODS];
-        if (run_one(&s, o, c, seed, t, v, ti, vi, err, sizeof err)) {
+        if (run_one(&s, o, c, seed, t, v, ti, vi, sy, err, sizeof err)) {
           fprintf(stderr, "%s\n", err);
           _exit(1);
         }
         for (int m = 0; m < s.n_methods; m++) {
           int fa = v[m] && (c->fault == 0 || t[m] < s.onset - 1e-9);
           int det = v[m] && !fa, iso = det && vi[m] == c->fault;
-          fprintf(f, "%ld,%s,%s,%.6g,%d,%d,%s,%d,%d,%d,%.6g,%.6g,%.6g\n", j, c->scenario,
+          fprintf(f, "%ld,%s,%s,%.6g,%d,%d,%s,%d,%d,%d,%.6g,%.6g,%.6g", j, c->scenario,
                   c->block[0] ? c->block : "-", c->fault ? c->value : 0.0, c->fault, seed,
                   s.method_name[m], det, iso, fa, v[m] ? t[m] : -1.0, det ? t[m] - s.onset : -1.0,
                   iso ? ti[m] - s.onset : -1.0);
+          for (int i = 0; i < s.n_symptoms; i++) fprintf(f, ",%d", sy[i]);
+          fputc('\n', f);
         }
         if (write(progress[1], "x", 1) != 1) _exit(1);
       }
@@ -270,7 +316,7 @@ int fdi_mc_main(const fdi_mc_options *o) {
   long nrows = 0;
   for (int w = 0; w < workers && rows; w++) {
     FILE *f = fopen(tmpl[w], "r");
-    char line[512];
+    char line[1024];
     while (f && fgets(line, sizeof line, f) && nrows < jobs * s.n_methods)
       rows[nrows++] = strdup(line);
     if (f) fclose(f);
@@ -290,7 +336,9 @@ int fdi_mc_main(const fdi_mc_options *o) {
     fprintf(
         out,
         "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,delay,"
-        "isolation_delay\n");
+        "isolation_delay");
+    for (int i = 0; i < s.n_symptoms; i++) fprintf(out, ",symptom_%d", i + 1);
+    fputc('\n', out);
     for (long i = 0; i < nrows; i++) fputs(rows[i], out);
     fclose(out);
   }

@@ -1,0 +1,230 @@
+/*
+ * tree.c - `fdi tree`: the weights of seed 003's symptom tree (figure 6) learnt from labelled
+ * runs, the per-run CSV of `fdi mc` with a study's `symptoms` recorded:
+ *
+ *   W_ij = (runs of fault j in which symptom i appeared) / (runs of fault j)
+ *
+ * written as the parameters of a `symptom_tree` block, and the ranking judged on runs (the same
+ * or a test file, or the seeds above --split): for each faulty run with at least one symptom,
+ * the full pattern, and every incomplete pattern made by dropping one of its active symptoms,
+ * scored as the block scores them (SCORE_j = sum_{i in A} W_ij / sum_{i in A} sum_j' W_ij',
+ * the best named, ties to the fault listed first); the share named right is reported, beside
+ * what a binary signature (W_ij >= 0.5, exact match, as the signature block) names on the same
+ * patterns.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "csv.h"
+#include "tree.h"
+
+enum { MAX_S = 64, MAX_F = 64 };
+
+const char *const fdi_tree_usage =
+    "usage: fdi tree [--test RUNS.csv | --split SEED] [-o FRAGMENT] RUNS.csv\n"
+    "\n"
+    "Learns the weights of a symptom_tree block from the per-run CSV of `fdi mc -o` (a study\n"
+    "with `symptoms` recorded): W_ij = share of the runs of fault j showing symptom i. Writes\n"
+    "the block's parameters as a config fragment and reports how often the tree names the right\n"
+    "fault on the full and on incomplete patterns (one active symptom dropped).\n"
+    "  --test FILE     judge on these runs (default: the learning runs)\n"
+    "  --split SEED    learn from seeds <= SEED, judge on the seeds above\n"
+    "  -o, --out FILE  the fragment (default: standard output)\n";
+
+typedef struct {
+  long n;
+  int ns;
+  double *cols; /* (3 + ns) x n: job, fault, seed, symptoms */
+} runs;
+
+static int fail(const char *fmt, const char *a, const char *b) {
+  fputs("fdi tree: ", stderr);
+  fprintf(stderr, fmt, a, b);
+  fputc('\n', stderr);
+  return 3;
+}
+
+/* The symptom columns the header names, counted. */
+static int count_symptoms(const char *path) {
+  FILE *f = fopen(path, "r");
+  if (!f) return -1;
+  char line[8192];
+  int n = 0;
+  if (fgets(line, sizeof line, f))
+    for (char *p = strstr(line, "symptom_"); p; p = strstr(p + 1, "symptom_")) n++;
+  fclose(f);
+  return n;
+}
+
+static int read_runs(const char *path, runs *r) {
+  int ns = count_symptoms(path);
+  if (ns < 0) return fail("%s: %s", path, strerror(errno));
+  if (ns == 0)
+    return fail("%s: no symptom_ columns: run fdi mc -o on a study with `symptoms = \"B.P\"`%s",
+                path, "");
+  if (ns > MAX_S) return fail("%s: more than 64 symptoms%s", path, "");
+  char names[3 + MAX_S][24];
+  const char *np[3 + MAX_S];
+  snprintf(names[0], sizeof names[0], "job");
+  snprintf(names[1], sizeof names[1], "fault");
+  snprintf(names[2], sizeof names[2], "seed");
+  for (int i = 0; i < ns; i++) snprintf(names[3 + i], sizeof names[3 + i], "symptom_%d", i + 1);
+  for (int i = 0; i < 3 + ns; i++) np[i] = names[i];
+  char err[512];
+  if (fdi_csv_read(path, np, 3 + ns, -1e300, &r->n, &r->cols, err, sizeof err))
+    return fail("%s%s", err, "");
+  r->ns = ns;
+  return 0;
+}
+
+/* The fault whose binary pattern (W_ij >= 0.5) the symptom set matches exactly, as a signature
+ * block isolates: 1-based, 0 for none (or several). */
+static int signature_of(const double *W, int ns, int nf, const int *on) {
+  int found = 0;
+  for (int j = 0; j < nf; j++) {
+    int same = 1;
+    for (int i = 0; i < ns && same; i++) same = (W[i * nf + j] >= 0.5) == (on[i] != 0);
+    if (same) {
+      if (found) return 0;
+      found = j + 1;
+    }
+  }
+  return found;
+}
+
+/* The best fault for symptom set `on` (ns flags) under W (ns x nf): 1-based, 0 for none. */
+static int best_of(const double *W, int ns, int nf, const int *on) {
+  double best = 0.0, total = 0.0, score[MAX_F];
+  int j_best = 0;
+  for (int j = 0; j < nf; j++) {
+    score[j] = 0.0;
+    for (int i = 0; i < ns; i++)
+      if (on[i]) score[j] += W[i * nf + j];
+    total += score[j];
+  }
+  if (!(total > 0.0)) return 0;
+  for (int j = 0; j < nf; j++)
+    if (score[j] > best) best = score[j], j_best = j + 1;
+  return j_best;
+}
+
+int fdi_tree_main(int argc, char **argv) {
+  static const struct option opts[] = {{"test", required_argument, 0, 't'},
+                                       {"split", required_argument, 0, 's'},
+                                       {"out", required_argument, 0, 'o'},
+                                       {"help", no_argument, 0, 'h'},
+                                       {0, 0, 0, 0}};
+  const char *test = NULL, *out_path = NULL;
+  long split = 0;
+  int c;
+  optind = 1;
+  while ((c = getopt_long(argc, argv, "t:s:o:h", opts, NULL)) != -1) {
+    switch (c) {
+    case 't': test = optarg; break;
+    case 's': split = atol(optarg); break;
+    case 'o': out_path = optarg; break;
+    case 'h': fputs(fdi_tree_usage, stdout); return 0;
+    default: fputs(fdi_tree_usage, stderr); return 2;
+    }
+  }
+  if (optind != argc - 1 || (test && split) || split < 0) {
+    fputs(fdi_tree_usage, stderr);
+    return 2;
+  }
+  runs learn = {0}, judge = {0};
+  int rc = read_runs(argv[optind], &learn);
+  if (!rc && test) rc = read_runs(test, &judge);
+  if (!rc && test && judge.ns != learn.ns)
+    rc = fail("%s: not the learning runs' symptoms%s", test, "");
+  const runs *jr = test ? &judge : &learn;
+  int ns = learn.ns, nf = 0;
+  double W[MAX_S * MAX_F] = {0};
+  long per_fault[MAX_F] = {0};
+  /* one row per run: fdi mc writes one per decision method, the symptoms are the same */
+  double last_job = -1.0;
+  for (long k = 0; !rc && k < learn.n; k++) {
+    double job = learn.cols[k], fault = learn.cols[learn.n + k], seed = learn.cols[2 * learn.n + k];
+    if (job == last_job) continue;
+    last_job = job;
+    if (fault < 1 || (split && seed > split)) continue;
+    int j = (int)fault - 1;
+    if (j >= MAX_F) {
+      rc = fail("%s: a fault index above 64%s", argv[optind], "");
+      break;
+    }
+    if (j + 1 > nf) nf = j + 1;
+    per_fault[j]++;
+    for (int i = 0; i < ns; i++) W[i * MAX_F + j] += learn.cols[(3 + i) * learn.n + k] > 0.5;
+  }
+  if (!rc && nf == 0) rc = fail("%s: no faulty runs to learn from%s", argv[optind], "");
+  double Wc[MAX_S * MAX_F];
+  for (int i = 0; !rc && i < ns; i++)
+    for (int j = 0; j < nf; j++)
+      Wc[i * nf + j] = per_fault[j] ? W[i * MAX_F + j] / per_fault[j] : 0.0;
+  for (int j = 0; !rc && j < nf; j++)
+    if (per_fault[j] == 0) {
+      char num[16];
+      snprintf(num, sizeof num, "%d", j + 1);
+      rc = fail("%s: no run of fault %s: its weights would be unknown", argv[optind], num);
+    }
+  if (!rc) {
+    /* judge: full patterns and patterns with one active symptom dropped */
+    long full = 0, full_ok = 0, part = 0, part_ok = 0, silent = 0, judged_runs = 0;
+    long sig_full = 0, sig_part = 0; /* the binary signature's score on the same patterns */
+    last_job = -1.0;
+    for (long k = 0; k < jr->n; k++) {
+      double job = jr->cols[k], fault = jr->cols[jr->n + k], seed = jr->cols[2 * jr->n + k];
+      if (job == last_job) continue;
+      last_job = job;
+      if (fault < 1 || fault > nf || (split && seed <= split)) continue;
+      judged_runs++;
+      int on[MAX_S], active = 0;
+      for (int i = 0; i < ns; i++) active += on[i] = jr->cols[(3 + i) * jr->n + k] > 0.5;
+      if (!active) {
+        silent++;
+        continue;
+      }
+      full++;
+      full_ok += best_of(Wc, ns, nf, on) == (int)fault;
+      sig_full += signature_of(Wc, ns, nf, on) == (int)fault;
+      for (int i = 0; i < ns && active > 1; i++) {
+        if (!on[i]) continue;
+        on[i] = 0;
+        part++;
+        part_ok += best_of(Wc, ns, nf, on) == (int)fault;
+        sig_part += signature_of(Wc, ns, nf, on) == (int)fault;
+        on[i] = 1;
+      }
+    }
+    FILE *f = out_path ? fopen(out_path, "w") : stdout;
+    if (!f) {
+      rc = fail("%s: %s", out_path, strerror(errno));
+    } else {
+      fprintf(f,
+              "# symptom tree learnt by fdi tree from %s: W_ij = share of fault j's runs "
+              "showing symptom i\n# runs per fault:",
+              argv[optind]);
+      for (int j = 0; j < nf; j++) fprintf(f, " %ld", per_fault[j]);
+      fprintf(f,
+              "\n# named right: %ld of %ld full patterns, %ld of %ld with one symptom "
+              "dropped; %ld of %ld faulty runs showed no symptom\n"
+              "# the binary signature (W_ij >= 0.5, exact match): %ld and %ld\n",
+              full_ok, full, part_ok, part, silent, judged_runs, sig_full, sig_part);
+      fprintf(f, "symptoms = %d;\nfaults = %d;\n", ns, nf);
+      fdi_cfg_write_array(f, "weights", Wc, (long)ns * nf, nf);
+      if (out_path) fclose(f);
+      fprintf(stderr,
+              "fdi tree: %d symptoms x %d faults; named right: full patterns %ld of %ld "
+              "(%.1f %%), one symptom dropped %ld of %ld (%.1f %%); the binary signature: "
+              "%ld and %ld; %ld of %ld runs without a symptom\n",
+              ns, nf, full_ok, full, full ? 100.0 * full_ok / full : 0.0, part_ok, part,
+              part ? 100.0 * part_ok / part : 0.0, sig_full, sig_part, silent, judged_runs);
+    }
+  }
+  free(learn.cols), free(judge.cols);
+  return rc;
+}

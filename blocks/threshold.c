@@ -18,6 +18,12 @@
  * keep their values and are marked BAD; with uncertain = "hold" an UNCERTAIN one is treated
  * the same way (marked UNCERTAIN), so a residual whose filter is still filling raises nothing.
  * While learning, SYMPTOM is 0 and marked UNCERTAIN.
+ *
+ * track > 0 (seed 003 section 3.1: under model error only a residual's dynamic evolution is
+ * trustworthy, its mean drifts): every method judges R - CENTRE, CENTRE the exponential mean of
+ * R with time constant `track`, which stops following R while a symptom is raised, so that a
+ * fault is not absorbed once it is flagged. A step (an offset) stands out; a change slower than
+ * `track` is followed, and not seen.
  */
 #include "builtin.h"
 #include "threshold.h"
@@ -36,7 +42,8 @@ enum {
   P_K,
   P_H,
   P_ARL0,
-  P_UNCERTAIN
+  P_UNCERTAIN,
+  P_TRACK
 };
 static const char *const uncertain_modes[] = {"evaluate", "hold", 0};
 
@@ -136,6 +143,15 @@ static const fdi_param_desc params[] = {
                      .enum_values = uncertain_modes,
                      .description = "an UNCERTAIN residual: evaluate it, or hold (no counter "
                                     "moves, as for BAD; e.g. a filter still filling)"},
+    [P_TRACK] = {.name = "track",
+                 .kind = FDI_PARAM_REAL,
+                 .def = 0.0,
+                 .limits = FDI_HAS_MIN,
+                 .min = 0.0,
+                 .unit = "s",
+                 .description = "> 0: judge R - CENTRE, CENTRE an exponential mean of R with "
+                                "this time constant, frozen while a symptom is raised (for "
+                                "residuals whose mean drifts with model error; 0: off)"},
 };
 
 static const fdi_port_desc inputs[] = {
@@ -152,6 +168,9 @@ static const fdi_port_desc outputs[] = {
      .unit = "s",
      .description = "time the symptom was raised, -1 before"},
     {.name = "LEARNING", .description = "1 while mu and sigma are being learned"},
+    {.name = "CENTRE",
+     .width_param = "width",
+     .description = "track > 0: the tracked mean R is judged against (0 otherwise)"},
 };
 
 typedef struct {
@@ -160,11 +179,14 @@ typedef struct {
   long count;           /* samples learned */
   double sp, sn;        /* CUSUM sums */
   int on, off, symptom; /* consecutive counters and state */
+  double centre;        /* track > 0: the exponential mean of R */
+  int tracking;         /* centre initialised */
 } channel;
 
 typedef struct {
   int n, method, learn, n_on, n_off, hold_uncertain;
   double delta, clear, k, h;
+  double alpha; /* track > 0: the exponential mean's weight per scan */
   int learning;
   double last_learn;
   const fdi_param_value *p; /* for reset */
@@ -235,6 +257,7 @@ static fdi_status threshold_init(void *state, fdi_init_ctx *ctx) {
     if (st != FDI_OK) return st;
   }
   s->h = p[P_H].real > 0.0 ? p[P_H].real : cusum_h_for(p[P_ARL0].real, s->k);
+  s->alpha = p[P_TRACK].real > 0.0 ? ctx->dt / (p[P_TRACK].real + ctx->dt) : 0.0;
   start(s);
   for (int i = 0; i < s->n; i++) {
     ctx->out[0][i] = (fdi_signal){.v = 0.0, .q = FDI_UNCERTAIN};
@@ -301,6 +324,10 @@ static void threshold_step(void *state, const fdi_io *io) {
       continue;
     }
     double v = r[i].v, level, norm; /* level: |statistic| / bound */
+    if (s->alpha > 0.0) {           /* judged against the mean so far; the sample joins it below */
+      if (!c->tracking) c->centre = v, c->tracking = 1;
+      v -= c->centre;
+    }
     switch (s->method) {
     case M_FIXED:
       norm = v / c->t;
@@ -338,6 +365,8 @@ static void threshold_step(void *state, const fdi_io *io) {
     }
     sym[i] = (fdi_signal){.v = c->symptom, .q = r[i].q};
     fdi_set(&rn[i], norm, r[i].q);
+    if (s->alpha > 0.0) c->centre += s->alpha * (r[i].v - c->centre);
+    fdi_set(&io->out[4][i], c->centre, r[i].q);
   }
 }
 

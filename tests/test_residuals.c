@@ -517,8 +517,73 @@ static void test_the_drift_diagram_is_quiet_without_a_fault(void **state) {
   assert_true(raises <= 4);
 }
 
+/* threshold track > 0: CENTRE is the exponential mean of R with weight dt / (track + dt), R is
+ * judged against its value before the sample; a step stands out at once, a ramp slower than
+ * the tracking does not. */
+static void test_threshold_tracks_a_drifting_mean(void **state) {
+  (void)state;
+  fdi_engine *e = load_ok("blocks = ( { name = \"r\"; type = \"input\"; },"
+                          " { name = \"th\"; type = \"threshold\"; method = \"fixed\"; t = 1.0;"
+                          "   track = 9.0; } );"
+                          "connections = [ \"r.OUT -> th.R\" ];"
+                          "tasks = ( { name = \"a\"; period = 1.0; blocks = [\"r\", \"th\"]; } );");
+  fdi_ref r = ref_of(e, "r.OUT");
+  double centre = 0.0, a = 1.0 / 10.0;
+  for (int k = 0; k < 200; k++) { /* a ramp of 0.05 a sample: the lag settles at 0.45 < t */
+    double v = 0.05 * k;
+    assert_int_equal(fdi_engine_write(e, r, v, FDI_GOOD), FDI_OK);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (k == 0) centre = v;
+    assert_near(value_of(e, "th.RN[0]"), v - centre, 1e-12);
+    centre += a * (v - centre);
+    assert_near(value_of(e, "th.CENTRE[0]"), centre, 1e-12);
+    assert_near(value_of(e, "th.SYMPTOM[0]"), 0.0, 0.0);
+  }
+  assert_int_equal(fdi_engine_write(e, r, 0.05 * 200 + 1.5, FDI_GOOD), FDI_OK); /* a step */
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "th.SYMPTOM[0]"), 1.0, 0.0);
+  fdi_engine_free(e);
+}
+
+/* configs/three_tank_model_error.cfg (seed 003 figures 3-4): with the 10 % outlet mismatch the
+ * fault-free h3 residual's mean drifts far beyond the 5 mm bound, so the fixed bound is raised
+ * most of the time; the tracked bound raises nothing in the 6000 s; a 10 mm bias on h3 at
+ * 3000 s is raised by the tracked bound within 2 s. */
+static void test_parity_under_model_error(void **state) {
+  (void)state;
+  for (int faulty = 0; faulty < 2; faulty++) {
+    const char *set[] = {"bias3.bias=-10.0"};
+    fdi_load_options o = {.overrides = set, .n_overrides = faulty};
+    fdi_engine *e = load_file_ok("configs/three_tank_model_error.cfg", &o);
+    long n = 0, fixed_on = 0, tracked_before = 0;
+    double first = -1.0, worst = 0.0;
+    for (long k = 0; k < 8824; k++) {
+      double t = fdi_engine_time(e);
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      worst = fmin(worst, value_of(e, "model.R[2]"));
+      if (t < 3000.0) {
+        n++;
+        fixed_on += value_of(e, "fixed.SYMPTOM[2]") > 0;
+        tracked_before += value_of(e, "tracked.SYMPTOM[2]") > 0;
+      } else if (first < 0 && value_of(e, "tracked.SYMPTOM[2]") > 0) {
+        first = t;
+      }
+    }
+    fdi_engine_free(e);
+    assert_true(worst < -20.0);      /* the drifting mean, far beyond the noise */
+    assert_true(fixed_on > 0.9 * n); /* the fixed bound is useless under it */
+    assert_int_equal(tracked_before, 0);
+    if (faulty)
+      assert_true(first >= 3000.0 && first < 3002.0);
+    else
+      assert_true(first < 0.0);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_threshold_tracks_a_drifting_mean),
+      cmocka_unit_test(test_parity_under_model_error),
       cmocka_unit_test(test_parity_residual_is_zero_for_a_matched_model),
       cmocka_unit_test(test_parity_residual_equals_the_filtered_sensor_fault),
       cmocka_unit_test(test_parity_space_ignores_the_initial_state),

@@ -14,8 +14,15 @@
  * may be given as a transfer function instead (num, den in powers of q^-1; realised in
  * controllable canonical form).
  *
+ * Directional residuals (eqs. 11-19): with `faults` fault directions (Bf into the state, Df into
+ * the outputs) and `decouple` (residual i must not see fault j), init sets R = W(q) M (y - yhat),
+ * each row of M the unit row e_i minus its projection on the steady-state signatures
+ * G_j = C (I - A)^-1 Bf_j + Df_j of the faults residual i must not see: insensitive to them in
+ * steady state, and at every frequency for a direction that is static (a sensor fault, Df only).
+ * M = I without it.
+ *
  * Quality: a BAD input U drives the model with the last good input and marks R UNCERTAIN; a
- * BAD output Y[i] freezes W's state for channel i and marks R[i] BAD.
+ * BAD output Y[k] freezes W's state for the residuals that use it and marks them BAD.
  */
 #include <string.h>
 
@@ -35,7 +42,11 @@ enum {
   P_WNUM,
   P_WDEN,
   P_UOP,
-  P_YOP
+  P_YOP,
+  P_FAULTS,
+  P_BF,
+  P_DF,
+  P_DECOUPLE
 };
 enum { MAX_N = 32, MAX_IO = 16, MAX_W = 8 };
 
@@ -135,6 +146,33 @@ static const fdi_param_desc params[] = {
                .min_len = 1,
                .description = "operating point of Y (yhat = y_op + C xm + D (U - u_op)): one "
                               "value, or one per output"},
+    [P_FAULTS] = {.name = "faults",
+                  .kind = FDI_PARAM_INT,
+                  .def = 0,
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX,
+                  .min = 0,
+                  .max = MAX_IO,
+                  .description = "number of fault directions (columns of Bf, Df) for decouple"},
+    [P_BF] = {.name = "Bf",
+              .kind = FDI_PARAM_REAL_ARRAY,
+              .def_array = zero,
+              .def_array_len = 1,
+              .min_len = 1,
+              .description = "fault input directions, n x faults (one 0 for none)"},
+    [P_DF] = {.name = "Df",
+              .kind = FDI_PARAM_REAL_ARRAY,
+              .def_array = zero,
+              .def_array_len = 1,
+              .min_len = 1,
+              .description = "fault output directions, p x faults (one 0 for none; a sensor "
+                             "fault on output i is the unit column e_i)"},
+    [P_DECOUPLE] = {.name = "decouple",
+                    .kind = FDI_PARAM_REAL_ARRAY,
+                    .def_array = zero,
+                    .def_array_len = 1,
+                    .min_len = 1,
+                    .description = "p x faults of 0/1: 1 makes residual i insensitive to fault j "
+                                   "(in steady state; exactly for output directions)"},
 };
 
 static const fdi_port_desc inputs[] = {
@@ -142,7 +180,7 @@ static const fdi_port_desc inputs[] = {
     {.name = "Y", .width_param = "outputs", .description = "measured plant outputs"},
 };
 static const fdi_port_desc outputs[] = {
-    {.name = "R", .width_param = "outputs", .description = "residuals W(q) (y - yhat)"},
+    {.name = "R", .width_param = "outputs", .description = "residuals W(q) M (y - yhat)"},
     {.name = "YHAT", .width_param = "outputs", .description = "model outputs"},
 };
 
@@ -153,6 +191,7 @@ typedef struct {
   double u_op[MAX_IO], y_op[MAX_IO];
   double wb[MAX_W], wa[MAX_W]; /* normalised, wa[0] = 1 */
   double wz[MAX_IO][MAX_W];    /* transposed direct form II state per channel */
+  double M[MAX_IO * MAX_IO];   /* residual directions: R = W(q) M (y - yhat), M = I by default */
 } parity_state;
 
 /* Copies a row-major matrix parameter after checking its size. */
@@ -193,6 +232,106 @@ static fdi_status from_transfer_function(parity_state *s, fdi_init_ctx *ctx) {
   return FDI_OK;
 }
 
+/* Solves A x = b (n x n, row-major, overwritten) by elimination with partial pivoting, x into b;
+ * 0 when A is singular. Init only. */
+static int solve(double *A, double *b, int n) {
+  for (int c = 0; c < n; c++) {
+    int piv = c;
+    for (int r = c + 1; r < n; r++)
+      if (fabs(A[r * n + c]) > fabs(A[piv * n + c])) piv = r;
+    if (!(fabs(A[piv * n + c]) > 1e-12)) return 0;
+    for (int k = 0; k < n && piv != c; k++) {
+      double t = A[c * n + k];
+      A[c * n + k] = A[piv * n + k], A[piv * n + k] = t;
+    }
+    double t = b[c];
+    b[c] = b[piv], b[piv] = t;
+    for (int r = c + 1; r < n; r++) {
+      double f = A[r * n + c] / A[c * n + c];
+      for (int k = c; k < n; k++) A[r * n + k] -= f * A[c * n + k];
+      b[r] -= f * b[c];
+    }
+  }
+  for (int i = n - 1; i >= 0; i--) {
+    for (int k = i + 1; k < n; k++) b[i] -= A[i * n + k] * b[k];
+    b[i] /= A[i * n + i];
+  }
+  return 1;
+}
+
+/* Directional residuals (seed 003 eqs. 11-19): the steady-state fault signatures
+ * G = C (I - A)^-1 Bf + Df (p x nf), and for each residual i the row m_i = e_i minus its
+ * projection on the signatures of the faults it must not see (Gram-Schmidt over them), so
+ * that m_i G_j = 0 for those faults j. */
+static fdi_status design_directions(parity_state *s, fdi_init_ctx *ctx) {
+  const fdi_param_value *p = ctx->params;
+  int nf = (int)p[P_FAULTS].integer, n = s->n, q = s->p;
+  for (int i = 0; i < q; i++)
+    for (int k = 0; k < q; k++) s->M[i * q + k] = i == k;
+  if (nf == 0) return FDI_OK;
+  double Bf[MAX_N * MAX_IO] = {0}, Df[MAX_IO * MAX_IO] = {0}, G[MAX_IO * MAX_IO] = {0};
+  const fdi_param_value *bf = &p[P_BF], *df = &p[P_DF], *dc = &p[P_DECOUPLE];
+  int no_bf = bf->len == 1 && bf->array[0] == 0.0, no_df = df->len == 1 && df->array[0] == 0.0;
+  if (!no_bf && bf->len != n * nf)
+    return fdi_param_error(ctx, P_BF, "has %d elements; n x faults = %d x %d needs %d", bf->len, n,
+                           nf, n * nf);
+  if (!no_df && df->len != q * nf)
+    return fdi_param_error(ctx, P_DF, "has %d elements; p x faults = %d x %d needs %d", df->len, q,
+                           nf, q * nf);
+  if (dc->len != q * nf)
+    return fdi_param_error(ctx, P_DECOUPLE, "has %d elements; p x faults = %d x %d needs %d",
+                           dc->len, q, nf, q * nf);
+  if (!no_bf) memcpy(Bf, bf->array, (size_t)(n * nf) * sizeof *Bf);
+  if (!no_df) memcpy(Df, df->array, (size_t)(q * nf) * sizeof *Df);
+  for (int j = 0; j < nf; j++) { /* column j: C (I - A)^-1 Bf_j + Df_j */
+    double IA[MAX_N * MAX_N], x[MAX_N];
+    for (int a = 0; a < n; a++) {
+      x[a] = Bf[a * nf + j];
+      for (int b = 0; b < n; b++) IA[a * n + b] = (a == b) - s->A[a * n + b];
+    }
+    if (n > 0 && !no_bf && !solve(IA, x, n))
+      return fdi_param_error(ctx, P_BF,
+                             "A has an eigenvalue at 1: a fault input has no steady "
+                             "state to decouple");
+    for (int i = 0; i < q; i++) {
+      double v = Df[i * nf + j];
+      for (int a = 0; a < n && !no_bf; a++) v += s->C[i * n + a] * x[a];
+      G[i * nf + j] = v;
+    }
+  }
+  for (int i = 0; i < q; i++) {
+    double basis[MAX_IO][MAX_IO];
+    int nb = 0;
+    double *m = s->M + i * q;
+    for (int j = 0; j < nf; j++) {
+      if (dc->array[i * nf + j] == 0.0) continue;
+      double v[MAX_IO], norm = 0.0;
+      for (int k = 0; k < q; k++) v[k] = G[k * nf + j];
+      for (int b = 0; b < nb; b++) { /* orthogonalise against the signatures taken so far */
+        double d = 0.0;
+        for (int k = 0; k < q; k++) d += v[k] * basis[b][k];
+        for (int k = 0; k < q; k++) v[k] -= d * basis[b][k];
+      }
+      for (int k = 0; k < q; k++) norm += v[k] * v[k];
+      if (!(norm > 1e-24)) continue; /* a signature already spanned (or zero) */
+      norm = sqrt(norm);
+      for (int k = 0; k < q; k++) basis[nb][k] = v[k] / norm;
+      nb++;
+    }
+    for (int b = 0; b < nb; b++) {
+      double d = 0.0;
+      for (int k = 0; k < q; k++) d += m[k] * basis[b][k];
+      for (int k = 0; k < q; k++) m[k] -= d * basis[b][k];
+    }
+    double left = 0.0;
+    for (int k = 0; k < q; k++) left += m[k] * m[k];
+    if (!(left > 1e-12))
+      return fdi_param_error(
+          ctx, P_DECOUPLE, "residual %d: insensitive to those faults it sees no output at all", i);
+  }
+  return FDI_OK;
+}
+
 static void parity_reset(void *state) {
   parity_state *s = state;
   memcpy(s->x, s->x0, sizeof s->x);
@@ -230,6 +369,7 @@ static fdi_status parity_init(void *state, fdi_init_ctx *ctx) {
   memset(s->wa, 0, sizeof s->wa);
   for (int i = 0; i < wb->len; i++) s->wb[i] = wb->array[i] / wa->array[0];
   for (int i = 0; i < wa->len; i++) s->wa[i] = wa->array[i] / wa->array[0];
+  if ((st = design_directions(s, ctx)) != FDI_OK) return st;
   parity_reset(s);
   return FDI_OK;
 }
@@ -256,16 +396,27 @@ static void parity_step(void *state, const fdi_io *io) {
       qu = FDI_UNCERTAIN; /* the model goes on with the last good input */
     }
   }
+  double e[MAX_IO];
+  uint8_t qe[MAX_IO];
   for (int i = 0; i < s->p; i++) {
     double yh = s->y_op[i];
     for (int k = 0; k < s->n; k++) yh += s->C[i * s->n + k] * s->x[k];
     for (int j = 0; j < s->m; j++) yh += s->D[i * s->m + j] * s->u[j];
     fdi_set(&io->out[1][i], yh, qu);
-    if (!fdi_usable(&Y[i])) {
+    int ok = fdi_usable(&Y[i]);
+    e[i] = ok ? Y[i].v - yh : 0.0;
+    qe[i] = ok ? fdi_worst(qu, Y[i].q) : (uint8_t)FDI_BAD;
+  }
+  for (int i = 0; i < s->p; i++) { /* R_i = W(q) m_i (y - yhat): BAD if an output it uses is */
+    double v = 0.0;
+    uint8_t q = FDI_GOOD;
+    for (int k = 0; k < s->p; k++)
+      if (s->M[i * s->p + k] != 0.0) v += s->M[i * s->p + k] * e[k], q = fdi_worst(q, qe[k]);
+    if (q == FDI_BAD) {
       io->out[0][i].q = FDI_BAD;
       continue;
     }
-    fdi_set(&io->out[0][i], post_filter(s, i, Y[i].v - yh), fdi_worst(qu, Y[i].q));
+    fdi_set(&io->out[0][i], post_filter(s, i, v), q);
   }
   double next[MAX_N];
   for (int i = 0; i < s->n; i++) {

@@ -580,10 +580,93 @@ static void test_parity_under_model_error(void **state) {
   }
 }
 
+/* Directional residuals (seed 003 eqs. 11-19): the three-tank's parity model with two fault
+ * directions, pump 1 (Bf = B's first column) and an h1 sensor offset (Df = e1); residual 1 made
+ * insensitive to the pump, residual 2 to the h1 sensor. The measurements are simulated here:
+ * a constant pump fault leaves the directional residual 1 at 0 in steady state while the plain
+ * one shows it; a constant h1 offset never reaches residual 2 (a static direction); residual 3
+ * is the plain one. */
+static void test_parity_directional_residuals(void **state) {
+  (void)state;
+  const double A[9] = {0.9923281744,    0.007642245719, 2.950701052e-05,
+                       0.007642245719,  0.9847154357,   0.007614078499,
+                       2.950701053e-05, 0.007614078499, 0.9850316524};
+  const double B0[3] = {0.04398603053, 0.0001693771257, 4.356901818e-07}; /* B's column 1 */
+  const char *model =
+      "states = 3; inputs = 2; outputs = 3;"
+      " A = [0.9923281744, 0.007642245719, 2.950701052e-05, 0.007642245719, 0.9847154357,"
+      "      0.007614078499, 2.950701053e-05, 0.007614078499, 0.9850316524];"
+      " B = [0.04398603053, 4.356901817e-07, 0.0001693771257, 0.0001689612184,"
+      "      4.356901818e-07, 0.04382432523];"
+      " C = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];";
+  char cfg[4096];
+  snprintf(cfg, sizeof cfg,
+           "blocks = ( { name = \"u\"; type = \"input\"; width = 2; },"
+           " { name = \"y\"; type = \"input\"; width = 3; },"
+           " { name = \"plain\"; type = \"parity\"; %s },"
+           " { name = \"dir\"; type = \"parity\"; %s faults = 2;"
+           "   Bf = [0.04398603053, 0.0, 0.0001693771257, 0.0, 4.356901818e-07, 0.0];"
+           "   Df = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];"
+           "   decouple = [1.0, 0.0, 0.0, 1.0, 0.0, 0.0]; } );"
+           "connections = [ \"u.OUT -> plain.U\", \"y.OUT -> plain.Y\", \"u.OUT -> dir.U\","
+           "  \"y.OUT -> dir.Y\" ];"
+           "tasks = ( { name = \"a\"; period = 0.68; blocks = [\"u\", \"y\", \"plain\", \"dir\"];"
+           " } );",
+           model, model);
+  for (int sensor = 0; sensor < 2; sensor++) {
+    fdi_engine *e = load_ok(cfg);
+    fdi_ref u = ref_of(e, "u.OUT"), y = ref_of(e, "y.OUT");
+    double x[3] = {0, 0, 0};
+    for (int k = 0; k < 6000; k++) {
+      double meas[3] = {x[0], x[1], x[2]};
+      if (sensor) meas[0] += 3.0;
+      for (int i = 0; i < 2; i++) {
+        fdi_ref r = u;
+        r.element = i;
+        assert_int_equal(fdi_engine_write(e, r, 0.0, FDI_GOOD), FDI_OK);
+      }
+      for (int i = 0; i < 3; i++) {
+        fdi_ref r = y;
+        r.element = i;
+        assert_int_equal(fdi_engine_write(e, r, meas[i], FDI_GOOD), FDI_OK);
+      }
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      if (sensor) {
+        assert_near(value_of(e, "dir.R[1]"), 0.0, 1e-12); /* at every sample */
+        assert_near(value_of(e, "plain.R[0]"), 3.0, 1e-12);
+      }
+      assert_near(value_of(e, "dir.R[2]"), value_of(e, "plain.R[2]"), 1e-12);
+      double nx[3];
+      for (int i = 0; i < 3; i++) {
+        nx[i] = sensor ? 0.0 : 2.0 * B0[i]; /* the pump delivers 2 ml/s more than commanded */
+        for (int j = 0; j < 3; j++) nx[i] += A[i * 3 + j] * x[j];
+      }
+      memcpy(x, nx, sizeof x);
+    }
+    if (!sensor) {
+      double plain = value_of(e, "plain.R[0]"), dir = value_of(e, "dir.R[0]");
+      assert_true(fabs(plain) > 10.0); /* the pump fault is all over the plain residual */
+      assert_true(fabs(dir) < 1e-3 * fabs(plain));
+      assert_true(fabs(value_of(e, "dir.R[1]")) > 1.0); /* the others still see it */
+    }
+    fdi_engine_free(e);
+  }
+  /* a decoupling that leaves nothing is refused, named */
+  snprintf(cfg, sizeof cfg,
+           "blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },"
+           " { name = \"m\"; type = \"parity\"; num = [1.0]; faults = 1; Df = [1.0];"
+           "   decouple = [1.0]; } );"
+           "connections = [ \"c.OUT -> m.U\", \"c.OUT -> m.Y\" ]; base_tick = 1.0;");
+  const char *msg = load_fails(cfg);
+  assert_non_null(strstr(msg, "'decouple'"));
+  assert_non_null(strstr(msg, "sees no output at all"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_threshold_tracks_a_drifting_mean),
       cmocka_unit_test(test_parity_under_model_error),
+      cmocka_unit_test(test_parity_directional_residuals),
       cmocka_unit_test(test_parity_residual_is_zero_for_a_matched_model),
       cmocka_unit_test(test_parity_residual_equals_the_filtered_sensor_fault),
       cmocka_unit_test(test_parity_space_ignores_the_initial_state),

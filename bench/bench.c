@@ -271,6 +271,12 @@ int main(void) {
               "{ name = \"b\"; type = \"param_estimate\"; mode = \"moving\"; window = 300; "
               "every = 300; }",
               "\"src.OUT -> g.IN\", \"src.OUT -> b.U\", \"g.OUT -> b.Y\"");
+  /* static_limits judging every sample against learnt curves (5 bins), with a 2 s settling
+   * window (20 samples of X and one S) checked per scan */
+  bench_block("block.static_limits(5,20)",
+              "{ name = \"b\"; type = \"static_limits\"; x_min = -1.0; x_max = 1.0; bins = 5; "
+              "min_count = 2; learn = 2000; settle_inputs = 1; settle_time = 2.0; band_s = 10.0; }",
+              "\"src.OUT -> b.X\", \"src.OUT -> b.Y\", \"src.OUT -> b.S\"");
 
   /* RLS, 3 outputs x 5 regressors (y(k-1) of 3 outputs, u(k-1) of 2 inputs), fuzzy forgetting:
    * per output a UD update of 5 parameters and a Mamdani inference. */

@@ -15,6 +15,7 @@
  *   (`fault = N;` in a scenario names the expected fault when it is not the block's index there:
  *   one scenario per fault case, each with its own block)
  *
+ * Every rate comes with its 95 % Wilson score interval (the last column).
  * A method's decision signal is a signature block's FAULT output: its first nonzero value in a
  * run is the event. Before the onset (or in a fault-free cell) it is a false alarm; after it, a
  * detection, with a delay from the onset. The isolation is the first fault the output names
@@ -25,6 +26,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <math.h>
 #include <libconfig.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -204,6 +206,18 @@ static int run_one(const study *s, const fdi_mc_options *o, const cell *c, int s
   return 0;
 }
 
+/* The 95 % Wilson score interval of k successes in n trials, in per cent. */
+static void wilson(long k, long n, double *lo, double *hi) {
+  const double z = 1.959963984540054;
+  if (n <= 0) {
+    *lo = 0.0, *hi = 100.0;
+    return;
+  }
+  double p = (double)k / n, z2 = z * z / n, c = (p + z2 / 2) / (1 + z2);
+  double h = z * sqrt(p * (1 - p) / n + z2 / (4.0 * n)) / (1 + z2);
+  *lo = 100.0 * fmax(0.0, c - h), *hi = 100.0 * fmin(1.0, c + h);
+}
+
 static int cmp_rows(const void *a, const void *b) {
   long x = atol(*(char *const *)a), y = atol(*(char *const *)b);
   return (x > y) - (x < y);
@@ -343,8 +357,9 @@ int fdi_mc_main(const fdi_mc_options *o) {
     fclose(out);
   }
   printf("| scenario | block | value | method | detected %% | isolated %% | false alarms %% | "
-         "missed %% | mean delay (s) | mean isolation delay (s) |\n");
-  printf("|---|---|---|---|---|---|---|---|---|---|\n");
+         "missed %% | mean delay (s) | mean isolation delay (s) | 95 %% Wilson: detected; "
+         "isolated; false alarms |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int c = 0; c < s.n_cells; c++)
     for (int m = 0; m < s.n_methods; m++) {
       long det = 0, iso = 0, fa = 0, niso = 0;
@@ -372,9 +387,15 @@ int fdi_mc_main(const fdi_mc_options *o) {
       if (k->fault) snprintf(miss, sizeof miss, "%.1f", 100.0 * (s.runs - det - fa) / s.runs);
       if (det) snprintf(dl, sizeof dl, "%.2f", delay / det);
       if (niso) snprintf(il, sizeof il, "%.2f", idelay / niso);
-      printf("| %s | %s | %s | %s | %.1f | %.1f | %.1f | %s | %s | %s |\n", k->scenario,
-             k->block[0] ? k->block : "-", val, s.method_name[m], 100.0 * det / s.runs,
-             100.0 * iso / s.runs, 100.0 * fa / s.runs, miss, dl, il);
+      double ci[3][2];
+      wilson(det, s.runs, &ci[0][0], &ci[0][1]);
+      wilson(iso, s.runs, &ci[1][0], &ci[1][1]);
+      wilson(fa, s.runs, &ci[2][0], &ci[2][1]);
+      printf("| %s | %s | %s | %s | %.1f | %.1f | %.1f | %s | %s | %s | %.1f-%.1f; %.1f-%.1f; "
+             "%.1f-%.1f |\n",
+             k->scenario, k->block[0] ? k->block : "-", val, s.method_name[m], 100.0 * det / s.runs,
+             100.0 * iso / s.runs, 100.0 * fa / s.runs, miss, dl, il, ci[0][0], ci[0][1], ci[1][0],
+             ci[1][1], ci[2][0], ci[2][1]);
     }
   for (long i = 0; i < nrows; i++) free(rows[i]);
   free(rows);

@@ -208,12 +208,44 @@ static void test_the_study_theta0_comes_from_the_run_it_names(void **state) {
   fdi_engine_free(e);
 }
 
+/* Every rate of the summary has its 95 % Wilson interval: checked against the score formula
+ * for the false-alarm counts of a short study, and against the textbook 0 of 20 (0-16.1 %). */
+static void test_mc_prints_wilson_intervals(void **state) {
+  (void)state;
+  static char out[1 << 14];
+  char cmd[512];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/vehicle_laps.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  int rows = 0;
+  for (const char *p = strstr(out, "| none |"); p; p = strstr(p + 1, "| none |")) {
+    double det, iso, fa, lo[3], hi[3];
+    char method[32];
+    assert_int_equal(sscanf(p,
+                            "| none | - | - | %31s | %lf | %lf | %lf | - | - | - | %lf-%lf; "
+                            "%lf-%lf; %lf-%lf |",
+                            method, &det, &iso, &fa, &lo[0], &hi[0], &lo[1], &hi[1], &lo[2],
+                            &hi[2]),
+                     10);
+    assert_near(lo[0], 0.0, 0.0);
+    assert_near(hi[0], 16.1, 0.05);
+    double n = 20, k = fa / 100.0 * n, z = 1.96, ph = k / n;
+    double centre = (ph + z * z / (2 * n)) / (1 + z * z / n);
+    double half = z / (1 + z * z / n) * sqrt(ph * (1 - ph) / n + z * z / (4 * n * n));
+    assert_near(lo[2], 100.0 * fmax(0.0, centre - half), 0.06);
+    assert_near(hi[2], 100.0 * (centre + half), 0.06);
+    rows++;
+  }
+  assert_int_equal(rows, 2);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
       cmocka_unit_test(test_the_study_theta0_comes_from_the_run_it_names),
       cmocka_unit_test(test_diesel_study_agrees_with_its_page),
       cmocka_unit_test(test_vehicle_studies_agree_with_their_page),
+      cmocka_unit_test(test_mc_prints_wilson_intervals),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

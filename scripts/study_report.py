@@ -111,8 +111,13 @@ def parity_section(fdi, study_dir, rows, w):
     w(table.strip())
     w("")
     w("- False alarms: %.1f %% of 1000 fault-free runs of 410 samples (the target: at most 1 %%)." % fa)
-    w("- Biases of +-2 mm: every run detected and the sensor named; mean delay %.1f to %.1f samples."
-      % (min(d2), max(d2)))
+    def worst(pick, col):
+        return min(float(c[col]) for k, c in cells.items() if pick(k))
+
+    two = lambda k: k[0] == "bias" and abs(float(k[1])) == 2  # noqa: E731
+    w("- Biases of +-2 mm: detected in at least %.1f %% and the sensor named in at least %.1f %% of"
+      % (worst(two, 4), worst(two, 5)))
+    w("  the runs of every cell; mean delay %.1f to %.1f samples." % (min(d2), max(d2)))
     w("  The best a single CUSUM can do there at the measured false-alarm rate per 400-sample run")
     w("  on three residuals: ARL0 = 400 x 3 / -ln(1 - %.3f) = %.0f samples per residual, k = d / 2"
       % (fa / 100.0, arl0))
@@ -125,7 +130,11 @@ def parity_section(fdi, study_dir, rows, w):
       % (best_target, arl0_target, 100.0 * (sum(d2) / len(d2) / best_target - 1.0)))
     w("  the budget, and Siegmund's formula is itself an approximation (a few per cent).")
     w("- Biases of +-4 mm: mean delay %.2f to %.2f samples (the target: at most 1.5)." % (min(d4), max(d4)))
-    w("- Drifts of +-0.6 mm/min are still caught by the drift-tuned test, in every run.")
+    w("- Calibration 0.99: detected in at least %.1f %%, named in at least %.1f %%."
+      % (worst(lambda k: k[0] == "calibration", 4), worst(lambda k: k[0] == "calibration", 5)))
+    w("- Drifts of +-0.6 mm/min: the drift-tuned test catches them in at least %.1f %% of the runs"
+      % worst(lambda k: k[0] == "drift", 4))
+    w("  (named in %.1f %%), in about 75 s." % worst(lambda k: k[0] == "drift", 5))
     sizes = {}
     for method in ("classical", "fuzzy", "statistical", "cusum"):
         full = [b for b in (4, 5, 6, 7, 8)
@@ -134,7 +143,8 @@ def parity_section(fdi, study_dir, rows, w):
     w("- The bias at which each method detects every run on every sensor: the RLS residual with")
     w("  the classical bound %s, fuzzy forgetting %s, the statistical bound %s, its CUSUM %s;"
       % (sizes["classical"], sizes["fuzzy"], sizes["statistical"], sizes["cusum"]))
-    w("  the parity residual 2 mm, the smallest tested. The one-step RLS residual sees a bias only")
+    w("  the parity residual %s. The one-step RLS residual sees a bias only"
+      % ("2 mm, the smallest tested" if worst(two, 4) >= 100.0 else "not at 2 mm"))
     w("  as a jump at its onset (SPEC.md section 3); the parallel model keeps it for as long as it")
     w("  lasts.")
 
@@ -158,6 +168,11 @@ def main():
                 best = (sc, sets)
         chosen += best[1]
     rows, fa = parse(run_mc(fdi, study, chosen))
+    shipped, _ = parse(run_mc(fdi, study, []))
+    if shipped != rows:
+        sys.stderr.write("study_report: the study as shipped does not give the chosen tuning's "
+                         "figures: write %s into %s\n" % (" ".join(chosen), study))
+        sys.exit(1)
     seconds = time.time() - t0
     table_methods = ("classical", "fuzzy", "statistical", "cusum")
     out = []

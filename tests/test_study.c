@@ -49,14 +49,12 @@ static double published(const char *results, const char *scen, int sensor, int c
 static void test_small_study_agrees_with_the_published_one(void **state) {
   (void)state;
   char *results = read_text("docs/results.md");
-  /* The settings the full study chose for seed 002's evaluations: "Chosen: `--set ...`." */
-  const char *chosen = strstr(results, "Chosen: `");
-  assert_non_null(chosen);
-  chosen += strlen("Chosen: `");
+  /* The study as shipped, no --set: its config holds the tuning the page's grid chose. */
+  assert_non_null(strstr(results, "Chosen: `"));
   static char out[1 << 17];
   char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 %.*s configs/study/three_tank.study 2>/dev/null",
-           build_dir(), (int)(strchr(chosen, '`') - chosen), chosen);
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/three_tank.study 2>/dev/null",
+           build_dir());
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   static row rows[MAX_ROWS];
   int n = parse_mc(out, rows);
@@ -239,6 +237,38 @@ static void test_mc_prints_wilson_intervals(void **state) {
   assert_int_equal(rows, 2);
 }
 
+/* The parity study (docs/results.md, 1000 runs a cell) against 60 runs: detection and false
+ * alarms within 4 binomial standard errors. */
+static void test_parity_study_agrees_with_its_page(void **state) {
+  (void)state;
+  char *page = read_text("docs/results.md");
+  const char *section = strstr(page, "## The parallel-model parity residual");
+  assert_non_null(section);
+  static char out[1 << 16];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 60 configs/study/three_tank_parity.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, 22);
+  for (int i = 0; i < n; i++) {
+    const row *full = NULL;
+    for (int j = 0; j < np; j++)
+      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
+    if (!full) fail_msg("%s: not on docs/results.md", rows[i].key);
+    const double got[2] = {rows[i].detected, rows[i].false_alarms};
+    const double want[2] = {full->detected, full->false_alarms};
+    for (int k = 0; k < 2; k++) {
+      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / 60.0);
+      if (fabs(got[k] - want[k]) > 4.0 * sd)
+        fail_msg("%s: %s %.1f %% in 60 runs, %.1f %% published (stale page? make study)",
+                 rows[i].key, k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
+    }
+  }
+  free(page);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
@@ -246,6 +276,7 @@ int main(void) {
       cmocka_unit_test(test_diesel_study_agrees_with_its_page),
       cmocka_unit_test(test_vehicle_studies_agree_with_their_page),
       cmocka_unit_test(test_mc_prints_wilson_intervals),
+      cmocka_unit_test(test_parity_study_agrees_with_its_page),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

@@ -779,7 +779,7 @@ static int cmd_live(int argc, char **argv, int is_plant) {
 }
 
 static const char *const mc_usage =
-    "usage: fdi mc [-o RUNS.csv] [-n RUNS] [-j WORKERS] [--set B.P=V]... STUDY\n"
+    "usage: fdi mc [-o RUNS.csv] [-n RUNS] [-j WORKERS] [--set B.P=V]... [--table8] STUDY\n"
     "\n"
     "Runs the config of STUDY for every fault scenario and seed, on all cores, and prints a\n"
     "table per cell and decision method: detection, isolation and false-alarm rates and the\n"
@@ -787,13 +787,19 @@ static const char *const mc_usage =
     "  -o, --output FILE    one CSV row per run and method\n"
     "  -n, --runs N         runs per cell (default: the study's)\n"
     "  -j, --jobs N         worker processes (default: all cores)\n"
-    "  -D, --set B.P=V      set a parameter in every run (repeatable): for threshold sweeps\n";
+    "  -D, --set B.P=V      set a parameter in every run (repeatable): for threshold sweeps\n"
+    "      --table8         also print seed 002's table 8: per fault cell and method the\n"
+    "                       false-alarm rate of the fault-free cell, the missed-fault, true\n"
+    "                       detection and isolation rates (fractions) and the mean delays\n";
 
 static int cmd_mc(int argc, char **argv) {
-  static const struct option opts[] = {
-      {"output", required_argument, 0, 'o'}, {"runs", required_argument, 0, 'n'},
-      {"jobs", required_argument, 0, 'j'},   {"set", required_argument, 0, 'D'},
-      {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
+  static const struct option opts[] = {{"output", required_argument, 0, 'o'},
+                                       {"runs", required_argument, 0, 'n'},
+                                       {"jobs", required_argument, 0, 'j'},
+                                       {"set", required_argument, 0, 'D'},
+                                       {"table8", no_argument, 0, '8'},
+                                       {"help", no_argument, 0, 'h'},
+                                       {0, 0, 0, 0}};
   fdi_mc_options o = {0};
   const char *sets[64];
   int c;
@@ -805,6 +811,7 @@ static int cmd_mc(int argc, char **argv) {
     case 'o': o.output = optarg; break;
     case 'n': o.runs = atoi(optarg); break;
     case 'j': o.workers = atoi(optarg); break;
+    case '8': o.table8 = 1; break;
     case 'h': fputs(mc_usage, stdout); return 0;
     default: fputs(mc_usage, stderr); return EXIT_USAGE;
     }

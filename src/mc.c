@@ -356,6 +356,11 @@ int fdi_mc_main(const fdi_mc_options *o) {
     for (long i = 0; i < nrows; i++) fputs(rows[i], out);
     fclose(out);
   }
+  /* per cell and method: detected, isolated, false alarms, and the delays' sums */
+  static long tdet[MAX_CELLS][MAX_METHODS], tiso[MAX_CELLS][MAX_METHODS],
+      tfa[MAX_CELLS][MAX_METHODS];
+  static double tdel[MAX_CELLS][MAX_METHODS], tidel[MAX_CELLS][MAX_METHODS];
+  static long tniso[MAX_CELLS][MAX_METHODS];
   printf("| scenario | block | value | method | detected %% | isolated %% | false alarms %% | "
          "missed %% | mean delay (s) | mean isolation delay (s) | 95 %% Wilson: detected; "
          "isolated; false alarms |\n");
@@ -381,6 +386,8 @@ int fdi_mc_main(const fdi_mc_options *o) {
         if (d) delay += dl;
         if (il >= 0.0) idelay += il, niso++;
       }
+      tdet[c][m] = det, tiso[c][m] = iso, tfa[c][m] = fa, tdel[c][m] = delay;
+      tidel[c][m] = idelay, tniso[c][m] = niso;
       const cell *k = &s.cells[c];
       char val[32] = "-", dl[32] = "-", il[32] = "-", miss[32] = "-";
       if (k->fault) snprintf(val, sizeof val, "%g", k->value);
@@ -397,6 +404,28 @@ int fdi_mc_main(const fdi_mc_options *o) {
              100.0 * iso / s.runs, 100.0 * fa / s.runs, miss, dl, il, ci[0][0], ci[0][1], ci[1][0],
              ci[1][1], ci[2][0], ci[2][1]);
     }
+  if (o->table8) {
+    /* Seed 002's table 8: r_fa from the fault-free cell (when the study has one, else the
+     * cell's own alarms before the onset), r_mf, r_td, r_ti per fault cell, delays in s */
+    printf("\n| scenario | block | value | method | r_fa | r_mf | r_td | r_ti | tau_md (s) | "
+           "tau_mi (s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for (int c = 0; c < s.n_cells; c++) {
+      const cell *k = &s.cells[c];
+      if (!k->fault) continue;
+      for (int m = 0; m < s.n_methods; m++) {
+        double rfa = (double)tfa[c][m] / s.runs;
+        for (int z = 0; z < s.n_cells; z++)
+          if (!s.cells[z].fault) rfa = (double)tfa[z][m] / s.runs;
+        char md[32] = "-", mi[32] = "-";
+        if (tdet[c][m]) snprintf(md, sizeof md, "%.2f", tdel[c][m] / tdet[c][m]);
+        if (tniso[c][m]) snprintf(mi, sizeof mi, "%.2f", tidel[c][m] / tniso[c][m]);
+        printf("| %s | %s | %g | %s | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", k->scenario,
+               k->block, k->value, s.method_name[m], rfa,
+               (double)(s.runs - tdet[c][m] - tfa[c][m]) / s.runs, (double)tdet[c][m] / s.runs,
+               (double)tiso[c][m] / s.runs, md, mi);
+      }
+    }
+  }
   for (long i = 0; i < nrows; i++) free(rows[i]);
   free(rows);
   return 0;

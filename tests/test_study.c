@@ -269,6 +269,47 @@ static void test_parity_study_agrees_with_its_page(void **state) {
   free(page);
 }
 
+/* --table8: seed 002's metrics per fault cell, the same runs as the summary: r_fa the fault-free
+ * cell's false-alarm rate, r_td and r_ti the detection and isolation rates, r_mf the missed. */
+static void test_mc_table8_matches_the_summary(void **state) {
+  (void)state;
+  static char out[1 << 16];
+  char cmd[512];
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -n 30 --table8 configs/study/three_tank_parity.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  const char *t8 = strstr(out, "| r_fa |");
+  assert_non_null(t8);
+  static row rows[MAX_ROWS];
+  static char summary[1 << 16];
+  snprintf(summary, sizeof summary, "%.*s", (int)(t8 - out), out); /* the summary alone */
+  int n = parse_mc(summary, rows);
+  double fa_none = -1.0;
+  for (int i = 0; i < n; i++)
+    if (!strncmp(rows[i].key, "none ", 5)) fa_none = rows[i].false_alarms;
+  assert_true(fa_none >= 0.0);
+  int checked = 0;
+  for (const char *p = strchr(t8, '\n'); p && p[1]; p = strchr(p + 1, '\n')) {
+    char scen[32], block[32], value[32], method[32];
+    double rfa, rmf, rtd, rti;
+    if (sscanf(p + 1, "| %31s | %31s | %31s | %31s | %lf | %lf | %lf | %lf |", scen, block, value,
+               method, &rfa, &rmf, &rtd, &rti) != 8)
+      continue;
+    char key[160];
+    snprintf(key, sizeof key, "%s %s %s %s", scen, block, value, method);
+    const row *r = NULL;
+    for (int i = 0; i < n; i++)
+      if (!strcmp(rows[i].key, key)) r = &rows[i];
+    if (!r) fail_msg("%s: in table 8, not in the summary", key);
+    assert_near(rfa, fa_none, 0.0006);
+    assert_near(rtd, r->detected, 0.0006);
+    assert_near(rmf, 1.0 - r->detected - r->false_alarms, 0.0006);
+    checked++;
+  }
+  assert_int_equal(checked, 21);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
@@ -277,6 +318,7 @@ int main(void) {
       cmocka_unit_test(test_vehicle_studies_agree_with_their_page),
       cmocka_unit_test(test_mc_prints_wilson_intervals),
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
+      cmocka_unit_test(test_mc_table8_matches_the_summary),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

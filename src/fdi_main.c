@@ -779,7 +779,8 @@ static int cmd_live(int argc, char **argv, int is_plant) {
 }
 
 static const char *const mc_usage =
-    "usage: fdi mc [-o RUNS.csv] [-n RUNS] [-j WORKERS] [--set B.P=V]... [--table8] STUDY\n"
+    "usage: fdi mc [-o RUNS.csv] [-n RUNS] [-j WORKERS] [--set B.P=V]... [--table8]\n"
+    "              [--roc B.P=V1,V2,..] STUDY\n"
     "\n"
     "Runs the config of STUDY for every fault scenario and seed, on all cores, and prints a\n"
     "table per cell and decision method: detection, isolation and false-alarm rates and the\n"
@@ -790,18 +791,93 @@ static const char *const mc_usage =
     "  -D, --set B.P=V      set a parameter in every run (repeatable): for threshold sweeps\n"
     "      --table8         also print seed 002's table 8: per fault cell and method the\n"
     "                       false-alarm rate of the fault-free cell, the missed-fault, true\n"
-    "                       detection and isolation rates (fractions) and the mean delays\n";
+    "                       detection and isolation rates (fractions) and the mean delays\n"
+    "      --roc B.P=V1,..  the study once per value of B.P: false alarms of the fault-free\n"
+    "                       cells against the mean detection and isolation of the fault cells\n";
+
+/* --roc B.P=V1,V2,..: the study once per value (its summary captured), then per value and
+ * method the false alarms of the fault-free cells against the mean detection and isolation
+ * rates of the fault cells: a receiver operating characteristic of the swept parameter. */
+static int mc_roc(fdi_mc_options *o, const char **sets, const char *roc) {
+  const char *eq = strchr(roc, '=');
+  if (!eq || eq == roc) {
+    fprintf(stderr, "fdi mc: --roc wants BLOCK.PARAM=V1,V2,.. (got '%s')\n", roc);
+    return EXIT_USAGE;
+  }
+  char values[1024];
+  snprintf(values, sizeof values, "%s", eq + 1);
+  printf("| %.*s | method | false alarms %% | detected %% (mean over fault cells) | isolated %% "
+         "|\n|---|---|---|---|---|\n",
+         (int)(eq - roc), roc);
+  fflush(stdout);
+  char *save = NULL;
+  for (char *v = strtok_r(values, ",", &save); v; v = strtok_r(NULL, ",", &save)) {
+    char set[256];
+    snprintf(set, sizeof set, "%.*s=%s", (int)(eq - roc), roc, v);
+    sets[o->n_overrides] = set;
+    fdi_mc_options one = *o;
+    one.n_overrides = o->n_overrides + 1;
+    FILE *tmp = tmpfile();
+    if (!tmp) {
+      perror("fdi mc: tmpfile");
+      return EXIT_RUN;
+    }
+    int saved = dup(1);
+    fflush(stdout);
+    dup2(fileno(tmp), 1);
+    int rc = fdi_mc_main(&one);
+    fflush(stdout);
+    dup2(saved, 1);
+    close(saved);
+    if (rc) {
+      fclose(tmp);
+      return rc;
+    }
+    rewind(tmp);
+    enum { MAXM = 8 };
+    char names[MAXM][64];
+    double fa[MAXM], det[MAXM], iso[MAXM];
+    int nm = 0, nf[MAXM];
+    char line[1024];
+    while (fgets(line, sizeof line, tmp)) {
+      char scen[64], block[64], value[64], method[64];
+      double d, i, f;
+      if (sscanf(line, "| %63s | %63s | %63s | %63s | %lf | %lf | %lf |", scen, block, value,
+                 method, &d, &i, &f) != 7)
+        continue;
+      int m = 0;
+      while (m < nm && strcmp(names[m], method)) m++;
+      if (m == nm) {
+        if (nm == MAXM) continue;
+        snprintf(names[nm], sizeof names[nm], "%s", method);
+        fa[nm] = -1.0, det[nm] = iso[nm] = 0.0, nf[nm] = 0;
+        nm++;
+      }
+      if (!strcmp(scen, "none"))
+        fa[m] = f;
+      else
+        det[m] += d, iso[m] += i, nf[m]++;
+    }
+    fclose(tmp);
+    for (int m = 0; m < nm; m++) {
+      char fas[32] = "-";
+      if (fa[m] >= 0.0) snprintf(fas, sizeof fas, "%.1f", fa[m]);
+      printf("| %s | %s | %s | %.1f | %.1f |\n", v, names[m], fas, nf[m] ? det[m] / nf[m] : 0.0,
+             nf[m] ? iso[m] / nf[m] : 0.0);
+    }
+    fflush(stdout);
+  }
+  return 0;
+}
 
 static int cmd_mc(int argc, char **argv) {
-  static const struct option opts[] = {{"output", required_argument, 0, 'o'},
-                                       {"runs", required_argument, 0, 'n'},
-                                       {"jobs", required_argument, 0, 'j'},
-                                       {"set", required_argument, 0, 'D'},
-                                       {"table8", no_argument, 0, '8'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
+  static const struct option opts[] = {
+      {"output", required_argument, 0, 'o'}, {"runs", required_argument, 0, 'n'},
+      {"jobs", required_argument, 0, 'j'},   {"set", required_argument, 0, 'D'},
+      {"table8", no_argument, 0, '8'},       {"roc", required_argument, 0, 'R'},
+      {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
   fdi_mc_options o = {0};
-  const char *sets[64];
+  const char *sets[65], *roc = NULL;
   int c;
   while ((c = getopt_long(argc, argv, "o:n:j:D:h", opts, NULL)) != -1) {
     switch (c) {
@@ -812,6 +888,7 @@ static int cmd_mc(int argc, char **argv) {
     case 'n': o.runs = atoi(optarg); break;
     case 'j': o.workers = atoi(optarg); break;
     case '8': o.table8 = 1; break;
+    case 'R': roc = optarg; break;
     case 'h': fputs(mc_usage, stdout); return 0;
     default: fputs(mc_usage, stderr); return EXIT_USAGE;
     }
@@ -822,6 +899,7 @@ static int cmd_mc(int argc, char **argv) {
   }
   o.study = argv[optind];
   o.overrides = sets;
+  if (roc) return mc_roc(&o, sets, roc);
   return fdi_mc_main(&o);
 }
 

@@ -310,6 +310,41 @@ static void test_mc_table8_matches_the_summary(void **state) {
   assert_int_equal(checked, 21);
 }
 
+/* --roc: one row per value and method, each the study run with that value set: checked against
+ * the plain summary with --set, and false alarms falling as the CUSUM's ARL0 grows. */
+static void test_mc_roc_rows_are_the_studies(void **state) {
+  (void)state;
+  static char out[1 << 14], one[1 << 16];
+  char cmd[512];
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -n 20 --roc steps.arl0=300,100000 configs/study/three_tank_parity.study "
+           "2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  double fa[2], det[2], iso[2];
+  const char *p = strstr(out, "| 300 | parity |");
+  assert_non_null(p);
+  assert_int_equal(sscanf(p, "| 300 | parity | %lf | %lf | %lf |", &fa[0], &det[0], &iso[0]), 3);
+  p = strstr(out, "| 100000 | parity |");
+  assert_non_null(p);
+  assert_int_equal(sscanf(p, "| 100000 | parity | %lf | %lf | %lf |", &fa[1], &det[1], &iso[1]), 3);
+  assert_true(fa[0] > fa[1]);
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -n 20 --set steps.arl0=300 configs/study/three_tank_parity.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, one, sizeof one), 0);
+  static row rows[MAX_ROWS];
+  int n = parse_mc(one, rows), faulty = 0;
+  double sum = 0.0;
+  for (int i = 0; i < n; i++) {
+    if (!strncmp(rows[i].key, "none ", 5))
+      assert_near(100.0 * rows[i].false_alarms, fa[0], 0.05);
+    else
+      sum += rows[i].detected, faulty++;
+  }
+  assert_near(100.0 * sum / faulty, det[0], 0.05);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
@@ -319,6 +354,7 @@ int main(void) {
       cmocka_unit_test(test_mc_prints_wilson_intervals),
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
+      cmocka_unit_test(test_mc_roc_rows_are_the_studies),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

@@ -25,8 +25,9 @@
  * to the paper's table 1; centre of gravity, exact.
  *
  * Adaptation switch (eqs. 7-10), when su or sy > 0: m_j = 1 when some input moved,
- * |u_i(k) - u_i(k-1)| / u_max_i > su, or the prediction missed, |e_j| / y_n_j > sy; otherwise
- * theta_j and P_j are frozen (the guard against covariance wind-up).
+ * |u_i(k) - u_i(k-1)| / u_max_i > su (su > 0), or the prediction missed, |e_j| / y_n_j > sy
+ * (sy > 0); a criterion whose threshold is 0 is off. Otherwise theta_j and P_j are frozen (the
+ * guard against covariance wind-up).
  *
  * theta(0) is theta0 (ny x n_theta, row-major) or, with batch > 0, the least-squares fit of the
  * first `batch` samples (normal equations accumulated on the fly, solved by Cholesky).
@@ -591,7 +592,9 @@ static void rls_step(void *state, const fdi_io *io) {
           for (int b = 0; b < s->nth; b++) s->R[a * s->nth + b] += s->phi[a] * s->phi[b];
       for (int a = 0; a < s->nth; a++) s->r[j][a] += s->phi[a] * Y[j].v;
     } else if (usable) {
-      m = !frozen && ((s->su <= 0.0 && s->sy <= 0.0) || moved || fabs(e) / s->yn[j] > s->sy);
+      /* a criterion with a threshold of 0 is off; with both off, always adapt */
+      m = !frozen && ((s->su <= 0.0 && s->sy <= 0.0) || (s->su > 0.0 && moved) ||
+                      (s->sy > 0.0 && fabs(e) / s->yn[j] > s->sy));
       double K[MAX_THETA];
       if (m && !update_channel(s, j, e, K)) q = fdi_worst(q, FDI_UNCERTAIN);
       double l = next_lambda(s, j, e);

@@ -332,8 +332,37 @@ static void test_sensor_bias_lowers_only_its_own_lambda(void **state) {
   assert_true(below >= 15); /* 18 of 20 when measured */
 }
 
+/* The adaptation switch with one criterion: su > 0, sy = 0 (the prediction-miss criterion off).
+ * A constant input with a large error freezes theta (before the fix sy = 0 made every error a
+ * miss); an input step adapts. */
+static void test_switch_with_one_criterion(void **state) {
+  (void)state;
+  fdi_engine *e =
+      load_ok("blocks = ( { name = \"y\"; type = \"input\"; },"
+              " { name = \"u\"; type = \"input\"; },"
+              " { name = \"m\"; type = \"rls\"; forgetting = \"constant\";"
+              "   lambda0 = 0.99; G = 1.0; su = 0.05; sy = 0.0; } );"
+              "connections = [ \"y.OUT -> m.Y\", \"u.OUT -> m.U\" ];"
+              "tasks = ( { name = \"a\"; period = 1.0; blocks = [\"y\", \"u\", \"m\"]; } );");
+  fdi_ref y = ref_of(e, "y.OUT"), u = ref_of(e, "u.OUT");
+  for (int k = 0; k < 10; k++) { /* constant input, an output far from the model's 0 */
+    assert_int_equal(fdi_engine_write(e, u, 1.0, FDI_GOOD), FDI_OK);
+    assert_int_equal(fdi_engine_write(e, y, 5.0 + k, FDI_GOOD), FDI_OK);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (k >= 2) assert_near(value_of(e, "m.M[0]"), 0.0, 0.0);
+  }
+  double th = value_of(e, "m.THETA[0]");
+  assert_int_equal(fdi_engine_write(e, u, 2.0, FDI_GOOD), FDI_OK); /* a step of 1 > 0.05 */
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_int_equal(fdi_engine_write(e, u, 2.0, FDI_GOOD), FDI_OK);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_true(value_of(e, "m.THETA[0]") != th);
+  fdi_engine_free(e);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_switch_with_one_criterion),
       cmocka_unit_test(test_centroids_by_hand),
       cmocka_unit_test(test_centroid_equals_fine_sampling),
       cmocka_unit_test(test_lambda_one_converges_to_the_true_parameters),

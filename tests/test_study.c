@@ -345,6 +345,37 @@ static void test_mc_roc_rows_are_the_studies(void **state) {
   assert_near(100.0 * sum / faulty, det[0], 0.05);
 }
 
+/* Seed 003's model-error study (docs/results-seed003.md, 100 runs a cell) against 30 runs. */
+static void test_model_error_study_agrees_with_its_page(void **state) {
+  (void)state;
+  char *page = read_text("docs/results-seed003.md");
+  const char *section = strstr(page, "## Parity residuals under model error");
+  assert_non_null(section);
+  static char out[1 << 16];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -n 30 configs/study/three_tank_model_error.study 2>/dev/null", build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, 8);
+  for (int i = 0; i < n; i++) {
+    const row *full = NULL;
+    for (int j = 0; j < np; j++)
+      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
+    if (!full) fail_msg("%s: not on docs/results-seed003.md", rows[i].key);
+    const double got[2] = {rows[i].detected, rows[i].false_alarms};
+    const double want[2] = {full->detected, full->false_alarms};
+    for (int k = 0; k < 2; k++) {
+      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / 30.0);
+      if (fabs(got[k] - want[k]) > 4.0 * sd)
+        fail_msg("%s: %s %.1f %% in 30 runs, %.1f %% published", rows[i].key,
+                 k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
+    }
+  }
+  free(page);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
@@ -355,6 +386,7 @@ int main(void) {
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),
+      cmocka_unit_test(test_model_error_study_agrees_with_its_page),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

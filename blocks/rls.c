@@ -17,6 +17,7 @@
  * Forgetting factor per output:
  *   constant     lambda = lambda0
  *   exponential  lambda(k+1) = lambda0 lambda(k) + (1 - lambda0)                 (eq. 14)
+ *                from lambda(0) = lambda_start (default lambda0): 1 - (1 - lambda(0)) lambda0^k
  *   fuzzy        lambda(k+1) = Mamdani box(lambda(k), d_eps(k)),
  *                d_eps(k) = sign (e(k) - e(k-N)) / N                              (eq. 17)
  * The box (fuzzy.h): d_eps Negative / Null / Positive with breakpoints eta_min, eta_max;
@@ -75,6 +76,7 @@ enum {
   P_RULES,
   P_SIGN,
   P_WINDOW,
+  P_LSTART,
   P_MODE, /* and on: the observer switch, per output */
   N_PARAMS = P_MODE + FDI_OBSERVER_SWITCH_N_PARAMS
 };
@@ -236,6 +238,14 @@ static const fdi_param_desc params[N_PARAMS] = {
                   .min = 1,
                   .max = MAX_WIN - 1,
                   .description = "fuzzy: N of d_eps = (e(k) - e(k-N)) / N"},
+    [P_LSTART] = {.name = "lambda_start",
+                  .kind = FDI_PARAM_REAL,
+                  .def = 0.0,
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX,
+                  .min = 0.0,
+                  .max = 1.0,
+                  .description = "exponential and fuzzy: lambda(0) (0: lambda0); exponential "
+                                 "then rises as 1 - (1 - lambda(0)) lambda0^k"},
     FDI_OBSERVER_SWITCH_PARAMS(P_MODE),
 };
 
@@ -276,7 +286,7 @@ static const fdi_port_desc outputs[] = {
 typedef struct {
   int ny, nu, nyd, nud, cst, nth, forget, window, batch, batch_left, depth;
   int yd[MAX_D], ud[MAX_D];
-  double lambda0, G, trace_max, su, sy, sign;
+  double lambda0, lambda_start, G, trace_max, su, sy, sign;
   double umax[MAX_U], yn[MAX_Y];
   fdi_fis fis;
   /* history of y and u, newest first after push: hy[d][i] = y_i(k - d) */
@@ -336,7 +346,7 @@ static void rls_reset(void *state) {
     memset(s->ering[j], 0, (size_t)(s->window + 1) * sizeof(double));
     memset(s->r[j], 0, (size_t)s->nth * sizeof(double));
     reset_covariance(s, j);
-    s->lambda[j] = s->lambda0;
+    s->lambda[j] = s->forget != F_CONST && s->lambda_start > 0.0 ? s->lambda_start : s->lambda0;
   }
   memset(s->hy, 0, sizeof s->hy);
   memset(s->hu, 0, sizeof s->hu);
@@ -381,6 +391,7 @@ static fdi_status rls_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_INPUTS, "U has width %d", ctx->in_width[1]);
   s->forget = (int)p[P_FORGET].integer;
   s->lambda0 = p[P_LAMBDA0].real;
+  s->lambda_start = p[P_LSTART].real;
   s->G = p[P_G].real;
   s->trace_max = p[P_TRACE].real;
   s->su = p[P_SU].real;

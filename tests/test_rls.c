@@ -360,9 +360,38 @@ static void test_switch_with_one_criterion(void **state) {
   fdi_engine_free(e);
 }
 
+/* Exponential forgetting (eq. 14) from lambda_start: lambda(k) = 1 - (1 - lambda(0)) lambda0^k,
+ * one step per update. */
+static void test_exponential_forgetting_closed_form(void **state) {
+  (void)state;
+  fdi_engine *e =
+      load_ok("blocks = ( { name = \"y\"; type = \"source.sine\"; amplitude = 1.0;"
+              "   frequency = 0.1; }, { name = \"u\"; type = \"source.sine\";"
+              "   amplitude = 2.0; frequency = 0.07; },"
+              " { name = \"m\"; type = \"rls\"; forgetting = \"exponential\";"
+              "   lambda0 = 0.9; lambda_start = 0.5; } );"
+              "connections = [ \"y.OUT -> m.Y\", \"u.OUT -> m.U\" ];"
+              "tasks = ( { name = \"a\"; period = 1.0; blocks = [\"y\", \"u\", \"m\"]; } );");
+  int k = -1;
+  for (int scan = 0; scan < 40; scan++) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    double l = value_of(e, "m.LAMBDA[0]");
+    if (k < 0 && l != 0.5)
+      k = 1; /* the first update */
+    else if (k < 0)
+      continue;
+    else
+      k++;
+    assert_near(l, 1.0 - 0.5 * pow(0.9, k), 1e-12);
+  }
+  assert_true(k > 30);
+  fdi_engine_free(e);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_switch_with_one_criterion),
+      cmocka_unit_test(test_exponential_forgetting_closed_form),
       cmocka_unit_test(test_centroids_by_hand),
       cmocka_unit_test(test_centroid_equals_fine_sampling),
       cmocka_unit_test(test_lambda_one_converges_to_the_true_parameters),

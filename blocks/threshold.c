@@ -21,9 +21,10 @@
  *
  * track > 0 (seed 003 section 3.1: under model error only a residual's dynamic evolution is
  * trustworthy, its mean drifts): every method judges R - CENTRE, CENTRE the exponential mean of
- * R with time constant `track`, which stops following R while a symptom is raised, so that a
- * fault is not absorbed once it is flagged. A step (an offset) stands out; a change slower than
- * `track` is followed, and not seen.
+ * R with time constant `track`. A step (an offset) stands out at its onset and is then taken into
+ * the centre (the symptom clears: latch it with an alarm); a change slower than `track` is
+ * followed, and not seen. (Freezing the centre while a symptom is raised was tried and dropped:
+ * under a drifting mean it locked the symptom on for good.)
  */
 #include "builtin.h"
 #include "threshold.h"
@@ -150,8 +151,8 @@ static const fdi_param_desc params[] = {
                  .min = 0.0,
                  .unit = "s",
                  .description = "> 0: judge R - CENTRE, CENTRE an exponential mean of R with "
-                                "this time constant, frozen while a symptom is raised (for "
-                                "residuals whose mean drifts with model error; 0: off)"},
+                                "this time constant (for residuals whose mean drifts with model "
+                                "error; a step is seen at its onset only; 0: off)"},
 };
 
 static const fdi_port_desc inputs[] = {

@@ -795,9 +795,9 @@ static const char *const mc_usage =
     "      --roc B.P=V1,..  the study once per value of B.P: false alarms of the fault-free\n"
     "                       cells against the mean detection and isolation of the fault cells\n";
 
-/* --roc B.P=V1,V2,..: the study once per value (its summary captured), then per value and
- * method the false alarms of the fault-free cells against the mean detection and isolation
- * rates of the fault cells: a receiver operating characteristic of the swept parameter. */
+/* --roc B.P=V1,V2,..: the study once per value, then per value and method the false alarms of
+ * the fault-free cells against the mean detection and isolation rates of the fault cells: a
+ * receiver operating characteristic of the swept parameter. */
 static int mc_roc(fdi_mc_options *o, const char **sets, const char *roc) {
   const char *eq = strchr(roc, '=');
   if (!eq || eq == roc) {
@@ -809,7 +809,7 @@ static int mc_roc(fdi_mc_options *o, const char **sets, const char *roc) {
   printf("| %.*s | method | false alarms %% | detected %% (mean over fault cells) | isolated %% "
          "|\n|---|---|---|---|---|\n",
          (int)(eq - roc), roc);
-  fflush(stdout);
+  static fdi_mc_summary sum;
   char *save = NULL;
   for (char *v = strtok_r(values, ",", &save); v; v = strtok_r(NULL, ",", &save)) {
     char set[256];
@@ -817,53 +817,23 @@ static int mc_roc(fdi_mc_options *o, const char **sets, const char *roc) {
     sets[o->n_overrides] = set;
     fdi_mc_options one = *o;
     one.n_overrides = o->n_overrides + 1;
-    FILE *tmp = tmpfile();
-    if (!tmp) {
-      perror("fdi mc: tmpfile");
-      return EXIT_RUN;
-    }
-    int saved = dup(1);
-    fflush(stdout);
-    dup2(fileno(tmp), 1);
+    one.summary = &sum;
     int rc = fdi_mc_main(&one);
-    fflush(stdout);
-    dup2(saved, 1);
-    close(saved);
-    if (rc) {
-      fclose(tmp);
-      return rc;
-    }
-    rewind(tmp);
-    enum { MAXM = 8 };
-    char names[MAXM][64];
-    double fa[MAXM], det[MAXM], iso[MAXM];
-    int nm = 0, nf[MAXM];
-    char line[1024];
-    while (fgets(line, sizeof line, tmp)) {
-      char scen[64], block[64], value[64], method[64];
-      double d, i, f;
-      if (sscanf(line, "| %63s | %63s | %63s | %63s | %lf | %lf | %lf |", scen, block, value,
-                 method, &d, &i, &f) != 7)
-        continue;
-      int m = 0;
-      while (m < nm && strcmp(names[m], method)) m++;
-      if (m == nm) {
-        if (nm == MAXM) continue;
-        snprintf(names[nm], sizeof names[nm], "%s", method);
-        fa[nm] = -1.0, det[nm] = iso[nm] = 0.0, nf[nm] = 0;
-        nm++;
+    if (rc) return rc;
+    for (int m = 0; m < sum.n_methods; m++) {
+      long fa = -1, det = 0, iso = 0, cells = 0;
+      for (int c = 0; c < sum.n_cells; c++) {
+        if (!sum.fault[c]) {
+          fa = sum.false_alarms[c][m];
+          continue;
+        }
+        det += sum.detected[c][m], iso += sum.isolated[c][m], cells++;
       }
-      if (!strcmp(scen, "none"))
-        fa[m] = f;
-      else
-        det[m] += d, iso[m] += i, nf[m]++;
-    }
-    fclose(tmp);
-    for (int m = 0; m < nm; m++) {
       char fas[32] = "-";
-      if (fa[m] >= 0.0) snprintf(fas, sizeof fas, "%.1f", fa[m]);
-      printf("| %s | %s | %s | %.1f | %.1f |\n", v, names[m], fas, nf[m] ? det[m] / nf[m] : 0.0,
-             nf[m] ? iso[m] / nf[m] : 0.0);
+      if (fa >= 0) snprintf(fas, sizeof fas, "%.1f", 100.0 * fa / sum.runs);
+      double runs = (double)cells * sum.runs;
+      printf("| %s | %s | %s | %.1f | %.1f |\n", v, sum.method[m], fas,
+             cells ? 100.0 * det / runs : 0.0, cells ? 100.0 * iso / runs : 0.0);
     }
     fflush(stdout);
   }

@@ -37,7 +37,12 @@
 #include "fdi/fdi.h"
 #include "mc.h"
 
-enum { MAX_METHODS = 8, MAX_CELLS = 512, MAX_WORKERS = 64, MAX_SYMPTOMS = 64 };
+enum {
+  MAX_METHODS = FDI_MC_MAX_METHODS,
+  MAX_CELLS = FDI_MC_MAX_CELLS,
+  MAX_WORKERS = 64,
+  MAX_SYMPTOMS = 64
+};
 
 typedef struct {
   char scenario[64], block[64], param[64];
@@ -361,10 +366,17 @@ int fdi_mc_main(const fdi_mc_options *o) {
       tfa[MAX_CELLS][MAX_METHODS];
   static double tdel[MAX_CELLS][MAX_METHODS], tidel[MAX_CELLS][MAX_METHODS];
   static long tniso[MAX_CELLS][MAX_METHODS];
-  printf("| scenario | block | value | method | detected %% | isolated %% | false alarms %% | "
-         "missed %% | mean delay (s) | mean isolation delay (s) | 95 %% Wilson: detected; "
-         "isolated; false alarms |\n");
-  printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  fdi_mc_summary *sum = o->summary;
+  if (sum) {
+    sum->n_cells = s.n_cells, sum->n_methods = s.n_methods, sum->runs = s.runs;
+    for (int m = 0; m < s.n_methods; m++)
+      snprintf(sum->method[m], sizeof sum->method[m], "%s", s.method_name[m]);
+  } else {
+    printf("| scenario | block | value | method | detected %% | isolated %% | false alarms %% | "
+           "missed %% | mean delay (s) | mean isolation delay (s) | 95 %% Wilson: detected; "
+           "isolated; false alarms |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  }
   for (int c = 0; c < s.n_cells; c++)
     for (int m = 0; m < s.n_methods; m++) {
       long det = 0, iso = 0, fa = 0, niso = 0;
@@ -388,6 +400,11 @@ int fdi_mc_main(const fdi_mc_options *o) {
       }
       tdet[c][m] = det, tiso[c][m] = iso, tfa[c][m] = fa, tdel[c][m] = delay;
       tidel[c][m] = idelay, tniso[c][m] = niso;
+      if (sum) {
+        sum->fault[c] = s.cells[c].fault;
+        sum->detected[c][m] = det, sum->isolated[c][m] = iso, sum->false_alarms[c][m] = fa;
+        continue;
+      }
       const cell *k = &s.cells[c];
       char val[32] = "-", dl[32] = "-", il[32] = "-", miss[32] = "-";
       if (k->fault) snprintf(val, sizeof val, "%g", k->value);
@@ -404,7 +421,7 @@ int fdi_mc_main(const fdi_mc_options *o) {
              100.0 * iso / s.runs, 100.0 * fa / s.runs, miss, dl, il, ci[0][0], ci[0][1], ci[1][0],
              ci[1][1], ci[2][0], ci[2][1]);
     }
-  if (o->table8) {
+  if (o->table8 && !sum) {
     /* Seed 002's table 8: r_fa from the fault-free cell (when the study has one, else the
      * cell's own alarms before the onset), r_mf, r_td, r_ti per fault cell, delays in s */
     printf("\n| scenario | block | value | method | r_fa | r_mf | r_td | r_ti | tau_md (s) | "

@@ -15,6 +15,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <getopt.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,10 +42,14 @@ typedef struct {
   double *cols; /* (3 + ns) x n: job, fault, seed, symptoms */
 } runs;
 
-static int fail(const char *fmt, const char *a, const char *b) {
+static int fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static int fail(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
   fputs("fdi tree: ", stderr);
-  fprintf(stderr, fmt, a, b);
+  vfprintf(stderr, fmt, ap);
   fputc('\n', stderr);
+  va_end(ap);
   return 3;
 }
 
@@ -64,9 +69,9 @@ static int read_runs(const char *path, runs *r) {
   int ns = count_symptoms(path);
   if (ns < 0) return fail("%s: %s", path, strerror(errno));
   if (ns == 0)
-    return fail("%s: no symptom_ columns: run fdi mc -o on a study with `symptoms = \"B.P\"`%s",
-                path, "");
-  if (ns > MAX_S) return fail("%s: more than 64 symptoms%s", path, "");
+    return fail("%s: no symptom_ columns: run fdi mc -o on a study with `symptoms = \"B.P\"`",
+                path);
+  if (ns > MAX_S) return fail("%s: more than 64 symptoms", path);
   char names[3 + MAX_S][24];
   const char *np[3 + MAX_S];
   snprintf(names[0], sizeof names[0], "job");
@@ -76,7 +81,7 @@ static int read_runs(const char *path, runs *r) {
   for (int i = 0; i < 3 + ns; i++) np[i] = names[i];
   char err[512];
   if (fdi_csv_read(path, np, 3 + ns, -1e300, &r->n, &r->cols, err, sizeof err))
-    return fail("%s%s", err, "");
+    return fail("%s", err);
   r->ns = ns;
   return 0;
 }
@@ -138,8 +143,7 @@ int fdi_tree_main(int argc, char **argv) {
   runs learn = {0}, judge = {0};
   int rc = read_runs(argv[optind], &learn);
   if (!rc && test) rc = read_runs(test, &judge);
-  if (!rc && test && judge.ns != learn.ns)
-    rc = fail("%s: not the learning runs' symptoms%s", test, "");
+  if (!rc && test && judge.ns != learn.ns) rc = fail("%s: not the learning runs' symptoms", test);
   const runs *jr = test ? &judge : &learn;
   int ns = learn.ns, nf = 0;
   double W[MAX_S * MAX_F] = {0};
@@ -153,24 +157,21 @@ int fdi_tree_main(int argc, char **argv) {
     if (fault < 1 || (split && seed > split)) continue;
     int j = (int)fault - 1;
     if (j >= MAX_F) {
-      rc = fail("%s: a fault index above 64%s", argv[optind], "");
+      rc = fail("%s: a fault index above 64", argv[optind]);
       break;
     }
     if (j + 1 > nf) nf = j + 1;
     per_fault[j]++;
     for (int i = 0; i < ns; i++) W[i * MAX_F + j] += learn.cols[(3 + i) * learn.n + k] > 0.5;
   }
-  if (!rc && nf == 0) rc = fail("%s: no faulty runs to learn from%s", argv[optind], "");
+  if (!rc && nf == 0) rc = fail("%s: no faulty runs to learn from", argv[optind]);
   double Wc[MAX_S * MAX_F];
   for (int i = 0; !rc && i < ns; i++)
     for (int j = 0; j < nf; j++)
       Wc[i * nf + j] = per_fault[j] ? W[i * MAX_F + j] / per_fault[j] : 0.0;
   for (int j = 0; !rc && j < nf; j++)
-    if (per_fault[j] == 0) {
-      char num[16];
-      snprintf(num, sizeof num, "%d", j + 1);
-      rc = fail("%s: no run of fault %s: its weights would be unknown", argv[optind], num);
-    }
+    if (per_fault[j] == 0)
+      rc = fail("%s: no run of fault %d: its weights would be unknown", argv[optind], j + 1);
   if (!rc) {
     /* judge: full patterns and patterns with one active symptom dropped */
     long full = 0, full_ok = 0, part = 0, part_ok = 0, silent = 0, judged_runs = 0;

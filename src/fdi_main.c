@@ -780,12 +780,13 @@ static int cmd_live(int argc, char **argv, int is_plant) {
 
 static const char *const mc_usage =
     "usage: fdi mc [-o RUNS.csv] [-n RUNS] [-j WORKERS] [--set B.P=V]... [--table8]\n"
-    "              [--roc B.P=V1,V2,..] STUDY\n"
+    "              [--roc B.P=V1,V2,..] [--shard I/N] STUDY\n"
+    "       fdi mc --merge [-o RUNS.csv] [-n RUNS] [--table8] STUDY SHARD.csv...\n"
     "\n"
     "Runs the config of STUDY for every fault scenario and seed, on all cores, and prints a\n"
     "table per cell and decision method: detection, isolation and false-alarm rates and the\n"
-    "mean detection delay (docs/results.md).\n"
-    "  -o, --output FILE    one CSV row per run and method\n"
+    "mean detection delay (docs/results.md). A study with a grid runs once per grid entry.\n"
+    "  -o, --output FILE    one CSV row per run and method (- for standard output)\n"
     "  -n, --runs N         runs per cell (default: the study's)\n"
     "  -j, --jobs N         worker processes (default: all cores)\n"
     "  -D, --set B.P=V      set a parameter in every run (repeatable): for threshold sweeps\n"
@@ -793,62 +794,22 @@ static const char *const mc_usage =
     "                       false-alarm rate of the fault-free cell, the missed-fault, true\n"
     "                       detection and isolation rates (fractions) and the mean delays\n"
     "      --roc B.P=V1,..  the study once per value of B.P: false alarms of the fault-free\n"
-    "                       cells against the mean detection and isolation of the fault cells\n";
-
-/* --roc B.P=V1,V2,..: the study once per value, then per value and method the false alarms of
- * the fault-free cells against the mean detection and isolation rates of the fault cells: a
- * receiver operating characteristic of the swept parameter. */
-static int mc_roc(fdi_mc_options *o, const char **sets, const char *roc) {
-  const char *eq = strchr(roc, '=');
-  if (!eq || eq == roc) {
-    fprintf(stderr, "fdi mc: --roc wants BLOCK.PARAM=V1,V2,.. (got '%s')\n", roc);
-    return EXIT_USAGE;
-  }
-  char values[1024];
-  snprintf(values, sizeof values, "%s", eq + 1);
-  printf("| %.*s | method | false alarms %% | detected %% (mean over fault cells) | isolated %% "
-         "|\n|---|---|---|---|---|\n",
-         (int)(eq - roc), roc);
-  static fdi_mc_summary sum;
-  char *save = NULL;
-  for (char *v = strtok_r(values, ",", &save); v; v = strtok_r(NULL, ",", &save)) {
-    char set[256];
-    snprintf(set, sizeof set, "%.*s=%s", (int)(eq - roc), roc, v);
-    sets[o->n_overrides] = set;
-    fdi_mc_options one = *o;
-    one.n_overrides = o->n_overrides + 1;
-    one.summary = &sum;
-    int rc = fdi_mc_main(&one);
-    if (rc) return rc;
-    for (int m = 0; m < sum.n_methods; m++) {
-      long fa = -1, det = 0, iso = 0, cells = 0;
-      for (int c = 0; c < sum.n_cells; c++) {
-        if (!sum.fault[c]) {
-          fa = sum.false_alarms[c][m];
-          continue;
-        }
-        det += sum.detected[c][m], iso += sum.isolated[c][m], cells++;
-      }
-      char fas[32] = "-";
-      if (fa >= 0) snprintf(fas, sizeof fas, "%.1f", 100.0 * fa / sum.runs);
-      double runs = (double)cells * sum.runs;
-      printf("| %s | %s | %s | %.1f | %.1f |\n", v, sum.method[m], fas,
-             cells ? 100.0 * det / runs : 0.0, cells ? 100.0 * iso / runs : 0.0);
-    }
-    fflush(stdout);
-  }
-  return 0;
-}
+    "                       cells against the mean detection and isolation of the fault cells\n"
+    "      --shard I/N      run only the I-th of N deterministic shares of the jobs (1 <= I\n"
+    "                       <= N) and write their rows with -o; no summary\n"
+    "      --merge          read the shards' CSVs (all N of them, the same -n and --set) and\n"
+    "                       print the summary of the whole study, as one run prints it\n";
 
 static int cmd_mc(int argc, char **argv) {
   static const struct option opts[] = {
       {"output", required_argument, 0, 'o'}, {"runs", required_argument, 0, 'n'},
       {"jobs", required_argument, 0, 'j'},   {"set", required_argument, 0, 'D'},
       {"table8", no_argument, 0, '8'},       {"roc", required_argument, 0, 'R'},
+      {"shard", required_argument, 0, 'S'},  {"merge", no_argument, 0, 'M'},
       {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
   fdi_mc_options o = {0};
-  const char *sets[65], *roc = NULL;
-  int c;
+  const char *sets[65];
+  int c, merge = 0;
   while ((c = getopt_long(argc, argv, "o:n:j:D:h", opts, NULL)) != -1) {
     switch (c) {
     case 'D':
@@ -858,18 +819,32 @@ static int cmd_mc(int argc, char **argv) {
     case 'n': o.runs = atoi(optarg); break;
     case 'j': o.workers = atoi(optarg); break;
     case '8': o.table8 = 1; break;
-    case 'R': roc = optarg; break;
+    case 'R': o.roc = optarg; break;
+    case 'S': {
+      char tail;
+      if (sscanf(optarg, "%d/%d%c", &o.shard_i, &o.shard_n, &tail) != 2 || o.shard_n < 1 ||
+          o.shard_i < 1 || o.shard_i > o.shard_n) {
+        fprintf(stderr, "fdi mc: --shard wants I/N with 1 <= I <= N (got '%s')\n", optarg);
+        return EXIT_USAGE;
+      }
+      break;
+    }
+    case 'M': merge = 1; break;
     case 'h': fputs(mc_usage, stdout); return 0;
     default: fputs(mc_usage, stderr); return EXIT_USAGE;
     }
   }
-  if (argc - optind != 1) {
+  if (merge ? argc - optind < 2 : argc - optind != 1) {
     fputs(mc_usage, stderr);
+    return EXIT_USAGE;
+  }
+  if (merge && (o.shard_n || o.roc)) {
+    fprintf(stderr, "fdi mc: --merge takes neither --shard nor --roc\n");
     return EXIT_USAGE;
   }
   o.study = argv[optind];
   o.overrides = sets;
-  if (roc) return mc_roc(&o, sets, roc);
+  if (merge) o.inputs = (const char *const *)argv + optind + 1, o.n_inputs = argc - optind - 1;
   return fdi_mc_main(&o);
 }
 

@@ -12,6 +12,11 @@
  *     { name = "bias"; blocks = ["bias1", "bias2", "bias3"]; param = "bias";
  *       values = [-4.0, -8.0]; } );        # one cell per value and block; fault = block index
  *   symptoms = "symptoms.OUT";             # optional: recorded per run, a 0/1 column each
+ *   set = ["est.eta_max=10"];              # optional: parameters set in every run (as --set)
+ *   window = 0.68;                         # optional, s: only events up to onset + window
+ *                                          # count as detections (a later one is a miss)
+ *   grid = ( ["stat.delta=4"], ["cusum.cusum_k=1", "cusum.arl0=1e5"] );
+ *                                          # optional: the study once per entry (a sweep)
  *   (`fault = N;` in a scenario names the expected fault when it is not the block's index there:
  *   one scenario per fault case, each with its own block)
  *
@@ -23,6 +28,13 @@
  * a ramp whose symptoms appear one after the other is isolated when its pattern is complete);
  * it is correct when it names the cell's fault, with its own delay. Missed: a fault cell with
  * no event at all.
+ *
+ * A study with `@include "other.study"` takes the other's keys (paths relative to the study's
+ * folder) and adds its own: a variant of a study in three lines.
+ *
+ * Sharding: --shard I/N runs the jobs j (cell x seed, numbered as in the CSV) with j mod N =
+ * I - 1 and writes their rows; --merge reads the shards' CSVs, checks that every job is there
+ * once and belongs to this study, and prints the summary one whole run prints.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
@@ -41,7 +53,9 @@ enum {
   MAX_METHODS = FDI_MC_MAX_METHODS,
   MAX_CELLS = FDI_MC_MAX_CELLS,
   MAX_WORKERS = 64,
-  MAX_SYMPTOMS = 64
+  MAX_SYMPTOMS = 64,
+  MAX_SETS = 16, /* settings per grid entry, or in `set` */
+  MAX_GRID = 64  /* grid entries */
 };
 
 typedef struct {
@@ -58,13 +72,50 @@ typedef struct {
   char method_name[MAX_METHODS][64], method_signal[MAX_METHODS][128];
   char symptom_signal[128]; /* optional: a vector port whose elements are recorded per run */
   int n_symptoms;
+  int has_window;
+  double window; /* s after the onset in which an event is a detection */
+  char sets[MAX_SETS][160];
+  int n_sets;
+  char grid[MAX_GRID][MAX_SETS][160];
+  int grid_n[MAX_GRID], n_grid;
   cell cells[MAX_CELLS];
 } study;
+
+/* Reads a list of "B.P=V" strings into out; -1 with err when malformed. */
+static int read_sets(const config_setting_t *g, char (*out)[160], int *n, const char *path,
+                     char *err, size_t len) {
+  *n = 0;
+  if (!config_setting_is_array(g) && !config_setting_is_list(g)) {
+    snprintf(err, len, "%s:%d: '%s' wants a list of \"BLOCK.PARAM=VALUE\" strings", path,
+             config_setting_source_line(g),
+             config_setting_name(g) ? config_setting_name(g) : "grid");
+    return -1;
+  }
+  for (int i = 0; i < config_setting_length(g); i++) {
+    const char *v = config_setting_get_string_elem(g, (unsigned)i);
+    if (!v || !strchr(v, '=') || !strchr(v, '.')) {
+      snprintf(err, len, "%s:%d: setting %d is not \"BLOCK.PARAM=VALUE\"", path,
+               config_setting_source_line(g), i + 1);
+      return -1;
+    }
+    if (*n == MAX_SETS) {
+      snprintf(err, len, "%s:%d: at most %d settings", path, config_setting_source_line(g),
+               MAX_SETS);
+      return -1;
+    }
+    snprintf(out[(*n)++], 160, "%s", v);
+  }
+  return 0;
+}
 
 static int load_study(const char *path, study *s, char *err, size_t len) {
   config_t cfg;
   config_init(&cfg);
   int rc = -1;
+  char dir[4096] = ".";
+  const char *last = strrchr(path, '/');
+  if (last) snprintf(dir, sizeof dir, "%.*s", (int)(last - path), path);
+  config_set_include_dir(&cfg, dir);
   if (config_read_file(&cfg, path) != CONFIG_TRUE) {
     snprintf(err, len, "%s:%d: %s", path, config_error_line(&cfg), config_error_text(&cfg));
     goto out;
@@ -98,6 +149,24 @@ static int load_study(const char *path, study *s, char *err, size_t len) {
     snprintf(s->method_name[i], 64, "%s", name);
     snprintf(s->method_signal[i], 128, "%s", sig);
     s->n_methods = i + 1;
+  }
+  s->has_window = config_lookup_float(&cfg, "window", &s->window) == CONFIG_TRUE;
+  if (s->has_window && s->window < 0.0) {
+    snprintf(err, len, "%s: window must be >= 0 s (got %g)", path, s->window);
+    goto out;
+  }
+  const config_setting_t *st = config_lookup(&cfg, "set");
+  if (st && read_sets(st, s->sets, &s->n_sets, path, err, len)) goto out;
+  const config_setting_t *gr = config_lookup(&cfg, "grid");
+  for (int i = 0; gr && i < config_setting_length(gr); i++) {
+    if (i == MAX_GRID) {
+      snprintf(err, len, "%s: at most %d grid entries", path, MAX_GRID);
+      goto out;
+    }
+    if (read_sets(config_setting_get_elem(gr, (unsigned)i), s->grid[i], &s->grid_n[i], path, err,
+                  len))
+      goto out;
+    s->n_grid = i + 1;
   }
   const char *sym;
   if (config_lookup_string(&cfg, "symptoms", &sym))
@@ -148,13 +217,16 @@ out:
 
 /* One run: for each method, the first event's time and value (0 when none). */
 /* `o` carries the command line's overrides, applied to every run before the cell's own. */
-static int run_one(const study *s, const fdi_mc_options *o, const cell *c, int seed,
+/* The order: the study's `set`, the command line's, the grid entry's (`extra`), the cell's. */
+static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell *c, int seed,
                    double *t_event, int *v_event, double *t_iso, int *v_iso, int *symptom,
                    char *err, size_t len) {
   char set[256];
-  const char *sets[65];
+  const char *sets[2 * MAX_SETS + 65];
   int n = 0;
-  for (int i = 0; i < o->n_overrides && n < 64; i++) sets[n++] = o->overrides[i];
+  for (int i = 0; i < s->n_sets; i++) sets[n++] = s->sets[i];
+  for (int i = 0; i < o->n_overrides && i < 64; i++) sets[n++] = o->overrides[i];
+  for (int i = 0; grid >= 0 && i < s->grid_n[grid]; i++) sets[n++] = s->grid[grid][i];
   snprintf(set, sizeof set, "%s.%s=%.17g", c->block, c->param, c->value);
   if (c->fault) sets[n++] = set;
   fdi_load_options lo = {
@@ -187,6 +259,8 @@ static int run_one(const study *s, const fdi_mc_options *o, const cell *c, int s
   uint64_t ticks = s->ticks ? s->ticks : fdi_engine_sim_ticks(e);
   for (uint64_t k = 0; k < ticks; k++) {
     double t = fdi_engine_time(e);
+    /* an evaluation window ends the observation, in fault-free cells too (the same span) */
+    if (s->has_window && t > s->onset + s->window + 1e-9) break;
     if (fdi_engine_tick(e) != FDI_OK) {
       snprintf(err, len, "%s", fdi_engine_error(e));
       fdi_engine_free(e);
@@ -223,9 +297,355 @@ static void wilson(long k, long n, double *lo, double *hi) {
   *lo = 100.0 * fmax(0.0, c - h), *hi = 100.0 * fmin(1.0, c + h);
 }
 
+/* One CSV row of a run and method, kept with its place for the job order. */
+typedef struct {
+  long job;
+  int method;
+  char *text; /* the row, newline included */
+} mc_row;
+
 static int cmp_rows(const void *a, const void *b) {
-  long x = atol(*(char *const *)a), y = atol(*(char *const *)b);
-  return (x > y) - (x < y);
+  const mc_row *x = a, *y = b;
+  if (x->job != y->job) return (x->job > y->job) - (x->job < y->job);
+  return (x->method > y->method) - (x->method < y->method);
+}
+
+static void free_rows(mc_row *rows, long n) {
+  for (long i = 0; rows && i < n; i++) free(rows[i].text);
+  free(rows);
+}
+
+static void csv_header(const study *s, FILE *f) {
+  fprintf(f, "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
+             "delay,isolation_delay");
+  for (int i = 0; i < s->n_symptoms; i++) fprintf(f, ",symptom_%d", i + 1);
+  fputc('\n', f);
+}
+
+static int in_shard(const fdi_mc_options *o, long job) {
+  return o->shard_n <= 0 || job % o->shard_n == o->shard_i - 1;
+}
+
+/* Runs the study's jobs (this shard's, with grid entry `grid`, -1 none) on all workers; the
+ * rows in job and method order. NULL on failure (the message printed). */
+static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long *n_rows) {
+  char err[FDI_ERR_LEN];
+  int workers = o->workers > 0 ? o->workers : (int)sysconf(_SC_NPROCESSORS_ONLN);
+  if (workers < 1) workers = 1;
+  if (workers > MAX_WORKERS) workers = MAX_WORKERS;
+  long jobs = (long)s->n_cells * s->runs, mine = 0;
+  for (long j = 0; j < jobs; j++) mine += in_shard(o, j);
+  /* Check the config once in this process, for a clear error before forking. */
+  {
+    double t[MAX_METHODS], ti[MAX_METHODS];
+    int v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
+    if (run_one(s, o, grid, &s->cells[0], 1, t, v, ti, vi, sy, err, sizeof err)) {
+      fprintf(stderr, "%s\n", err);
+      return NULL;
+    }
+  }
+  int progress[2];
+  if (pipe(progress)) return NULL;
+  char tmpl[MAX_WORKERS][64];
+  pid_t pids[MAX_WORKERS];
+  fflush(stdout);
+  for (int w = 0; w < workers; w++) {
+    snprintf(tmpl[w], sizeof tmpl[w], "/tmp/fdi_mc_%d_%d.csv", (int)getpid(), w);
+    pids[w] = fork();
+    if (pids[w] == 0) {
+      close(progress[0]);
+      FILE *f = fopen(tmpl[w], "w");
+      if (!f) _exit(1);
+      long k = 0; /* this shard's jobs, dealt round-robin to the workers */
+      for (long j = 0; j < jobs; j++) {
+        if (!in_shard(o, j) || k++ % workers != w) continue;
+        const cell *c = &s->cells[j / s->runs];
+        int seed = (int)(j % s->runs) + 1, v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
+        double t[MAX_METHODS], ti[MAX_METHODS];
+        if (run_one(s, o, grid, c, seed, t, v, ti, vi, sy, err, sizeof err)) {
+          fprintf(stderr, "%s\n", err);
+          _exit(1);
+        }
+        for (int m = 0; m < s->n_methods; m++) {
+          int fa = v[m] && (c->fault == 0 || t[m] < s->onset - 1e-9);
+          int det = v[m] && !fa, iso = det && vi[m] == c->fault;
+          fprintf(f, "%ld,%s,%s,%.6g,%d,%d,%s,%d,%d,%d,%.6g,%.6g,%.6g", j, c->scenario,
+                  c->block[0] ? c->block : "-", c->fault ? c->value : 0.0, c->fault, seed,
+                  s->method_name[m], det, iso, fa, v[m] ? t[m] : -1.0, det ? t[m] - s->onset : -1.0,
+                  iso ? ti[m] - s->onset : -1.0);
+          for (int i = 0; i < s->n_symptoms; i++) fprintf(f, ",%d", sy[i]);
+          fputc('\n', f);
+        }
+        if (write(progress[1], "x", 1) != 1) _exit(1);
+      }
+      fclose(f);
+      _exit(0);
+    }
+  }
+  close(progress[1]);
+  long done = 0;
+  int last_pct = -1, tty = isatty(2);
+  char buf[256];
+  ssize_t n;
+  while ((n = read(progress[0], buf, sizeof buf)) > 0) {
+    done += n;
+    int pct = (int)(100 * done / (mine ? mine : 1));
+    if (tty) {
+      int bar = pct / 4;
+      fprintf(stderr, "\r[%.*s%*s] %3d %% (%ld of %ld runs, %d workers)", bar,
+              "#########################", 25 - bar, "", pct, done, mine, workers);
+    } else if (pct / 10 != last_pct / 10) {
+      fprintf(stderr, "fdi mc: %d %% (%ld of %ld runs)\n", pct, done, mine);
+    }
+    last_pct = pct;
+  }
+  if (tty) fputc('\n', stderr);
+  close(progress[0]);
+  int failed = 0;
+  for (int w = 0; w < workers; w++) {
+    int st;
+    waitpid(pids[w], &st, 0);
+    failed |= !WIFEXITED(st) || WEXITSTATUS(st) != 0;
+  }
+  long want = mine * s->n_methods, nrows = 0;
+  mc_row *rows = calloc((size_t)want + 1, sizeof *rows);
+  for (int w = 0; w < workers && rows; w++) {
+    FILE *f = fopen(tmpl[w], "r");
+    char line[1024];
+    while (f && fgets(line, sizeof line, f) && nrows < want) {
+      rows[nrows] =
+          (mc_row){.job = atol(line), .method = (int)(nrows % s->n_methods), .text = strdup(line)};
+      nrows++;
+    }
+    if (f) fclose(f);
+    remove(tmpl[w]);
+  }
+  if (failed || !rows || nrows != want) {
+    fprintf(stderr, "fdi mc: a worker failed (%ld of %ld rows)\n", nrows, want);
+    free_rows(rows, nrows);
+    return NULL;
+  }
+  qsort(rows, (size_t)nrows, sizeof *rows, cmp_rows);
+  *n_rows = nrows;
+  return rows;
+}
+
+/* Reads the shards' CSVs: every job of the study once, with every method, each row naming the
+ * cell and seed the study gives that job. NULL on failure (the message names file and line). */
+static mc_row *read_shards(const study *s, const fdi_mc_options *o, long *n_rows) {
+  long jobs = (long)s->n_cells * s->runs, want = jobs * s->n_methods, nrows = 0;
+  mc_row *rows = calloc((size_t)want + 1, sizeof *rows);
+  char *seen = calloc((size_t)want + 1, 1);
+  char header[4096];
+  FILE *mem = fmemopen(header, sizeof header, "w");
+  if (!rows || !seen || !mem) goto fail;
+  csv_header(s, mem);
+  fclose(mem);
+  for (int i = 0; i < o->n_inputs; i++) {
+    const char *path = o->inputs[i];
+    FILE *f = fopen(path, "r");
+    if (!f) {
+      fprintf(stderr, "fdi mc: %s: %s\n", path, strerror(errno));
+      goto fail;
+    }
+    char line[1024];
+    int lineno = 0;
+    while (fgets(line, sizeof line, f)) {
+      lineno++;
+      if (lineno == 1) {
+        if (strcmp(line, header)) {
+          fprintf(stderr, "fdi mc: %s:1: not a CSV of fdi mc -o for %s (the header differs)\n",
+                  path, o->study);
+          fclose(f);
+          goto fail;
+        }
+        continue;
+      }
+      char scen[64], block[64], method[64];
+      long job;
+      int fault, seed, m;
+      if (sscanf(line, "%ld,%63[^,],%63[^,],%*[^,],%d,%d,%63[^,],", &job, scen, block, &fault,
+                 &seed, method) != 6 ||
+          job < 0 || job >= jobs) {
+        fprintf(stderr, "fdi mc: %s:%d: not a run of %s (%ld jobs)\n", path, lineno, o->study,
+                jobs);
+        fclose(f);
+        goto fail;
+      }
+      const cell *c = &s->cells[job / s->runs];
+      for (m = 0; m < s->n_methods && strcmp(method, s->method_name[m]); m++) {
+      }
+      if (m == s->n_methods || strcmp(scen, c->scenario) ||
+          strcmp(block, c->block[0] ? c->block : "-") || seed != (int)(job % s->runs) + 1) {
+        fprintf(stderr,
+                "fdi mc: %s:%d: job %ld is %s %s seed %ld in %s; the row says %s %s seed %d "
+                "method %s (the shards ran with the same -n?)\n",
+                path, lineno, job, c->scenario, c->block[0] ? c->block : "-", job % s->runs + 1,
+                o->study, scen, block, seed, method);
+        fclose(f);
+        goto fail;
+      }
+      if (seen[job * s->n_methods + m]++) {
+        fprintf(stderr, "fdi mc: %s:%d: job %ld method %s is in the shards twice\n", path, lineno,
+                job, method);
+        fclose(f);
+        goto fail;
+      }
+      rows[nrows++] = (mc_row){.job = job, .method = m, .text = strdup(line)};
+    }
+    fclose(f);
+  }
+  for (long j = 0; j < want; j++)
+    if (!seen[j]) {
+      fprintf(stderr, "fdi mc: job %ld (%s seed %ld, method %s) is in none of the %d shards\n",
+              j / s->n_methods, s->cells[j / s->n_methods / s->runs].scenario,
+              j / s->n_methods % s->runs + 1, s->method_name[j % s->n_methods], o->n_inputs);
+      goto fail;
+    }
+  free(seen);
+  qsort(rows, (size_t)nrows, sizeof *rows, cmp_rows);
+  *n_rows = nrows;
+  return rows;
+fail:
+  free(seen);
+  free_rows(rows, nrows);
+  return NULL;
+}
+
+/* Per cell and method: detected, isolated, false alarms, and the delays' sums. */
+typedef struct {
+  long det, iso, fa, niso;
+  double delay, idelay;
+} mc_count;
+
+static void count_rows(const study *s, const mc_row *rows, long nrows, mc_count (*k)[MAX_METHODS]) {
+  memset(k, 0, sizeof(mc_count) * MAX_CELLS * MAX_METHODS);
+  for (long i = 0; i < nrows; i++) {
+    int d, is, f;
+    double te, dl, il = -1.0;
+    /* after job,scenario,block,value,fault,seed,method: detected,isolated,false_alarm,t,delay,
+     * isolation_delay */
+    const char *p = rows[i].text;
+    for (int skip = 0; skip < 7; skip++) p = strchr(p, ',') + 1;
+    if (sscanf(p, "%d,%d,%d,%lf,%lf,%lf", &d, &is, &f, &te, &dl, &il) != 6) continue;
+    mc_count *c = &k[rows[i].job / s->runs][rows[i].method];
+    c->det += d, c->iso += is, c->fa += f;
+    if (d) c->delay += dl;
+    if (il >= 0.0) c->idelay += il, c->niso++;
+  }
+}
+
+static void fill_summary(const study *s, mc_count (*k)[MAX_METHODS], fdi_mc_summary *sum) {
+  sum->n_cells = s->n_cells, sum->n_methods = s->n_methods, sum->runs = s->runs;
+  for (int m = 0; m < s->n_methods; m++)
+    snprintf(sum->method[m], sizeof sum->method[m], "%s", s->method_name[m]);
+  for (int c = 0; c < s->n_cells; c++) {
+    sum->fault[c] = s->cells[c].fault;
+    for (int m = 0; m < s->n_methods; m++)
+      sum->detected[c][m] = k[c][m].det, sum->isolated[c][m] = k[c][m].iso,
+      sum->false_alarms[c][m] = k[c][m].fa;
+  }
+}
+
+static void print_tables(const study *s, const fdi_mc_options *o, mc_count (*k)[MAX_METHODS]) {
+  printf("| scenario | block | value | method | detected %% | isolated %% | false alarms %% | "
+         "missed %% | mean delay (s) | mean isolation delay (s) | 95 %% Wilson: detected; "
+         "isolated; false alarms |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int c = 0; c < s->n_cells; c++)
+    for (int m = 0; m < s->n_methods; m++) {
+      const cell *x = &s->cells[c];
+      const mc_count *n = &k[c][m];
+      char val[32] = "-", dl[32] = "-", il[32] = "-", miss[32] = "-";
+      if (x->fault) snprintf(val, sizeof val, "%g", x->value);
+      if (x->fault)
+        snprintf(miss, sizeof miss, "%.1f", 100.0 * (s->runs - n->det - n->fa) / s->runs);
+      if (n->det) snprintf(dl, sizeof dl, "%.2f", n->delay / n->det);
+      if (n->niso) snprintf(il, sizeof il, "%.2f", n->idelay / n->niso);
+      double ci[3][2];
+      wilson(n->det, s->runs, &ci[0][0], &ci[0][1]);
+      wilson(n->iso, s->runs, &ci[1][0], &ci[1][1]);
+      wilson(n->fa, s->runs, &ci[2][0], &ci[2][1]);
+      printf("| %s | %s | %s | %s | %.1f | %.1f | %.1f | %s | %s | %s | %.1f-%.1f; %.1f-%.1f; "
+             "%.1f-%.1f |\n",
+             x->scenario, x->block[0] ? x->block : "-", val, s->method_name[m],
+             100.0 * n->det / s->runs, 100.0 * n->iso / s->runs, 100.0 * n->fa / s->runs, miss, dl,
+             il, ci[0][0], ci[0][1], ci[1][0], ci[1][1], ci[2][0], ci[2][1]);
+    }
+  if (!o->table8) return;
+  /* Seed 002's table 8: r_fa from the fault-free cell (when the study has one, else the cell's
+   * own alarms before the onset), r_mf, r_td, r_ti per fault cell, delays in s */
+  printf("\n| scenario | block | value | method | r_fa | r_mf | r_td | r_ti | tau_md (s) | "
+         "tau_mi (s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int c = 0; c < s->n_cells; c++) {
+    const cell *x = &s->cells[c];
+    if (!x->fault) continue;
+    for (int m = 0; m < s->n_methods; m++) {
+      const mc_count *n = &k[c][m];
+      double rfa = (double)n->fa / s->runs;
+      for (int z = 0; z < s->n_cells; z++)
+        if (!s->cells[z].fault) rfa = (double)k[z][m].fa / s->runs;
+      char md[32] = "-", mi[32] = "-";
+      if (n->det) snprintf(md, sizeof md, "%.2f", n->delay / n->det);
+      if (n->niso) snprintf(mi, sizeof mi, "%.2f", n->idelay / n->niso);
+      printf("| %s | %s | %g | %s | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", x->scenario, x->block,
+             x->value, s->method_name[m], rfa, (double)(s->runs - n->det - n->fa) / s->runs,
+             (double)n->det / s->runs, (double)n->iso / s->runs, md, mi);
+    }
+  }
+}
+
+static int write_csv(const study *s, const char *path, const mc_row *rows, long nrows) {
+  int to_stdout = !strcmp(path, "-");
+  FILE *out = to_stdout ? stdout : fopen(path, "w");
+  if (!out) {
+    fprintf(stderr, "fdi mc: %s: %s\n", path, strerror(errno));
+    return -1;
+  }
+  csv_header(s, out);
+  for (long i = 0; i < nrows; i++) fputs(rows[i].text, out);
+  if (to_stdout) return fflush(out) ? -1 : 0;
+  return fclose(out) ? -1 : 0;
+}
+
+/* A sweep: the study once per grid entry (or --roc value); per entry and method the false
+ * alarms of the fault-free cells against the mean detection and isolation rates of the fault
+ * cells, a receiver operating characteristic of the swept settings. */
+static int sweep(study *s, const fdi_mc_options *o, const char *label) {
+  printf("| %s | method | false alarms %% | detected %% (mean over fault cells) | isolated %% "
+         "|\n|---|---|---|---|---|\n",
+         label);
+  static mc_count k[MAX_CELLS][MAX_METHODS];
+  for (int g = 0; g < s->n_grid; g++) {
+    long nrows = 0;
+    mc_row *rows = run_jobs(s, o, g, &nrows);
+    if (!rows) return 1;
+    count_rows(s, rows, nrows, k);
+    free_rows(rows, nrows);
+    char name[MAX_SETS * 160] = "", *p = name;
+    for (int i = 0; i < s->grid_n[g]; i++) {
+      const char *v = s->grid[g][i];
+      if (o->roc) v = strchr(v, '=') + 1; /* --roc: the value alone */
+      p += snprintf(p, sizeof name - (size_t)(p - name), "%s%s", i ? " " : "", v);
+    }
+    for (int m = 0; m < s->n_methods; m++) {
+      long fa = -1, det = 0, iso = 0, cells = 0;
+      for (int c = 0; c < s->n_cells; c++) {
+        if (!s->cells[c].fault) {
+          fa = k[c][m].fa;
+          continue;
+        }
+        det += k[c][m].det, iso += k[c][m].iso, cells++;
+      }
+      char fas[32] = "-";
+      if (fa >= 0) snprintf(fas, sizeof fas, "%.1f", 100.0 * fa / s->runs);
+      double runs = (double)cells * s->runs;
+      printf("| %s | %s | %s | %.1f | %.1f |\n", name, s->method_name[m], fas,
+             cells ? 100.0 * det / runs : 0.0, cells ? 100.0 * iso / runs : 0.0);
+    }
+    fflush(stdout);
+  }
+  return 0;
 }
 
 int fdi_mc_main(const fdi_mc_options *o) {
@@ -237,6 +657,33 @@ int fdi_mc_main(const fdi_mc_options *o) {
     return 3;
   }
   if (o->runs > 0) s.runs = o->runs;
+  if (o->roc) { /* --roc B.P=V1,V2,..: a grid of one parameter, in place of the study's */
+    const char *eq = strchr(o->roc, '=');
+    if (!eq || eq == o->roc || !eq[1]) {
+      fprintf(stderr, "fdi mc: --roc wants BLOCK.PARAM=V1,V2,.. (got '%s')\n", o->roc);
+      return 2;
+    }
+    char values[1024];
+    snprintf(values, sizeof values, "%s", eq + 1);
+    s.n_grid = 0;
+    char *save = NULL;
+    for (char *v = strtok_r(values, ",", &save); v && s.n_grid < MAX_GRID;
+         v = strtok_r(NULL, ",", &save)) {
+      snprintf(s.grid[s.n_grid][0], 160, "%.*s=%s", (int)(eq - o->roc), o->roc, v);
+      s.grid_n[s.n_grid++] = 1;
+    }
+  }
+  if (s.n_grid && (o->shard_n > 0 || o->n_inputs || o->summary)) {
+    fprintf(stderr,
+            "fdi mc: %s: a sweep (grid or --roc) runs whole: shard or merge the "
+            "study of one entry instead\n",
+            o->study);
+    return 2;
+  }
+  if (o->shard_n > 0 && !o->output) {
+    fprintf(stderr, "fdi mc: --shard writes its rows with -o FILE (for --merge)\n");
+    return 2;
+  }
   if (s.symptom_signal[0]) { /* the symptom port's width, from the config once */
     fdi_engine *e = fdi_engine_load(s.config, NULL, err, sizeof err);
     fdi_ref r;
@@ -257,193 +704,31 @@ int fdi_mc_main(const fdi_mc_options *o) {
       return 3;
     }
   }
-  int workers = o->workers > 0 ? o->workers : (int)sysconf(_SC_NPROCESSORS_ONLN);
-  if (workers < 1) workers = 1;
-  if (workers > MAX_WORKERS) workers = MAX_WORKERS;
-  long jobs = (long)s.n_cells * s.runs;
-  /* Check the config once in this process, for a clear error before forking. */
-  {
-    double t[MAX_METHODS], ti[MAX_METHODS];
-    int v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
-    if (run_one(&s, o, &s.cells[0], 1, t, v, ti, vi, sy, err, sizeof err)) {
-      fprintf(stderr, "%s\n", err);
-      return 3;
-    }
+  if (s.n_grid) {
+    char label[160];
+    snprintf(label, sizeof label, "%.*s", o->roc ? (int)(strchr(o->roc, '=') - o->roc) : 7,
+             o->roc ? o->roc : "setting");
+    return sweep(&s, o, label);
   }
-  int progress[2];
-  if (pipe(progress)) return 1;
-  char tmpl[MAX_WORKERS][64];
-  pid_t pids[MAX_WORKERS];
-  for (int w = 0; w < workers; w++) {
-    snprintf(tmpl[w], sizeof tmpl[w], "/tmp/fdi_mc_%d_%d.csv", (int)getpid(), w);
-    pids[w] = fork();
-    if (pids[w] == 0) {
-      close(progress[0]);
-      FILE *f = fopen(tmpl[w], "w");
-      if (!f) _exit(1);
-      for (long j = w; j < jobs; j += workers) {
-        const cell *c = &s.cells[j / s.runs];
-        int seed = (int)(j % s.runs) + 1, v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
-        double t[MAX_METHODS], ti[MAX_METHODS];
-        if (run_one(&s, o, c, seed, t, v, ti, vi, sy, err, sizeof err)) {
-          fprintf(stderr, "%s\n", err);
-          _exit(1);
-        }
-        for (int m = 0; m < s.n_methods; m++) {
-          int fa = v[m] && (c->fault == 0 || t[m] < s.onset - 1e-9);
-          int det = v[m] && !fa, iso = det && vi[m] == c->fault;
-          fprintf(f, "%ld,%s,%s,%.6g,%d,%d,%s,%d,%d,%d,%.6g,%.6g,%.6g", j, c->scenario,
-                  c->block[0] ? c->block : "-", c->fault ? c->value : 0.0, c->fault, seed,
-                  s.method_name[m], det, iso, fa, v[m] ? t[m] : -1.0, det ? t[m] - s.onset : -1.0,
-                  iso ? ti[m] - s.onset : -1.0);
-          for (int i = 0; i < s.n_symptoms; i++) fprintf(f, ",%d", sy[i]);
-          fputc('\n', f);
-        }
-        if (write(progress[1], "x", 1) != 1) _exit(1);
-      }
-      fclose(f);
-      _exit(0);
-    }
-  }
-  close(progress[1]);
-  long done = 0;
-  int last_pct = -1, tty = isatty(2);
-  char buf[256];
-  ssize_t n;
-  while ((n = read(progress[0], buf, sizeof buf)) > 0) {
-    done += n;
-    int pct = (int)(100 * done / jobs);
-    if (tty) {
-      int bar = pct / 4;
-      fprintf(stderr, "\r[%.*s%*s] %3d %% (%ld of %ld runs, %d workers)", bar,
-              "#########################", 25 - bar, "", pct, done, jobs, workers);
-    } else if (pct / 10 != last_pct / 10) {
-      fprintf(stderr, "fdi mc: %d %% (%ld of %ld runs)\n", pct, done, jobs);
-    }
-    last_pct = pct;
-  }
-  if (tty) fputc('\n', stderr);
-  close(progress[0]);
-  int failed = 0;
-  for (int w = 0; w < workers; w++) {
-    int st;
-    waitpid(pids[w], &st, 0);
-    failed |= !WIFEXITED(st) || WEXITSTATUS(st) != 0;
-  }
-  /* Merge the rows in job order, then summarise per cell and method. */
-  char **rows = calloc((size_t)(jobs * s.n_methods + 1), sizeof *rows);
   long nrows = 0;
-  for (int w = 0; w < workers && rows; w++) {
-    FILE *f = fopen(tmpl[w], "r");
-    char line[1024];
-    while (f && fgets(line, sizeof line, f) && nrows < jobs * s.n_methods)
-      rows[nrows++] = strdup(line);
-    if (f) fclose(f);
-    remove(tmpl[w]);
-  }
-  if (failed || !rows || nrows != jobs * s.n_methods) {
-    fprintf(stderr, "fdi mc: a worker failed (%ld of %ld rows)\n", nrows, jobs * (long)s.n_methods);
+  mc_row *rows = o->n_inputs ? read_shards(&s, o, &nrows) : run_jobs(&s, o, -1, &nrows);
+  if (!rows) return o->n_inputs ? 3 : 1;
+  if (o->output && write_csv(&s, o->output, rows, nrows)) {
+    free_rows(rows, nrows);
     return 1;
   }
-  qsort(rows, (size_t)nrows, sizeof *rows, cmp_rows);
-  FILE *out = o->output ? fopen(o->output, "w") : NULL;
-  if (o->output && !out) {
-    fprintf(stderr, "fdi mc: %s: %s\n", o->output, strerror(errno));
-    return 1;
+  if (o->shard_n > 0) { /* a share: its rows only, the summary comes from --merge */
+    fprintf(stderr, "fdi mc: shard %d/%d: %ld rows written to %s\n", o->shard_i, o->shard_n, nrows,
+            o->output);
+    free_rows(rows, nrows);
+    return 0;
   }
-  if (out) {
-    fprintf(
-        out,
-        "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,delay,"
-        "isolation_delay");
-    for (int i = 0; i < s.n_symptoms; i++) fprintf(out, ",symptom_%d", i + 1);
-    fputc('\n', out);
-    for (long i = 0; i < nrows; i++) fputs(rows[i], out);
-    fclose(out);
-  }
-  /* per cell and method: detected, isolated, false alarms, and the delays' sums */
-  static long tdet[MAX_CELLS][MAX_METHODS], tiso[MAX_CELLS][MAX_METHODS],
-      tfa[MAX_CELLS][MAX_METHODS];
-  static double tdel[MAX_CELLS][MAX_METHODS], tidel[MAX_CELLS][MAX_METHODS];
-  static long tniso[MAX_CELLS][MAX_METHODS];
-  fdi_mc_summary *sum = o->summary;
-  if (sum) {
-    sum->n_cells = s.n_cells, sum->n_methods = s.n_methods, sum->runs = s.runs;
-    for (int m = 0; m < s.n_methods; m++)
-      snprintf(sum->method[m], sizeof sum->method[m], "%s", s.method_name[m]);
-  } else {
-    printf("| scenario | block | value | method | detected %% | isolated %% | false alarms %% | "
-           "missed %% | mean delay (s) | mean isolation delay (s) | 95 %% Wilson: detected; "
-           "isolated; false alarms |\n");
-    printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
-  }
-  for (int c = 0; c < s.n_cells; c++)
-    for (int m = 0; m < s.n_methods; m++) {
-      long det = 0, iso = 0, fa = 0, niso = 0;
-      double delay = 0.0, idelay = 0.0;
-      for (long i = 0; i < nrows; i++) {
-        long job = atol(rows[i]);
-        if (job / s.runs != c) continue;
-        char method[64];
-        int d, is, f;
-        double te, dl, il = -1.0;
-        /* fields after the job:
-         * scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t,delay */
-        const char *p = rows[i];
-        for (int skip = 0; skip < 6; skip++) p = strchr(p, ',') + 1;
-        if (sscanf(p, "%63[^,],%d,%d,%d,%lf,%lf,%lf", method, &d, &is, &f, &te, &dl, &il) != 7)
-          continue;
-        if (strcmp(method, s.method_name[m])) continue;
-        det += d, iso += is, fa += f;
-        if (d) delay += dl;
-        if (il >= 0.0) idelay += il, niso++;
-      }
-      tdet[c][m] = det, tiso[c][m] = iso, tfa[c][m] = fa, tdel[c][m] = delay;
-      tidel[c][m] = idelay, tniso[c][m] = niso;
-      if (sum) {
-        sum->fault[c] = s.cells[c].fault;
-        sum->detected[c][m] = det, sum->isolated[c][m] = iso, sum->false_alarms[c][m] = fa;
-        continue;
-      }
-      const cell *k = &s.cells[c];
-      char val[32] = "-", dl[32] = "-", il[32] = "-", miss[32] = "-";
-      if (k->fault) snprintf(val, sizeof val, "%g", k->value);
-      if (k->fault) snprintf(miss, sizeof miss, "%.1f", 100.0 * (s.runs - det - fa) / s.runs);
-      if (det) snprintf(dl, sizeof dl, "%.2f", delay / det);
-      if (niso) snprintf(il, sizeof il, "%.2f", idelay / niso);
-      double ci[3][2];
-      wilson(det, s.runs, &ci[0][0], &ci[0][1]);
-      wilson(iso, s.runs, &ci[1][0], &ci[1][1]);
-      wilson(fa, s.runs, &ci[2][0], &ci[2][1]);
-      printf("| %s | %s | %s | %s | %.1f | %.1f | %.1f | %s | %s | %s | %.1f-%.1f; %.1f-%.1f; "
-             "%.1f-%.1f |\n",
-             k->scenario, k->block[0] ? k->block : "-", val, s.method_name[m], 100.0 * det / s.runs,
-             100.0 * iso / s.runs, 100.0 * fa / s.runs, miss, dl, il, ci[0][0], ci[0][1], ci[1][0],
-             ci[1][1], ci[2][0], ci[2][1]);
-    }
-  if (o->table8 && !sum) {
-    /* Seed 002's table 8: r_fa from the fault-free cell (when the study has one, else the
-     * cell's own alarms before the onset), r_mf, r_td, r_ti per fault cell, delays in s */
-    printf("\n| scenario | block | value | method | r_fa | r_mf | r_td | r_ti | tau_md (s) | "
-           "tau_mi (s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
-    for (int c = 0; c < s.n_cells; c++) {
-      const cell *k = &s.cells[c];
-      if (!k->fault) continue;
-      for (int m = 0; m < s.n_methods; m++) {
-        double rfa = (double)tfa[c][m] / s.runs;
-        for (int z = 0; z < s.n_cells; z++)
-          if (!s.cells[z].fault) rfa = (double)tfa[z][m] / s.runs;
-        char md[32] = "-", mi[32] = "-";
-        if (tdet[c][m]) snprintf(md, sizeof md, "%.2f", tdel[c][m] / tdet[c][m]);
-        if (tniso[c][m]) snprintf(mi, sizeof mi, "%.2f", tidel[c][m] / tniso[c][m]);
-        printf("| %s | %s | %g | %s | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", k->scenario,
-               k->block, k->value, s.method_name[m], rfa,
-               (double)(s.runs - tdet[c][m] - tfa[c][m]) / s.runs, (double)tdet[c][m] / s.runs,
-               (double)tiso[c][m] / s.runs, md, mi);
-      }
-    }
-  }
-  for (long i = 0; i < nrows; i++) free(rows[i]);
-  free(rows);
+  static mc_count k[MAX_CELLS][MAX_METHODS];
+  count_rows(&s, rows, nrows, k);
+  free_rows(rows, nrows);
+  if (o->summary)
+    fill_summary(&s, k, o->summary);
+  else if (!(o->output && !strcmp(o->output, "-")))
+    print_tables(&s, o, k);
   return 0;
 }

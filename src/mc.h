@@ -22,7 +22,11 @@ typedef struct {
   const char *const *overrides; /* applied to every run, before the scenario's */
   int n_overrides;
   int table8; /* also print seed 002's table 8 metrics (r_fa, r_mf, r_td, r_ti, tau_md, tau_mi) */
-  fdi_mc_summary *summary; /* when set: filled with the counts, and nothing printed */
+  fdi_mc_summary *summary;   /* when set: filled with the counts, and nothing printed */
+  const char *roc;           /* "B.P=V1,V2,..": the study once per value (a sweep) */
+  int shard_i, shard_n;      /* shard_n > 0: only jobs j with j mod shard_n = shard_i - 1 */
+  const char *const *inputs; /* --merge: the shards' CSVs, summarised as one whole run */
+  int n_inputs;
 } fdi_mc_options;
 
 /* Runs the study; prints the summary table (Markdown) on standard output. Exit status. */

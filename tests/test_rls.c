@@ -388,9 +388,78 @@ static void test_exponential_forgetting_closed_form(void **state) {
   fdi_engine_free(e);
 }
 
+/* The switch with the prediction-miss criterion alone (su = 0): under a constant input a small
+ * error freezes theta and P, a large one adapts both. */
+static void test_switch_on_prediction_misses(void **state) {
+  (void)state;
+  fdi_engine *e =
+      load_ok("blocks = ( { name = \"y\"; type = \"input\"; },"
+              " { name = \"u\"; type = \"input\"; },"
+              " { name = \"m\"; type = \"rls\"; forgetting = \"constant\";"
+              "   lambda0 = 0.99; G = 1.0; su = 0.0; sy = 0.5; y_n = [10.0]; } );"
+              "connections = [ \"y.OUT -> m.Y\", \"u.OUT -> m.U\" ];"
+              "tasks = ( { name = \"a\"; period = 1.0; blocks = [\"y\", \"u\", \"m\"]; } );");
+  fdi_ref y = ref_of(e, "y.OUT"), u = ref_of(e, "u.OUT");
+  double th = 0.0, tr = 0.0;
+  for (int k = 0; k < 10; k++) { /* |e| <= 4 < sy y_n = 5: frozen */
+    assert_int_equal(fdi_engine_write(e, u, 1.0, FDI_GOOD), FDI_OK);
+    assert_int_equal(fdi_engine_write(e, y, k % 2 ? 2.0 : -2.0, FDI_GOOD), FDI_OK);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (k == 2) th = value_of(e, "m.THETA[0]"), tr = value_of(e, "m.TRACE[0]");
+    if (k >= 2) {
+      assert_near(value_of(e, "m.M[0]"), 0.0, 0.0);
+      assert_near(value_of(e, "m.THETA[0]"), th, 0.0);
+      assert_near(value_of(e, "m.TRACE[0]"), tr, 0.0);
+    }
+  }
+  assert_int_equal(fdi_engine_write(e, y, 40.0, FDI_GOOD), FDI_OK); /* a miss of 40 > 5 */
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "m.M[0]"), 1.0, 0.0);
+  assert_true(value_of(e, "m.THETA[0]") != th);
+  assert_true(value_of(e, "m.TRACE[0]") < tr); /* lambda 0.99 and a rich sample: P shrinks */
+  fdi_engine_free(e);
+}
+
+/* The largest trace(P) of the three-tank study's estimators over a fault-free run, with the
+ * cap lifted, with or without configs/study/three_tank_switch.study's switch settings. */
+static double study_trace_max(int switched, int samples) {
+  const char *sets[] = {"est.trace_max=1e300", "est.su=0.1", "est.sy=0.02",
+                        "est.u_max=[100.0, 100.0]", "est.y_n=[400.0, 300.0, 200.0]"};
+  fdi_load_options opt = {
+      .use_seed = 1, .seed = 1, .overrides = sets, .n_overrides = switched ? 5 : 1};
+  fdi_engine *e = load_file_ok("configs/study/three_tank_study.cfg", &opt);
+  fdi_ref t[3] = {ref_of(e, "est.TRACE[0]"), ref_of(e, "est.TRACE[1]"), ref_of(e, "est.TRACE[2]")};
+  double mx = 0.0;
+  for (int k = 0; k < samples; k++) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    for (int i = 0; i < 3; i++) mx = fmax(mx, fdi_engine_read(e, t[i]).v);
+  }
+  fdi_engine_free(e);
+  return mx;
+}
+
+/* Covariance wind-up in the study's closed loop: fuzzy forgetting (lambda < 1) under the poor
+ * excitation of a constant setpoint makes trace(P) explode; the switch of seed 000's eqs. 7-10
+ * with the study's settings keeps it at most trace(P(0)) = 6 x G = 0.6 over 20000 samples, no
+ * cap. The settings are the switch study's. */
+static void test_switch_keeps_the_study_covariance_bounded(void **state) {
+  (void)state;
+  char *study = read_text("configs/study/three_tank_switch.study");
+  assert_non_null(strstr(study, "\"est.su=0.1\", \"est.sy=0.02\", \"est.u_max=[100.0, 100.0]\", "
+                                "\"est.y_n=[400.0, 300.0, 200.0]\""));
+  free(study);
+  double free_run = study_trace_max(0, 2000), switched = study_trace_max(1, 20000);
+  print_message("trace(P) max: %.3g in 2000 samples without the switch, %.6g in 20000 with it\n",
+                free_run, switched);
+  assert_true(free_run > 1e6);
+  assert_near(switched, 0.6, 1e-12);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_switch_with_one_criterion),
+      cmocka_unit_test(test_switch_on_prediction_misses),
+      cmocka_unit_test(test_switch_keeps_the_study_covariance_bounded),
       cmocka_unit_test(test_exponential_forgetting_closed_form),
       cmocka_unit_test(test_centroids_by_hand),
       cmocka_unit_test(test_centroid_equals_fine_sampling),

@@ -1,10 +1,12 @@
 /* test_study.c - a small version of seed 000's study (20 runs a cell) against the full study's
  * figures published in docs/results.md (100 runs a cell), within statistical tolerance: the page
  * cannot drift from what the code gives. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "support.h"
 
@@ -376,6 +378,189 @@ static void test_model_error_study_agrees_with_its_page(void **state) {
   free(page);
 }
 
+/* --shard I/N and --merge: three shards (run with different worker counts) merged in another
+ * order give the whole run's CSV and summary byte for byte; a missing shard, a shard twice, a
+ * different -n and a foreign CSV are refused with the file, line or job. */
+static void test_mc_shards_merge_to_the_whole_run(void **state) {
+  (void)state;
+  const char *study = "configs/study/three_tank_parity.study";
+  const char *b = build_dir();
+  static char whole[1 << 16], merged[1 << 16], out[1 << 12];
+  char cmd[2048];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 5 --table8 -o %s/tests/mc_whole.csv %s 2>/dev/null", b, b,
+           study);
+  assert_int_equal(run_command(cmd, whole, sizeof whole), 0);
+  for (int i = 1; i <= 3; i++) {
+    snprintf(cmd, sizeof cmd,
+             "%s/fdi mc -n 5 -j %d --shard %d/3 -o %s/tests/mc_shard%d.csv %s 2>/dev/null", b, i, i,
+             b, i, study);
+    assert_int_equal(run_command(cmd, out, sizeof out), 0);
+    assert_int_equal(strlen(out), 0); /* a shard prints no summary */
+  }
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc --merge -n 5 --table8 -o %s/tests/mc_merged.csv %s %s/tests/mc_shard3.csv "
+           "%s/tests/mc_shard1.csv %s/tests/mc_shard2.csv",
+           b, b, study, b, b, b);
+  assert_int_equal(run_command(cmd, merged, sizeof merged), 0);
+  assert_string_equal(merged, whole);
+  char path[512];
+  snprintf(path, sizeof path, "%s/tests/mc_whole.csv", b);
+  char *a = read_text(path);
+  snprintf(path, sizeof path, "%s/tests/mc_merged.csv", b);
+  char *m = read_text(path);
+  assert_string_equal(a, m);
+  snprintf(path, sizeof path, "%s/tests/mc_shard1.csv", b);
+  char *s1 = read_text(path);
+  assert_true(strlen(s1) < strlen(a) / 2);
+  free(a), free(m), free(s1);
+  snprintf(path, sizeof path, "%s/tests/mc_foreign.csv", b);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs("t,h1\n0,400\n", f);
+  fclose(f);
+  static const struct {
+    const char *args, *message;
+  } bad[] = {
+      {"-n 5 %s %s/tests/mc_shard1.csv %s/tests/mc_shard2.csv", "is in none of the 2 shards"},
+      {"-n 5 %s %s/tests/mc_shard1.csv %s/tests/mc_shard1.csv", "mc_shard1.csv:2: job 0 method"},
+      {"-n 6 %s %s/tests/mc_shard1.csv %s/tests/mc_shard2.csv", "the same -n"},
+      {"-n 5 %s %s/tests/mc_shard1.csv %s/tests/mc_foreign.csv",
+       "foreign.csv:1: not a CSV of fdi mc"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    char args[1024];
+    snprintf(args, sizeof args, bad[i].args, study, b, b);
+    snprintf(cmd, sizeof cmd, "%s/fdi mc --merge %s 2>&1", b, args);
+    int rc = run_command(cmd, out, sizeof out);
+    if (rc == 0 || !strstr(out, bad[i].message))
+      fail_msg("fdi mc --merge %s: exit %d, '%s' (want '%s')", args, rc, out, bad[i].message);
+  }
+  snprintf(cmd, sizeof cmd, "%s/fdi mc --shard 4/3 -o x.csv %s 2>&1", b, study);
+  assert_int_not_equal(run_command(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, "1 <= I <= N"));
+  snprintf(cmd, sizeof cmd, "%s/fdi mc --shard 1/3 %s 2>&1", b, study);
+  assert_int_not_equal(run_command(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, "with -o FILE"));
+}
+
+/* The grid study: one row per entry and method, each the study with that entry set (checked
+ * against plain runs with --set), and the page's grid (100 runs) within binomial error of 20. */
+static void test_grid_study_agrees_with_the_page(void **state) {
+  (void)state;
+  static char out[1 << 16], one[1 << 17];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/three_tank_grid.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  char *page = read_text("docs/results.md");
+  const char *grid = strstr(page, "## The grid of seed 002's evaluations");
+  assert_non_null(grid);
+  int checked = 0;
+  for (const char *p = strstr(grid, "\n| "); p && p[1] == '|'; p = strchr(p + 1, '\n')) {
+    char method[32], setting[128];
+    double fa_page, score_page, fa, det, iso;
+    if (sscanf(p + 1, "| %31s | `%127[^`]` | %lf | %lf |", method, setting, &fa_page,
+               &score_page) != 4)
+      continue; /* the header and its rule */
+    char want[256];
+    snprintf(want, sizeof want, "| %s | %s | ", setting, method);
+    const char *r = strstr(out, want);
+    if (!r) fail_msg("grid study: no row '%s'", want);
+    assert_int_equal(sscanf(r + strlen(want), "%lf | %lf | %lf", &fa, &det, &iso), 3);
+    /* the page's score is false alarms + mean missed = fa + 100 - mean detected */
+    double det_page = fa_page + 100.0 - score_page;
+    double sd_fa = 100.0 * sqrt(fmax(fa_page / 100 * (1 - fa_page / 100), 0.05 * 0.95) / 20.0);
+    double sd_det = 100.0 * sqrt(fmax(det_page / 100 * (1 - det_page / 100), 0.05 * 0.95) / 20.0);
+    if (fabs(fa - fa_page) > 4.0 * sd_fa || fabs(det - det_page) > 4.0 * sd_det)
+      fail_msg("%s %s: false alarms %.1f %%, detected %.1f %% in 20 runs; the page %.1f, %.1f",
+               method, setting, fa, det, fa_page, det_page);
+    checked++;
+  }
+  free(page);
+  assert_int_equal(checked, 17);
+  /* one entry against the study run with --set */
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -n 20 --set cusum.cusum_k=1 --set cusum.arl0=100000 "
+           "configs/study/three_tank.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, one, sizeof one), 0);
+  static row rows[MAX_ROWS];
+  int n = parse_mc(one, rows), faulty = 0;
+  double sum = 0.0, fa_one = -1.0;
+  for (int i = 0; i < n; i++) {
+    if (!strstr(rows[i].key, " cusum")) continue;
+    if (!strncmp(rows[i].key, "none ", 5))
+      fa_one = 100.0 * rows[i].false_alarms;
+    else
+      sum += rows[i].detected, faulty++;
+  }
+  double fa, det, iso;
+  const char *r = strstr(out, "| cusum.cusum_k=1 cusum.arl0=100000 | cusum | ");
+  assert_non_null(r);
+  assert_int_equal(sscanf(strchr(r + 2, '|') + 10, "%lf | %lf | %lf", &fa, &det, &iso), 3);
+  assert_near(fa, fa_one, 0.05);
+  assert_near(det, 100.0 * sum / faulty, 0.05);
+}
+
+/* Study keys: `window = 0` counts only a decision at the onset sample (every delay 0), `set`
+ * is --set in the study (the eta_max variant prints what --set est.eta_max=10 prints), and
+ * malformed keys are refused with the file and line. */
+static void test_study_window_and_set_keys(void **state) {
+  (void)state;
+  static char out[1 << 16], other[1 << 16];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 10 configs/study/three_tank_onset.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  int detected = 0;
+  for (const char *p = strstr(out, "\n| bias"); p; p = strstr(p + 1, "\n| ")) {
+    char delay[32];
+    /* | scenario | block | value | method | det | iso | fa | missed | delay | */
+    const char *q = p + 1;
+    for (int bar = 0; bar < 9; bar++) q = strchr(q + 1, '|');
+    if (sscanf(q, "| %31s", delay) != 1) break;
+    if (strcmp(delay, "-")) {
+      if (strcmp(delay, "0.00")) fail_msg("window 0: a delay of %s s", delay);
+      detected++;
+    }
+  }
+  assert_true(detected > 20);
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 5 configs/study/three_tank_eta10.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -n 5 --set est.eta_max=10 configs/study/three_tank.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, other, sizeof other), 0);
+  assert_string_equal(out, other);
+  char here[4096];
+  assert_non_null(getcwd(here, sizeof here));
+  static const struct {
+    const char *keys, *message;
+  } bad[] = {
+      {"window = -1.0;", "window must be >= 0 s"},
+      {"set = [\"est.eta_max\"];", ":5: setting 1 is not \"BLOCK.PARAM=VALUE\""},
+      {"set = 3;", ":5: 'set' wants a list"},
+      {"grid = ( [\"stat.delta=4\"], [\"nodot=1\"] );", ":5: setting 1 is not"},
+  };
+  char path[512];
+  snprintf(path, sizeof path, "%s/tests/bad.study", build_dir());
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f,
+            "config = \"%s/configs/study/three_tank_study.cfg\";\nruns = 2;\nmethods = ( { name "
+            "= \"c\"; fault = \"classic_iso.FAULT\"; } );\nscenarios = ( { name = \"none\"; } "
+            ");\n%s\n",
+            here, bad[i].keys);
+    fclose(f);
+    snprintf(cmd, sizeof cmd, "%s/fdi mc %s 2>&1", build_dir(), path);
+    int rc = run_command(cmd, out, sizeof out);
+    if (rc == 0 || !strstr(out, bad[i].message) || !strstr(out, "bad.study"))
+      fail_msg("%s: exit %d, '%s' (want '%s')", bad[i].keys, rc, out, bad[i].message);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
@@ -387,6 +572,9 @@ int main(void) {
       cmocka_unit_test(test_mc_table8_matches_the_summary),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),
       cmocka_unit_test(test_model_error_study_agrees_with_its_page),
+      cmocka_unit_test(test_mc_shards_merge_to_the_whole_run),
+      cmocka_unit_test(test_grid_study_agrees_with_the_page),
+      cmocka_unit_test(test_study_window_and_set_keys),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

@@ -3,13 +3,17 @@
 
     scripts/study_report.py FDI STUDY > docs/results.md          (make study does it)
 
-1. `FDI mc` over a grid of the seed 002 evaluations' parameters (statistical bound delta; CUSUM
-   allowance k and target ARL0), each on the whole study, 100 runs a cell;
+1. `FDI mc` on the grid study (three_tank_grid.study: the study once per setting of the seed 002
+   evaluations' parameters, statistical bound delta, CUSUM allowance k and target ARL0), 100
+   runs a cell;
 2. for each of the two, the setting that minimises false alarms plus missed faults (seed 002,
    section 6.5): the false-alarm rate of the fault-free runs plus the mean missed rate of the
    faulty cells;
 3. the final study with those settings, and the page: the paper's rates, ours, and the
-   false-alarm rates the paper does not report. Standard library only.
+   false-alarm rates the paper does not report;
+4. the variant studies of seed 000's unstated assumptions (onset window, eta_max, rule table,
+   adaptation switch, fault sign) against the paper's columns, and the parity study.
+Standard library only.
 """
 import math
 import os
@@ -75,6 +79,156 @@ def h_for(arl0, k):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if arl(0.0, k, mid) < arl0 else (lo, mid)
     return 0.5 * (lo + hi)
+
+
+VARIANTS = (
+    ("onset", "three_tank_onset.study", "onset only"),
+    ("eta10", "three_tank_eta10.study", "eta_max 10"),
+    ("symmetric", "three_tank_symmetric.study", "symmetric rules"),
+    ("switch", "three_tank_switch.study", "switch"),
+    ("positive", "three_tank_positive.study", "+beta, 2 - gamma"),
+)
+
+
+def pct(x):
+    """A rate as fdi mc prints it (one decimal), shortest: 43.0 -> 43, 42.5 stays."""
+    try:
+        return "%g" % float(x)
+    except ValueError:
+        return x
+
+
+def single_sample(beta, sd):
+    """P(beta + N(0, sd^2) > 5.5): one sample at the onset against the classical threshold."""
+    return 50.0 * math.erfc((5.5 - beta) / (sd * math.sqrt(2.0)))
+
+
+def fidelity_section(fdi, study_dir, rows, fa, w):
+    """Seed 000's unstated assumptions, one variant study each, against the paper's columns."""
+    t0 = time.time()
+    var = {"shipped": (rows, fa)}
+    for key, name, _ in VARIANTS:
+        r, f = parse(run_mc(fdi, os.path.join(study_dir, name), []))
+        if key == "positive":  # key the cells by the mirrored fault: +beta as beta, gamma as 2 - gamma
+            r = {(k[0], k[1], k[2] if k[0] == "bias" else round(2.0 - k[2], 6), k[3]): v
+                 for k, v in r.items()}
+        var[key] = (r, f)
+    seconds = time.time() - t0
+    keys = ["shipped"] + [k for k, _, _ in VARIANTS]
+    label = dict([("shipped", "shipped")] + [(k, l) for k, _, l in VARIANTS])
+    cells = [("bias", float(b), s) for b in (4, 5, 6, 7, 8) for s in (1, 2, 3)] + \
+            [("calibration", g, s) for g in (0.99, 0.98, 0.97, 0.96) for s in (1, 2, 3)]
+
+    def gap(key, method, scen):
+        r = var[key][0]
+        d = [abs(float(r[(sc, method, v, s)][0]) - PAPER[(sc, method)][v if sc == "calibration" else int(v)][s - 1])
+             for sc, v, s in cells if sc == scen]
+        return sum(d) / len(d)
+
+    w("\n## Which assumption leaves which gap\n")
+    w("Seed 000 does not state its evaluation window, its error sign, its rule table's use of the")
+    w("sign, or whether its adaptation switch was on. Each assumption is a study of its own (%.0f s" % seconds)
+    w("for the five, 100 runs a cell, the seeds of the shipped study), all in configs/study/:\n")
+    w("- **onset only** (`three_tank_onset.study`, `window = 0`): a decision counts only at the")
+    w("  onset sample, a later one is a miss; fault-free runs are watched as long (11 samples).")
+    w("- **eta_max 10** (`three_tank_eta10.study`): the paper's breakpoint for a fully Negative or")
+    w("  Positive error change, instead of the tuned 4.")
+    w("- **symmetric rules** (`three_tank_symmetric.study`): a Negative error change lowers lambda")
+    w("  as a Positive one does (the paper's table 1 keeps lambda on a Negative change).")
+    w("- **switch** (`three_tank_switch.study`): the adaptation switch of eqs. 7-10 with S_u = 0.1")
+    w("  of u_max = 100 (a move of 10 flow units, about 4 standard deviations of the loop's")
+    w("  noise-driven moves) and S_y = 0.02 of y_n = the operating levels (misses of 8, 6, 4 mm),")
+    w("  no trace cap: trace(P) never exceeds trace(P(0)) = 0.6 over 20000 fault-free samples,")
+    w("  against more than 10^6 within 2000 without the switch (tests/test_rls.c).")
+    w("- **+beta, 2 - gamma** (`three_tank_positive.study`): faults of the other sign, biases")
+    w("  +4..+8 mm and gammas 1.01..1.04, listed under the paper's beta and gamma they mirror.\n")
+    w("Mean absolute gap to the paper's column, in points of detection rate (15 bias cells, 12")
+    w("calibration cells), and the false alarms of 100 fault-free runs:\n")
+    w("| variant | classical: bias | classical: calibration | classical false alarms % | fuzzy: bias | fuzzy: calibration | fuzzy false alarms % |")
+    w("|---|---|---|---|---|---|---|")
+    for k in keys:
+        w("| %s | %.1f | %.1f | %g | %.1f | %.1f | %g |" % (
+            label[k], gap(k, "classical", "bias"), gap(k, "classical", "calibration"), var[k][1]["classical"],
+            gap(k, "fuzzy", "bias"), gap(k, "fuzzy", "calibration"), var[k][1]["fuzzy"]))
+    w("")
+    w("Bias detection in percent per variant, beside the paper and, for the classical test, the")
+    w("probability that a single sample at the onset passes the threshold, P(beta + N(0, s^2) >")
+    w("5.5), for s = 1 (the sensor noise alone) and s = 1.4 mm (the one-step error's standard")
+    w("deviation in our loop):\n")
+    w("| method | sensor | beta | paper | " + " | ".join(label[k] for k in keys) + " | P, s = 1 | P, s = 1.4 |")
+    w("|---|---|---|---|" + "---|" * len(keys) + "---|---|")
+    for method in ("classical", "fuzzy"):
+        for s in (1, 2, 3):
+            for b in (4, 5, 6, 7, 8):
+                ours = " | ".join(pct(var[k][0][("bias", method, float(b), s)][0]) for k in keys)
+                p = ("%.0f | %.0f" % (single_sample(b, 1.0), single_sample(b, 1.4))) if method == "classical" else "- | -"
+                w("| %s | h%d | %d | %d | %s | %s |" % (method, s, b, PAPER[("bias", method)][b][s - 1], ours, p))
+    w("")
+    # The reading, from the figures above.
+    g = {k: {(m, sc): gap(k, m, sc) for m in ("classical", "fuzzy") for sc in ("bias", "calibration")} for k in keys}
+    best_cl = min(keys, key=lambda k: g[k][("classical", "bias")])
+    best_fz = min(keys, key=lambda k: g[k][("fuzzy", "bias")])
+    p1 = [single_sample(b, 1.0) for b in (4, 5, 6, 7, 8)]
+    w("Reading:\n")
+    w("- The classical column: closest under **%s** (%.1f points on the biases, %.1f shipped)."
+      % (label[best_cl], g[best_cl][("classical", "bias")], g["shipped"][("classical", "bias")]))
+    onset_cl = [float(var["onset"][0][("bias", "classical", float(b), s)][0]) for s in (1, 2, 3)
+                for b in (4, 5, 6, 7, 8)]
+    p14 = [single_sample(b, 1.4) for s in (1, 2, 3) for b in (4, 5, 6, 7, 8)]
+    follow = sum(abs(a - b) for a, b in zip(onset_cl, p14)) / len(p14)
+    w("  Counting only the onset sample moves it from %.1f to %.1f points, and our onset-only rates"
+      % (g["shipped"][("classical", "bias")], g["onset"][("classical", "bias")]))
+    w("  follow P(beta + N(0, 1.4^2) > 5.5) within %.1f points on average: a single-sample test" % follow)
+    w("  at the onset explains the paper's small-bias rates (6 %% at beta 4, against %s %% for"
+      % "/".join("%.0f" % x for x in p1))
+    w("  beta 4..8 with the sensor noise alone) better than a whole-run test, but not its rise to")
+    w("  80-88 % at beta 6, steeper than either curve. The one-step error's spread (1.4 mm here)")
+    w("  and the paper's window are not given; its 100 runs a cell leave about 5 points of")
+    w("  binomial error at mid rates.")
+    w("- The fuzzy column: closest under **%s** (%.1f points, %.1f shipped). The paper's"
+      % (label[best_fz], g[best_fz][("fuzzy", "bias")], g["shipped"][("fuzzy", "bias")]))
+    w("  eta_max = 10 leaves the fuzzy test nearly blind in our loop (%.1f points off): the error"
+      % g["eta10"][("fuzzy", "bias")])
+    w("  change of a 4-8 mm step divided by the window N = 2 is 2-4 mm a sample, well inside +/-10,")
+    w("  hence the tuned 4. The symmetric table detects more (%.1f points off) at %g %% false alarms"
+      % (g["symmetric"][("fuzzy", "bias")], var["symmetric"][1]["fuzzy"]))
+    w("  (%g %% shipped)." % var["shipped"][1]["fuzzy"])
+    more = sum(float(var["switch"][0][("bias", "classical", float(b), s)][0]) >
+               float(rows[("bias", "classical", float(b), s)][0]) for s in (1, 2, 3) for b in (4, 5, 6, 7, 8))
+    def mean_det(key, sensor):
+        r = var[key][0]
+        return sum(float(r[("bias", "classical", float(b), sensor)][0]) for b in (4, 5, 6, 7, 8)) / 5.0
+
+    up = ["h%d" % x for x in (1, 2, 3) if mean_det("switch", x) > mean_det("shipped", x)]
+    down = ["h%d" % x for x in (1, 2, 3) if mean_det("switch", x) < mean_det("shipped", x)]
+    w("- The switch: the frozen model keeps the bias in the one-step error while it does not")
+    w("  adapt, so the classical test detects more in %d of 15 bias cells (on average more on %s,"
+      % (more, " and ".join(up) or "none"))
+    w("  less on %s: the miss threshold S_y y_n is smallest there, 4 mm for h3, so the estimator"
+      % (" and ".join(down) or "none"))
+    w("  adapts to the bias at its onset): %.1f points from the paper's classical column, %.1f"
+      % (g["switch"][("classical", "bias")], g["shipped"][("classical", "bias")]))
+    w("  shipped. The fuzzy factor, which needs the estimator to adapt, detects less (%.1f points);"
+      % g["switch"][("fuzzy", "bias")])
+    w("  the seed 002 evaluations'")
+    w("  sigma = 1.1 mm was measured on the adaptive estimator and no longer fits (false alarms:")
+    w("  statistical %g %%, CUSUM %g %%). The shipped study keeps the switch off for that reason."
+      % (var["switch"][1]["statistical"], var["switch"][1]["cusum"]))
+    if g["positive"][("fuzzy", "bias")] > g["shipped"][("fuzzy", "bias")]:
+        w("- The sign: with faults of the other sign the fuzzy test falls to %.1f points off (%.1f"
+          % (g["positive"][("fuzzy", "bias")], g["shipped"][("fuzzy", "bias")]))
+        w("  for the paper's sign), the classical test moves to %.1f: the rule table reacts to one"
+          % g["positive"][("classical", "bias")])
+        w("  sign of the error change, and error_sign = -1 points it at the paper's faults.")
+    else:
+        w("- The sign: faults of the other sign are detected as well (fuzzy %.1f points off, %.1f"
+          % (g["positive"][("fuzzy", "bias")], g["shipped"][("fuzzy", "bias")]))
+        w("  for the paper's sign).")
+    if g[best_fz][("fuzzy", "bias")] > 10.0:
+        w("- No single assumption closes the fuzzy gap at small faults (the best leaves %.1f points):"
+          % g[best_fz][("fuzzy", "bias")])
+        w("  the paper's 64-86 % at beta 4 needs a residual that reacts to a 4 mm step in 1.4 mm")
+        w("  noise far more often than either test here does without false alarms.")
 
 
 def parity_section(fdi, study_dir, rows, w):
@@ -152,18 +306,21 @@ def parity_section(fdi, study_dir, rows, w):
 def main():
     fdi, study = sys.argv[1], sys.argv[2]
     t0 = time.time()
-    grid = {
-        "statistical": [["stat.delta=%g" % d] for d in (3.5, 4.0, 4.5, 5.0, 5.5)],
-        "cusum": [["cusum.cusum_k=%g" % k, "cusum.arl0=%g" % a] for k in (0.5, 1.0, 2.0)
-                  for a in (1e3, 1e4, 1e5, 1e6)],
-    }
+    grid_study = os.path.join(os.path.dirname(study), "three_tank_grid.study")
+    grid = {"statistical": [], "cusum": []}
+    prefix = {"statistical": "stat.", "cusum": "cusum."}
+    for line in run_mc(fdi, grid_study, []).splitlines():
+        c = [x.strip() for x in line.strip().strip("|").split("|")]
+        if len(c) != 5 or c[0] in ("setting", "---") or c[1] not in grid:
+            continue
+        if c[0].startswith(prefix[c[1]]):
+            # false alarms plus the mean missed rate: fa + (100 - mean detected)
+            grid[c[1]].append((c[0].split(" "), float(c[2]), float(c[2]) + 100.0 - float(c[3])))
     chosen, sweep_lines = [], []
     for method, settings in grid.items():
         best = None
-        for sets in settings:
-            r, f = parse(run_mc(fdi, study, sets))
-            sc = score(r, f, method)
-            sweep_lines.append("| %s | `%s` | %.1f | %.1f |" % (method, " ".join(sets), f[method], sc))
+        for sets, f, sc in settings:
+            sweep_lines.append("| %s | `%s` | %.1f | %.1f |" % (method, " ".join(sets), f, sc))
             if best is None or sc < best[0]:
                 best = (sc, sets)
         chosen += best[1]
@@ -180,8 +337,9 @@ def main():
     w("# Results: seed 000's three-tank study, reproduced\n")
     w("Regenerate: `make study` (`scripts/study_report.py` runs `build/fdi mc` on all cores and")
     w("rewrites this page). The last run took %.0f s of wall time on the 2-core machine of" % seconds)
-    w("[performance.md](performance.md): %d studies of 2800 runs of 110 samples each.\n"
-      % (len(grid["statistical"]) + len(grid["cusum"]) + 1))
+    w("[performance.md](performance.md): %d studies of 2800 runs of 110 samples each (the grid" %
+      (len(grid["statistical"]) + len(grid["cusum"]) + 2))
+    w("study, the chosen tuning and the study as shipped), then the variant and parity studies.\n")
     w("Setup (`configs/study/three_tank_study.cfg`): the three-tank closed loop with LQ servo and")
     w("N(0, 1 mm^2) sensor noise; RLS estimators y(k+1) = A y(k) + B u(k) + c per level, started")
     w("from the batch least-squares fit of 150 nominal samples, fuzzy forgetting as in")
@@ -213,7 +371,7 @@ def main():
                 for v in values:
                     paper = PAPER[(scen, method)][v][sensor - 1] if (scen, method) in PAPER else "-"
                     det, iso, _, delay = rows.get((scen, method, float(v), sensor), ("?", "?", "?", "?"))
-                    cells.append("%s / **%s** (%s, %s)" % (paper, det, iso, delay))
+                    cells.append("%s / **%s** (%s, %s)" % (paper, pct(det), pct(iso), delay))
                 w("| %s | h%d | %s |" % (method, sensor, " | ".join(cells)))
         w("")
     w("## Residuals of one run\n")
@@ -222,6 +380,7 @@ def main():
     w("fuzzy residual r'1 with t', and the CUSUM statistic over h.\n")
     w("![residuals](images/study_residuals.png)\n")
     w("## The grid of seed 002's evaluations\n")
+    w("`configs/study/three_tank_grid.study` (the study once per setting):\n")
     w("| method | setting | false alarms % | false alarms + mean missed % |")
     w("|---|---|---|---|")
     out.extend(sweep_lines)
@@ -267,6 +426,7 @@ def main():
     w("  7 s against well under 1 s). The residuals of a closed-loop RLS are correlated: the")
     w("  false-alarm rates are well above what an ARL design for independent samples promises,")
     w("  hence the grid rather than the design formula.")
+    fidelity_section(fdi, os.path.dirname(study), rows, fa, w)
     parity_section(fdi, os.path.dirname(study), rows, w)
     print("\n".join(out))
 

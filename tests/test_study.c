@@ -561,6 +561,189 @@ static void test_study_window_and_set_keys(void **state) {
   }
 }
 
+/* The symptom tree of docs/results-seed003.md: the whole tree study (3 s, deterministic) and
+ * fdi tree --split 50 give the page's weights and counts exactly. */
+static void test_tree_study_gives_its_page(void **state) {
+  (void)state;
+  static char out[1 << 12];
+  char cmd[1024];
+  const char *b = build_dir();
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -o %s/tests/tree_runs.csv configs/study/three_tank_tree.study >/dev/null "
+           "2>&1 && %s/fdi tree --split 50 -o %s/tests/tree.inc %s/tests/tree_runs.csv 2>&1",
+           b, b, b, b, b);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  long full, full_ok, inc, inc_ok, sig_full, sig_inc, none, runs;
+  const char *p = strstr(out, "named right: full patterns");
+  assert_non_null(p);
+  assert_int_equal(sscanf(p,
+                          "named right: full patterns %ld of %ld (%*f %%), one symptom dropped %ld "
+                          "of %ld (%*f %%); the binary signature: %ld and %ld; %ld of %ld",
+                          &full_ok, &full, &inc_ok, &inc, &sig_full, &sig_inc, &none, &runs),
+                   8);
+  char *page = read_text("docs/results-seed003.md");
+  const char *sec = strstr(page, "## The weighted symptom tree, learnt");
+  assert_non_null(sec);
+  char want[256];
+  snprintf(want, sizeof want, "| full patterns (the runs with a symptom) | %ld | %ld (", full,
+           full_ok);
+  if (!strstr(sec, want)) fail_msg("page lacks '%s'", want);
+  snprintf(want, sizeof want, "| %ld (", sig_full);
+  assert_non_null(strstr(strstr(sec, "| full patterns"), want));
+  snprintf(want, sizeof want, "| one active symptom dropped (incomplete) | %ld | %ld (", inc,
+           inc_ok);
+  if (!strstr(sec, want)) fail_msg("page lacks '%s'", want);
+  snprintf(want, sizeof want, "| %ld (", sig_inc);
+  assert_non_null(strstr(strstr(sec, "| one active symptom dropped"), want));
+  snprintf(want, sizeof want, "| runs with no symptom at all | %ld of %ld |", none, runs);
+  if (!strstr(sec, want)) fail_msg("page lacks '%s'", want);
+  /* the weights, row by row, to the page's three decimals */
+  char path[512];
+  snprintf(path, sizeof path, "%s/tests/tree.inc", b);
+  char *frag = read_text(path);
+  const char *w = strstr(frag, "weights = [");
+  assert_non_null(w);
+  w += strlen("weights = [");
+  const char *line = strstr(sec, "| symptom on residual 1 |");
+  assert_non_null(line);
+  for (int i = 0; i < 3; i++) {
+    double pw[3];
+    snprintf(want, sizeof want, "| symptom on residual %d | %%lf | %%lf | %%lf |", i + 1);
+    line = strstr(line, "| symptom on residual");
+    assert_int_equal(sscanf(line, want, &pw[0], &pw[1], &pw[2]), 3);
+    line++;
+    for (int j = 0; j < 3; j++) {
+      char *end;
+      double v = strtod(w, &end);
+      assert_true(end != w);
+      w = end + strspn(end, ", \n");
+      assert_near(v, pw[j], 0.0005 + 1e-12);
+    }
+  }
+  free(frag);
+  free(page);
+}
+
+/* The drift table of docs/blocks/parity.md (100 seeds a cell) against 20 seeds: every cell
+ * detected as the page says, the sensor named within binomial error, the mean delay within 4
+ * standard errors (from the runs' own spread) of the page's range, and the false alarms. */
+static void test_drift_study_agrees_with_the_parity_page(void **state) {
+  (void)state;
+  static char out[1 << 14];
+  char cmd[1024], path[512];
+  const char *b = build_dir();
+  snprintf(path, sizeof path, "%s/tests/drift_runs.csv", b);
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi mc -n 20 -o %s configs/study/three_tank_drift.study 2>/dev/null", b, path);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  char *page = read_text("docs/blocks/parity.md");
+  const char *table = strstr(page, "| drift on any one sensor |");
+  assert_non_null(table);
+  /* per cell (value, block): runs, detected, named, delay sum and sum of squares */
+  double val[16], n[16] = {0}, det[16] = {0}, iso[16] = {0}, s1[16] = {0}, s2[16] = {0};
+  int blk[16], cells = 0;
+  long fa = 0, fa_runs = 0;
+  FILE *f = fopen(path, "r");
+  assert_non_null(f);
+  char line[512];
+  assert_non_null(fgets(line, sizeof line, f)); /* header */
+  while (fgets(line, sizeof line, f)) {
+    char scen[32], block[32], method[32];
+    double v, te, dl, il;
+    int fault, seed, d, is, fal;
+    if (sscanf(line, "%*d,%31[^,],%31[^,],%lf,%d,%d,%31[^,],%d,%d,%d,%lf,%lf,%lf", scen, block, &v,
+               &fault, &seed, method, &d, &is, &fal, &te, &dl, &il) != 12)
+      fail_msg("drift runs: '%s'", line);
+    if (!strcmp(scen, "none")) {
+      fa += fal, fa_runs++;
+      continue;
+    }
+    int c;
+    for (c = 0; c < cells && !(val[c] == v && blk[c] == fault); c++) {
+    }
+    if (c == cells) val[c] = v, blk[c] = fault, cells++;
+    n[c]++, det[c] += d, iso[c] += is;
+    if (d) s1[c] += dl, s2[c] += dl * dl;
+  }
+  fclose(f);
+  assert_int_equal(cells, 15);
+  for (int c = 0; c < cells; c++) {
+    /* the page's row: "| 0.002 mm/s ..." or "| 0.01 mm/s, either sign" for +-0.01 */
+    char key[64];
+    snprintf(key, sizeof key, "| %g mm/s", fabs(val[c]));
+    const char *r = strstr(table, key);
+    if (!r) fail_msg("drift %g: no row on the page", val[c]);
+    r = strchr(r + 1, '|');
+    double pdet, piso_lo, piso_hi, dlo, dhi;
+    char iso_text[32];
+    assert_int_equal(sscanf(r, "| %lf | %31[^|]| %lf to %lf s |", &pdet, iso_text, &dlo, &dhi), 4);
+    if (sscanf(iso_text, "%lf to %lf", &piso_lo, &piso_hi) != 2) piso_lo = piso_hi = atof(iso_text);
+    double got_det = det[c] / n[c], got_iso = iso[c] / n[c];
+    double sd_det = sqrt(fmax(pdet / 100 * (1 - pdet / 100), 0.05 * 0.95) / n[c]);
+    double sd_iso = sqrt(fmax(piso_lo / 100 * (1 - piso_lo / 100), 0.05 * 0.95) / n[c]);
+    if (fabs(got_det - pdet / 100) > 4 * sd_det || got_iso < piso_lo / 100 - 4 * sd_iso ||
+        got_iso > piso_hi / 100 + 4 * sd_iso)
+      fail_msg("drift %g on h%d: detected %.0f %%, named %.0f %% in %.0f runs; page %g, %s", val[c],
+               blk[c], 100 * got_det, 100 * got_iso, n[c], pdet, iso_text);
+    double mean = s1[c] / det[c], sd = sqrt(fmax(s2[c] / det[c] - mean * mean, 0.0));
+    double se = sd / sqrt(det[c]);
+    if (mean < dlo - 0.5 - 4 * se || mean > dhi + 0.5 + 4 * se)
+      fail_msg("drift %g on h%d: mean delay %.1f s (se %.1f) in 20 runs; page %g to %g s", val[c],
+               blk[c], mean, se, dlo, dhi);
+  }
+  double pfa;
+  const char *q = strstr(page, "Fault-free runs of the same 1000 samples: ");
+  assert_non_null(q);
+  assert_int_equal(sscanf(q, "Fault-free runs of the same 1000 samples: %lf %%", &pfa), 1);
+  double sd = sqrt(fmax(pfa / 100 * (1 - pfa / 100), 0.05 * 0.95) / (double)fa_runs);
+  if (fabs((double)fa / fa_runs - pfa / 100) > 4 * sd)
+    fail_msg("drift study: %ld false alarms in %ld runs; the page %g %%", fa, fa_runs, pfa);
+  free(page);
+}
+
+/* The variant studies of seed 000's unstated assumptions ("Which assumption leaves which gap" on
+ * docs/results.md, 100 runs a cell) against 20 runs each: every bias cell of the classical and
+ * fuzzy tests within binomial error of the page's detailed table. */
+static void test_variant_studies_agree_with_the_page(void **state) {
+  (void)state;
+  static const char *const variant[] = {"onset", "eta10", "symmetric", "switch", "positive"};
+  char *page = read_text("docs/results.md");
+  const char *table = strstr(page, "| method | sensor | beta | paper | shipped | onset only |");
+  assert_non_null(table);
+  static char out[1 << 17];
+  static row rows[MAX_ROWS];
+  int checked = 0;
+  for (int v = 0; v < 5; v++) {
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/three_tank_%s.study 2>/dev/null",
+             build_dir(), variant[v]);
+    assert_int_equal(run_command(cmd, out, sizeof out), 0);
+    int n = parse_mc(out, rows);
+    for (const char *p = strstr(table, "\n| "); p && p[1] == '|'; p = strchr(p + 1, '\n')) {
+      char method[32];
+      int sensor, beta;
+      double col[7];
+      if (sscanf(p + 1, "| %31s | h%d | %d | %*d | %lf | %lf | %lf | %lf | %lf | %lf |", method,
+                 &sensor, &beta, &col[0], &col[1], &col[2], &col[3], &col[4], &col[5]) != 9)
+        continue;
+      char key[160];
+      snprintf(key, sizeof key, "bias bias%d %d %s", sensor, v == 4 ? beta : -beta, method);
+      const row *r = NULL;
+      for (int i = 0; i < n; i++)
+        if (!strcmp(rows[i].key, key)) r = &rows[i];
+      if (!r) fail_msg("%s: no cell %s", variant[v], key);
+      double want = col[v + 1] / 100.0;
+      double sd = sqrt(fmax(want * (1.0 - want), 0.05 * 0.95) / 20.0);
+      if (fabs(r->detected - want) > 4.0 * sd)
+        fail_msg("%s %s: detected %.0f %% in 20 runs, the page %.0f %%", variant[v], key,
+                 100 * r->detected, 100 * want);
+      checked++;
+    }
+  }
+  free(page);
+  assert_int_equal(checked, 5 * 30);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
@@ -575,6 +758,9 @@ int main(void) {
       cmocka_unit_test(test_mc_shards_merge_to_the_whole_run),
       cmocka_unit_test(test_grid_study_agrees_with_the_page),
       cmocka_unit_test(test_study_window_and_set_keys),
+      cmocka_unit_test(test_tree_study_gives_its_page),
+      cmocka_unit_test(test_drift_study_agrees_with_the_parity_page),
+      cmocka_unit_test(test_variant_studies_agree_with_the_page),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

@@ -14,7 +14,7 @@ enum { MAX_ROWS = 256 };
 
 typedef struct {
   char key[160]; /* "bias bias1 -4 fuzzy" */
-  double detected, false_alarms;
+  double detected, isolated, false_alarms;
 } row;
 
 /* Parses the table `fdi mc` prints. */
@@ -28,6 +28,7 @@ static int parse_mc(const char *text, row *rows) {
       continue;
     snprintf(rows[n].key, sizeof rows[n].key, "%s %s %s %s", scen, block, value, method);
     rows[n].detected = det / 100.0;
+    rows[n].isolated = iso / 100.0;
     rows[n].false_alarms = fa / 100.0;
     n++;
   }
@@ -412,6 +413,10 @@ static void test_mc_shards_merge_to_the_whole_run(void **state) {
   snprintf(path, sizeof path, "%s/tests/mc_shard1.csv", b);
   char *s1 = read_text(path);
   assert_true(strlen(s1) < strlen(a) / 2);
+  static char piped[1 << 16];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 5 -o - %s 2>/dev/null", b, study); /* -o -: stdout */
+  assert_int_equal(run_command(cmd, piped, sizeof piped), 0);
+  assert_string_equal(piped, a);
   free(a), free(m), free(s1);
   snprintf(path, sizeof path, "%s/tests/mc_foreign.csv", b);
   FILE *f = fopen(path, "w");
@@ -744,6 +749,44 @@ static void test_variant_studies_agree_with_the_page(void **state) {
   assert_int_equal(checked, 5 * 30);
 }
 
+/* The rate sweep of docs/results-diesel.md (40 drive cycles a cell) against 8 cycles: detected,
+ * isolated and false alarms within 4 binomial standard errors in every cell. */
+static void test_diesel_rate_sweep_agrees_with_its_page(void **state) {
+  (void)state;
+  char *page = read_text("docs/results-diesel.md");
+  const char *table = strstr(page, "## How small a fault: the rate sweep");
+  assert_non_null(table);
+  static char out[1 << 16], section[1 << 14];
+  const char *end = strstr(table + 3, "\n## ");
+  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 8 configs/study/diesel_rates.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, 11);
+  assert_int_equal(np, 11);
+  for (int i = 0; i < n; i++) {
+    const row *full = NULL;
+    for (int j = 0; j < np; j++)
+      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
+    if (!full) fail_msg("%s: not in docs/results-diesel.md's rate sweep", rows[i].key);
+    const double got[3] = {rows[i].detected, rows[i].isolated, rows[i].false_alarms};
+    const double want[3] = {full->detected, full->isolated, full->false_alarms};
+    for (int k = 0; k < 3; k++) {
+      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / 8.0);
+      if (fabs(got[k] - want[k]) > 4.0 * sd)
+        fail_msg("%s: %s %.0f %% in 8 cycles, %.1f %% published", rows[i].key,
+                 k == 0   ? "detected"
+                 : k == 1 ? "isolated"
+                          : "false alarms",
+                 100 * got[k], 100 * want[k]);
+    }
+  }
+  free(page);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
@@ -761,6 +804,7 @@ int main(void) {
       cmocka_unit_test(test_tree_study_gives_its_page),
       cmocka_unit_test(test_drift_study_agrees_with_the_parity_page),
       cmocka_unit_test(test_variant_studies_agree_with_the_page),
+      cmocka_unit_test(test_diesel_rate_sweep_agrees_with_its_page),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

@@ -27,6 +27,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     /* control */
     &fdi_type_lq_servo,
     &fdi_type_pfc,
+    &fdi_type_pid,
     /* identification */
     &fdi_type_rls,
     &fdi_type_ts,

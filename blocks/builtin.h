@@ -30,6 +30,7 @@ extern const fdi_block_type fdi_type_fault_stuck;
 extern const fdi_block_type fdi_type_fault_noise;
 extern const fdi_block_type fdi_type_lq_servo;
 extern const fdi_block_type fdi_type_pfc;
+extern const fdi_block_type fdi_type_pid;
 extern const fdi_block_type fdi_type_parity;
 extern const fdi_block_type fdi_type_parity_space;
 extern const fdi_block_type fdi_type_threshold;

@@ -37,6 +37,7 @@
 #include <string.h>
 
 #include "builtin.h"
+#include "loop_mode.h"
 
 enum {
   P_MODEL,
@@ -61,12 +62,9 @@ enum {
 };
 enum { I_PV, I_SP, I_CAS, I_MODE, I_MAN, I_DV, I_BKCAL };
 enum { O_OUT, O_YM, O_RES, O_SP, O_MODE, O_BKCAL };
-enum { M_MAN, M_AUTO, M_CAS, M_IMAN }; /* IMAN: shown only, while tracking a slave */
-enum { MAX_DEAD = 1 << 22 };           /* samples of dead time: 32 MB of history at most */
+enum { MAX_DEAD = 1 << 22 }; /* samples of dead time: 32 MB of history at most */
 
 static const char *const models[] = {"first_order", "second_order", "integrating", 0};
-static const char *const modes[] = {"man", "auto", "cas", 0};
-static const char *const bad_pv_actions[] = {"hold", "manual", 0};
 
 static const fdi_param_desc params[] = {
     [P_MODEL] = {.name = "model",
@@ -135,25 +133,10 @@ static const fdi_param_desc params[] = {
                 .min = 0.0,
                 .unit = "1/s",
                 .description = "MV rate limit, units per second (0: none)"},
-    [P_MODE] = {.name = "mode",
-                .kind = FDI_PARAM_ENUM,
-                .def_str = "auto",
-                .enum_values = modes,
-                .description = "mode when the MODE input is unwired: man, auto, cas"},
-    [P_SP] = {.name = "sp",
-              .kind = FDI_PARAM_REAL,
-              .def = 0.0,
-              .description = "local setpoint when the SP input is unwired"},
-    [P_PV_TRACK] = {.name = "pv_tracking",
-                    .kind = FDI_PARAM_BOOL,
-                    .def = 1,
-                    .description =
-                        "in MAN the local setpoint follows PV (bumpless return to AUTO)"},
-    [P_BAD_PV] = {.name = "bad_pv",
-                  .kind = FDI_PARAM_ENUM,
-                  .def_str = "hold",
-                  .enum_values = bad_pv_actions,
-                  .description = "on a BAD PV: hold OUT, or switch to MAN"},
+    [P_MODE] = FDI_LOOP_PARAM_MODE,
+    [P_SP] = FDI_LOOP_PARAM_SP,
+    [P_PV_TRACK] = FDI_LOOP_PARAM_PV_TRACKING,
+    [P_BAD_PV] = FDI_LOOP_PARAM_BAD_PV,
     [P_MV0] = {.name = "mv0",
                .kind = FDI_PARAM_REAL,
                .def = 0.0,
@@ -177,10 +160,10 @@ static const fdi_param_desc params[] = {
 
 static const fdi_port_desc inputs[] = {
     [I_PV] = {.name = "PV", .description = "process value (the CV)"},
-    [I_SP] = {.name = "SP", .optional = 1, .description = "local setpoint (else parameter sp)"},
-    [I_CAS] = {.name = "CAS_SP", .optional = 1, .description = "remote setpoint, used in CAS"},
-    [I_MODE] = {.name = "MODE", .optional = 1, .description = "0 MAN, 1 AUTO, 2 CAS"},
-    [I_MAN] = {.name = "MAN_OUT", .optional = 1, .description = "operator output in MAN"},
+    [I_SP] = FDI_LOOP_IN_SP,
+    [I_CAS] = FDI_LOOP_IN_CAS,
+    [I_MODE] = FDI_LOOP_IN_MODE,
+    [I_MAN] = FDI_LOOP_IN_MAN,
     [I_DV] = {.name = "DV", .optional = 1, .description = "measured disturbance (feedforward)"},
     [I_BKCAL] = {.name = "BKCAL_IN",
                  .optional = 1,
@@ -191,9 +174,8 @@ static const fdi_port_desc outputs[] = {
     [O_OUT] = {.name = "OUT", .description = "manipulated variable MV"},
     [O_YM] = {.name = "YM", .description = "model output, delayed by the dead time"},
     [O_RES] = {.name = "RES", .description = "PV - YM: model residual for FDI"},
-    [O_SP] = {.name = "SP_USED", .description = "setpoint in use"},
-    [O_MODE] = {.name = "MODE_OUT",
-                .description = "mode in force: 0 MAN, 1 AUTO, 2 CAS, 3 IMAN (tracking its slave)"},
+    [O_SP] = FDI_LOOP_OUT_SP,
+    [O_MODE] = FDI_LOOP_OUT_MODE,
     [O_BKCAL] = {.name = "BKCAL_OUT",
                  .description = "the setpoint the applied OUT answers: SP_USED unless OUT is "
                                 "limited or in MAN (for a master's BKCAL_IN); UNCERTAIN "
@@ -202,14 +184,14 @@ static const fdi_port_desc outputs[] = {
 
 typedef struct {
   double Ad[4], bd[2], Mh[4], Sh; /* model, Ad^h and the step response at h */
-  double beta_h, mv_min, mv_max, rate, sp_local, mv0, pv0;
+  double beta_h, mv0, pv0;
   double ad, kd, ffh; /* disturbance model: lag, gain, its h-step factor */
-  int d, mode_param, pv_tracking, bad_manual;
+  int d;
   double x[2], xd, mv; /* model states, applied MV */
   double x_prev[2];    /* the states before the last update, to redo it (BKCAL_IN) */
   double *hist;        /* ym history for the dead time: d + 1 slots of extra memory */
   int head, stepped;   /* hist[head] is ym(k - d); the newest entry is the slot before it */
-  int mode;
+  fdi_loop loop;       /* modes, setpoint, MV limits (shared with pid) */
 } pfc_state;
 
 static void mat2_mul(const double *a, const double *b, double *c) {
@@ -225,7 +207,7 @@ static void rest(pfc_state *s) {
   s->xd = 0.0;
   for (int i = 0; i <= s->d; i++) s->hist[i] = s->x[1];
   s->head = s->stepped = 0;
-  s->mode = s->mode_param;
+  fdi_loop_reset(&s->loop);
 }
 
 /* Dead time in samples of the task period, as init and the memory size both need it. */
@@ -285,14 +267,13 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
                            "constant tau_ref");
   if (!(tau_ref > 0.0)) tau_ref = cltr / 3.0;
   s->beta_h = pow(exp(-Ts / tau_ref), h);
-  s->mv_min = p[P_MV_MIN].real;
-  s->mv_max = p[P_MV_MAX].real;
-  if (!(s->mv_max > s->mv_min)) return fdi_param_error(ctx, P_MV_MAX, "mv_max must exceed mv_min");
-  s->rate = p[P_RATE].real * Ts;
-  s->sp_local = p[P_SP].real;
+  if (!(p[P_MV_MAX].real > p[P_MV_MIN].real))
+    return fdi_param_error(ctx, P_MV_MAX, "mv_max must exceed mv_min");
+  fdi_loop_init(&s->loop, p[P_MODE].integer, p[P_PV_TRACK].integer, p[P_BAD_PV].integer,
+                p[P_SP].real, p[P_MV_MIN].real, p[P_MV_MAX].real, p[P_RATE].real, Ts);
   s->mv0 = p[P_MV0].real;
   s->pv0 = p[P_PV0].real;
-  if (s->mv0 < s->mv_min || s->mv0 > s->mv_max)
+  if (s->mv0 < s->loop.out_min || s->mv0 > s->loop.out_max)
     return fdi_param_error(ctx, P_MV0, "mv0 = %g is outside [mv_min, mv_max]", s->mv0);
   long d = dead_samples(p, Ts);
   if (d > MAX_DEAD)
@@ -304,9 +285,6 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
   s->ad = exp(-Ts / p[P_DV_TAU].real);
   s->kd = p[P_DV_GAIN].real;
   s->ffh = 1.0 - pow(s->ad, h);
-  s->mode_param = (int)p[P_MODE].integer;
-  s->pv_tracking = (int)p[P_PV_TRACK].integer;
-  s->bad_manual = (int)p[P_BAD_PV].integer == 1;
   rest(s);
   ctx->out[O_OUT][0] = (fdi_signal){.v = s->mv, .q = FDI_GOOD};
   return FDI_OK;
@@ -314,22 +292,10 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
 
 static void pfc_reset(void *state) { rest(state); }
 
-static double limit_mv(const pfc_state *s, double mv) {
-  if (s->rate > 0.0) mv = fmin(fmax(mv, s->mv - s->rate), s->mv + s->rate);
-  return fmin(fmax(mv, s->mv_min), s->mv_max);
-}
-
 static void pfc_step(void *state, const fdi_io *io) {
   pfc_state *s = state;
   const fdi_signal *pv = &io->in[I_PV][0];
   int pv_ok = fdi_usable(pv);
-  /* Mode: the MODE input when wired and good, else the one in force. */
-  if (io->in_connected[I_MODE] && fdi_usable(&io->in[I_MODE][0])) {
-    /* Compared as a double first: a wild MODE (1e308) is ignored, never converted to int. */
-    double mv = floor(io->in[I_MODE][0].v + 0.5);
-    if (mv >= M_MAN && mv <= M_CAS) s->mode = (int)mv;
-  }
-  if (!pv_ok && s->bad_manual) s->mode = M_MAN;
   /* Back-calculation: when the previous OUT was not achieved downstream (a slave limited or in
    * MAN), redo the model's last step with what was, and move on from there: no windup. */
   if (s->stepped && io->in_connected[I_BKCAL] && fdi_usable(&io->in[I_BKCAL][0]) &&
@@ -344,16 +310,11 @@ static void pfc_step(void *state, const fdi_io *io) {
     }
   }
   double ym_now = s->x[1], ym_delayed = s->hist[s->head];
-  double sp = s->sp_local;
-  int shed = 0; /* CAS asked for but the remote setpoint is unusable: AUTO on the last one */
-  if (s->mode == M_CAS) {
-    if (io->in_connected[I_CAS] && fdi_usable(&io->in[I_CAS][0]))
-      sp = s->sp_local = io->in[I_CAS][0].v; /* the local SP tracks it, for a bumpless shed */
-    else
-      shed = 1;
-  } else if (s->mode != M_MAN && io->in_connected[I_SP] && fdi_usable(&io->in[I_SP][0])) {
-    sp = io->in[I_SP][0].v;
-  }
+  fdi_loop *l = &s->loop;
+  const fdi_signal *bkcal = io->in_connected[I_BKCAL] ? &io->in[I_BKCAL][0] : NULL;
+  double sp = fdi_loop_begin(l, io->in_connected[I_MODE] ? &io->in[I_MODE][0] : NULL,
+                             io->in_connected[I_SP] ? &io->in[I_SP][0] : NULL,
+                             io->in_connected[I_CAS] ? &io->in[I_CAS][0] : NULL, bkcal, pv, pv_ok);
   /* The prediction terms, whenever the PV allows them: the law in AUTO and CAS, its inverse
    * (BKCAL_OUT) in every mode. */
   double cv = 0.0, free = 0.0, ff = 0.0;
@@ -368,22 +329,17 @@ static void pfc_step(void *state, const fdi_io *io) {
   int unlimited = 0; /* the law's own MV went out: BKCAL_OUT is the SP itself */
   /* Initialisation (IMAN): the slave says, by an UNCERTAIN BKCAL_IN, that it does not follow
    * this OUT (it is in MAN or AUTO). OUT tracks what the slave uses, so that its return to CAS
-   * is bumpless, and with pv_tracking the setpoint tracks the PV. */
-  int iman = s->mode != M_MAN && io->in_connected[I_BKCAL] && fdi_usable(&io->in[I_BKCAL][0]) &&
-             io->in[I_BKCAL][0].q == FDI_UNCERTAIN;
-  if (iman) {
-    mv = io->in[I_BKCAL][0].v;
-    if (s->pv_tracking && pv_ok) sp = s->sp_local = pv->v;
-  } else if (s->mode == M_MAN) {
-    if (io->in_connected[I_MAN] && fdi_usable(&io->in[I_MAN][0])) mv = io->in[I_MAN][0].v;
-    if (s->pv_tracking && pv_ok) sp = pv->v;
-    mv = fmin(fmax(mv, s->mv_min), s->mv_max);
+   * is bumpless (the setpoint tracks the PV, with pv_tracking). */
+  if (l->iman) {
+    mv = bkcal->v;
+  } else if (l->mode == FDI_LOOP_MAN) {
+    mv = fdi_loop_manual(l, io->in_connected[I_MAN] ? &io->in[I_MAN][0] : NULL, mv);
     if (!pv_ok) q = FDI_UNCERTAIN;
   } else if (!pv_ok) {
     q = FDI_UNCERTAIN; /* hold: no MV from a bad measurement */
   } else {
     double raw = s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh;
-    if (isfinite(raw)) mv = limit_mv(s, raw);
+    if (isfinite(raw)) mv = fdi_loop_limit(l, s->mv, raw);
     unlimited = mv == raw;
     q = pv->q;
   }
@@ -396,11 +352,11 @@ static void pfc_step(void *state, const fdi_io *io) {
     fdi_set(&io->out[O_RES][0], pv->v - ym_pv, pv->q);
   else
     io->out[O_RES][0].q = FDI_BAD;
-  io->out[O_SP][0] = (fdi_signal){.v = sp, .q = shed ? FDI_UNCERTAIN : FDI_GOOD};
-  io->out[O_MODE][0] = (fdi_signal){.v = iman ? M_IMAN : shed ? M_AUTO : s->mode, .q = FDI_GOOD};
+  io->out[O_SP][0] = (fdi_signal){.v = sp, .q = l->shed ? FDI_UNCERTAIN : FDI_GOOD};
+  io->out[O_MODE][0] = (fdi_signal){.v = fdi_loop_mode_out(l), .q = FDI_GOOD};
   /* BKCAL_OUT: the setpoint for which the law gives the MV applied (the law solved for SP);
    * GOOD while in CAS, UNCERTAIN otherwise: "I do not follow your OUT" (the master's IMAN). */
-  uint8_t qb = s->mode == M_CAS && !shed ? FDI_GOOD : FDI_UNCERTAIN;
+  uint8_t qb = fdi_loop_bkcal_quality(l);
   if (pv_ok && unlimited)
     fdi_set(&io->out[O_BKCAL][0], sp, qb);
   else if (pv_ok)
@@ -408,7 +364,6 @@ static void pfc_step(void *state, const fdi_io *io) {
             cv + (s->Sh * (mv - s->mv0) - ym_now + free + ff) / (1.0 - s->beta_h), qb);
   else
     io->out[O_BKCAL][0].q = FDI_BAD;
-  if (s->mode == M_MAN && s->pv_tracking && pv_ok) s->sp_local = sp;
   double du = mv - s->mv0;
   double x0 = s->Ad[0] * s->x[0] + s->Ad[1] * s->x[1] + s->bd[0] * du;
   double x1 = s->Ad[2] * s->x[0] + s->Ad[3] * s->x[1] + s->bd[1] * du;

@@ -1,0 +1,64 @@
+/* loop_mode.c - the controllers' shared modes, setpoint and limits (loop_mode.h). */
+#include "loop_mode.h"
+
+const char *const fdi_loop_modes[] = {"man", "auto", "cas", 0};
+const char *const fdi_loop_bad_pv[] = {"hold", "manual", 0};
+
+void fdi_loop_init(fdi_loop *l, long mode, long pv_tracking, long bad_pv, double sp, double out_min,
+                   double out_max, double rate_per_s, double dt) {
+  *l = (fdi_loop){.mode_param = (int)mode,
+                  .mode = (int)mode,
+                  .pv_tracking = pv_tracking != 0,
+                  .bad_manual = bad_pv == 1,
+                  .sp_local = sp,
+                  .out_min = out_min,
+                  .out_max = out_max,
+                  .rate = rate_per_s * dt};
+}
+
+void fdi_loop_reset(fdi_loop *l) { l->mode = l->mode_param; }
+
+double fdi_loop_begin(fdi_loop *l, const fdi_signal *mode, const fdi_signal *sp,
+                      const fdi_signal *cas, const fdi_signal *bkcal, const fdi_signal *pv,
+                      int pv_ok) {
+  if (mode && fdi_usable(mode)) {
+    /* Compared as a double first: a wild MODE (1e308) is ignored, never converted to int. */
+    double m = floor(mode->v + 0.5);
+    if (m >= FDI_LOOP_MAN && m <= FDI_LOOP_CAS) l->mode = (int)m;
+  }
+  if (!pv_ok && l->bad_manual) l->mode = FDI_LOOP_MAN;
+  double used = l->sp_local;
+  l->shed = 0;
+  if (l->mode == FDI_LOOP_CAS) {
+    if (cas && fdi_usable(cas))
+      used = l->sp_local = cas->v; /* the local SP tracks it, for a bumpless shed */
+    else
+      l->shed = 1;
+  } else if (l->mode != FDI_LOOP_MAN && sp && fdi_usable(sp)) {
+    used = sp->v;
+  }
+  l->iman = l->mode != FDI_LOOP_MAN && bkcal && fdi_usable(bkcal) && bkcal->q == FDI_UNCERTAIN;
+  if ((l->mode == FDI_LOOP_MAN || l->iman) && l->pv_tracking && pv_ok) used = l->sp_local = pv->v;
+  return used;
+}
+
+double fdi_loop_clamp(const fdi_loop *l, double out) {
+  return fmin(fmax(out, l->out_min), l->out_max);
+}
+
+double fdi_loop_limit(const fdi_loop *l, double prev, double out) {
+  if (l->rate > 0.0) out = fmin(fmax(out, prev - l->rate), prev + l->rate);
+  return fdi_loop_clamp(l, out);
+}
+
+double fdi_loop_manual(const fdi_loop *l, const fdi_signal *man, double prev) {
+  return fdi_loop_clamp(l, man && fdi_usable(man) ? man->v : prev);
+}
+
+double fdi_loop_mode_out(const fdi_loop *l) {
+  return l->iman ? FDI_LOOP_IMAN : l->shed ? FDI_LOOP_AUTO : l->mode;
+}
+
+uint8_t fdi_loop_bkcal_quality(const fdi_loop *l) {
+  return l->mode == FDI_LOOP_CAS && !l->shed ? FDI_GOOD : FDI_UNCERTAIN;
+}

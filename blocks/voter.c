@@ -1,10 +1,10 @@
 /*
  * voter - redundant measurements voted as a safety system votes them (2oo3 for n = 3): every
- * usable input is compared with the median of the usable inputs; one further than `deviation`
- * from it for `delay` seconds running is flagged DEVIATING and left out, until it has been back
- * within the limit for `delay` seconds. An input is also left out while EXCLUDE[i] >= 0.5 (an FDI
- * diagnosis naming that sensor: a drift found by a parity residual long before it reaches the
- * deviation limit). OUT is the median of the agreeing inputs (the mean of two).
+ * usable input is compared with the median of the inputs still voting; one further than
+ * `deviation` from it for `delay` seconds running is flagged DEVIATING and left out, until it has
+ * been back within the limit for `delay` seconds. An input is also left out while EXCLUDE[i] >= 0.5
+ * (an FDI diagnosis naming that sensor: a drift found by a parity residual long before it reaches
+ * the deviation limit). OUT is the median of the agreeing inputs (the mean of two).
  *
  * AGREE counts the agreeing inputs; OUT is GOOD when at least `votes` agree (2 of 3), UNCERTAIN
  * with fewer but one (the loop runs on, the redundancy is gone), BAD with none (last value held).
@@ -102,13 +102,20 @@ static void voter_step(void *state, const fdi_io *io) {
   voter_state *s = state;
   const fdi_signal *in = io->in[I_IN];
   const fdi_signal *ex = io->in_connected[I_EXCLUDE] ? io->in[I_EXCLUDE] : NULL;
-  int idx[MAX_N], m = 0;
-  for (int i = 0; i < s->n; i++)
-    if (fdi_usable(&in[i])) idx[m++] = i;
-  double ref = m ? median_of(in, idx, m) : 0.0;
-  /* judge every usable input against the median of all usable ones */
+  /* The reference: the median of the inputs still voting (usable, not excluded, not flagged);
+   * when none is left, of the usable ones not excluded (with two in disagreement, their mean:
+   * which of two is wrong cannot be told, and both end flagged). */
+  int idx[MAX_N], m = 0, excluded[MAX_N];
   for (int i = 0; i < s->n; i++) {
-    if (!fdi_usable(&in[i])) continue; /* its timers stand still while it is BAD */
+    excluded[i] = ex && fdi_usable(&ex[i]) && ex[i].v >= 0.5;
+    if (fdi_usable(&in[i]) && !excluded[i] && !s->flagged[i]) idx[m++] = i;
+  }
+  if (m == 0)
+    for (int i = 0; i < s->n; i++)
+      if (fdi_usable(&in[i]) && !excluded[i]) idx[m++] = i;
+  double ref = m ? median_of(in, idx, m) : 0.0;
+  for (int i = 0; i < s->n && m; i++) {
+    if (!fdi_usable(&in[i]) || excluded[i]) continue; /* timers stand still while left out */
     if (fabs(in[i].v - ref) > s->deviation) {
       s->beyond[i] += io->dt, s->within[i] = 0.0;
       if (s->beyond[i] >= s->delay - 1e-9) s->flagged[i] = 1;
@@ -121,8 +128,7 @@ static void voter_step(void *state, const fdi_io *io) {
   uint8_t q = FDI_GOOD;
   for (int i = 0; i < s->n; i++) {
     if (!fdi_usable(&in[i])) continue;
-    int excluded = ex && fdi_usable(&ex[i]) && ex[i].v >= 0.5;
-    if (s->flagged[i] || excluded) {
+    if (s->flagged[i] || excluded[i]) {
       left_out = 1;
       continue;
     }

@@ -292,6 +292,21 @@ int main(void) {
       "{ name = \"b\"; type = \"rls\"; outputs = 3; inputs = 2; forgetting = \"constant\"; }",
       "\"src.OUT -> g.IN\", \"src.OUT -> b.Y[0]\", \"g.OUT -> b.Y[1]\", \"src.OUT -> b.Y[2]\", "
       "\"g.OUT -> b.U[0]\", \"src.OUT -> b.U[1]\"");
+  bench_block("block.pid(isa,PID,b/c)",
+              "{ name = \"b\"; type = \"pid\"; K = 2.0; Ti = 10.0; Td = 1.0; b = 0.8; c = 0.2; "
+              "sp = 0.5; out_min = -1e3; out_max = 1e3; out_rate = 50.0; }",
+              "\"src.OUT -> b.PV\"");
+  bench_block("block.voter(2oo3)",
+              "{ name = \"g\"; type = \"gain\"; k = 1.1; }, "
+              "{ name = \"b\"; type = \"voter\"; n = 3; deviation = 0.05; delay = 0.5; }",
+              "\"src.OUT -> g.IN\", \"src.OUT -> b.IN[0]\", \"g.OUT -> b.IN[1]\", "
+              "\"src.OUT -> b.IN[2]\"");
+  bench_block("block.select(median,3)",
+              "{ name = \"g\"; type = \"gain\"; k = 1.1; }, "
+              "{ name = \"b\"; type = \"select\"; n = 3; }",
+              "\"src.OUT -> g.IN\", \"src.OUT -> b.IN[0]\", \"g.OUT -> b.IN[1]\", "
+              "\"src.OUT -> b.IN[2]\"");
+  bench_block("block.ton", "{ name = \"b\"; type = \"ton\"; PT = 0.5; }", "\"src.OUT -> b.IN\"");
   bench_block("block.pfc(2nd order,d=3000)",
               "{ name = \"b\"; type = \"pfc\"; model = \"second_order\"; K = 2.0; T1 = 10.0; "
               "T2 = 30.0; dead_time = 300.0; cltr = 60.0; h = 10; mv_min = -1e3; mv_max = 1e3; "

@@ -355,6 +355,67 @@ static void test_parameter_errors_are_named(void **state) {
   }
 }
 
+/* docs/blocks/pid.md's comparison with PFC on the FOPDT process: every row recomputed through
+ * the engine (IAE over [10, 400) and [400, 800) s, the setpoint response's overshoot) against the
+ * page, and the orderings the page reads from it. */
+static void test_pid_against_pfc_table_of_the_page(void **state) {
+  (void)state;
+  static const struct {
+    const char *cfg, *sets[3];
+    int n;
+  } cases[] = {
+      {"configs/fopdt_pid_pfc.cfg", {0}, 0},
+      {"configs/fopdt_pid_pfc.cfg", {"p_pid.dead_time=12.0", "p_pfc.dead_time=12.0"}, 2},
+      {"configs/fopdt_pid_pfc_long.cfg", {0}, 0},
+      {"configs/fopdt_pid_pfc_long.cfg", {"p_pid.dead_time=48.0", "p_pfc.dead_time=48.0"}, 2},
+      {"configs/fopdt_pid_pfc_long.cfg", {"pfc.cltr=30.0"}, 1},
+      {"configs/fopdt_pid_pfc_long.cfg",
+       {"pfc.cltr=30.0", "p_pid.dead_time=48.0", "p_pfc.dead_time=48.0"},
+       3},
+  };
+  char *page = read_text("docs/blocks/pid.md");
+  const char *row = strstr(page, "| theta / T | case |");
+  assert_non_null(row);
+  row = strchr(strchr(row, '\n') + 1, '\n') + 1; /* past the rule */
+  double got[6][6];
+  for (int c = 0; c < 6; c++) {
+    fdi_load_options opt = {.overrides = cases[c].sets, .n_overrides = cases[c].n};
+    fdi_engine *e = load_file_ok(cases[c].cfg, &opt);
+    double f[6] = {0, 0, 0, 0, 0, 0}, peak[2] = {-1e9, -1e9};
+    for (int k = 0; k < 800; k++) {
+      double t = fdi_engine_time(e);
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      double sp = value_of(e, "sp.OUT"), y[2] = {value_of(e, "p_pid.Y"), value_of(e, "p_pfc.Y")};
+      for (int i = 0; i < 2; i++) {
+        if (t >= 10.0 && t < 400.0) f[3 * i] += fabs(sp - y[i]), peak[i] = fmax(peak[i], y[i]);
+        if (t >= 400.0) f[3 * i + 1] += fabs(sp - y[i]);
+      }
+    }
+    fdi_engine_free(e);
+    for (int i = 0; i < 2; i++) f[3 * i + 2] = 100.0 * fmax(peak[i] - 1.0, 0.0);
+    double want[6];
+    assert_int_equal(sscanf(strchr(strchr(row + 1, '|') + 1, '|'),
+                            "| %lf | %lf | %lf | %lf | %lf | %lf |", &want[0], &want[1], &want[2],
+                            &want[3], &want[4], &want[5]),
+                     6);
+    for (int i = 0; i < 6; i++) {
+      if (fabs(f[i] - want[i]) > 0.05 + 1e-9)
+        fail_msg("docs/blocks/pid.md row %d column %d: %.2f computed, %.1f on the page", c + 1,
+                 i + 1, f[i], want[i]);
+      got[c][i] = f[i];
+    }
+    row = strchr(row, '\n') + 1;
+  }
+  free(page);
+  /* the readings: PFC at theta + tau_c, the PI above it; PFC's load rejection worse where the
+   * lag dominates, better where the dead time does; the fast PFC's margin */
+  assert_true(fabs(got[0][3] - 20.0) < 1.0 && fabs(got[2][3] - 80.0) < 1.0);
+  assert_true(got[0][0] > 1.1 * got[0][3] && got[2][0] > 1.08 * got[2][3]);
+  assert_true(got[0][1] < got[0][4] && got[2][1] > got[2][4]);
+  assert_true(got[4][3] < 0.7 * got[4][0]);
+  assert_true(got[5][5] > 20.0 && got[3][2] > got[3][5]);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_pi_loop_step_response_is_the_continuous_one),
@@ -366,6 +427,7 @@ int main(void) {
       cmocka_unit_test(test_bad_pv_holds_then_resumes_without_a_bump),
       cmocka_unit_test(test_feedforward_and_rate_limit),
       cmocka_unit_test(test_parameter_errors_are_named),
+      cmocka_unit_test(test_pid_against_pfc_table_of_the_page),
   };
   return cmocka_run_group_tests_name("pid", tests, NULL, NULL);
 }

@@ -28,7 +28,7 @@ static fdi_engine *with_inputs(const char *type, const char *params, int n,
 }
 
 static void put(fdi_engine *e, int i, double v, uint8_t q) {
-  char name[16];
+  char name[32];
   snprintf(name, sizeof name, "i%d.OUT", i);
   assert_int_equal(fdi_engine_write(e, ref_of(e, name), v, q), FDI_OK);
 }

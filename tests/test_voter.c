@@ -22,7 +22,7 @@ static fdi_engine *three_inputs(const char *type, const char *params, int exclud
 
 static fdi_signal scan(fdi_engine *e, double a, double b, double c, const uint8_t *q) {
   const double v[3] = {a, b, c};
-  char name[16];
+  char name[32];
   for (int i = 0; i < 3; i++) {
     snprintf(name, sizeof name, "x.OUT[%d]", i);
     assert_int_equal(fdi_engine_write(e, ref_of(e, name), v[i], q ? q[i] : FDI_GOOD), FDI_OK);

@@ -13,6 +13,8 @@
 #   make install PREFIX=/usr/local [DESTDIR=...]
 
 PREFIX ?= /usr/local
+# One version for the library, fdi --version, fdi.pc and the man page (releases: tag vVERSION).
+VERSION := $(shell cat VERSION)
 BUILD ?= build
 CC ?= cc
 
@@ -34,7 +36,7 @@ LAPACK_LIBS := $(shell pkg-config --libs lapacke 2>/dev/null || echo -llapacke) 
 BLOCK_SRC := $(sort $(wildcard blocks/*.c))
 # Plants: CVODE from SUNDIALS 6.4.
 SIM_SRC := $(sort $(wildcard sim/*.c))
-ENGINE_SRC := src/registry.c src/load.c src/engine.c src/util.c
+ENGINE_SRC := src/registry.c src/load.c src/engine.c src/util.c src/version.c
 LIB_SRC := $(BLOCK_SRC) $(SIM_SRC) $(ENGINE_SRC)
 LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 
@@ -45,16 +47,29 @@ PLUGIN_SO := $(PLUGIN_SRC:tests/plugins/%.c=$(BUILD)/tests/plugins/%.so)
 EXAMPLE_BIN := $(BUILD)/docs/examples/embed
 
 STATIC_LIB := $(BUILD)/libfdi.a
+MAN_PAGE := $(BUILD)/fdi.1
 SHARED_LIB := $(BUILD)/libfdi.so
 FDI := $(BUILD)/fdi
 
 .PHONY: all deps test check valgrind bench run demo study docs plots format format-check install clean lcm-bindings fuzz
 
-all: $(STATIC_LIB) $(SHARED_LIB) $(FDI) $(TEST_BIN) $(PLUGIN_SO) $(EXAMPLE_BIN) lcm-bindings
+all: $(STATIC_LIB) $(SHARED_LIB) $(FDI) $(MAN_PAGE) $(TEST_BIN) $(PLUGIN_SO) $(EXAMPLE_BIN) lcm-bindings
 
 # The Debian packages, installed when missing (scripts/install-deps.sh; FDI_NO_DEPS=1 skips).
 deps:
 	@[ -n "$(FDI_NO_DEPS)" ] || scripts/install-deps.sh
+
+$(BUILD)/src/version.o: ALL_CFLAGS += -DFDI_VERSION='"$(VERSION)"'
+$(BUILD)/src/version.o: VERSION
+
+# The man page, from the help texts: fdi --help and --version by help2man, each command's usage
+# as a COMMANDS section.
+FDI_COMMANDS := blocks check sim linearize plant run mc identify fmea tree
+$(MAN_PAGE): $(FDI)
+	@{ echo "[COMMANDS]"; for c in $(FDI_COMMANDS); do echo ".SS fdi $$c"; echo ".nf"; \
+	  ./$(FDI) help $$c | sed -e 's/\\/\\e/g' -e "s/^[.']/\\\\\&&/"; echo ".fi"; done; } > $(BUILD)/fdi-commands.h2m
+	help2man --no-info --no-discard-stderr --name="function blocks for control and fault detection" \
+	  --include=$(BUILD)/fdi-commands.h2m --output=$@ ./$(FDI)
 
 $(BUILD)/%.o: %.c | deps
 	@mkdir -p $(dir $@)
@@ -244,14 +259,16 @@ format-check:
 	@clang-format --dry-run -Werror $(FORMATTED) || \
 	  { echo "format-check: run 'make format'"; exit 1; }
 
-install: $(STATIC_LIB) $(SHARED_LIB) $(FDI)
-	install -d $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/include/fdi $(DESTDIR)$(PREFIX)/bin
+install: $(STATIC_LIB) $(SHARED_LIB) $(FDI) $(MAN_PAGE)
+	install -d $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/include/fdi $(DESTDIR)$(PREFIX)/bin \
+	  $(DESTDIR)$(PREFIX)/share/man/man1
+	install -m 644 $(MAN_PAGE) $(DESTDIR)$(PREFIX)/share/man/man1/
 	install -m 644 $(STATIC_LIB) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(SHARED_LIB) $(DESTDIR)$(PREFIX)/lib/libfdi.so.0
 	ln -sf libfdi.so.0 $(DESTDIR)$(PREFIX)/lib/libfdi.so
 	install -m 644 include/fdi/*.h $(DESTDIR)$(PREFIX)/include/fdi/
 	install -m 755 $(FDI) $(DESTDIR)$(PREFIX)/bin/
-	sed -e 's|@PREFIX@|$(PREFIX)|g' fdi.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/fdi.pc
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' fdi.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/fdi.pc
 
 clean:
 	rm -rf build

@@ -14,6 +14,7 @@ packages=(
   libfuzzylite-dev     # make bench: the Mamdani box against fuzzylite
   liblapacke-dev       # fdi identify: decompositions for clustering and least squares (offline only)
   valgrind clang-format
+  help2man             # the man page, from fdi's help texts
 )
 # `make fuzz` only (libFuzzer comes with clang): scripts/install-deps.sh --fuzz
 if [ "${1:-}" = "--fuzz" ]; then

@@ -29,17 +29,19 @@ static const char *const main_usage =
     "Function blocks for control and model-based fault detection, wired by a config file.\n"
     "\n"
     "commands:\n"
-    "  blocks   list the block types with their ports and parameters\n"
-    "  check    validate a config and print the execution order of each task\n"
-    "  sim      run a config in virtual time and write chosen signals as CSV\n"
+    "  blocks     list the block types with their ports and parameters\n"
+    "  check      validate a config and print the execution order of each task\n"
+    "  sim        run a config in virtual time and write chosen signals as CSV\n"
     "  linearize  linearise a plant block at its initial state, as JSON\n"
-    "  plant    run a plant config as its own process, exchanging signals over LCM\n"
-    "  run      run a diagram live against a plant over LCM\n"
-    "  mc       run a Monte-Carlo study over fault scenarios and seeds, on all cores\n"
-    "  identify identify a Takagi-Sugeno (ts) or fuzzy relational (frm) model from CSV\n"
-    "  fmea     fault sensitivity analysis (normalised sensitivities, seed 002 table 1)\n"
-    "  tree     learn a symptom tree's weights from fdi mc's per-run CSV (seed 003 fig. 6)\n"
-    "  help     show the help of a command (fdi help sim)\n"
+    "  plant      run a plant config as its own process, exchanging signals over LCM\n"
+    "  run        run a diagram live against a plant over LCM\n"
+    "  mc         run a Monte-Carlo study over fault scenarios and seeds, on all cores\n"
+    "  identify   identify a Takagi-Sugeno (ts) or fuzzy relational (frm) model from CSV\n"
+    "  fmea       fault sensitivity analysis (normalised sensitivities, seed 002 table 1)\n"
+    "  tree       learn a symptom tree's weights from fdi mc's per-run CSV (seed 003 fig. 6)\n"
+    "  help       show the help of a command (fdi help sim)\n"
+    "\n"
+    "options: -h, --help (this text), -V, --version (the version)\n"
     "\n"
     "exit status: 0 success, 1 run stopped by a block fault, 2 usage error, 3 invalid config\n";
 
@@ -886,6 +888,10 @@ int main(int argc, char **argv) {
   const char *cmd = argv[1];
   if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help")) {
     fputs(main_usage, stdout);
+    return 0;
+  }
+  if (!strcmp(cmd, "-V") || !strcmp(cmd, "--version")) {
+    printf("fdi %s\n", fdi_version());
     return 0;
   }
   if (!strcmp(cmd, "help")) {

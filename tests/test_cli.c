@@ -158,6 +158,46 @@ static void test_embedding_example_matches_the_closed_form(void **state) {
   }
 }
 
+/* One version everywhere: fdi --version, the library's call, the man page (generated from the
+ * help texts, every command in it), and make install's fdi.pc and man page, all from VERSION. */
+static void test_version_man_page_and_install(void **state) {
+  (void)state;
+  char *file = read_text("VERSION");
+  file[strcspn(file, "\n")] = '\0';
+  assert_string_equal(fdi_version(), file);
+  char cmd[1024], want[64];
+  snprintf(cmd, sizeof cmd, "%s/fdi --version", build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  snprintf(want, sizeof want, "fdi %s\n", file);
+  assert_string_equal(out, want);
+  char path[512];
+  snprintf(path, sizeof path, "%s/fdi.1", build_dir());
+  char *man = read_text(path);
+  assert_non_null(strstr(man, ".SH COMMANDS"));
+  static const char *const cmds[] = {"blocks", "check", "sim",      "linearize", "plant",
+                                     "run",    "mc",    "identify", "fmea",      "tree"};
+  for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
+    char head[64];
+    snprintf(head, sizeof head, ".SS fdi %s\n", cmds[i]);
+    if (!strstr(man, head)) fail_msg("the man page lacks %s", head);
+  }
+  snprintf(want, sizeof want, "fdi %s", file);
+  assert_non_null(strstr(man, want)); /* help2man's version line */
+  free(man);
+  snprintf(cmd, sizeof cmd,
+           "rm -rf %s/tests/inst && make -s BUILD=%s FDI_NO_DEPS=1 PREFIX=/opt/fdi "
+           "DESTDIR=%s/tests/inst install >/dev/null 2>&1 && cat "
+           "%s/tests/inst/opt/fdi/lib/pkgconfig/fdi.pc",
+           build_dir(), build_dir(), build_dir(), build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  snprintf(want, sizeof want, "Version: %s\n", file);
+  assert_non_null(strstr(out, want));
+  assert_non_null(strstr(out, "prefix=/opt/fdi"));
+  snprintf(path, sizeof path, "%s/tests/inst/opt/fdi/share/man/man1/fdi.1", build_dir());
+  free(read_text(path));
+  free(file);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sim_csv_matches_the_closed_form),
@@ -167,6 +207,7 @@ int main(void) {
       cmocka_unit_test(test_usage_errors_exit_2_and_help_exits_0),
       cmocka_unit_test(test_block_reference_in_docs_is_current),
       cmocka_unit_test(test_embedding_example_matches_the_closed_form),
+      cmocka_unit_test(test_version_man_page_and_install),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

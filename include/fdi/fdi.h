@@ -34,6 +34,9 @@ extern "C" {
 
 typedef struct fdi_registry fdi_registry;
 
+/* The library's version, "MAJOR.MINOR.PATCH" (the file VERSION; releases are tagged vVERSION). */
+const char *fdi_version(void);
+
 /* A registry holding the built-in types. NULL when out of memory. */
 fdi_registry *fdi_registry_new(void);
 void fdi_registry_free(fdi_registry *reg);

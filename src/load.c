@@ -414,6 +414,21 @@ static const char *input_name_at(const void *t, int i) {
 static const char *output_name_at(const void *t, int i) {
   return ((const fdi_block_type *)t)->outputs[i].name;
 }
+static const char *type_name_at(const void *reg, int i) { return fdi_registry_at(reg, i)->name; }
+static const char *block_name_at(const void *e, int i) {
+  return ((const fdi_engine *)e)->blocks[i].name;
+}
+
+/* " (did you mean 'X'?)" when a known name is a slip away from word, else "". */
+static const char *did_you_mean(char *buf, size_t len, const char *word, int n,
+                                const char *(*name_at)(const void *, int), const void *ctx) {
+  const char *near = fdi_nearest(word, n, name_at, ctx);
+  if (near)
+    snprintf(buf, len, " (did you mean '%s'?)", near);
+  else
+    buf[0] = '\0';
+  return buf;
+}
 
 /* ---- Blocks --------------------------------------------------------------------------------- */
 
@@ -451,11 +466,14 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
   if (!config_setting_lookup_string(g, "type", &type))
     return fail(L, line, "block '%s' has no type (type = \"...\";)", name);
   b->type = fdi_registry_find(e->reg, type);
-  if (!b->type)
+  if (!b->type) {
+    char hint[160];
+    did_you_mean(hint, sizeof hint, type, fdi_registry_count(e->reg), type_name_at, e->reg);
     return fail(L, line,
-                "block '%s': unknown type '%s' (`fdi blocks` lists the types; a plugin may be "
-                "missing from `plugins`)",
-                name, type);
+                "block '%s': unknown type '%s'%s; `fdi blocks` lists the types, and a plugin may "
+                "be missing from `plugins`",
+                name, type, hint);
+  }
   const fdi_block_type *t = b->type;
   b->params = calloc((size_t)t->n_params + 1, sizeof *b->params);
   b->param_line = calloc((size_t)t->n_params + 1, sizeof *b->param_line);
@@ -468,10 +486,11 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
     if (strcmp(key, "name") == 0 || strcmp(key, "type") == 0) continue;
     int i = find_param(t, key);
     if (i < 0) {
-      char list[512];
+      char list[512], hint[160];
       list_names(list, sizeof list, t->n_params, param_name_at, t);
-      return fail(L, line_of(L, s), "block '%s' (%s) has no parameter '%s'; its parameters: %s",
-                  name, t->name, key, list);
+      did_you_mean(hint, sizeof hint, key, t->n_params, param_name_at, t);
+      return fail(L, line_of(L, s), "block '%s' (%s) has no parameter '%s'%s; its parameters: %s",
+                  name, t->name, key, hint, list);
     }
     fdi_status st = set_param(L, b, i, s);
     if (st != FDI_OK) return st;
@@ -483,10 +502,11 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
     L->context = o->text;
     int i = find_param(t, o->param);
     if (i < 0) {
-      char list[512];
+      char list[512], hint[160];
       list_names(list, sizeof list, t->n_params, param_name_at, t);
-      return fail(L, 0, "block '%s' (%s) has no parameter '%s'; its parameters: %s", name, t->name,
-                  o->param, list);
+      did_you_mean(hint, sizeof hint, o->param, t->n_params, param_name_at, t);
+      return fail(L, 0, "block '%s' (%s) has no parameter '%s'%s; its parameters: %s", name,
+                  t->name, o->param, hint, list);
     }
     release_param(b, i);
     fdi_status st = set_param(L, b, i, o->value);
@@ -563,7 +583,11 @@ static fdi_status resolve_end(loader *L, int line, const char *text, const char 
   if (fdi_parse_ref(end, bname, sizeof bname, pname, sizeof pname, &idx, &why))
     return fail(L, line, "connection '%s': %s", text, why);
   r->block = fdi_engine_find_block(L->e, bname);
-  if (r->block < 0) return fail(L, line, "connection '%s': unknown block '%s'", text, bname);
+  if (r->block < 0) {
+    char hint[160];
+    did_you_mean(hint, sizeof hint, bname, L->e->n_blocks, block_name_at, L->e);
+    return fail(L, line, "connection '%s': unknown block '%s'%s", text, bname, hint);
+  }
   const fdi_block *b = &L->e->blocks[r->block];
   const fdi_block_type *t = b->type;
   int in = find_port(t->inputs, t->n_inputs, pname);
@@ -576,10 +600,13 @@ static fdi_status resolve_end(loader *L, int line, const char *text, const char 
                   "connection '%s': '%s' is an %s of block '%s'; connections go from an "
                   "output to an input",
                   text, pname, want_input ? "output" : "input", bname);
+    char hint[160];
     list_names(list, sizeof list, want_input ? t->n_inputs : t->n_outputs,
                want_input ? input_name_at : output_name_at, t);
-    return fail(L, line, "connection '%s': block '%s' (%s) has no %s port '%s'; its %ss: %s", text,
-                bname, t->name, want_input ? "input" : "output", pname,
+    did_you_mean(hint, sizeof hint, pname, want_input ? t->n_inputs : t->n_outputs,
+                 want_input ? input_name_at : output_name_at, t);
+    return fail(L, line, "connection '%s': block '%s' (%s) has no %s port '%s'%s; its %ss: %s",
+                text, bname, t->name, want_input ? "input" : "output", pname, hint,
                 want_input ? "input" : "output", list);
   }
   int w = want_input ? b->in_width[p] : b->out_width[p];
@@ -789,9 +816,11 @@ static fdi_status load_tasks(loader *L) {
         int bi = bn ? fdi_engine_find_block(e, bn) : -1;
         if (!bn)
           st = fail(L, line_of(L, el), "task '%s': blocks must be names (strings)", name);
-        else if (bi < 0)
-          st = fail(L, line_of(L, el), "task '%s': unknown block '%s'", name, bn);
-        else if (e->blocks[bi].task >= 0)
+        else if (bi < 0) {
+          char hint[160];
+          did_you_mean(hint, sizeof hint, bn, e->n_blocks, block_name_at, e);
+          st = fail(L, line_of(L, el), "task '%s': unknown block '%s'%s", name, bn, hint);
+        } else if (e->blocks[bi].task >= 0)
           st = fail(L, line_of(L, el), "task '%s': block '%s' is already in task '%s' (line %d)",
                     name, bn, e->tasks[e->blocks[bi].task].name, assigned_line[bi]);
         else {
@@ -1003,10 +1032,13 @@ static fdi_status build(loader *L, const fdi_load_options *opt) {
   }
 
   for (int k = 0; k < L->n_over; k++)
-    if (!L->over[k].used)
-      return fdi_fmt(L->err, L->len, "%s: --set %s: unknown block '%s'", L->file, L->over[k].text,
-                     L->over[k].block),
+    if (!L->over[k].used) {
+      char hint[160];
+      did_you_mean(hint, sizeof hint, L->over[k].block, e->n_blocks, block_name_at, e);
+      return fdi_fmt(L->err, L->len, "%s: --set %s: unknown block '%s'%s", L->file, L->over[k].text,
+                     L->over[k].block, hint),
              FDI_ERR_CONFIG;
+    }
 
   fdi_copy *copies = NULL;
   int *copy_block = NULL, n_copies = 0;

@@ -98,3 +98,38 @@ const char *fdi_quality_str(fdi_quality q) {
   }
   return "?";
 }
+
+/* Optimal-string-alignment distance of a and b (lengths below 64), case-insensitive. */
+static int edit_distance(const char *a, const char *b) {
+  enum { M = 64 };
+  int la = (int)strlen(a), lb = (int)strlen(b);
+  if (la >= M || lb >= M) return M;
+  int d[M][M];
+  for (int i = 0; i <= la; i++) d[i][0] = i;
+  for (int j = 0; j <= lb; j++) d[0][j] = j;
+  for (int i = 1; i <= la; i++)
+    for (int j = 1; j <= lb; j++) {
+      int ca = tolower((unsigned char)a[i - 1]), cb = tolower((unsigned char)b[j - 1]);
+      int best = d[i - 1][j - 1] + (ca != cb);
+      if (d[i - 1][j] + 1 < best) best = d[i - 1][j] + 1;
+      if (d[i][j - 1] + 1 < best) best = d[i][j - 1] + 1;
+      if (i > 1 && j > 1 && ca == tolower((unsigned char)b[j - 2]) &&
+          tolower((unsigned char)a[i - 2]) == cb && d[i - 2][j - 2] + 1 < best)
+        best = d[i - 2][j - 2] + 1;
+      d[i][j] = best;
+    }
+  return d[la][lb];
+}
+
+const char *fdi_nearest(const char *word, int n, const char *(*name_at)(const void *, int),
+                        const void *ctx) {
+  int len = (int)strlen(word), limit = len <= 4 ? 1 : len / 3;
+  const char *best = NULL;
+  int best_d = limit + 1;
+  for (int i = 0; i < n; i++) {
+    const char *name = name_at(ctx, i);
+    int d = edit_distance(word, name);
+    if (d < best_d) best_d = d, best = name;
+  }
+  return best;
+}

@@ -345,8 +345,43 @@ static void test_parameter_overrides_are_checked_like_the_file(void **state) {
   fdi_engine_free(e);
 }
 
+/* A slip of the keyboard gets the name meant: types, parameters, ports, blocks (in connections,
+ * tasks and --set), case included; nothing is suggested for a name far from every one. */
+static void test_did_you_mean(void **state) {
+  (void)state;
+  expect_error(PRELUDE "blocks = (\n  { name = \"a\"; type = \"constnt\"; value = 1.0; }\n);\n", 3,
+               "unknown type 'constnt' (did you mean 'constant'?)", NULL);
+  expect_error(PRELUDE "blocks = (\n  { name = \"c\"; type = \"pid\";\n    Tii = 3.0; }\n);\n", 4,
+               "has no parameter 'Tii' (did you mean 'Ti'?); its parameters: form", NULL);
+  expect_error(PRELUDE
+               "blocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; },\n"
+               "  { name = \"g\"; type = \"gain\"; } );\nconnections = [ \"a.OUT -> g.in\" ];\n",
+               4, "has no input port 'in' (did you mean 'IN'?); its inputs: IN", NULL);
+  expect_error(PRELUDE
+               "blocks = ( { name = \"src\"; type = \"constant\"; value = 1.0; },\n"
+               "  { name = \"g\"; type = \"gain\"; } );\nconnections = [ \"scr.OUT -> g.IN\" ];\n",
+               4, "unknown block 'scr' (did you mean 'src'?)", NULL);
+  expect_error(PRELUDE
+               "blocks = ( { name = \"lag1\"; type = \"lag\"; T = 1.0; },\n"
+               "  { name = \"s\"; type = \"constant\"; value = 1.0; } );\n"
+               "connections = [ \"s.OUT -> lag1.IN\" ];\n"
+               "tasks = ( { name = \"t\"; period = 0.1; blocks = [\"s\",\n \"lag2\"]; } );\n",
+               6, "task 't': unknown block 'lag2' (did you mean 'lag1'?)", NULL);
+  const char *msg = load_fails(PRELUDE "blocks = ( { name = \"a\"; type = \"zzzzzz\"; } );\n");
+  assert_null(strstr(msg, "did you mean"));
+  char err[FDI_ERR_LEN];
+  const char *sets[] = {"lg.T=2.0"};
+  fdi_load_options opt = {.overrides = sets, .n_overrides = 1};
+  assert_null(fdi_engine_load("configs/step_lag.cfg", &opt, err, sizeof err));
+  assert_non_null(strstr(err, "unknown block 'lg' (did you mean 'lag'?)"));
+  sets[0] = "lag.t=2.0";
+  assert_null(fdi_engine_load("configs/step_lag.cfg", &opt, err, sizeof err));
+  assert_non_null(strstr(err, "has no parameter 't' (did you mean 'T'?)"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_did_you_mean),
       cmocka_unit_test(test_syntax_error_names_line),
       cmocka_unit_test(test_unknown_type),
       cmocka_unit_test(test_unknown_block_in_connection),

@@ -105,11 +105,25 @@ out:
   return rc;
 }
 
+const char *fdi_shortest(char *buf, double v) {
+  /* If a shorter form reads back as v, %.15g prints it (its trailing zeros dropped); otherwise
+   * 16 or 17 digits are needed. Infinities and NaN print as inf and nan. */
+  for (int digits = 15; digits <= 17; digits++) {
+    snprintf(buf, 32, "%.*g", digits, v);
+    if (!isfinite(v) || strtod(buf, NULL) == v) break;
+  }
+  return buf;
+}
+
+FILE *fdi_open_out(const char *path) { return strcmp(path, "-") ? fopen(path, "w") : stdout; }
+
+int fdi_close_out(FILE *f) { return f == stdout ? fflush(f) : fclose(f); }
+
 void fdi_cfg_write_array(FILE *f, const char *name, const double *a, long n, int per_line) {
   fprintf(f, "%s = [", name);
   for (long i = 0; i < n; i++) {
     char num[40];
-    snprintf(num, sizeof num, "%.17g", a[i]);
+    fdi_shortest(num, a[i]);
     if (!strpbrk(num, ".eE")) strcat(num, ".0");
     fprintf(f, "%s%s%s", i ? "," : "", i % per_line == 0 ? "\n  " : " ", num);
   }

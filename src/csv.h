@@ -11,8 +11,17 @@
 int fdi_csv_read(const char *path, const char *const *names, int n, double skip, long *rows,
                  double **cols, char *err, size_t len);
 
+/* The shortest decimal form of v that reads back as exactly v (0.1, not 0.10000000000000001):
+ * %.15g, %.16g or %.17g, whichever is the first to round-trip. buf holds at least 32 chars. */
+const char *fdi_shortest(char *buf, double v);
+
+/* fopen() for an output path, with "-" meaning standard output (fdi_close leaves it open). */
+FILE *fdi_open_out(const char *path);
+int fdi_close_out(FILE *f);
+
 /* Writes `name = [ ... ];` for a config fragment, per_line values a line, every value with 17
- * digits and a decimal point (a libconfig array holds one type: 0 must read as 0.0). */
+ * in its shortest exact form with a decimal point (a libconfig array holds one type: 0 must
+ * read as 0.0). */
 void fdi_cfg_write_array(FILE *f, const char *name, const double *a, long n, int per_line);
 
 #endif

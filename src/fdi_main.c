@@ -17,6 +17,7 @@
 #include "fdi/plant.h"
 #include "fmea.h"
 #include "tree.h"
+#include "csv.h"
 #include "identify.h"
 #include "live.h"
 #include "mc.h"
@@ -66,7 +67,8 @@ static const char *const sim_usage =
     "Runs CONFIG for a number of base ticks and writes a CSV row per tick: the time, then each\n"
     "SIGNAL (block.PORT or block.PORT[i]). Without SIGNALs, the config's sim.record is used.\n"
     "  -n, --ticks N        ticks to run (default: sim.ticks or sim.duration of the config)\n"
-    "  -o, --output FILE    write the CSV to FILE instead of standard output\n"
+    "  -o, --output FILE    write the CSV to FILE (- or none: standard output); numbers in\n"
+    "                       their shortest form that reads back exactly\n"
     "  -s, --seed N         override the config's seed\n"
     "  -q, --quality        add a quality column after each signal (0 GOOD, 1 UNCERTAIN, 2 BAD)\n"
     "  -r, --realtime[=X]   pace ticks by the wall clock, X times real time (default 1)\n"
@@ -427,7 +429,7 @@ static int cmd_sim(int argc, char **argv) {
     rc = EXIT_USAGE;
     goto done;
   }
-  if (output && !(out = fopen(output, "w"))) {
+  if (output && !(out = fdi_open_out(output))) {
     perror(output);
     rc = EXIT_RUN;
     out = stdout;
@@ -447,10 +449,12 @@ static int cmd_sim(int argc, char **argv) {
       rc = EXIT_RUN;
       break;
     }
-    fprintf(out, "%.17g", t);
+    char num[32];
+    fputs(fdi_shortest(num, t), out);
     for (int i = 0; i < n_sig; i++) {
       fdi_signal s = fdi_engine_read(e, refs[i]);
-      fprintf(out, ",%.17g", s.v);
+      fputc(',', out);
+      fputs(fdi_shortest(num, s.v), out);
       if (quality) fprintf(out, ",%d", s.q);
     }
     fputc('\n', out);
@@ -626,7 +630,7 @@ static const char *const plant_usage =
     "  -t, --timeout S      override lcm.timeout\n"
     "  -P, --peer-timeout S override lcm.peer_timeout\n"
     "  -T, --period S       sample period of a plant run by model name\n"
-    "  -o, --record FILE    CSV of the config's sim.record signals, with qualities\n"
+    "  -o, --record FILE    CSV of the config's sim.record signals, with qualities (-: stdout)\n"
     "  -w, --show SIGNAL    show this signal on a status line (repeatable)\n"
     "  -e, --every N        status line every N samples\n"
     "  -D, --set B.P=V      set a parameter (repeatable);  -s, --seed N  override the seed\n"

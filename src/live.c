@@ -35,6 +35,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "csv.h"
 #include "fdi/fdi.h"
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
@@ -725,10 +726,11 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
         check_overrun(L, anchor + (double)k * P + slack, P, seq, t);
     }
     if (csv) {
-      fprintf(csv, "%.17g", t);
+      char num[32];
+      fputs(fdi_shortest(num, t), csv);
       for (int i = 0; i < n_rec; i++) {
         fdi_signal s = fdi_engine_read(L->e, rec[i]);
-        fprintf(csv, ",%.17g,%d", s.v, s.q);
+        fprintf(csv, ",%s,%d", fdi_shortest(num, s.v), s.q);
       }
       fputc('\n', csv);
     }
@@ -798,7 +800,7 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   }
   if (o->record) {
     n_rec = fdi_engine_record_count(L.e);
-    csv = fopen(o->record, "w");
+    csv = fdi_open_out(o->record);
     if (!csv) {
       fprintf(stderr, "fdi: %s: %s\n", o->record, strerror(errno));
       rc = 1;
@@ -841,7 +843,7 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
             "late), %ld scans skipped to catch up\n",
             dup, refused, L.overruns, L.worst_late, skipped);
 done:
-  if (csv) fclose(csv);
+  if (csv) fdi_close_out(csv);
   if (L.lcm) lcm_destroy(L.lcm);
   for (int i = 0; i < L.n_pub; i++) {
     for (int j = 0; j < L.pub[i].n; j++) free(L.pub[i].names[j]);

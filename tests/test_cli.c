@@ -54,7 +54,7 @@ static void test_sim_takes_signals_ticks_and_quality_from_the_command_line(void 
   (void)state;
   assert_int_equal(fdi("sim -n 3 --quality configs/step_lag.cfg lag.OUT u.OUT"), 0);
   assert_string_equal(out, "t,lag.OUT,lag.OUT.q,u.OUT,u.OUT.q\n0,0,0,0,0\n"
-                           "0.10000000000000001,0,0,0,0\n0.20000000000000001,0,0,0,0\n");
+                           "0.1,0,0,0,0\n0.2,0,0,0,0\n");
   assert_int_equal(fdi("sim -n 3 configs/step_lag.cfg lag.NOPE 2>&1"), 2);
   assert_non_null(strstr(out, "block 'lag' (lag) has no port 'NOPE'"));
   /* a vector port without [i] is all its elements, one column each (it was element 0 alone) */
@@ -198,6 +198,50 @@ static void test_version_man_page_and_install(void **state) {
   free(file);
 }
 
+/* fdi sim's numbers are the shortest that read back exactly: every field equals, bit for bit,
+ * what the engine computed in this process for the same config, the time reads 0.1 (not
+ * 0.10000000000000001), and no field has a digit it could drop; -o - is standard output. */
+static void test_sim_numbers_are_shortest_and_exact(void **state) {
+  (void)state;
+  char cmd[512];
+  snprintf(cmd, sizeof cmd, "%s/fdi sim -n 200 -o - configs/step_lag.cfg", build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, "\n0.1,"));
+  fdi_engine *e = load_file_ok("configs/step_lag.cfg", NULL);
+  int n = fdi_engine_record_count(e), rows = 0, long_fields = 0;
+  char *p = strchr(out, '\n') + 1;
+  for (char *line = strtok(p, "\n"); line; line = strtok(NULL, "\n"), rows++) {
+    double t = fdi_engine_time(e);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    char *field = line;
+    for (int i = -1; i < n; i++) {
+      char *end = strchr(field, ',');
+      if (end) *end = '\0';
+      double v = strtod(field, NULL), want = i < 0 ? t : value_of(e, fdi_engine_record_name(e, i));
+      if (v != want)
+        fail_msg("row %d field %d: '%s' reads %.17g, the engine has %.17g", rows, i + 1, field, v,
+                 want);
+      /* shortest: one significant digit fewer would not read back */
+      int digits = 0, leading = 1; /* significant digits: leading zeros do not count */
+      for (const char *c = field; *c && *c != 'e'; c++) {
+        if (*c < '0' || *c > '9') continue;
+        if (leading && *c == '0') continue;
+        leading = 0, digits++;
+      }
+      if (digits > 15) {
+        char shorter[400];
+        snprintf(shorter, sizeof shorter, "%.*g", digits - 1, v);
+        assert_true(strtod(shorter, NULL) != v);
+        long_fields++;
+      }
+      field = end ? end + 1 : field + strlen(field);
+    }
+  }
+  fdi_engine_free(e);
+  assert_int_equal(rows, 200);
+  assert_true(long_fields > 0); /* the lag's output needs 16 or 17 digits: checked above */
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sim_csv_matches_the_closed_form),
@@ -208,6 +252,7 @@ int main(void) {
       cmocka_unit_test(test_block_reference_in_docs_is_current),
       cmocka_unit_test(test_embedding_example_matches_the_closed_form),
       cmocka_unit_test(test_version_man_page_and_install),
+      cmocka_unit_test(test_sim_numbers_are_shortest_and_exact),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

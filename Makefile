@@ -198,7 +198,7 @@ bench: $(BENCH_BIN) $(FL_BENCH) $(FDI)
 
 # The main job: plant and FDI diagram as two processes over LCM (scripts/run_demo.sh).
 run: $(FDI)
-	BUILD=$(BUILD) scripts/run_demo.sh
+	BUILD=$(BUILD) LCM_URL=$(LCM_URL) scripts/run_demo.sh
 
 # The single-process demo of a model residual.
 demo: $(FDI)

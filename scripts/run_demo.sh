@@ -12,8 +12,9 @@ SPEED=${SPEED:-25}
 BIAS=${BIAS:--8.0}
 ONSET=204.0
 mkdir -p "$OUT"
-# A port of this run's own, so that a test or another run on the host does not cross it.
-URL="udpm://239.255.76.67:7667?ttl=0"
+# A port of this run's own (from its process id), so that another user's run, a test or a second
+# `make run` on the host does not cross it; LCM_URL chooses another provider (make run LCM_URL=...).
+URL=${LCM_URL:-"udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0"}
 
 echo "three-tank plant and FDI diagram over LCM ($URL), real time x$SPEED;"
 echo "a ${BIAS} mm bias on the h1 sensor from t = ${ONSET} s"

@@ -28,6 +28,7 @@
 #include <libconfig.h>
 #include <lcm/lcm.h>
 #include <math.h>
+#include <unistd.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -787,8 +788,22 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   L.readonly = strncmp(url, "file://", 7) == 0;
   L.lcm = lcm_create(url);
   if (!L.lcm) {
-    fprintf(stderr, "fdi: cannot open LCM at %s (udpm needs a multicast route: see docs/live.md)\n",
-            url);
+    if (L.readonly) { /* a log: say what is wrong with the file, not the network */
+      char path[4096];
+      snprintf(path, sizeof path, "%.*s", (int)strcspn(url + 7, "?"), url + 7);
+      int writing = strstr(url, "mode=w") != NULL;
+      const char *why = "lcm could not read it as a log";
+      if (!writing && access(path, F_OK) != 0)
+        why = "no such file (a file:// URL replays a log that lcm-logger or `fdi plant` wrote)";
+      else if (!writing && access(path, R_OK) != 0)
+        why = strerror(errno);
+      else if (writing)
+        why = "it cannot be created (is the folder there and writable?)";
+      fprintf(stderr, "fdi: cannot open the LCM log %s: %s\n", path, why);
+    } else {
+      fprintf(stderr,
+              "fdi: cannot open LCM at %s (udpm needs a multicast route: see docs/live.md)\n", url);
+    }
     rc = 1;
     goto done;
   }

@@ -242,6 +242,16 @@ static void test_sim_numbers_are_shortest_and_exact(void **state) {
   assert_true(long_fields > 0); /* the lag's output needs 16 or 17 digits: checked above */
 }
 
+/* A file:// URL that cannot be opened is reported as a file, with what is wrong with it. */
+static void test_lcm_log_that_cannot_be_opened_is_named(void **state) {
+  (void)state;
+  assert_int_equal(fdi("run --lcm file:///nonexistent/dir/run.lcmlog "
+                       "configs/live/three_tank_diagram.cfg 2>&1"),
+                   1);
+  assert_non_null(strstr(out, "cannot open the LCM log /nonexistent/dir/run.lcmlog: no such file"));
+  assert_null(strstr(out, "multicast"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sim_csv_matches_the_closed_form),
@@ -253,6 +263,7 @@ int main(void) {
       cmocka_unit_test(test_embedding_example_matches_the_closed_form),
       cmocka_unit_test(test_version_man_page_and_install),
       cmocka_unit_test(test_sim_numbers_are_shortest_and_exact),
+      cmocka_unit_test(test_lcm_log_that_cannot_be_opened_is_named),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

@@ -7,6 +7,7 @@
 #   make fuzz       libFuzzer on the config loader and the LCM decoder (FUZZ_SECONDS each)
 #   make bench      the benchmark program
 #   make run        the main job: plant and FDI diagram as two processes over LCM
+#   make spy        lcm-spy on a run's traffic, our message types decoded (LCM_URL=...)
 #   make docs       regenerate docs/blocks.md from the block descriptors
 #   make plots      regenerate the figures in docs/images
 #   make format     clang-format every source
@@ -51,7 +52,7 @@ MAN_PAGE := $(BUILD)/fdi.1
 SHARED_LIB := $(BUILD)/libfdi.so
 FDI := $(BUILD)/fdi
 
-.PHONY: all deps test check valgrind bench run demo study docs plots format format-check install clean lcm-bindings fuzz
+.PHONY: all deps test check valgrind bench run spy demo study docs plots format format-check install clean lcm-bindings fuzz
 
 all: $(STATIC_LIB) $(SHARED_LIB) $(FDI) $(MAN_PAGE) $(TEST_BIN) $(PLUGIN_SO) $(EXAMPLE_BIN) lcm-bindings
 
@@ -195,6 +196,16 @@ $(FL_BENCH): bench/fuzzylite_compare.cpp blocks/fuzzy.c blocks/fuzzy.h | deps
 bench: $(BENCH_BIN) $(FL_BENCH) $(FDI)
 	./$(BENCH_BIN)
 	./$(FL_BENCH)
+
+# lcm-spy on a run's traffic, with the message types decoded. Debian's launcher passes -Xincgc,
+# which OpenJDK 17 refuses; this runs the same class with lcm.jar, jchart2d (its plotting) and our
+# types' jar. make spy LCM_URL=... (the URL the run uses; make run prints it).
+LCM_URL ?=
+SPY_URL = $(if $(LCM_URL),$(LCM_URL),udpm://239.255.76.67:7667?ttl=0)
+SPY_CP := /usr/share/java/lcm.jar:/usr/share/java/jchart2d.jar
+spy: lcm-bindings
+	java -Djava.net.preferIPv4Stack=true -Xmx128m -Xms64m -ea \
+	  -cp $(SPY_CP):$(BUILD)/lcm/fdi_lcm_types.jar lcm.spy.Spy --lcm-url='$(SPY_URL)' $(SPY_ARGS)
 
 # The main job: plant and FDI diagram as two processes over LCM (scripts/run_demo.sh).
 run: $(FDI)

@@ -252,6 +252,21 @@ static void test_lcm_log_that_cannot_be_opened_is_named(void **state) {
   assert_null(strstr(out, "multicast"));
 }
 
+/* make spy starts lcm-spy's class with a class path that resolves (lcm, jchart2d, our types)
+ * on this JVM: its usage, printed headless. */
+static void test_make_spy_starts_lcm_spy(void **state) {
+  (void)state;
+  char cmd[512];
+  snprintf(cmd, sizeof cmd,
+           "JAVA_TOOL_OPTIONS=-Djava.awt.headless=true make -s BUILD=%s FDI_NO_DEPS=1 spy "
+           "SPY_ARGS=--help 2>&1",
+           build_dir());
+  run_command(cmd, out, sizeof out); /* lcm-spy exits 1 after its usage */
+  assert_non_null(strstr(out, "usage: lcm-spy"));
+  assert_null(strstr(out, "Could not find or load main class"));
+  assert_null(strstr(out, "Unrecognized VM option"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sim_csv_matches_the_closed_form),
@@ -264,6 +279,7 @@ int main(void) {
       cmocka_unit_test(test_version_man_page_and_install),
       cmocka_unit_test(test_sim_numbers_are_shortest_and_exact),
       cmocka_unit_test(test_lcm_log_that_cannot_be_opened_is_named),
+      cmocka_unit_test(test_make_spy_starts_lcm_spy),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

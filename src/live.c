@@ -428,11 +428,13 @@ static int all_have(live *L, int64_t seq) {
   return 1;
 }
 
+static int64_t epoch_us(void);
+
 static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *what) {
   k->in_alarm = 1;
   k->comm_alarms++;
   if (L->log) fprintf(L->log, "t = %.2f s: COMMUNICATION ALARM: %s: %s\n", t, k->channel, what);
-  fdi_alarm_t a = {.utime = (int64_t)llround(t * 1e6),
+  fdi_alarm_t a = {.utime = epoch_us(),
                    .seq = seq,
                    .fault_id = -100,
                    .fault_name = "communication lost",
@@ -541,8 +543,14 @@ static void apply_commands(live *L, int64_t seq, double t) {
 /* ---- Publishing --------------------------------------------------------------------------- */
 
 /* Publishes every link; in a replay (readonly) only the alarm events are reported. */
+static int64_t epoch_us(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
 static void publish_all(live *L, int64_t seq, double t) {
-  int64_t ut = (int64_t)llround(t * 1e6);
+  int64_t ut = epoch_us(); /* when it leaves: the convention of LCM's tools; t is the run's time */
   for (int i = 0; i < L->n_pub; i++) {
     pub_link *p = &L->pub[i];
     double v[MAX_SIG], th[MAX_SIG];
@@ -556,15 +564,21 @@ static void publish_all(live *L, int64_t seq, double t) {
     if (L->readonly && p->type != T_ALARM) continue;
     if (p->type == T_SIGNALS) {
       fdi_signals_t m = {
-          .utime = ut, .seq = seq, .n = p->n, .values = v, .quality = q, .names = p->names};
+          .utime = ut, .seq = seq, .t = t, .n = p->n, .values = v, .quality = q, .names = p->names};
       fdi_signals_t_publish(L->lcm, p->channel, &m);
     } else if (p->type == T_COMMANDS) {
-      fdi_commands_t m = {
-          .utime = ut, .seq = seq, .n = p->n, .values = v, .quality = q, .names = p->names};
+      fdi_commands_t m = {.utime = ut,
+                          .answers = seq,
+                          .t = t,
+                          .n = p->n,
+                          .values = v,
+                          .quality = q,
+                          .names = p->names};
       fdi_commands_t_publish(L->lcm, p->channel, &m);
     } else if (p->type == T_RESIDUALS) {
       fdi_residuals_t m = {.utime = ut,
                            .seq = seq,
+                           .t = t,
                            .n = p->n,
                            .values = v,
                            .thresholds = th,

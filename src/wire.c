@@ -4,11 +4,11 @@
  * The LCM wire format (lcm-proj's type specification): an 8-byte big-endian fingerprint, then
  * the fields in order, integers and IEEE doubles big-endian, an array as its elements, a string
  * as an int32 byte count that includes the terminating NUL, then the bytes. For signals_t and
- * commands_t that is
+ * commands_t (whose `answers` takes the place of `seq`) that is
  *
- *   hash:8  utime:8  seq:8  n:4  values:8n  quality:n  names: n x (len:4, bytes:len)
+ *   hash:8  utime:8  seq:8  t:8  n:4  values:8n  quality:n  names: n x (len:4, bytes:len)
  *
- * so a message of n elements needs at least 28 + 14 n bytes. The count is checked against the
+ * so a message of n elements needs at least 36 + 14 n bytes. The count is checked against the
  * caller's bound and the datagram's size before any element is read.
  */
 #include "wire.h"
@@ -39,7 +39,7 @@ static uint32_t be32(const unsigned char *p) {
 static int64_t s64(uint64_t x) { return x <= INT64_MAX ? (int64_t)x : -(int64_t)(~x) - 1; }
 static int32_t s32(uint32_t x) { return x <= INT32_MAX ? (int32_t)x : -(int32_t)(~x) - 1; }
 
-enum { HEADER = 8 + 8 + 8 + 4 };
+enum { HEADER = 8 + 8 + 8 + 8 + 4 };
 
 fdi_wire_error fdi_wire_decode_vector(const void *buf, size_t len, int64_t hash, int max_n,
                                       fdi_wire_vector *v, double *values, int8_t *quality) {
@@ -48,7 +48,9 @@ fdi_wire_error fdi_wire_decode_vector(const void *buf, size_t len, int64_t hash,
   if (s64(be64(p)) != hash) return FDI_WIRE_TYPE;
   v->utime = s64(be64(p + 8));
   v->seq = s64(be64(p + 16));
-  v->n = s32(be32(p + 24));
+  uint64_t tb = be64(p + 24);
+  memcpy(&v->t, &tb, sizeof tb);
+  v->n = s32(be32(p + 32));
   if (v->n < 0 || v->n > max_n) return FDI_WIRE_COUNT;
   size_t n = (size_t)v->n;
   if (len < FDI_WIRE_MIN_SIZE(n)) return FDI_WIRE_TRUNCATED;

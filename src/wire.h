@@ -24,14 +24,15 @@ typedef enum {
 #undef FDI_WIRE_ENUM
 } fdi_wire_error;
 
-/* The fewest bytes a vector message of n elements takes: header 28, then per element a
+/* The fewest bytes a vector message of n elements takes: header 36, then per element a
  * double, a quality byte and a name of at least the 4-byte length and its NUL. */
-#define FDI_WIRE_MIN_SIZE(n) (28 + 14 * (size_t)(n))
+#define FDI_WIRE_MIN_SIZE(n) (36 + 14 * (size_t)(n))
 
 /* One decoded vector message; values and quality point into the caller's arrays. */
 typedef struct {
-  int64_t utime, seq;
-  int32_t n; /* as sent: on FDI_WIRE_COUNT the offending value */
+  int64_t utime, seq; /* seq: commands_t's `answers` */
+  double t;           /* the sample's time in the run */
+  int32_t n;          /* as sent: on FDI_WIRE_COUNT the offending value */
 } fdi_wire_vector;
 
 /* Decodes a signals_t or commands_t datagram of `len` bytes whose fingerprint must be `hash`

@@ -282,6 +282,8 @@ static const char *echo_plant = "tests/data/live_echo_plant.cfg";
 typedef struct {
   int64_t last_seq; /* of the newest message heard, -1 none */
   int count;
+  int64_t utime; /* of the newest commands message */
+  double t;
 } heard;
 
 static void on_commands(const lcm_recv_buf_t *rb, const char *ch, void *user) {
@@ -289,7 +291,8 @@ static void on_commands(const lcm_recv_buf_t *rb, const char *ch, void *user) {
   heard *h = user;
   fdi_commands_t c;
   if (fdi_commands_t_decode(rb->data, 0, (int)rb->data_size, &c) < 0) return;
-  h->last_seq = c.seq;
+  h->last_seq = c.answers;
+  h->utime = c.utime, h->t = c.t;
   h->count++;
   fdi_commands_t_decode_cleanup(&c);
 }
@@ -309,8 +312,13 @@ static int encode_sample(unsigned char *buf, int len, int64_t seq, double v0, do
   double v[3] = {v0, v1, 0.0};
   int8_t q[3] = {0, 0, 0};
   char *names[3] = {"a", "b", "c"};
-  fdi_signals_t m = {
-      .utime = seq * 50000, .seq = seq, .n = n, .values = v, .quality = q, .names = names};
+  fdi_signals_t m = {.utime = seq * 50000,
+                     .seq = seq,
+                     .t = 0.05 * (double)seq,
+                     .n = n,
+                     .values = v,
+                     .quality = q,
+                     .names = names};
   return fdi_signals_t_encode(buf, 0, len, &m);
 }
 
@@ -332,7 +340,7 @@ static int send_forgeries(lcm_t *lcm, int64_t seq) {
   for (int i = 0; i < 3; i++) {
     unsigned char m[256];
     memcpy(m, buf, (size_t)n);
-    put_be(m + 24, counts[i], 4);
+    put_be(m + 32, counts[i], 4); /* n, after hash, utime, seq and t */
     lcm_publish(lcm, "FDI_SENSORS", m, (unsigned)n), sent++;
   }
   lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n - 5), sent++; /* truncated */
@@ -348,6 +356,14 @@ static int send_forgeries(lcm_t *lcm, int64_t seq) {
     lcm_publish(lcm, "FDI_SENSORS", m, (unsigned)n), sent++;
   }
   n = encode_sample(buf, sizeof buf, seq, 1.0, 2.0, 3); /* three values for a width of two */
+  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n), sent++;
+  /* a commands message on the sensors' channel: the same layout, another fingerprint */
+  double v[2] = {1.0, 2.0};
+  int8_t q[2] = {0, 0};
+  char *names[2] = {"a", "b"};
+  fdi_commands_t c = {
+      .utime = 0, .answers = seq, .t = 0.0, .n = 2, .values = v, .quality = q, .names = names};
+  n = fdi_commands_t_encode(buf, 0, sizeof buf, &c);
   lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n), sent++;
   return sent;
 }
@@ -417,6 +433,10 @@ test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void
   pid_t diagram;
   heard h;
   lcm_t *lcm = start_echo_diagram(7, &diagram, csv, path, sizeof csv, &h);
+  /* The answer to the handshake: utime is the wall clock (microseconds since the Unix epoch, as
+   * LCM's tools expect), t the run's time of the sample answered (sample 0: t = 0). */
+  assert_true(llabs(h.utime / 1000000 - (int64_t)time(NULL)) < 60);
+  assert_near(h.t, 0.0, 0.0);
   /* Samples 1..49 at 0.05 s, then the plant "dies". */
   double start = now_s();
   int forged = 0;
@@ -480,6 +500,8 @@ test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void
   assert_non_null(strstr(log, "bytes after the end of the message"));
   assert_non_null(strstr(log, "sequence number 9223372036854775807 far from the expected"));
   assert_non_null(strstr(log, "negative sequence number"));
+  assert_non_null(strstr(log, "not a message of this channel's type (fingerprint differs)"));
+  assert_true(__fdi_signals_t_get_hash() != __fdi_commands_t_get_hash());
   assert_non_null(strstr(log, "wrong number of values: 3, the input block has 2"));
   assert_non_null(strstr(log, "nothing received for 2 s: peer lost"));
   snprintf(want, sizeof want, "%d messages lost, %d rejected", 4 + (n - 50), forged);
@@ -542,11 +564,16 @@ static void test_a_real_time_plant_holds_stale_commands_then_falls_back(void **s
     double v = 100.0 + (double)answered;
     int8_t q = 0;
     char *names[1] = {"u"};
-    fdi_commands_t c = {
-        .utime = 0, .seq = answered, .n = 1, .values = &v, .quality = &q, .names = names};
+    fdi_commands_t c = {.utime = 0,
+                        .answers = answered,
+                        .t = 0.0,
+                        .n = 1,
+                        .values = &v,
+                        .quality = &q,
+                        .names = names};
     fdi_commands_t_publish(lcm, "FDI_COMMANDS", &c);
     if (answered == 10) {
-      c.seq = 1010;
+      c.answers = 1010;
       fdi_commands_t_publish(lcm, "FDI_COMMANDS", &c);
     }
   }

@@ -33,7 +33,7 @@ static void test_plugin_load_errors_name_line_and_cause(void **state) {
   static const struct {
     const char *plugin, *expect;
   } cases[] = {
-      {"wrong_abi", "was built for block ABI version 3, this program has 2: rebuild it"},
+      {"wrong_abi", "was built for block ABI version 4, this program has 3: rebuild it"},
       {"no_entry", "has no entry point fdi_plugin_entry()"},
       {"duplicate_type", "duplicate block type 'gain'"},
   };
@@ -85,8 +85,76 @@ static void test_refused_plugin_leaves_registry_unchanged(void **state) {
   fdi_registry_free(reg);
 }
 
+/* docs/writing-blocks.md's complete plugin, built with the doc's own line from a checkout (both
+ * the code block on the page and docs/examples/window_plugin.c), loads into a host linked
+ * statically against libfdi.a without -rdynamic (the embedding example), whose init error it
+ * names, and runs there. Before the helpers were inline, such a host left fdi_param_error
+ * undefined. */
+static void test_documented_plugin_builds_and_loads_into_a_static_host(void **state) {
+  (void)state;
+  char *doc = read_text("docs/writing-blocks.md");
+  const char *code = strstr(doc, "A complete plugin, [examples/window_plugin.c]");
+  assert_non_null(code);
+  code = strstr(code, "```c\n");
+  assert_non_null(code);
+  code += 5;
+  const char *end = strstr(code, "```");
+  assert_non_null(end);
+  char src[512], cfg[512], cmd[2048];
+  snprintf(src, sizeof src, "%s/tests/doc_plugin.c", build_dir());
+  FILE *f = fopen(src, "w");
+  assert_non_null(f);
+  fwrite(code, 1, (size_t)(end - code), f);
+  fclose(f);
+  /* the documented build line, with our paths */
+  const char *line = strstr(
+      doc,
+      "cc -std=c11 -shared -fPIC -Iinclude docs/examples/window_plugin.c -o build/acme_window.so");
+  assert_non_null(line);
+  static char out[1 << 14];
+  for (int which = 0; which < 2; which++) {
+    snprintf(cmd, sizeof cmd,
+             "cc -std=c11 -shared -fPIC -Iinclude %s -o %s/tests/acme_window%d.so 2>&1",
+             which ? "docs/examples/window_plugin.c" : src, build_dir(), which);
+    if (run_command(cmd, out, sizeof out) != 0) fail_msg("%s: %s", cmd, out);
+    snprintf(cfg, sizeof cfg, "%s/tests/window%d.cfg", build_dir(), which);
+    f = fopen(cfg, "w");
+    assert_non_null(f);
+    fprintf(f,
+            "plugins = [ \"acme_window%d.so\" ];\n"
+            "blocks = ( { name = \"level\"; type = \"input\"; },\n"
+            "  { name = \"dev\"; type = \"acme.window\"; lo = 370.0; hi = 400.0; } );\n"
+            "connections = [ \"level.OUT -> dev.IN\" ];\n"
+            "tasks = ( { name = \"control\"; period = 0.1; blocks = [\"level\", \"dev\"]; } );\n",
+            which);
+    fclose(f);
+    snprintf(cmd, sizeof cmd, "%s/docs/examples/embed %s 2>/dev/null", build_dir(), cfg);
+    if (run_command(cmd, out, sizeof out) != 0) fail_msg("the static host: %s", out);
+    /* 380 (inside) until 1 s, 420 (outside) after, BAD for three cycles at 2 s */
+    assert_non_null(strstr(out, "0.50,380.0,1.000000000000,GOOD"));
+    assert_non_null(strstr(out, "1.50,420.0,0.000000000000,GOOD"));
+    assert_non_null(strstr(out, "2.10,420.0,0.000000000000,BAD"));
+    /* its init error, through the inline fdi_param_error, in the static host */
+    f = fopen(cfg, "w");
+    assert_non_null(f);
+    fprintf(f,
+            "plugins = [ \"acme_window%d.so\" ];\n"
+            "blocks = ( { name = \"level\"; type = \"input\"; },\n"
+            "  { name = \"dev\"; type = \"acme.window\"; lo = 400.0; hi = 370.0; } );\n"
+            "connections = [ \"level.OUT -> dev.IN\" ];\n"
+            "tasks = ( { name = \"control\"; period = 0.1; blocks = [\"level\", \"dev\"]; } );\n",
+            which);
+    fclose(f);
+    snprintf(cmd, sizeof cmd, "%s/docs/examples/embed %s 2>&1", build_dir(), cfg);
+    assert_int_equal(run_command(cmd, out, sizeof out), 3);
+    assert_non_null(strstr(out, "hi = 370 must exceed lo = 400"));
+  }
+  free(doc);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_documented_plugin_builds_and_loads_into_a_static_host),
       cmocka_unit_test(test_plugin_type_loads_from_config_and_runs),
       cmocka_unit_test(test_plugin_load_errors_name_line_and_cause),
       cmocka_unit_test(test_refused_plugin_leaves_registry_unchanged),

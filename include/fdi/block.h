@@ -17,21 +17,24 @@
  * quality of the outputs, and, for a fault that must stop the run (a plant's solver failure),
  * through io->fault.
  *
- * This header depends on the C standard library only, so a block ports to a controller.
+ * This header depends on the C standard library only, so a block ports to a controller, and it
+ * is self-contained: a plugin built against it needs no symbol from the fdi library.
  */
 #ifndef FDI_BLOCK_H
 #define FDI_BLOCK_H
 
 #include <math.h>
+#include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
 /* ABI version of this header; plugins are refused when theirs differs. */
-#define FDI_ABI_VERSION 2u
+#define FDI_ABI_VERSION 3u
 
 /* Status codes: success is 0, errors negative. One list gives the enum and the strings. */
 #define FDI_STATUS_LIST(X)                                                                         \
@@ -221,15 +224,32 @@ static inline double fdi_param_elem(const fdi_param_value *v, int i) {
   return v->array[v->len == 1 ? 0 : i];
 }
 
-/* FDI_OK when real-array parameter `param` has 1 or n elements, else the error, named. */
-fdi_status fdi_param_one_or_n(fdi_init_ctx *ctx, int param, int n);
-
-/* Writes a message for init failures: names the parameter (by index) in ctx. */
-fdi_status fdi_param_error(fdi_init_ctx *ctx, int param, const char *fmt, ...)
+/* Writes a message for init failures: names the parameter (by index) in ctx. Inline, like every
+ * helper here, so that a plugin needs no symbol from the library it is loaded into (a host
+ * linked statically, without -rdynamic, exports none). */
+static inline fdi_status fdi_param_error(fdi_init_ctx *ctx, int param, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
+static inline fdi_status fdi_param_error(fdi_init_ctx *ctx, int param, const char *fmt, ...) {
+  ctx->bad_param = param;
+  if (ctx->msg && ctx->msg_len > 0) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(ctx->msg, ctx->msg_len, fmt, ap);
+    va_end(ap);
+  }
+  return FDI_ERR_PARAM;
+}
+
+/* FDI_OK when real-array parameter `param` has 1 or n elements, else the error, named. */
+static inline fdi_status fdi_param_one_or_n(fdi_init_ctx *ctx, int param, int n) {
+  int len = ctx->params[param].len;
+  if (len == 1 || len == n) return FDI_OK;
+  if (n == 1) return fdi_param_error(ctx, param, "needs 1 element, not %d", len);
+  return fdi_param_error(ctx, param, "needs 1 or %d elements, not %d", n, len);
+}
 
 #ifdef __cplusplus
 }

@@ -14,6 +14,7 @@
 #include <time.h>
 
 #include <fdi/fdi.h>
+#include <fdi/sim.h>
 
 #include "../tests/alloc_counter.h"
 
@@ -222,6 +223,7 @@ static void lcm_round_trip(void) {
 }
 
 int main(void) {
+  fdi_sim_init();
   bench_block("scan.overhead", "", "");
   bench_block("block.gain", "{ name = \"b\"; type = \"gain\"; k = 2.0; }", "\"src.OUT -> b.IN\"");
   bench_block("block.sum", "{ name = \"b\"; type = \"sum\"; }",

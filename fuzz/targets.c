@@ -5,8 +5,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/wire.h"
+#include "../live/wire.h"
 #include "fdi/fdi.h"
+#include "fdi/sim.h"
 
 int fdi_fuzz_config(const uint8_t *data, size_t size) {
   if (size > 1 << 16) return 0; /* a config is text of a few kB; keep runs fast */
@@ -15,6 +16,7 @@ int fdi_fuzz_config(const uint8_t *data, size_t size) {
   memcpy(text, data, size);
   text[size] = '\0';
   char err[FDI_ERR_LEN];
+  fdi_sim_init(); /* the plants too: a config may name them (idempotent) */
   fdi_engine *e = fdi_engine_load_string(text, "fuzz.cfg", NULL, err, sizeof err);
   free(text);
   if (!e) return 0;

@@ -1,4 +1,6 @@
-/* sim_types.c - the explicit list of plant block types. */
+/* sim_types.c - the explicit list of plant block types, and fdi_sim_init, which makes them the
+ * default types of every registry (libfdi-sim on top of libfdi). */
+#include "fdi/sim.h"
 #include "sim_types.h"
 
 const fdi_block_type *const fdi_sim_types[] = {
@@ -7,3 +9,5 @@ const fdi_block_type *const fdi_sim_types[] = {
 };
 
 const int fdi_sim_count = FDI_COUNT(fdi_sim_types);
+
+void fdi_sim_init(void) { (void)fdi_default_types_add(fdi_sim_types, fdi_sim_count); }

@@ -1,4 +1,4 @@
-/* sim_types.h - the plant block types: the list the registry adds after the basic blocks. */
+/* sim_types.h - the plant block types of libfdi-sim (fdi_sim_init in sim_types.c adds them). */
 #ifndef FDI_SIM_TYPES_H
 #define FDI_SIM_TYPES_H
 

@@ -17,9 +17,10 @@
 #include "fdi/plant.h"
 #include "fmea.h"
 #include "tree.h"
-#include "csv.h"
+#include "../engine/csv.h"
 #include "identify.h"
-#include "live.h"
+#include "fdi/live.h"
+#include "fdi/sim.h"
 #include "mc.h"
 
 enum { EXIT_RUN = 1, EXIT_USAGE = 2, EXIT_CONFIG = 3 };
@@ -885,6 +886,7 @@ static const char *usage_of(const char *name) {
 }
 
 int main(int argc, char **argv) {
+  fdi_sim_init(); /* the plant types, from libfdi-sim */
   if (argc < 2) {
     fputs(main_usage, stderr);
     return EXIT_USAGE;

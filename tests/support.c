@@ -9,6 +9,12 @@
 
 #include <math.h>
 
+#include "fdi/sim.h"
+
+/* The tests load configs with plants: libfdi-sim's types, registered once before main (a test
+ * convenience; the library itself registers nothing by constructor). */
+__attribute__((constructor)) static void register_plants(void) { fdi_sim_init(); }
+
 void assert_near_at(double a, double b, double tol, const char *file, int line) {
   if (fabs(a - b) <= tol) return;
   print_error("%.17g != %.17g (difference %.3g, tolerance %.3g)\n", a, b, fabs(a - b), tol);

@@ -195,7 +195,51 @@ static void test_version_man_page_and_install(void **state) {
   assert_non_null(strstr(out, "prefix=/opt/fdi"));
   snprintf(path, sizeof path, "%s/tests/inst/opt/fdi/share/man/man1/fdi.1", build_dir());
   free(read_text(path));
+  /* the plant and LCM libraries have their own pkg-config files, on top of fdi */
+  static const char *const pcs[] = {"fdi-sim", "fdi-lcm"};
+  for (int i = 0; i < 2; i++) {
+    snprintf(path, sizeof path, "%s/tests/inst/opt/fdi/lib/pkgconfig/%s.pc", build_dir(), pcs[i]);
+    char *pc = read_text(path);
+    assert_non_null(strstr(pc, want));
+    char req[64];
+    snprintf(req, sizeof req, "Requires: fdi = %s", file);
+    assert_non_null(strstr(pc, req));
+    free(pc);
+  }
   free(file);
+}
+
+/* The core library needs neither SUNDIALS nor LCM: libfdi references no CVODE or LCM symbol and
+ * links neither; the plants are in libfdi-sim, the live bridge in libfdi-lcm. A host with the
+ * core alone (the embedding example) is told where a plant type lives. */
+static void test_core_library_has_no_sundials_or_lcm(void **state) {
+  (void)state;
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd,
+           "nm -u %s/libfdi.a %s/libfdi.so | grep -ci 'cvode\\|sundials\\|lcm_'; "
+           "ldd %s/libfdi.so | grep -ci 'sundials\\|liblcm'",
+           build_dir(), build_dir(), build_dir());
+  run_command(cmd, out, sizeof out);
+  assert_string_equal(out, "0\n0\n");
+  snprintf(cmd, sizeof cmd,
+           "nm %s/libfdi-sim.a | grep -c ' T fdi_sim_init'; nm %s/libfdi-lcm.a | grep -c ' T "
+           "fdi_live_main'",
+           build_dir(), build_dir());
+  run_command(cmd, out, sizeof out);
+  assert_string_equal(out, "1\n1\n");
+  char cfg[512];
+  snprintf(cfg, sizeof cfg, "%s/tests/core_plant.cfg", build_dir());
+  FILE *f = fopen(cfg, "w");
+  assert_non_null(f);
+  fputs("blocks = ( { name = \"level\"; type = \"input\"; },\n"
+        "  { name = \"dev\"; type = \"plant.first_order\"; T = 1.0; } );\n"
+        "connections = [ \"level.OUT -> dev.U\" ];\n"
+        "tasks = ( { name = \"control\"; period = 0.1; blocks = [\"level\", \"dev\"]; } );\n",
+        f);
+  fclose(f);
+  snprintf(cmd, sizeof cmd, "%s/docs/examples/embed %s 2>&1", build_dir(), cfg);
+  assert_int_equal(run_command(cmd, out, sizeof out), 3);
+  assert_non_null(strstr(out, "unknown type 'plant.first_order' (the plants are in libfdi-sim"));
 }
 
 /* fdi sim's numbers are the shortest that read back exactly: every field equals, bit for bit,
@@ -277,6 +321,7 @@ int main(void) {
       cmocka_unit_test(test_block_reference_in_docs_is_current),
       cmocka_unit_test(test_embedding_example_matches_the_closed_form),
       cmocka_unit_test(test_version_man_page_and_install),
+      cmocka_unit_test(test_core_library_has_no_sundials_or_lcm),
       cmocka_unit_test(test_sim_numbers_are_shortest_and_exact),
       cmocka_unit_test(test_lcm_log_that_cannot_be_opened_is_named),
       cmocka_unit_test(test_make_spy_starts_lcm_spy),

@@ -37,7 +37,12 @@ typedef struct fdi_registry fdi_registry;
 /* The library's version, "MAJOR.MINOR.PATCH" (the file VERSION; releases are tagged vVERSION). */
 const char *fdi_version(void);
 
-/* A registry holding the built-in types. NULL when out of memory. */
+/* Types every registry made after this call holds besides the built-ins: how a library of block
+ * types makes them known to fdi_engine_load without a registry of the host's (libfdi-sim's
+ * fdi_sim_init() adds its plants so). Call at start-up, before loading; not thread-safe. */
+fdi_status fdi_default_types_add(const fdi_block_type *const *types, int n);
+
+/* A registry holding the built-in types (and the default ones). NULL when out of memory. */
 fdi_registry *fdi_registry_new(void);
 void fdi_registry_free(fdi_registry *reg);
 /* Adds one type; fails on a duplicate name or an incomplete descriptor. */

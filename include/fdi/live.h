@@ -1,4 +1,8 @@
-/* live.h - the live runs of the fdi program over LCM (live.c). */
+/*
+ * fdi/live.h - a diagram or a plant run live over LCM: the bridge of libfdi-lcm (live/live.c),
+ * which `fdi run` and `fdi plant` are a front to. A host links it with
+ * `pkg-config --libs fdi-lcm` (and fdi-sim for a plant) and calls fdi_live_main.
+ */
 #ifndef FDI_LIVE_H
 #define FDI_LIVE_H
 

@@ -469,6 +469,10 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
   if (!b->type) {
     char hint[160];
     did_you_mean(hint, sizeof hint, type, fdi_registry_count(e->reg), type_name_at, e->reg);
+    if (!hint[0] && strncmp(type, "plant.", 6) == 0)
+      snprintf(hint, sizeof hint,
+               " (the plants are in libfdi-sim: a host links it and calls "
+               "fdi_sim_init() first)");
     return fail(L, line,
                 "block '%s': unknown type '%s'%s; `fdi blocks` lists the types, and a plugin may "
                 "be missing from `plugins`",

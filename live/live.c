@@ -36,14 +36,14 @@
 #include <string.h>
 #include <time.h>
 
-#include "csv.h"
+#include "../engine/csv.h"
 #include "fdi/fdi.h"
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
 #include "fdi_residuals_t.h"
 #include "fdi_signals_t.h"
 #include "../blocks/rng.h"
-#include "live.h"
+#include "fdi/live.h"
 #include "wire.h"
 
 enum { MAX_LINKS = 16, MAX_SIG = 64, RING = 1024, MAX_REJECT_LINES = 10 };

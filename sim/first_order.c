@@ -62,6 +62,20 @@ static int fo_jac(double t, const double *x, const double *u, double *J, const v
   return 0;
 }
 
+static int fo_jac_u(double t, const double *x, const double *u, double *Bu, const void *data) {
+  (void)t, (void)x, (void)u;
+  const fo_data *d = data;
+  Bu[0] = d->K / d->T;
+  return 0;
+}
+
+static int fo_output_jac(double t, const double *x, const double *u, double *Cx, double *Du,
+                         const void *data) {
+  (void)t, (void)x, (void)u, (void)data;
+  Cx[0] = 1.0, Du[0] = 0.0;
+  return 0;
+}
+
 static void fo_output(double t, const double *x, const double *u, double *y, const void *data) {
   (void)t, (void)u;
   y[0] = ((const fo_data *)data)->offset + x[0];
@@ -79,6 +93,8 @@ static const fdi_plant_model first_order = {
     .rhs = fo_rhs,
     .jac = fo_jac,
     .output = fo_output,
+    .jac_u = fo_jac_u,
+    .output_jac = fo_output_jac,
 };
 
 FDI_PLANT_TYPE(fdi_type_plant_first_order, "plant.first_order",

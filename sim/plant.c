@@ -300,8 +300,9 @@ static int dynamic_states(const fdi_plant_model *m) {
 /* Central-difference step: the cube root of the machine epsilon, scaled. */
 static double fd_step(double v) { return 6e-6 * fmax(fabs(v), 1e-3); }
 
-fdi_status fdi_plant_linearize(const fdi_plant_model *m, const void *data, const double *x,
-                               const double *u, double *A, double *B, double *C, double *D) {
+fdi_status fdi_plant_linearize_numeric(const fdi_plant_model *m, const void *data, const double *x,
+                                       const double *u, double *A, double *B, double *C,
+                                       double *D) {
   int n = m->n_states, nd = dynamic_states(m), nu = m->n_inputs, ny = m->n_outputs;
   double *xp = malloc((size_t)n * sizeof *xp), *up = malloc((size_t)(nu + 1) * sizeof *up);
   double *f1 = malloc((size_t)n * sizeof *f1), *f2 = malloc((size_t)n * sizeof *f2);
@@ -335,6 +336,43 @@ fdi_status fdi_plant_linearize(const fdi_plant_model *m, const void *data, const
   }
   free(xp), free(up), free(f1), free(f2), free(y1), free(y2);
   return st;
+}
+
+fdi_status fdi_plant_linearize_how(const fdi_plant_model *m, const void *data, const double *x,
+                                   const double *u, double *A, double *B, double *C, double *D,
+                                   int *analytic) {
+  int n = m->n_states, nd = dynamic_states(m), nu = m->n_inputs, ny = m->n_outputs;
+  fdi_status st = fdi_plant_linearize_numeric(m, data, x, u, A, B, C, D);
+  int how[4] = {0, 0, 0, 0};
+  double *J = malloc((size_t)(n * n + n * nu + ny * n + ny * nu + 1) * sizeof *J);
+  if (!J) st = FDI_ERR_NOMEM;
+  double *Bu = J + n * n, *Cx = Bu + n * nu, *Du = Cx + ny * n;
+  /* the model's own Jacobians replace the differences, restricted to the dynamic states */
+  if (st == FDI_OK && m->jac && m->jac(0.0, x, u, J, data) == 0) {
+    for (int i = 0; i < nd; i++)
+      for (int j = 0; j < nd; j++) A[i * nd + j] = J[i * n + j];
+    how[0] = 1;
+  }
+  if (st == FDI_OK && m->jac_u && m->jac_u(0.0, x, u, Bu, data) == 0) {
+    for (int i = 0; i < nd; i++)
+      for (int j = 0; j < nu; j++) B[i * nu + j] = Bu[i * nu + j];
+    how[1] = 1;
+  }
+  if (st == FDI_OK && m->output_jac && m->output_jac(0.0, x, u, Cx, Du, data) == 0) {
+    for (int i = 0; i < ny; i++) {
+      for (int j = 0; j < nd; j++) C[i * nd + j] = Cx[i * n + j];
+      for (int j = 0; j < nu; j++) D[i * nu + j] = Du[i * nu + j];
+    }
+    how[2] = how[3] = 1;
+  }
+  free(J);
+  if (analytic) memcpy(analytic, how, sizeof how);
+  return st;
+}
+
+fdi_status fdi_plant_linearize(const fdi_plant_model *m, const void *data, const double *x,
+                               const double *u, double *A, double *B, double *C, double *D) {
+  return fdi_plant_linearize_how(m, data, x, u, A, B, C, D, NULL);
 }
 
 /* Solves the m x m system M z = b in place by Gaussian elimination with partial pivoting. */

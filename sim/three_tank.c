@@ -191,6 +191,37 @@ static int tank_jac(double t, const double *x, const double *u, double *J, const
   return 0;
 }
 
+/* df/du: a pump's flow (ml/s, within [0, qmax]) fills its tank at 1e-6 / S m/s per ml/s, and
+ * counts into V_IN. */
+static int tank_jac_u(double t, const double *x, const double *u, double *Bu, const void *data) {
+  (void)t;
+  const tank_data *d = data;
+  tank_flows f;
+  flows(d, x, u, &f);
+  for (int i = 0; i < N_STATES * 2; i++) Bu[i] = 0.0;
+  const int tank_of[2] = {X_H1, X_H3};
+  for (int k = 0; k < 2; k++) {
+    double on = u[k] > 0.0 && u[k] < d->qmax ? 1e-6 : 0.0; /* a clamped pump does not respond */
+    Bu[tank_of[k] * 2 + k] = f.held[tank_of[k]] ? 0.0 : on / d->S;
+    Bu[X_VIN * 2 + k] = on;
+  }
+  return 0;
+}
+
+/* dy/dx: levels in mm (1000 per m), the outflow Q3 in ml/s through the orifice's slope, the
+ * totals as they are; no output depends on u directly. */
+static int tank_output_jac(double t, const double *x, const double *u, double *Cx, double *Du,
+                           const void *data) {
+  (void)t, (void)u;
+  const tank_data *d = data;
+  for (int i = 0; i < 7 * N_STATES; i++) Cx[i] = 0.0;
+  for (int i = 0; i < 7 * 2; i++) Du[i] = 0.0;
+  for (int i = 0; i < 3; i++) Cx[i * N_STATES + i] = 1e3;
+  Cx[3 * N_STATES + X_H3] = x[X_H3] > 0.0 ? 1e6 * orifice_slope(d, d->az3, x[X_H3]) : 0.0;
+  Cx[4 * N_STATES + X_VIN] = Cx[5 * N_STATES + X_VOUT] = Cx[6 * N_STATES + X_VOVER] = 1.0;
+  return 0;
+}
+
 static void tank_output(double t, const double *x, const double *u, double *y, const void *data) {
   (void)t, (void)u;
   const tank_data *d = data;
@@ -226,6 +257,8 @@ static const fdi_plant_model three_tank = {
     .jac = tank_jac,
     .output = tank_output,
     .project = tank_project,
+    .jac_u = tank_jac_u,
+    .output_jac = tank_output_jac,
 };
 
 FDI_PLANT_TYPE(fdi_type_plant_three_tank, "plant.three_tank",

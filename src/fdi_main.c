@@ -505,7 +505,8 @@ static void print_json_strings(const char *key, const char *const *v, int n, int
 
 static void print_json_vector(const char *key, const double *v, int n) {
   printf("  \"%s\": [", key);
-  for (int i = 0; i < n; i++) printf("%s%.17g", i ? ", " : "", v[i]);
+  char num[32];
+  for (int i = 0; i < n; i++) printf("%s%s", i ? ", " : "", fdi_shortest(num, v[i]));
   printf("],\n");
 }
 
@@ -513,7 +514,10 @@ static void print_json_matrix(const char *key, const double *M, int rows, int co
   printf("  \"%s\": [", key);
   for (int i = 0; i < rows; i++) {
     printf("%s[", i ? ",\n        " : "");
-    for (int j = 0; j < cols; j++) printf("%s%.17g", j ? ", " : "", M[i * cols + j]);
+    for (int j = 0; j < cols; j++) {
+      char num[32];
+      printf("%s%s", j ? ", " : "", fdi_shortest(num, M[i * cols + j]));
+    }
     printf("]");
   }
   printf("]%s\n", last ? "" : ",");
@@ -587,7 +591,8 @@ static int cmd_linearize(int argc, char **argv) {
   } else {
     residual = fdi_plant_equilibrium(m, data, x, u);
   }
-  if (fdi_plant_linearize(m, data, x, u, A, B, C, D) != FDI_OK) {
+  int analytic[4];
+  if (fdi_plant_linearize_how(m, data, x, u, A, B, C, D, analytic) != FDI_OK) {
     fprintf(stderr, "fdi linearize: the right-hand side failed at the operating point\n");
     rc = EXIT_RUN;
     goto done;
@@ -602,6 +607,10 @@ static int cmd_linearize(int argc, char **argv) {
   print_json_vector("x", x, nd);
   print_json_vector("u", u, nu);
   printf("  \"residual\": %.17g,\n", residual);
+  /* which matrices came from the model's Jacobians (exact) and which from differences */
+  printf("  \"analytic\": {\"A\": %s, \"B\": %s, \"C\": %s, \"D\": %s},\n",
+         analytic[0] ? "true" : "false", analytic[1] ? "true" : "false",
+         analytic[2] ? "true" : "false", analytic[3] ? "true" : "false");
   print_json_matrix("A", A, nd, nd, 0);
   print_json_matrix("B", B, nd, nu, 0);
   print_json_matrix("C", C, ny, nd, 0);

@@ -124,18 +124,29 @@ static void test_linearisation_matches_the_analytic_jacobian(void **state) {
   const void *data = fdi_plant_data_of(st);
   const double *x = fdi_plant_state_of(st);
   double u[2] = {35.0, 31.8}, A[9], B[6], C[21], D[14], J[36];
-  assert_int_equal(fdi_plant_linearize(m, data, x, u, A, B, C, D), FDI_OK);
+  double An[9], Bn[6], Cn[21], Dn[14];
+  int how[4];
+  assert_int_equal(fdi_plant_linearize_how(m, data, x, u, A, B, C, D, how), FDI_OK);
+  for (int i = 0; i < 4; i++) assert_int_equal(how[i], 1); /* all from the model's Jacobians */
+  assert_int_equal(fdi_plant_linearize_numeric(m, data, x, u, An, Bn, Cn, Dn), FDI_OK);
   assert_int_equal(m->jac(0.0, x, u, J, data), 0);
   for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++)
-      assert_near(A[i * 3 + j], J[i * 6 + j], 1e-7 * fabs(J[i * 6 + j]) + 1e-15);
+    for (int j = 0; j < 3; j++) {
+      assert_near(A[i * 3 + j], J[i * 6 + j], 0.0); /* the model's own */
+      assert_near(An[i * 3 + j], J[i * 6 + j], 1e-7 * fabs(J[i * 6 + j]) + 1e-15);
+    }
+  /* the analytic B, C, D against central differences: the model's Jacobians are right */
+  for (int i = 0; i < 6; i++) assert_near(B[i], Bn[i], 1e-9 * fabs(B[i]) + 1e-15);
+  for (int i = 0; i < 21; i++) assert_near(C[i], Cn[i], 1e-7 * fabs(C[i]) + 1e-12);
+  for (int i = 0; i < 14; i++) assert_near(D[i], Dn[i], 1e-12);
   /* Closed form: d(dh1/dt)/dh1 = -az12 Sn sqrt(2g) / (2 S sqrt(h1 - h2)). */
   assert_near(A[0], -0.5 * SN * sqrt(2.0 * G) / (2.0 * S * sqrt(0.1)), 1e-9);
   /* B: 1 ml/s raises dh/dt by 1e-6 / S; C: levels in mm. */
   assert_near(B[0], 1e-6 / S, 1e-12);
   assert_near(B[5], 1e-6 / S, 1e-12);
   assert_near(B[1] + B[2] + B[3] + B[4], 0.0, 1e-15);
-  assert_near(C[0], 1000.0, 1e-6);
+  assert_near(C[0], 1000.0, 0.0);   /* exactly: levels in mm (differences gave 999.99999999767) */
+  assert_near(Cn[0], 1000.0, 1e-6); /* differences: right to about 1e-12 relative */
   fdi_engine_free(e);
 }
 

@@ -51,6 +51,12 @@ typedef struct fdi_plant_model {
   void (*output)(double t, const double *x, const double *u, double *y, const void *data);
   /* Optional: brings x back into its feasible set (levels in [0, h_max]); 1 when it moved. */
   int (*project)(double *x, const void *data);
+  /* Optional, for linearisation (fdi linearize): Bu = df/du (n_states x n_inputs), and the
+   * outputs' Jacobians Cx = dy/dx (n_outputs x n_states) and Du = dy/du (n_outputs x n_inputs),
+   * row-major; 0 on success. Where a model gives them (and jac), the linearisation is exact. */
+  int (*jac_u)(double t, const double *x, const double *u, double *Bu, const void *data);
+  int (*output_jac)(double t, const double *x, const double *u, double *Cx, double *Du,
+                    const void *data);
 } fdi_plant_model;
 
 /* Parameters every plant has, first in its parameter table. */
@@ -139,10 +145,18 @@ const void *fdi_plant_data_of(const void *state);
 const double *fdi_plant_state_of(const void *state);
 const double *fdi_plant_input_of(const void *state);
 
-/* Linearisation at (x, u) by central differences of the right-hand side and the outputs, over
- * the nd dynamic states: A (nd x nd), B (nd x m), C (p x nd), D (p x m), row-major. */
+/* Linearisation at (x, u) over the nd dynamic states: A (nd x nd), B (nd x m), C (p x nd),
+ * D (p x m), row-major; from the model's analytic Jacobians (jac, jac_u, output_jac) where it
+ * has them, else by central differences. `analytic` (may be NULL) gets, for A, B, C, D in turn,
+ * 1 where the model's Jacobian gave the matrix. */
 fdi_status fdi_plant_linearize(const fdi_plant_model *m, const void *data, const double *x,
                                const double *u, double *A, double *B, double *C, double *D);
+fdi_status fdi_plant_linearize_how(const fdi_plant_model *m, const void *data, const double *x,
+                                   const double *u, double *A, double *B, double *C, double *D,
+                                   int *analytic);
+/* The same by central differences only (to check a model's Jacobians against). */
+fdi_status fdi_plant_linearize_numeric(const fdi_plant_model *m, const void *data, const double *x,
+                                       const double *u, double *A, double *B, double *C, double *D);
 /* The inputs that hold x at rest (dx/dt = 0 over the dynamic states), by Gauss-Newton from the
  * guess in u. Returns the norm of dx/dt left, in state units per second. */
 double fdi_plant_equilibrium(const fdi_plant_model *m, const void *data, const double *x,

@@ -262,6 +262,25 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
     } else {
       if (take_refs(L, config_setting_get_member(s, "signals"), p->ref, p->names, &p->n, err, len))
         return -1;
+      /* names = [...]: what the message calls each element (h1 [mm]) instead of the port it
+       * is read from (fault1.OUT); one per signal */
+      const config_setting_t *nm = config_setting_get_member(s, "names");
+      if (nm) {
+        if (!config_setting_is_aggregate(nm) || config_setting_length(nm) != p->n) {
+          char what[64];
+          snprintf(what, sizeof what, "(%d signals)", p->n);
+          return fail(err, len, L->path, (int)config_setting_source_line(nm),
+                      "names must be a list of one string per signal", what);
+        }
+        for (int j = 0; j < p->n; j++) {
+          const char *label = config_setting_get_string(config_setting_get_elem(nm, (unsigned)j));
+          if (!label)
+            return fail(err, len, L->path, (int)config_setting_source_line(nm), "names are strings",
+                        NULL);
+          free(p->names[j]);
+          p->names[j] = strdup(label);
+        }
+      }
       if (p->type == T_RESIDUALS) {
         const config_setting_t *sym = config_setting_get_member(s, "symptoms");
         if (sym && take_refs(L, sym, p->sym, NULL, &p->n_sym, err, len)) return -1;

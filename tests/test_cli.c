@@ -311,6 +311,25 @@ static void test_make_spy_starts_lcm_spy(void **state) {
   assert_null(strstr(out, "Unrecognized VM option"));
 }
 
+/* A publication's names must be one string per signal: refused with the file and line. */
+static void test_lcm_publication_names_are_checked(void **state) {
+  (void)state;
+  char path[512];
+  snprintf(path, sizeof path, "%s/tests/names.cfg", build_dir());
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs("base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; width = 2; } );\n"
+        "lcm = { publish = ( { channel = \"C\"; type = \"signals\"; signals = [\"x.OUT[0]\", "
+        "\"x.OUT[1]\"];\n  names = [\"only one\"]; } ); };\n",
+        f);
+  fclose(f);
+  char args[600];
+  snprintf(args, sizeof args, "run --lcm memq:// -n 1 %s 2>&1", path);
+  assert_int_not_equal(fdi(args), 0);
+  assert_non_null(
+      strstr(out, "names.cfg:4: lcm: names must be a list of one string per signal (2 signals)"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sim_csv_matches_the_closed_form),
@@ -324,6 +343,7 @@ int main(void) {
       cmocka_unit_test(test_core_library_has_no_sundials_or_lcm),
       cmocka_unit_test(test_sim_numbers_are_shortest_and_exact),
       cmocka_unit_test(test_lcm_log_that_cannot_be_opened_is_named),
+      cmocka_unit_test(test_lcm_publication_names_are_checked),
       cmocka_unit_test(test_make_spy_starts_lcm_spy),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);

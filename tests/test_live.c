@@ -284,6 +284,7 @@ typedef struct {
   int count;
   int64_t utime; /* of the newest commands message */
   double t;
+  char name[32]; /* its first element's name */
 } heard;
 
 static void on_commands(const lcm_recv_buf_t *rb, const char *ch, void *user) {
@@ -293,6 +294,7 @@ static void on_commands(const lcm_recv_buf_t *rb, const char *ch, void *user) {
   if (fdi_commands_t_decode(rb->data, 0, (int)rb->data_size, &c) < 0) return;
   h->last_seq = c.answers;
   h->utime = c.utime, h->t = c.t;
+  if (c.n > 0) snprintf(h->name, sizeof h->name, "%s", c.names[0]);
   h->count++;
   fdi_commands_t_decode_cleanup(&c);
 }
@@ -437,6 +439,7 @@ test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void
    * LCM's tools expect), t the run's time of the sample answered (sample 0: t = 0). */
   assert_true(llabs(h.utime / 1000000 - (int64_t)time(NULL)) < 60);
   assert_near(h.t, 0.0, 0.0);
+  assert_string_equal(h.name, "u [%]"); /* the configured name, not the port g.OUT */
   /* Samples 1..49 at 0.05 s, then the plant "dies". */
   double start = now_s();
   int forged = 0;

@@ -41,7 +41,37 @@ struct fdi_plant {
   SUNMatrix A;
   SUNLinearSolver LS;
   char solver_msg[160];
+  fdi_plant_stats total; /* counts of the integrations before the last restart */
+  long restarts;
 };
+
+/* The counts CVODE holds since its last (re)start. */
+static void cvode_counts(const fdi_plant *p, fdi_plant_stats *c) {
+  long v[6] = {0, 0, 0, 0, 0, 0};
+  CVodeGetNumSteps(p->cvode, &v[0]);
+  CVodeGetNumRhsEvals(p->cvode, &v[1]);
+  CVodeGetNumLinSolvSetups(p->cvode, &v[2]);
+  CVodeGetNumJacEvals(p->cvode, &v[3]);
+  CVodeGetNumErrTestFails(p->cvode, &v[4]);
+  CVodeGetNumNonlinSolvConvFails(p->cvode, &v[5]);
+  *c = (fdi_plant_stats){.steps = v[0],
+                         .rhs_evals = v[1],
+                         .lin_setups = v[2],
+                         .jac_evals = v[3],
+                         .err_test_fails = v[4],
+                         .conv_fails = v[5]};
+}
+
+/* A restart resets CVODE's counters: keep what it had counted. */
+static void reinit(fdi_plant *p, double t0) {
+  fdi_plant_stats c;
+  cvode_counts(p, &c);
+  p->total.steps += c.steps, p->total.rhs_evals += c.rhs_evals;
+  p->total.lin_setups += c.lin_setups, p->total.jac_evals += c.jac_evals;
+  p->total.err_test_fails += c.err_test_fails, p->total.conv_fails += c.conv_fails;
+  p->restarts++;
+  CVodeReInit(p->cvode, t0, p->xv);
+}
 
 /* ---- CVODE callbacks ------------------------------------------------------------------------ */
 
@@ -189,6 +219,8 @@ void fdi_plant_reset(void *state) {
   p->failed = 0;
   p->solver_msg[0] = '\0';
   CVodeReInit(p->cvode, 0.0, p->xv);
+  p->total = (fdi_plant_stats){0};
+  p->restarts = 0;
   p->need_reinit = 0;
 }
 
@@ -235,7 +267,7 @@ static int integrate(fdi_plant *p, const fdi_io *io, double t0, double t1, const
   if (t1 <= t0) return 0;
   if (p->need_reinit || memcmp(u, p->u, (size_t)p->nu * sizeof(double)) != 0) {
     memcpy(p->u, u, (size_t)p->nu * sizeof(double));
-    CVodeReInit(p->cvode, t0, p->xv);
+    reinit(p, t0);
     p->need_reinit = 0;
   }
   CVodeSetStopTime(p->cvode, t1);
@@ -434,4 +466,17 @@ double fdi_plant_equilibrium(const fdi_plant_model *m, const void *data, const d
   }
   free(A), free(B), free(C), free(D), free(f), free(M), free(g);
   return norm;
+}
+
+fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st) {
+  const fdi_plant *p = ((const fdi_plant_handle *)state)->p;
+  if (!p || !p->cvode) return FDI_ERR_ARG;
+  fdi_plant_stats c;
+  cvode_counts(p, &c);
+  *st = p->total;
+  st->steps += c.steps, st->rhs_evals += c.rhs_evals, st->lin_setups += c.lin_setups;
+  st->jac_evals += c.jac_evals, st->err_test_fails += c.err_test_fails;
+  st->conv_fails += c.conv_fails;
+  st->restarts = p->restarts;
+  return FDI_OK;
 }

@@ -74,6 +74,7 @@ static const char *const sim_usage =
     "  -q, --quality        add a quality column after each signal (0 GOOD, 1 UNCERTAIN, 2 BAD)\n"
     "  -r, --realtime[=X]   pace ticks by the wall clock, X times real time (default 1)\n"
     "  -S, --stats          print per-task scan statistics to standard error at the end\n"
+    "  -v, --verbose        print each plant's CVODE statistics to standard error at the end\n"
     "  -D, --set B.P=V      set parameter P of block B to V (config syntax), repeatable\n";
 
 /* ---- fdi blocks ----------------------------------------------------------------------------- */
@@ -309,24 +310,22 @@ static int parse_u64(const char *s, uint64_t *out) {
 }
 
 static int cmd_sim(int argc, char **argv) {
-  static const struct option opts[] = {{"ticks", required_argument, 0, 'n'},
-                                       {"output", required_argument, 0, 'o'},
-                                       {"seed", required_argument, 0, 's'},
-                                       {"quality", no_argument, 0, 'q'},
-                                       {"realtime", optional_argument, 0, 'r'},
-                                       {"stats", no_argument, 0, 'S'},
-                                       {"set", required_argument, 0, 'D'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
+  static const struct option opts[] = {
+      {"ticks", required_argument, 0, 'n'},    {"output", required_argument, 0, 'o'},
+      {"seed", required_argument, 0, 's'},     {"quality", no_argument, 0, 'q'},
+      {"realtime", optional_argument, 0, 'r'}, {"stats", no_argument, 0, 'S'},
+      {"verbose", no_argument, 0, 'v'},        {"set", required_argument, 0, 'D'},
+      {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
   uint64_t ticks = 0, seed = 0;
   const char **sets = calloc((size_t)argc + 1, sizeof *sets);
   int n_sets = 0;
   if (!sets) return EXIT_RUN;
-  int have_ticks = 0, have_seed = 0, quality = 0, stats = 0, c;
+  int have_ticks = 0, have_seed = 0, quality = 0, stats = 0, verbose = 0, c;
   double speed = 0.0;
   const char *output = NULL;
-  while ((c = getopt_long(argc, argv, "n:o:s:qr::SD:h", opts, NULL)) != -1) {
+  while ((c = getopt_long(argc, argv, "n:o:s:qr::SvD:h", opts, NULL)) != -1) {
     switch (c) {
+    case 'v': verbose = 1; break;
     case 'D': sets[n_sets++] = optarg; break;
     case 'n':
       if (parse_u64(optarg, &ticks)) {
@@ -459,6 +458,20 @@ static int cmd_sim(int argc, char **argv) {
       if (quality) fprintf(out, ",%d", s.q);
     }
     fputc('\n', out);
+  }
+  for (int b = 0; verbose && b < fdi_engine_block_count(e); b++) {
+    /* the integrator's work per plant block: a cost that shows only here */
+    const fdi_block_type *t = fdi_engine_block_type(e, b);
+    fdi_plant_stats ps;
+    if (!t || t->step != fdi_plant_step ||
+        fdi_plant_get_stats(fdi_engine_block_state(e, b), &ps) != FDI_OK)
+      continue;
+    fprintf(stderr,
+            "plant %s (%s): CVODE %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, "
+            "%ld linear-solver setups, %ld error-test and %ld convergence failures, %ld restarts "
+            "(an input changed)\n",
+            fdi_engine_block_name(e, b), t->name, ps.steps, ps.rhs_evals, ps.jac_evals,
+            ps.lin_setups, ps.err_test_fails, ps.conv_fails, ps.restarts);
   }
   if (stats || speed > 0.0) {
     /* A paced run always says whether it kept its periods. */

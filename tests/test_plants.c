@@ -434,12 +434,43 @@ static void test_lq_design_reproduces_the_shipped_gains(void **state) {
                       "configs/three_tank_drift.cfg", 6);
 }
 
+/* The solver statistics a plant keeps (fdi sim -v): with constant inputs CVODE runs on from its
+ * one start, with an input that changes every sample it restarts every sample and works far
+ * harder (the closed-loop cost docs/performance.md reports); a reset clears the counts. */
+static void test_plant_solver_statistics(void **state) {
+  (void)state;
+  fdi_plant_stats st[2];
+  for (int moving = 0; moving < 2; moving++) {
+    fdi_engine *e = tank_with_inputs(
+        moving ? "{ name = \"q1\"; type = \"source.sine\"; offset = 35.0; amplitude = 5.0; "
+                 "frequency = 0.01; }"
+               : "{ name = \"q1\"; type = \"constant\"; value = 35.0; }",
+        "{ name = \"q2\"; type = \"constant\"; value = 31.8; }", "");
+    for (int k = 0; k < 100; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "tank"));
+    assert_int_equal(fdi_plant_get_stats(ps, &st[moving]), FDI_OK);
+    assert_true(st[moving].steps > 0 && st[moving].rhs_evals >= st[moving].steps);
+    fdi_engine_reset(e);
+    fdi_plant_stats zero;
+    assert_int_equal(fdi_plant_get_stats(ps, &zero), FDI_OK);
+    assert_int_equal(zero.steps + zero.restarts, 0);
+    fdi_engine_free(e);
+  }
+  print_message("100 samples: %ld steps, %ld restarts with constant inputs; %ld steps, %ld "
+                "restarts with a moving one\n",
+                st[0].steps, st[0].restarts, st[1].steps, st[1].restarts);
+  assert_true(st[0].restarts <= 1);
+  assert_true(st[1].restarts >= 99);
+  assert_true(st[1].steps > 3 * st[0].steps);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_three_tank_operating_point_is_an_equilibrium),
       cmocka_unit_test(test_three_tank_mass_balance_holds),
       cmocka_unit_test(test_levels_stay_within_the_tanks),
       cmocka_unit_test(test_linearisation_matches_the_analytic_jacobian),
+      cmocka_unit_test(test_plant_solver_statistics),
       cmocka_unit_test(test_first_order_step_equals_the_exponential),
       cmocka_unit_test(test_reactor_follows_the_second_order_transfer),
       cmocka_unit_test(test_vehicle_matches_the_linear_bicycle_model_below_the_limit),

@@ -139,6 +139,13 @@ typedef struct {
 
 /* ---- Analysis of a loaded plant block (for design tools and tests) -------------------------- */
 
+/* The integrator's work since the start (or reset) of a plant block: CVODE's counters summed
+ * over its restarts (one per input change). */
+typedef struct {
+  long steps, rhs_evals, lin_setups, jac_evals, err_test_fails, conv_fails, restarts;
+} fdi_plant_stats;
+fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st);
+
 /* The model and its current state and applied input, for a plant block's state pointer. */
 const fdi_plant_model *fdi_plant_model_of(const void *state);
 const void *fdi_plant_data_of(const void *state);

@@ -13,11 +13,14 @@
    false-alarm rates the paper does not report;
 4. the variant studies of seed 000's unstated assumptions (onset window, eta_max, rule table,
    adaptation switch, fault sign) against the paper's columns, and the parity study.
+Every figure is computed from the per-run CSV of `fdi mc -o` (the printed tables only shown).
 Standard library only.
 """
+import csv
 import math
 import os
 import subprocess
+import tempfile
 import sys
 import time
 
@@ -31,22 +34,48 @@ PAPER = {
 
 
 def run_mc(fdi, study, sets):
-    args = [fdi, "mc", study]
-    for x in sets:
-        args += ["--set", x]
-    return subprocess.run(args, check=True, capture_output=True, text=True).stdout
+    """fdi mc on a study: its printed table, and its per-run CSV (fdi mc -o) as dicts."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "runs.csv")
+        args = [fdi, "mc", "-o", path, study]
+        for x in sets:
+            args += ["--set", x]
+        table = subprocess.run(args, check=True, capture_output=True, text=True).stdout
+        with open(path, newline="") as f:
+            runs = list(csv.DictReader(f))
+    return table, runs
 
 
-def parse(table):
+def tally(runs):
+    """Per cell (scenario, block, value) and method: runs, detected, isolated, false alarms and
+    the detection delays' sum, from the per-run rows (the fault-free cell's value is '-')."""
+    t = {}
+    for r in runs:
+        value = r["value"] if r["fault"] != "0" else "-"
+        k = (r["scenario"], r["block"], value, r["method"])
+        c = t.setdefault(k, [0, 0, 0, 0, 0.0])
+        c[0] += 1
+        c[1] += int(r["detected"])
+        c[2] += int(r["isolated"])
+        c[3] += int(r["false_alarm"])
+        if r["detected"] == "1":
+            c[4] += float(r["delay"])
+    return t
+
+
+def cell_strings(c):
+    """A cell's rates in per cent and its mean delay, as fdi mc prints them."""
+    n, det, iso, fa, dsum = c
+    return ("%.1f" % (100.0 * det / n), "%.1f" % (100.0 * iso / n), "%.1f" % (100.0 * fa / n),
+            "%.2f" % (dsum / det) if det else "-")
+
+
+def parse(result):
+    """The rates of a three-tank study by (scenario, method, |value|, sensor), and the
+    false alarms of its fault-free cell by method, from the per-run CSV."""
     rows, fa = {}, {}
-    for line in table.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) < 9 or cells[0] in ("scenario", "---"):
-            continue
-        # scenario, block, value, method, detected, isolated, false alarms, missed, mean delay,
-        # mean isolation delay, Wilson intervals
-        scen, block, value, method, det, iso, falarm = cells[:7]
-        delay = cells[8]
+    for (scen, block, value, method), c in tally(result[1]).items():
+        det, iso, falarm, delay = cell_strings(c)
         if scen == "none":
             fa[method] = float(falarm)
             continue
@@ -235,14 +264,14 @@ def parity_section(fdi, study_dir, rows, w):
     """The parallel-model residual with sequential tests (issue 16), from its own study."""
     study = os.path.join(study_dir, "three_tank_parity.study")
     t0 = time.time()
-    table = subprocess.run([fdi, "mc", study], check=True, capture_output=True, text=True).stdout
+    table, runs = run_mc(fdi, study, [])
     seconds = time.time() - t0
+    # per cell, from the per-run CSV: [scenario, block, value, method, detected %, isolated %,
+    # false alarms %, -, mean delay (s)] (the columns of the printed table it is shown beside)
     cells = {}
-    for line in table.splitlines():
-        c = [x.strip() for x in line.strip().strip("|").split("|")]
-        if len(c) < 9 or c[0] in ("scenario", "---"):
-            continue
-        cells[(c[0], c[2], c[1])] = c
+    for (scen, block, value, method), c in tally(runs).items():
+        det, iso, falarm, delay = cell_strings(c)
+        cells[(scen, value, block)] = [scen, block, value, method, det, iso, falarm, "-", delay]
     fa = float(cells[("none", "-", "-")][6])
     ts = 0.68
     d2 = [float(c[8]) / ts for k, c in cells.items() if k[0] == "bias" and abs(float(k[1])) == 2]
@@ -309,13 +338,23 @@ def main():
     grid_study = os.path.join(os.path.dirname(study), "three_tank_grid.study")
     grid = {"statistical": [], "cusum": []}
     prefix = {"statistical": "stat.", "cusum": "cusum."}
-    for line in run_mc(fdi, grid_study, []).splitlines():
-        c = [x.strip() for x in line.strip().strip("|").split("|")]
-        if len(c) != 5 or c[0] in ("setting", "---") or c[1] not in grid:
+    # the grid study's per-run CSV: per setting and method, the fault-free cell's false alarms
+    # and the detection rate over the fault cells
+    counts = {}
+    for r in run_mc(fdi, grid_study, [])[1]:
+        if r["method"] not in grid or not r["setting"].startswith(prefix[r["method"]]):
             continue
-        if c[0].startswith(prefix[c[1]]):
-            # false alarms plus the mean missed rate: fa + (100 - mean detected)
-            grid[c[1]].append((c[0].split(" "), float(c[2]), float(c[2]) + 100.0 - float(c[3])))
+        c = counts.setdefault((int(r["grid"]), r["setting"], r["method"]), [0, 0, 0, 0])
+        if r["fault"] == "0":
+            c[0] += 1
+            c[1] += int(r["false_alarm"])
+        else:
+            c[2] += 1
+            c[3] += int(r["detected"])
+    for (_, setting, method), (nf, fa_n, nd, det) in sorted(counts.items()):
+        fa_pct, det_pct = 100.0 * fa_n / nf, 100.0 * det / nd
+        # false alarms plus the mean missed rate: fa + (100 - mean detected)
+        grid[method].append((setting.split(" "), fa_pct, fa_pct + 100.0 - det_pct))
     chosen, sweep_lines = [], []
     for method, settings in grid.items():
         best = None

@@ -611,16 +611,36 @@ static int write_csv(const study *s, const char *path, const mc_row *rows, long 
 /* A sweep: the study once per grid entry (or --roc value); per entry and method the false
  * alarms of the fault-free cells against the mean detection and isolation rates of the fault
  * cells, a receiver operating characteristic of the swept settings. */
+/* With -o, one CSV of every entry's runs: the columns of a study's CSV after grid (the entry's
+ * index, from 0) and its setting. */
 static int sweep(study *s, const fdi_mc_options *o, const char *label) {
   printf("| %s | method | false alarms %% | detected %% (mean over fault cells) | isolated %% "
          "|\n|---|---|---|---|---|\n",
          label);
+  FILE *csv = NULL;
+  if (o->output) {
+    csv = fopen(o->output, "w");
+    if (!csv) {
+      fprintf(stderr, "fdi mc: %s: %s\n", o->output, strerror(errno));
+      return 1;
+    }
+    fputs("grid,setting,", csv);
+    csv_header(s, csv);
+  }
   static mc_count k[MAX_CELLS][MAX_METHODS];
   for (int g = 0; g < s->n_grid; g++) {
     long nrows = 0;
     mc_row *rows = run_jobs(s, o, g, &nrows);
-    if (!rows) return 1;
+    if (!rows) {
+      if (csv) fclose(csv);
+      return 1;
+    }
     count_rows(s, rows, nrows, k);
+    for (long i = 0; csv && i < nrows; i++) {
+      fprintf(csv, "%d,\"", g); /* the setting quoted: an array value has commas */
+      for (int j = 0; j < s->grid_n[g]; j++) fprintf(csv, "%s%s", j ? " " : "", s->grid[g][j]);
+      fprintf(csv, "\",%s", rows[i].text);
+    }
     free_rows(rows, nrows);
     char name[MAX_SETS * 160] = "", *p = name;
     for (int i = 0; i < s->grid_n[g]; i++) {
@@ -645,6 +665,7 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
     }
     fflush(stdout);
   }
+  if (csv && fclose(csv)) return 1;
   return 0;
 }
 

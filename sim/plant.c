@@ -42,7 +42,7 @@ struct fdi_plant {
   SUNLinearSolver LS;
   char solver_msg[160];
   fdi_plant_stats total; /* counts of the integrations before the last restart */
-  long restarts;
+  long restarts, root_events;
 };
 
 /* The counts CVODE holds since its last (re)start. */
@@ -94,6 +94,11 @@ static int cv_jac(sunrealtype t, N_Vector x, N_Vector fx, SUNMatrix J, void *use
   for (int i = 0; i < p->n; i++)
     for (int j = 0; j < p->n; j++) SM_ELEMENT_D(J, i, j) = p->jbuf[i * p->n + j];
   return 0;
+}
+
+static int cv_roots(sunrealtype t, N_Vector x, sunrealtype *g, void *user) {
+  const fdi_plant *p = user;
+  return p->m->roots(t, N_VGetArrayPointer(x), p->u, g, p->data);
 }
 
 /* SUNDIALS would print to stderr; keep its message for the fault report instead. */
@@ -194,6 +199,8 @@ fdi_status fdi_plant_init(void *state, fdi_init_ctx *ctx, const fdi_plant_model 
       what = "CVodeSetLinearSolver";
     else if (m->jac && CVodeSetJacFn(p->cvode, cv_jac) != CV_SUCCESS)
       what = "CVodeSetJacFn";
+    else if (m->n_roots > 0 && m->roots && CVodeRootInit(p->cvode, m->n_roots, cv_roots))
+      what = "CVodeRootInit";
   }
   if (what) {
     fdi_param_error(ctx, -1, "cannot set up the CVODE solver (%s failed%s%s)", what,
@@ -220,7 +227,7 @@ void fdi_plant_reset(void *state) {
   p->solver_msg[0] = '\0';
   CVodeReInit(p->cvode, 0.0, p->xv);
   p->total = (fdi_plant_stats){0};
-  p->restarts = 0;
+  p->restarts = p->root_events = 0;
   p->need_reinit = 0;
 }
 
@@ -273,6 +280,15 @@ static int integrate(fdi_plant *p, const fdi_io *io, double t0, double t1, const
   CVodeSetStopTime(p->cvode, t1);
   sunrealtype tret = t0;
   int flag = CVode(p->cvode, t1, p->xv, &tret, CV_NORMAL);
+  /* A switching surface crossed inside the interval: stop there, put the state on the surface,
+   * restart, and go on to t1 (a bound on the events keeps a chattering model from looping). */
+  for (int events = 0; flag == CV_ROOT_RETURN && events < 1000; events++) {
+    p->root_events++;
+    if (p->m->project) p->m->project(N_VGetArrayPointer(p->xv), p->data);
+    reinit(p, tret);
+    CVodeSetStopTime(p->cvode, t1);
+    flag = CVode(p->cvode, t1, p->xv, &tret, CV_NORMAL);
+  }
   if (flag < 0) {
     report_failure(p, io, flag, tret);
     return -1;
@@ -478,5 +494,6 @@ fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st) {
   st->jac_evals += c.jac_evals, st->err_test_fails += c.err_test_fails;
   st->conv_fails += c.conv_fails;
   st->restarts = p->restarts;
+  st->root_events = p->root_events;
   return FDI_OK;
 }

@@ -232,6 +232,15 @@ static void tank_output(double t, const double *x, const double *u, double *y, c
   y[6] = x[X_VOVER];
 }
 
+/* The switching surfaces: each level at h_max (it overflows from there) and at 0 (its outflows
+ * stop), where the right-hand side changes form. */
+static int tank_roots(double t, const double *x, const double *u, double *g, const void *data) {
+  (void)t, (void)u;
+  const tank_data *d = data;
+  for (int i = 0; i < 3; i++) g[2 * i] = x[i] - d->hmax, g[2 * i + 1] = x[i];
+  return 0;
+}
+
 static int tank_project(double *x, const void *data) {
   const tank_data *d = data;
   int moved = 0;
@@ -259,6 +268,8 @@ static const fdi_plant_model three_tank = {
     .project = tank_project,
     .jac_u = tank_jac_u,
     .output_jac = tank_output_jac,
+    .n_roots = 6,
+    .roots = tank_roots,
 };
 
 FDI_PLANT_TYPE(fdi_type_plant_three_tank, "plant.three_tank",

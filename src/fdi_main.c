@@ -469,9 +469,9 @@ static int cmd_sim(int argc, char **argv) {
     fprintf(stderr,
             "plant %s (%s): CVODE %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, "
             "%ld linear-solver setups, %ld error-test and %ld convergence failures, %ld restarts "
-            "(an input changed)\n",
+            "(an input changed or a switching surface was crossed: %ld of those)\n",
             fdi_engine_block_name(e, b), t->name, ps.steps, ps.rhs_evals, ps.jac_evals,
-            ps.lin_setups, ps.err_test_fails, ps.conv_fails, ps.restarts);
+            ps.lin_setups, ps.err_test_fails, ps.conv_fails, ps.restarts, ps.root_events);
   }
   if (stats || speed > 0.0) {
     /* A paced run always says whether it kept its periods. */

@@ -464,6 +464,47 @@ static void test_plant_solver_statistics(void **state) {
   assert_true(st[1].steps > 3 * st[0].steps);
 }
 
+/* Overflow and emptying are switching surfaces that CVODE's rootfinding locates: the integration
+ * stops on them and restarts there, so no step straddles the switch. T1 filled at full pump
+ * rate reaches h_max = 620 mm and stays exactly there, the overflow counted, mass conserved to
+ * 1e-9 of what was pumped; a draining T3 stops at 0. */
+static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
+  (void)state;
+  fdi_engine *e = tank_with_inputs("{ name = \"q1\"; type = \"constant\"; value = 100.0; }",
+                                   "{ name = \"q2\"; type = \"constant\"; value = 0.0; }", "");
+  const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "tank"));
+  double h1max = 0.0;
+  for (int k = 0; k < 3000; k++) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    h1max = fmax(h1max, value_of(e, "tank.H1"));
+  }
+  fdi_plant_stats st;
+  assert_int_equal(fdi_plant_get_stats(ps, &st), FDI_OK);
+  assert_true(st.root_events >= 1);
+  assert_true(h1max <= 620.0);
+  assert_near(value_of(e, "tank.H1"), 620.0, 1e-9);
+  double stored =
+      S * 1e-3 * (value_of(e, "tank.H1") + value_of(e, "tank.H2") + value_of(e, "tank.H3"));
+  double v_in = value_of(e, "tank.V_IN"), v_out = value_of(e, "tank.V_OUT");
+  double v_over = value_of(e, "tank.V_OVER");
+  assert_true(v_over > 1e-3);
+  assert_true(fabs((stored - S * 0.9) - (v_in - v_out - v_over)) < 1e-9 * v_in);
+  print_message("T1 to h_max: %ld switching events found, %ld steps, %ld error-test failures\n",
+                st.root_events, st.steps, st.err_test_fails);
+  fdi_engine_free(e);
+  e = tank_with_inputs("{ name = \"q1\"; type = \"constant\"; value = 0.0; }",
+                       "{ name = \"q2\"; type = \"constant\"; value = 0.0; }", "");
+  ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "tank"));
+  for (int k = 0; k < 20000; k++) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    assert_true(value_of(e, "tank.H3") >= 0.0);
+  }
+  assert_int_equal(fdi_plant_get_stats(ps, &st), FDI_OK);
+  assert_true(st.root_events >= 1);
+  assert_near(value_of(e, "tank.H3"), 0.0, 1e-9);
+  fdi_engine_free(e);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_three_tank_operating_point_is_an_equilibrium),
@@ -471,6 +512,7 @@ int main(void) {
       cmocka_unit_test(test_levels_stay_within_the_tanks),
       cmocka_unit_test(test_linearisation_matches_the_analytic_jacobian),
       cmocka_unit_test(test_plant_solver_statistics),
+      cmocka_unit_test(test_overflow_and_emptying_are_found_by_rootfinding),
       cmocka_unit_test(test_first_order_step_equals_the_exponential),
       cmocka_unit_test(test_reactor_follows_the_second_order_transfer),
       cmocka_unit_test(test_vehicle_matches_the_linear_bicycle_model_below_the_limit),

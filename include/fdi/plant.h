@@ -57,6 +57,12 @@ typedef struct fdi_plant_model {
   int (*jac_u)(double t, const double *x, const double *u, double *Bu, const void *data);
   int (*output_jac)(double t, const double *x, const double *u, double *Cx, double *Du,
                     const void *data);
+  /* Optional: switching surfaces g_i(t, x, u), n_roots of them, where the right-hand side
+   * changes form (a tank full or empty). CVODE's rootfinding stops the integration where one
+   * crosses zero; the adapter projects the state there and restarts, so no step straddles the
+   * switch. 0 on success. */
+  int n_roots;
+  int (*roots)(double t, const double *x, const double *u, double *g, const void *data);
 } fdi_plant_model;
 
 /* Parameters every plant has, first in its parameter table. */
@@ -143,6 +149,7 @@ typedef struct {
  * over its restarts (one per input change). */
 typedef struct {
   long steps, rhs_evals, lin_setups, jac_evals, err_test_fails, conv_fails, restarts;
+  long root_events; /* switching surfaces crossed (the restarts they caused are in restarts) */
 } fdi_plant_stats;
 fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st);
 

@@ -233,11 +233,13 @@ static void tank_output(double t, const double *x, const double *u, double *y, c
 }
 
 /* The switching surfaces: each level at h_max (it overflows from there) and at 0 (its outflows
- * stop), where the right-hand side changes form. */
+ * stop), where the right-hand side changes form. They sit a nanometre beyond the bounds, where
+ * the projection puts nothing: a level resting on a bound (projected onto it) is not a crossing
+ * every step, only a step that overshoots it is (a tank near empty would chatter otherwise). */
 static int tank_roots(double t, const double *x, const double *u, double *g, const void *data) {
   (void)t, (void)u;
   const tank_data *d = data;
-  for (int i = 0; i < 3; i++) g[2 * i] = x[i] - d->hmax, g[2 * i + 1] = x[i];
+  for (int i = 0; i < 3; i++) g[2 * i] = x[i] - d->hmax - 1e-9, g[2 * i + 1] = x[i] + 1e-9;
   return 0;
 }
 

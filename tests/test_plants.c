@@ -467,7 +467,9 @@ static void test_plant_solver_statistics(void **state) {
 /* Overflow and emptying are switching surfaces that CVODE's rootfinding locates: the integration
  * stops on them and restarts there, so no step straddles the switch. T1 filled at full pump
  * rate reaches h_max = 620 mm and stays exactly there, the overflow counted, mass conserved to
- * 1e-9 of what was pumped; a draining T3 stops at 0. */
+ * 1e-9 of what was pumped. Draining tanks come to rest on 0 without chattering on it: resting
+ * on a bound is no crossing (a first version counted one every step, 4.3 million events in 5000
+ * samples); T3 ends at 0 and never below. */
 static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
   (void)state;
   fdi_engine *e = tank_with_inputs("{ name = \"q1\"; type = \"constant\"; value = 100.0; }",
@@ -500,7 +502,10 @@ static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
     assert_true(value_of(e, "tank.H3") >= 0.0);
   }
   assert_int_equal(fdi_plant_get_stats(ps, &st), FDI_OK);
-  assert_true(st.root_events >= 1);
+  print_message("20000 samples draining: %ld switching events, %ld restarts, %ld steps\n",
+                st.root_events, st.restarts, st.steps);
+  assert_true(st.root_events <= 10 && st.restarts <= 20);
+  assert_true(st.steps < 5 * 20000);
   assert_near(value_of(e, "tank.H3"), 0.0, 1e-9);
   fdi_engine_free(e);
 }

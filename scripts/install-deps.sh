@@ -11,6 +11,7 @@ packages=(
   liblcm-dev liblcm-bin libglib2.0-dev   # LCM messages; lcm.pc needs glib
   liblcm-java          # lcm-spy and the Java bindings of the message types
   libjchart2d-java     # lcm-spy's plots (make spy)
+  openjdk-17-jdk-headless   # javac for the types' jar, java for lcm-spy (liblcm-java needs no JVM)
   python3 python3-numpy python3-scipy python3-matplotlib   # lq_design.py, plot_csv.py
   libfuzzylite-dev     # make bench: the Mamdani box against fuzzylite
   liblapacke-dev       # fdi identify: decompositions for clustering and least squares (offline only)

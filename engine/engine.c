@@ -210,7 +210,7 @@ void fdi_engine_reset(fdi_engine *e) {
   }
   for (int k = 0; k < e->n_tasks; k++) {
     fdi_task *t = &e->tasks[k];
-    t->scans = t->overruns = 0;
+    t->scans = t->overruns = t->timed = 0;
     t->exec_min = t->exec_max = t->exec_sum = t->worst_late = 0.0;
   }
   e->tick = 0;
@@ -245,7 +245,10 @@ static fdi_status check_fault(fdi_engine *e, fdi_block *b) {
  * halves are run apart (split), the time between them is not the task's and is left out. */
 static fdi_status scan_steps(fdi_engine *e, int k, int split) {
   fdi_task *t = &e->tasks[k];
-  double t0 = now_s(), time = (double)e->tick * e->base_tick;
+  /* Timing costs two clock reads a scan, more than a small block: every `every`-th scan is
+   * timed (the first always), an unbiased sample of the execution time. */
+  t->timing = t->every <= 1 || t->scans % (uint64_t)t->every == 0;
+  double t0 = t->timing ? now_s() : 0.0, time = (double)e->tick * e->base_tick;
   t->exec_start = t0;
   fdi_status st = FDI_OK;
   for (int i = 0; i < t->n && st == FDI_OK; i++) {
@@ -256,13 +259,13 @@ static fdi_status scan_steps(fdi_engine *e, int k, int split) {
     b->type->step(b->state, &b->io);
     st = check_fault(e, b);
   }
-  t->exec_cur = split ? now_s() - t0 : 0.0;
+  t->exec_cur = split && t->timing ? now_s() - t0 : 0.0;
   return st;
 }
 
 static fdi_status scan_latches(fdi_engine *e, int k, int split) {
   fdi_task *t = &e->tasks[k];
-  double t0 = split ? now_s() : t->exec_start;
+  double t0 = !t->timing ? 0.0 : split ? now_s() : t->exec_start;
   fdi_status st = FDI_OK;
   for (int i = 0; i < t->n_latch && st == FDI_OK; i++) {
     fdi_block *b = &e->blocks[t->latch[i]];
@@ -270,10 +273,13 @@ static fdi_status scan_latches(fdi_engine *e, int k, int split) {
     b->type->update(b->state, &b->io);
     st = check_fault(e, b);
   }
-  double dt = t->exec_cur + now_s() - t0;
-  if (t->scans == 0 || dt < t->exec_min) t->exec_min = dt;
-  if (dt > t->exec_max) t->exec_max = dt;
-  t->exec_sum += dt;
+  if (t->timing) {
+    double dt = t->exec_cur + now_s() - t0;
+    if (t->timed == 0 || dt < t->exec_min) t->exec_min = dt;
+    if (dt > t->exec_max) t->exec_max = dt;
+    t->exec_sum += dt;
+    t->timed++;
+  }
   t->scans++;
   return st;
 }
@@ -512,10 +518,11 @@ fdi_status fdi_engine_task_stats(const fdi_engine *e, int task, fdi_task_stats *
   const fdi_task *t = &e->tasks[task];
   *st = (fdi_task_stats){.scans = t->scans,
                          .exec_min = t->exec_min,
-                         .exec_mean = t->scans ? t->exec_sum / (double)t->scans : 0.0,
+                         .exec_mean = t->timed ? t->exec_sum / (double)t->timed : 0.0,
                          .exec_max = t->exec_max,
                          .overruns = t->overruns,
-                         .worst_late = t->worst_late};
+                         .worst_late = t->worst_late,
+                         .timed = t->timed};
   return FDI_OK;
 }
 

@@ -39,7 +39,8 @@ typedef struct {
   int n;
   int *latch; /* blocks with update(), in execution order */
   int n_latch;
-  uint64_t scans;
+  uint64_t scans, timed;
+  int every, timing; /* time every every-th scan (stats_every); the scan in progress is timed */
   double exec_min, exec_max, exec_sum;
   double exec_start, exec_cur; /* start of the scan in progress; its steps' time when split */
   uint64_t overruns;

@@ -846,6 +846,14 @@ static fdi_status load_tasks(loader *L) {
     }
   }
   e->base_tick = base;
+  /* stats_every: every how many scans a task's execution time is measured (1: every one) */
+  int every = 16;
+  const config_setting_t *se = config_lookup(&L->cfg, "stats_every");
+  if (se && (config_setting_type(se) != CONFIG_TYPE_INT || config_setting_get_int(se) < 1 ||
+             config_setting_get_int(se) > 1000000))
+    return fail(L, line_of(L, se), "stats_every must be an integer from 1 to 1000000 (scans)");
+  if (se) every = config_setting_get_int(se);
+  for (int k = 0; k < e->n_tasks; k++) e->tasks[k].every = every;
   for (int k = 0; k < e->n_tasks; k++) {
     fdi_task *t = &e->tasks[k];
     double ratio = t->period / base;
@@ -862,8 +870,9 @@ static fdi_status load_tasks(loader *L) {
 
 /* ---- Top level ------------------------------------------------------------------------------ */
 
-static const char *const top_keys[] = {"seed",  "base_tick", "plugins",     "blocks", "connections",
-                                       "tasks", "sim",       "description", "lcm",    0};
+static const char *const top_keys[] = {"seed",        "base_tick",   "plugins", "blocks",
+                                       "connections", "tasks",       "sim",     "description",
+                                       "lcm",         "stats_every", 0};
 
 static fdi_status check_top_keys(loader *L) {
   const config_setting_t *root = config_root_setting(&L->cfg);
@@ -875,7 +884,7 @@ static fdi_status check_top_keys(loader *L) {
     if (!top_keys[j])
       return fail(L, line_of(L, s),
                   "unknown setting '%s'; a config has: seed, base_tick, plugins, "
-                  "blocks, connections, tasks, sim, lcm, description",
+                  "blocks, connections, tasks, sim, lcm, description, stats_every",
                   config_setting_name(s));
   }
   return FDI_OK;

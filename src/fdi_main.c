@@ -481,9 +481,9 @@ static int cmd_sim(int argc, char **argv) {
       fdi_engine_task_info(e, k, &ti);
       fdi_engine_task_stats(e, k, &ts);
       fprintf(stderr,
-              "task %s: %" PRIu64 " scans, exec min/mean/max %.3g/%.3g/%.3g us, %" PRIu64
-              " overruns, worst lateness %.3g us\n",
-              ti.name, ts.scans, 1e6 * ts.exec_min, 1e6 * ts.exec_mean, 1e6 * ts.exec_max,
+              "task %s: %" PRIu64 " scans, exec min/mean/max %.3g/%.3g/%.3g us (%" PRIu64
+              " scans timed), %" PRIu64 " overruns, worst lateness %.3g us\n",
+              ti.name, ts.scans, 1e6 * ts.exec_min, 1e6 * ts.exec_mean, 1e6 * ts.exec_max, ts.timed,
               ts.overruns, 1e6 * ts.worst_late);
     }
   }

@@ -281,8 +281,39 @@ static void test_registry_refuses_duplicates_and_incomplete_types(void **state) 
   fdi_registry_free(reg);
 }
 
+/* Scan timing is sampled: every stats_every-th scan (16 by default, the first always) is timed,
+ * 1 times every scan; overruns of a paced run are counted on every scan whatever the sampling;
+ * a bad stats_every is refused with its line. */
+static void test_scan_timing_is_sampled(void **state) {
+  (void)state;
+  static const struct {
+    const char *key;
+    uint64_t timed;
+  } cases[] = {{"", 7}, {"stats_every = 1;\n", 100}, {"stats_every = 30;\n", 4}};
+  for (int i = 0; i < 3; i++) {
+    char cfg[512];
+    snprintf(cfg, sizeof cfg,
+             "%sblocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; } );\n"
+             "base_tick = 0.1;\n",
+             cases[i].key);
+    fdi_engine *e = load_ok(cfg);
+    assert_int_equal(fdi_engine_run(e, 100, 0.0), FDI_OK);
+    fdi_task_stats st;
+    fdi_engine_task_stats(e, 0, &st);
+    assert_int_equal(st.scans, 100);
+    assert_int_equal(st.timed, cases[i].timed); /* scans 0, 16, .., 96; all; 0, 30, 60, 90 */
+    assert_true(st.exec_min <= st.exec_mean && st.exec_mean <= st.exec_max && st.exec_max > 0.0);
+    fdi_engine_free(e);
+  }
+  const char *msg =
+      load_fails("stats_every = 0;\nbase_tick = 0.1;\n"
+                 "blocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; } );\n");
+  assert_non_null(strstr(msg, "test.cfg:1: stats_every must be an integer from 1 to 1000000"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_scan_timing_is_sampled),
       cmocka_unit_test(test_order_follows_data_flow_then_declaration),
       cmocka_unit_test(test_tasks_run_at_their_own_periods),
       cmocka_unit_test(test_paced_run_follows_the_wall_clock),

@@ -144,9 +144,10 @@ typedef struct {
 
 typedef struct {
   uint64_t scans;
-  double exec_min, exec_mean, exec_max; /* execution time of one scan, s */
+  double exec_min, exec_mean, exec_max; /* execution time of one scan, s, over the timed scans */
   uint64_t overruns;                    /* scans that ended after their deadline (paced runs) */
   double worst_late;                    /* largest lateness past a deadline, s */
+  uint64_t timed; /* scans whose execution time was measured: every stats_every-th (config) */
 } fdi_task_stats;
 
 int fdi_engine_task_count(const fdi_engine *e);

@@ -93,7 +93,7 @@ static void max_step(void *state, const fdi_io *io) { minmax(state, io, 1); }
 static void div_step(void *state, const fdi_io *io) {
   math_state *s = state;
   const fdi_signal *a = &io->in[0][0], *b = &io->in[1][0];
-  int ok = fdi_usable(a) && fdi_usable(b) && fabs(b->v) > s->p && b->v != 0.0;
+  int ok = fdi_usable(a) && fdi_usable(b) && fabs(b->v) > s->p; /* eps >= 0: 0 is never a divisor */
   put(s, &io->out[0][0], ok ? a->v / b->v : 0.0, fdi_worst(a->q, b->q), ok);
 }
 

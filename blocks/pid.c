@@ -160,7 +160,8 @@ static const fdi_param_desc params[] = {
               .limits = FDI_HAS_MIN,
               .min = 0.0,
               .unit = "s",
-              .description = "back-calculation tracking time (0: sqrt(Ti Td), or Ti for a PI)"},
+              .description = "back-calculation tracking time (0: sqrt(Ti Td), or Ti for a PI); "
+                             "at least the task period"},
     [P_FF_GAIN] = {.name = "ff_gain",
                    .kind = FDI_PARAM_REAL,
                    .def = 1.0,

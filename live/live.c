@@ -447,7 +447,12 @@ static int all_have(live *L, int64_t seq) {
   return 1;
 }
 
-static int64_t epoch_us(void);
+/* Wall clock, microseconds since the Unix epoch: LCM's utime convention. */
+static int64_t epoch_us(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
 
 static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *what) {
   k->in_alarm = 1;
@@ -562,12 +567,6 @@ static void apply_commands(live *L, int64_t seq, double t) {
 /* ---- Publishing --------------------------------------------------------------------------- */
 
 /* Publishes every link; in a replay (readonly) only the alarm events are reported. */
-static int64_t epoch_us(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 static void publish_all(live *L, int64_t seq, double t) {
   int64_t ut = epoch_us(); /* when it leaves: the convention of LCM's tools; t is the run's time */
   for (int i = 0; i < L->n_pub; i++) {

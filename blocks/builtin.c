@@ -57,6 +57,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     &fdi_type_voter,
     &fdi_type_symptom_tree,
     &fdi_type_alarm,
+    &fdi_type_limit_alarm,
     &fdi_type_and,
     &fdi_type_or,
     &fdi_type_xor,

@@ -53,6 +53,7 @@ extern const fdi_block_type fdi_type_select;
 extern const fdi_block_type fdi_type_voter;
 extern const fdi_block_type fdi_type_symptom_tree;
 extern const fdi_block_type fdi_type_alarm;
+extern const fdi_block_type fdi_type_limit_alarm;
 extern const fdi_block_type fdi_type_and;
 extern const fdi_block_type fdi_type_or;
 extern const fdi_block_type fdi_type_xor;

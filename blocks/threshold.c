@@ -11,6 +11,11 @@
  *                h from the target in-control average run length arl0 (Siegmund's
  *                approximation) unless given; k is half the shift to detect, in sigmas
  *
+ * Bounds may be asymmetric (a residual that may swing further one way than the other in normal
+ * operation): t_low, delta_low and cusum_h_low bound the negative side (R < 0, R - mu < 0, S-);
+ * left at 0 they take t, delta and the CUSUM h. RN is then R / t_low on the negative side, so
+ * |RN| > 1 still means beyond the bound.
+ *
  * A symptom is raised after n_on consecutive candidate samples and cleared after n_off
  * consecutive samples back inside clear_ratio times the bound (hysteresis); CUSUM sums restart
  * at zero when a symptom clears. T_DETECT holds the time the symptom was last raised (-1 before).
@@ -44,7 +49,10 @@ enum {
   P_H,
   P_ARL0,
   P_UNCERTAIN,
-  P_TRACK
+  P_TRACK,
+  P_T_LOW,
+  P_DELTA_LOW,
+  P_H_LOW
 };
 static const char *const uncertain_modes[] = {"evaluate", "hold", 0};
 
@@ -153,6 +161,27 @@ static const fdi_param_desc params[] = {
                  .description = "> 0: judge R - CENTRE, CENTRE an exponential mean of R with "
                                 "this time constant (for residuals whose mean drifts with model "
                                 "error; a step is seen at its onset only; 0: off)"},
+    [P_T_LOW] = {.name = "t_low",
+                 .kind = FDI_PARAM_REAL_ARRAY,
+                 .def_array = zero,
+                 .def_array_len = 1,
+                 .min_len = 1,
+                 .limits = FDI_HAS_MIN,
+                 .min = 0.0,
+                 .description = "fixed: the bound below zero, R < -t_low (0: t; one or per "
+                                "channel)"},
+    [P_DELTA_LOW] = {.name = "delta_low",
+                     .kind = FDI_PARAM_REAL,
+                     .def = 0.0,
+                     .limits = FDI_HAS_MIN,
+                     .min = 0.0,
+                     .description = "statistical: the bound below mu, in sigmas (0: delta)"},
+    [P_H_LOW] = {.name = "cusum_h_low",
+                 .kind = FDI_PARAM_REAL,
+                 .def = 0.0,
+                 .limits = FDI_HAS_MIN,
+                 .min = 0.0,
+                 .description = "cusum: decision interval of the downward sum S- (0: as S+)"},
 };
 
 static const fdi_port_desc inputs[] = {
@@ -176,6 +205,7 @@ static const fdi_port_desc outputs[] = {
 
 typedef struct {
   double mu, sigma, t;  /* bound parameters */
+  double t_low;         /* fixed: the bound below zero */
   double mean, m2;      /* Welford accumulators while learning */
   long count;           /* samples learned */
   double sp, sn;        /* CUSUM sums */
@@ -187,7 +217,8 @@ typedef struct {
 typedef struct {
   int n, method, learn, n_on, n_off, hold_uncertain;
   double delta, clear, k, h;
-  double alpha; /* track > 0: the exponential mean's weight per scan */
+  double delta_low, h_low; /* the negative side's bounds */
+  double alpha;            /* track > 0: the exponential mean's weight per scan */
   int learning;
   double last_learn;
   const fdi_param_value *p; /* for reset */
@@ -232,7 +263,9 @@ static void start(threshold_state *s) {
     channel *c = &s->ch[i];
     *c = (channel){.mu = fdi_param_elem(&p[P_MU], i),
                    .sigma = fdi_param_elem(&p[P_SIGMA], i),
-                   .t = fdi_param_elem(&p[P_T], i)};
+                   .t = fdi_param_elem(&p[P_T], i),
+                   .t_low = fdi_param_elem(&p[P_T_LOW], i)};
+    if (c->t_low == 0.0) c->t_low = c->t;
   }
   s->learning = s->method != M_FIXED && s->learn > 0;
   s->last_learn = 0.0;
@@ -252,12 +285,14 @@ static fdi_status threshold_init(void *state, fdi_init_ctx *ctx) {
                          .k = p[P_K].real,
                          .p = p,
                          .ch = ctx->extra};
-  const int arrays[] = {P_T, P_MU, P_SIGMA};
-  for (int a = 0; a < 3; a++) {
+  const int arrays[] = {P_T, P_MU, P_SIGMA, P_T_LOW};
+  for (int a = 0; a < 4; a++) {
     fdi_status st = fdi_param_one_or_n(ctx, arrays[a], s->n);
     if (st != FDI_OK) return st;
   }
   s->h = p[P_H].real > 0.0 ? p[P_H].real : cusum_h_for(p[P_ARL0].real, s->k);
+  s->h_low = p[P_H_LOW].real > 0.0 ? p[P_H_LOW].real : s->h;
+  s->delta_low = p[P_DELTA_LOW].real > 0.0 ? p[P_DELTA_LOW].real : s->delta;
   s->alpha = p[P_TRACK].real > 0.0 ? ctx->dt / (p[P_TRACK].real + ctx->dt) : 0.0;
   start(s);
   for (int i = 0; i < s->n; i++) {
@@ -299,7 +334,7 @@ static void threshold_step(void *state, const fdi_io *io) {
   if (io->in_connected[1] && fdi_usable(&io->in[1][0])) {
     double l = io->in[1][0].v;
     if (l > 0.5 && s->last_learn <= 0.5 && s->method != M_FIXED && s->learn > 0) {
-      for (int i = 0; i < s->n; i++) s->ch[i] = (channel){.t = s->ch[i].t};
+      for (int i = 0; i < s->n; i++) s->ch[i] = (channel){.t = s->ch[i].t, .t_low = s->ch[i].t_low};
       s->learning = 1;
     }
     s->last_learn = l;
@@ -331,22 +366,22 @@ static void threshold_step(void *state, const fdi_io *io) {
     }
     switch (s->method) {
     case M_FIXED:
-      norm = v / c->t;
+      norm = v / (v < 0.0 ? c->t_low : c->t);
       level = fabs(norm);
       break;
     case M_STAT:
       norm = (v - c->mu) / (3.0 * c->sigma);
-      level = fabs(v - c->mu) / (s->delta * c->sigma);
+      level = fabs(v - c->mu) / ((v < c->mu ? s->delta_low : s->delta) * c->sigma);
       break;
     default: {
       /* Each sum is capped at CUSUM_CAP h: past h it has raised the symptom already, and the
        * cap bounds the time to clear once the residual is back ((CUSUM_CAP - clear) h / k
        * samples) however long or wild the excursion was (one 1e308 sample otherwise kept it
        * raised for ever). */
-      double z = (v - c->mu) / c->sigma, cap = CUSUM_CAP * s->h;
+      double z = (v - c->mu) / c->sigma, cap = CUSUM_CAP * s->h, cap_low = CUSUM_CAP * s->h_low;
       c->sp = fmin(cap, fmax(0.0, c->sp + fmin(z, cap) - s->k));
-      c->sn = fmin(cap, fmax(0.0, c->sn - fmax(z, -cap) - s->k));
-      level = norm = fmax(c->sp, c->sn) / s->h;
+      c->sn = fmin(cap_low, fmax(0.0, c->sn - fmax(z, -cap_low) - s->k));
+      level = norm = fmax(c->sp / s->h, c->sn / s->h_low);
     }
     }
     if (!c->symptom) {

@@ -545,6 +545,7 @@ void fdi_engine_free(fdi_engine *e) {
         const fdi_param_desc *d = &b->type->params[p];
         if (!b->param_line[p]) continue; /* defaults point into the descriptor */
         if (d->kind == FDI_PARAM_REAL_ARRAY) free((void *)b->params[p].array);
+        if (d->kind == FDI_PARAM_STRING_ARRAY) free((void *)b->params[p].strings);
         if (d->kind == FDI_PARAM_STRING || d->kind == FDI_PARAM_ENUM)
           free((void *)b->params[p].string);
       }

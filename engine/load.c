@@ -112,6 +112,7 @@ static const char *param_kind_name(fdi_param_kind k) {
   case FDI_PARAM_ENUM: return "one of the names listed for it";
   case FDI_PARAM_STRING: return "a string";
   case FDI_PARAM_REAL_ARRAY: return "an array of real numbers";
+  case FDI_PARAM_STRING_ARRAY: return "an array of strings";
   }
   return "?";
 }
@@ -273,6 +274,10 @@ static fdi_status set_default(loader *L, fdi_block *b, int i) {
     v->array = d->def_array;
     v->len = d->def_array_len;
     break;
+  case FDI_PARAM_STRING_ARRAY:
+    v->strings = NULL;
+    v->len = 0;
+    break;
   }
   (void)L;
   return FDI_OK;
@@ -374,6 +379,43 @@ static fdi_status set_param(loader *L, fdi_block *b, int i, const config_setting
     }
     return FDI_OK;
   }
+  case FDI_PARAM_STRING_ARRAY: {
+    int n = 1, single = type == CONFIG_TYPE_STRING;
+    if (!single) {
+      if (type != CONFIG_TYPE_ARRAY && type != CONFIG_TYPE_LIST) return WRONG_KIND();
+      n = config_setting_length(s);
+    }
+    if (n < d->min_len || (d->max_len > 0 && n > d->max_len))
+      return fail(L, line, "block '%s' (%s): parameter '%s' has %d element%s; it needs %s%d",
+                  b->name, b->type->name, d->name, n, n == 1 ? "" : "s",
+                  d->max_len > 0 ? "at most " : "at least ",
+                  d->max_len > 0 ? d->max_len : d->min_len);
+    /* One allocation: the pointers, then the strings they point to. */
+    size_t bytes = (size_t)(n > 0 ? n : 1) * sizeof(char *);
+    for (int k = 0; k < n; k++) {
+      const config_setting_t *el = single ? s : config_setting_get_elem(s, (unsigned)k);
+      if (config_setting_type(el) != CONFIG_TYPE_STRING)
+        return fail(L, line_of(L, el),
+                    "block '%s' (%s): parameter '%s'[%d] must be a string, not %s", b->name,
+                    b->type->name, d->name, k, kind_name(config_setting_type(el)));
+      bytes += strlen(config_setting_get_string(el)) + 1;
+    }
+    char **ptr = malloc(bytes);
+    if (!ptr) return fail(L, line, "out of memory");
+    char *text = (char *)(ptr + (n > 0 ? n : 1));
+    for (int k = 0; k < n; k++) {
+      const char *str =
+          config_setting_get_string(single ? s : config_setting_get_elem(s, (unsigned)k));
+      size_t m = strlen(str) + 1;
+      memcpy(text, str, m);
+      ptr[k] = text;
+      text += m;
+    }
+    v->strings = (const char *const *)ptr;
+    v->len = n;
+    b->param_line[i] = line;
+    return FDI_OK;
+  }
   }
 #undef WRONG_KIND
   return FDI_OK;
@@ -384,6 +426,7 @@ static void release_param(fdi_block *b, int i) {
   fdi_param_kind k = b->type->params[i].kind;
   if (!b->param_line[i]) return;
   if (k == FDI_PARAM_REAL_ARRAY) free((void *)b->params[i].array);
+  if (k == FDI_PARAM_STRING_ARRAY) free((void *)b->params[i].strings);
   if (k == FDI_PARAM_STRING || k == FDI_PARAM_ENUM) free((void *)b->params[i].string);
   b->params[i] = (fdi_param_value){0};
   b->param_line[i] = 0;
@@ -437,7 +480,7 @@ static int port_width(const fdi_block *b, const fdi_port_desc *p) {
   if (p->width_param) {
     int i = find_param(b->type, p->width_param);
     if (i < 0) return -1;
-    return b->type->params[i].kind == FDI_PARAM_REAL_ARRAY ? b->params[i].len
+    return b->type->params[i].kind >= FDI_PARAM_REAL_ARRAY ? b->params[i].len
                                                            : (int)b->params[i].integer;
   }
   return p->width > 0 ? p->width : 1;

@@ -8,6 +8,7 @@ for f in blocks/*.c blocks/*.h; do
   while read -r hdr; do
     # The block API and the headers of blocks/ itself are fine.
     [ "$hdr" = fdi/block.h ] && continue
+    [ "$hdr" = fdi/alarms.h ] && continue # types and declarations only
     [ -f "blocks/$hdr" ] && continue
     if ! [[ "$hdr" =~ $allowed ]]; then
       echo "check-block-deps: $f includes <$hdr>: blocks may use the C standard library and libm only" >&2

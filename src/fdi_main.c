@@ -80,8 +80,9 @@ static const char *const sim_usage =
 /* ---- fdi blocks ----------------------------------------------------------------------------- */
 
 static const char *kind_str(fdi_param_kind k) {
-  static const char *const names[] = {"real", "int", "bool", "enum", "string", "real[]"};
-  return (unsigned)k < 6 ? names[k] : "?";
+  static const char *const names[] = {"real",   "int",    "bool",    "enum",
+                                      "string", "real[]", "string[]"};
+  return (unsigned)k < 7 ? names[k] : "?";
 }
 
 static void format_default(const fdi_param_desc *d, char *buf, size_t len) {
@@ -102,6 +103,7 @@ static void format_default(const fdi_param_desc *d, char *buf, size_t len) {
     if (n < len) snprintf(buf + n, len - n, "]");
     break;
   }
+  case FDI_PARAM_STRING_ARRAY: snprintf(buf, len, "[]"); break;
   }
 }
 

@@ -619,7 +619,7 @@ static void test_long_dead_time_is_sized_from_the_period(void **state) {
   print_message("pfc instance: %zu bytes without dead time, %zu with 3000 samples\n", without,
                 with);
   assert_int_equal(with - without, (size_t)d * sizeof(double));
-  assert_true(without < 2048);
+  assert_true(without < 2560); /* about 2.1 kB: 24 parameter values of 48 bytes are most of it */
 
   /* Beyond the history's bound the load fails and names the parameter. */
   snprintf(cfg, sizeof cfg, fmt, "1e9");

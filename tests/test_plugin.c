@@ -33,7 +33,7 @@ static void test_plugin_load_errors_name_line_and_cause(void **state) {
   static const struct {
     const char *plugin, *expect;
   } cases[] = {
-      {"wrong_abi", "was built for block ABI version 4, this program has 3: rebuild it"},
+      {"wrong_abi", "was built for block ABI version 5, this program has 4: rebuild it"},
       {"no_entry", "has no entry point fdi_plugin_entry()"},
       {"duplicate_type", "duplicate block type 'gain'"},
   };

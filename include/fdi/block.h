@@ -34,7 +34,7 @@ extern "C" {
 #endif
 
 /* ABI version of this header; plugins are refused when theirs differs. */
-#define FDI_ABI_VERSION 3u
+#define FDI_ABI_VERSION 4u
 
 /* Status codes: success is 0, errors negative. One list gives the enum and the strings. */
 #define FDI_STATUS_LIST(X)                                                                         \
@@ -117,7 +117,8 @@ typedef enum {
   FDI_PARAM_BOOL,
   FDI_PARAM_ENUM,
   FDI_PARAM_STRING,
-  FDI_PARAM_REAL_ARRAY
+  FDI_PARAM_REAL_ARRAY,
+  FDI_PARAM_STRING_ARRAY /* a list of strings; the default is the empty list */
 } fdi_param_kind;
 
 /* Range flags for fdi_param_desc.limits. */
@@ -138,7 +139,7 @@ typedef struct {
   int def_array_len;              /* its length */
   int limits;                     /* FDI_HAS_MIN | ... ; for arrays, applies to every element */
   double min, max;                /* range, as set by limits */
-  int min_len, max_len;           /* real arrays: allowed length (max_len 0 = unbounded) */
+  int min_len, max_len;           /* arrays: allowed length (max_len 0 = unbounded) */
   const char *const *enum_values; /* enums: NULL-terminated list of names */
   const char *unit;
   const char *description;
@@ -146,11 +147,12 @@ typedef struct {
 
 /* A parameter value after validation, indexed like the type's params[]. */
 typedef struct fdi_param_value {
-  double real;         /* real, and int/bool converted */
-  long integer;        /* int, bool (0/1), enum (index into enum_values) */
-  const char *string;  /* string, enum (its name) */
-  const double *array; /* real array (a scalar in the config gives a 1-element array) */
-  int len;             /* real array length */
+  double real;                /* real, and int/bool converted */
+  long integer;               /* int, bool (0/1), enum (index into enum_values) */
+  const char *string;         /* string, enum (its name) */
+  const double *array;        /* real array (a scalar in the config gives a 1-element array) */
+  int len;                    /* real or string array length */
+  const char *const *strings; /* string array (a single string gives a 1-element array) */
 } fdi_param_value;
 
 /* ---- What the engine passes to a block ------------------------------------------------------ */

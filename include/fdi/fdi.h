@@ -23,6 +23,7 @@
 
 #include "block.h"
 #include "plugin.h"
+#include "alarms.h"
 
 #ifdef __cplusplus
 extern "C" {

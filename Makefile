@@ -79,7 +79,7 @@ $(BUILD)/engine/version.o: VERSION
 
 # The man page, from the help texts: fdi --help and --version by help2man, each command's usage
 # as a COMMANDS section.
-FDI_COMMANDS := blocks check sim linearize plant run mc identify fmea tree
+FDI_COMMANDS := blocks check sim linearize plant run alarm mc identify fmea tree
 $(MAN_PAGE): $(FDI)
 	@{ echo "[COMMANDS]"; for c in $(FDI_COMMANDS); do echo ".SS fdi $$c"; echo ".nf"; \
 	  ./$(FDI) help $$c | sed -e 's/\\/\\e/g' -e "s/^[.']/\\\\\&&/"; echo ".fi"; done; } > $(BUILD)/fdi-commands.h2m
@@ -129,7 +129,7 @@ $(LCM_LIB): $(LIVE_OBJ) $(LCM_OBJ)
 $(LCM_SHARED): $(LIVE_OBJ) $(LCM_OBJ) $(SHARED_LIB)
 	$(CC) -shared -Wl,-soname,libfdi-lcm.so.0 $(LDFLAGS_ALL) -o $@ $(LIVE_OBJ) $(LCM_OBJ) -L$(BUILD) -lfdi $(LCM_LIBS) -lm
 
-$(BUILD)/live/live.o: live/live.c $(LCM_GEN_C) | deps
+$(LIVE_OBJ): $(BUILD)/live/%.o: live/%.c $(LCM_GEN_C) | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -I$(BUILD)/lcm $(PKG_CFLAGS) $(LCM_CFLAGS) -c $< -o $@
 

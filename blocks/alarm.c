@@ -19,7 +19,9 @@
  * An acknowledgement applies to the state shown before the scan, so an alarm that rises in the
  * scan of an ACK stays unacknowledged. A BAD condition neither raises nor clears its alarm (the
  * channel holds, marked UNCERTAIN) and, with bad_alarm, raises the channel's bad-quality alarm,
- * a second alarm with its own state (index width + i, name "<name> bad quality").
+ * a second alarm with its own state (index width + i, name "<name> bad quality"), once the
+ * channel has had a usable value: a diagram starting up (filters filling, estimators in their
+ * first batch) is not a failed instrument.
  *
  * FIRST_OUT (1-based, 0 none) is the first alarm annunciated since none was in B-E; kept until
  * all are back in A (or F-H). The EEMUA 191 figures (fdi/alarms.h fdi_alarm_metrics) are kept
@@ -244,7 +246,7 @@ static void alarm_reset(void *state) {
     alarm_record *r = &s->rec[i];
     r->removed = r->removed_cfg;
     r->state = r->removed ? FDI_ALARM_OUT_OF_SERVICE : FDI_ALARM_NORMAL;
-    r->raw = r->active = r->shelved = r->chattering = 0;
+    r->raw = r->active = r->shelved = r->chattering = r->seen = 0;
     r->pending = 0;
     r->t_raw = r->t_changed = 0.0;
     r->t_raised = r->t_active = -1.0;
@@ -475,8 +477,9 @@ static void alarm_step(void *state, const fdi_io *io) {
       fdi_alarm_queue(s, i, ALARM_CMD_SHELVE, 0);
     int sup = suppress && elem(s->suppressible, s->n_suppressible, i) != 0.0;
     step_record(s, i, t, ack, sup, &first);
+    r->seen |= (uint8_t)usable;
     if (s->n_total > s->n) {
-      filter(&s->rec[s->n + i], !usable, t, on, off);
+      filter(&s->rec[s->n + i], !usable && r->seen, t, on, off);
       step_record(s, s->n + i, t, ack, sup, &first);
     }
     uint8_t q = usable ? in->q : (uint8_t)FDI_UNCERTAIN;

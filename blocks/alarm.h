@@ -33,6 +33,7 @@ typedef struct {
   uint8_t shelved;     /* shelved until shelved_until */
   uint8_t chattering;  /* annunciated chatter_n times within chatter_window */
   uint8_t quality;     /* 1 for a channel's bad-quality alarm */
+  uint8_t seen;        /* its input has been usable since the start (arms the bad alarm) */
   int priority;
   unsigned pending; /* ALARM_CMD_* */
   double pending_shelve;

@@ -11,8 +11,10 @@
  *       { channel = "FDI_COMMANDS"; type = "commands"; signals = ["lq.U[0]", "lq.U[1]"]; },
  *       { channel = "FDI_RESIDUALS"; type = "residuals"; signals = [...]; symptoms = [...];
  *         thresholds = [0.1, 0.1, 0.1]; },
- *       { channel = "FDI_ALARMS"; type = "alarm"; fault = "isolate.FAULT";
- *         candidates = "isolate.CANDIDATES"; names = ["h1 sensor", ...]; } );
+ *       { channel = "FDI_DIAGNOSIS"; type = "alarm"; fault = "isolate.FAULT";
+ *         candidates = "isolate.CANDIDATES"; names = ["h1 sensor", ...]; },
+ *       { channel = "FDI_ALARMS"; type = "alarm"; board = "board"; refresh = 10.0; } );
+ *     alarm_commands = "FDI_ALARM_COMMANDS";   # operators' ack/shelve/... (fdi alarm)
  *   };
  *
  * Lockstep: the plant runs the first half of tick k (its outputs), publishes them as sample k,
@@ -36,14 +38,17 @@
 #include <string.h>
 #include <time.h>
 
+#include "../engine/alarm_watch.h"
 #include "../engine/csv.h"
 #include "fdi/fdi.h"
+#include "fdi_alarm_command_t.h"
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
 #include "fdi_residuals_t.h"
 #include "fdi_signals_t.h"
 #include "../blocks/rng.h"
 #include "fdi/live.h"
+#include "view.h"
 #include "wire.h"
 
 enum { MAX_LINKS = 16, MAX_SIG = 64, RING = 1024, MAX_REJECT_LINES = 10 };
@@ -64,6 +69,9 @@ typedef struct {
   int n_cand, n_fault_names, last_fault;
   char *fault_names[MAX_SIG];
   char block[128];
+  int board;      /* an alarm block's alarms (board = "..."), -1 for a diagnosis */
+  double refresh; /* s between full lists of the board's alarms, 0 none */
+  double last_refresh;
 } pub_link;
 
 typedef struct live live;
@@ -117,6 +125,10 @@ struct live {
   fdi_ref status[MAX_SIG];
   char status_label[MAX_SIG][64];
   int n_status;
+  fdi_alarm_watch *watch;
+  char alarm_commands[128]; /* channel of operators' alarm commands, "" none */
+  long commands_applied, commands_refused;
+  fdi_view *view;
 };
 
 static volatile sig_atomic_t stop_requested;
@@ -238,11 +250,27 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
     else
       return fail(err, len, L->path, line,
                   "publication type must be signals, commands, residuals or alarm, not", type);
-    if (p->type == T_ALARM) {
+    p->board = -1;
+    const char *board = NULL;
+    if (p->type == T_ALARM && config_setting_lookup_string(s, "board", &board)) {
+      p->board = fdi_engine_find_block(L->e, board);
+      if (fdi_alarm_count(L->e, p->board) < 0)
+        return fail(err, len, L->path, line,
+                    "board must name an alarm block; no such block:", board);
+      snprintf(p->block, sizeof p->block, "%s", board);
+      p->refresh = 10.0;
+      double x;
+      if (config_setting_lookup_float(s, "refresh", &x)) p->refresh = x;
+      if (!(p->refresh >= 0.0))
+        return fail(err, len, L->path, line, "refresh must be 0 (never) or more seconds", NULL);
+      p->last_refresh = -INFINITY;
+    } else if (p->type == T_ALARM) {
       const char *fault = NULL, *cand = NULL;
       if (!config_setting_lookup_string(s, "fault", &fault) ||
           fdi_engine_find(L->e, fault, &p->fault) != FDI_OK)
-        return fail(err, len, L->path, line, "an alarm publication needs fault = \"block.FAULT\"",
+        return fail(err, len, L->path, line,
+                    "an alarm publication needs board = \"an alarm block\" or fault = "
+                    "\"block.FAULT\"",
                     NULL);
       snprintf(p->block, sizeof p->block, "%.*s", (int)(strchr(fault, '.') - fault), fault);
       if (config_setting_lookup_string(s, "candidates", &cand)) {
@@ -299,6 +327,22 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
   return 0;
 }
 
+static int parse_commands_channel(live *L, const config_setting_t *g, char *err, size_t len) {
+  const config_setting_t *c = config_setting_get_member(g, "alarm_commands");
+  if (!c) return 0;
+  const char *ch = config_setting_get_string(c);
+  if (!ch || !*ch)
+    return fail(err, len, L->path, (int)config_setting_source_line(c),
+                "alarm_commands is the channel operators' alarm commands come on, a string", NULL);
+  int boards = 0;
+  for (int i = 0; i < fdi_engine_block_count(L->e); i++) boards += fdi_alarm_count(L->e, i) >= 0;
+  if (!boards)
+    return fail(err, len, L->path, (int)config_setting_source_line(c),
+                "alarm_commands given, but the diagram has no alarm block to take them", NULL);
+  snprintf(L->alarm_commands, sizeof L->alarm_commands, "%s", ch);
+  return 0;
+}
+
 static int load_lcm_section(live *L, const char *path, const char *url_override, char *url,
                             size_t url_len, char *err, size_t len) {
   config_t cfg;
@@ -324,6 +368,7 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
     if (config_setting_lookup_float(g, "timeout", &x)) L->timeout = x;
     if (config_setting_lookup_float(g, "peer_timeout", &x)) L->peer_timeout = x;
     rc = parse_links(L, g, err, len);
+    if (!rc) rc = parse_commands_channel(L, g, err, len);
   }
   if (url_override) snprintf(url, url_len, "%s", url_override);
   config_destroy(&cfg);
@@ -460,13 +505,84 @@ static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *
   if (L->log) fprintf(L->log, "t = %.2f s: COMMUNICATION ALARM: %s: %s\n", t, k->channel, what);
   fdi_alarm_t a = {.utime = epoch_us(),
                    .seq = seq,
+                   .t = t,
+                   .block = k->channel,
+                   .index = -1,
+                   .name = "communication lost",
+                   .state = FDI_ALARM_UNACK,
+                   .priority = FDI_PRIORITY_HIGH,
+                   .active = 1,
+                   .t_raised = t,
+                   .shelved_until = -1.0,
                    .fault_id = -100,
-                   .fault_name = "communication lost",
                    .n_candidates = 0,
-                   .candidates = NULL,
-                   .t_detect = t,
-                   .block = k->channel};
+                   .candidates = NULL};
   if (!L->readonly) fdi_alarm_t_publish(L->lcm, "FDI_COMM_ALARMS", &a);
+}
+
+/* One alarm of a board, as the message carries it. */
+static void publish_board_alarm(live *L, const pub_link *p, int i, const fdi_alarm_info *a,
+                                int64_t seq, double t) {
+  fdi_alarm_t m = {.utime = epoch_us(),
+                   .seq = seq,
+                   .t = t,
+                   .block = (char *)p->block,
+                   .index = i,
+                   .name = (char *)a->name,
+                   .state = (int8_t)a->state,
+                   .priority = (int8_t)a->priority,
+                   .active = (int8_t)a->active,
+                   .t_raised = a->t_raised,
+                   .shelved_until = a->shelved_until,
+                   .fault_id = 0,
+                   .n_candidates = 0,
+                   .candidates = NULL};
+  if (!L->readonly) fdi_alarm_t_publish(L->lcm, p->channel, &m);
+}
+
+/* The watch saw alarm i of block change: publish it on the board's channels and tell the
+ * operator. */
+static void on_alarm_change(void *user, int block, int i, const fdi_alarm_info *a, double t) {
+  live *L = user;
+  for (int k = 0; k < L->n_pub; k++)
+    if (L->pub[k].type == T_ALARM && L->pub[k].board == block)
+      publish_board_alarm(L, &L->pub[k], i, a, L->current, t);
+  if (L->log)
+    fprintf(L->log, "t = %.2f s: alarm '%s' (%s, %s): %s%s\n", t, a->name,
+            fdi_engine_block_name(L->e, block), fdi_alarm_priority_str(a->priority),
+            fdi_alarm_state_str(a->state), a->active ? ", active" : "");
+}
+
+/* An operator's command (fdi alarm, or any station): checked, applied at the next scan. */
+static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void *user) {
+  live *L = user;
+  fdi_alarm_command_t c;
+  char why[FDI_ERR_LEN] = "";
+  if (fdi_alarm_command_t_decode(rb->data, 0, (int)rb->data_size, &c) < 0) {
+    L->commands_refused++;
+    if (L->log)
+      fprintf(L->log, "lcm: %s: refused a message (%u bytes): not an alarm command\n", channel,
+              rb->data_size);
+    return;
+  }
+  int b = fdi_engine_find_block(L->e, c.block), i = -1;
+  if (fdi_alarm_count(L->e, b) < 0)
+    snprintf(why, sizeof why, "no alarm block '%s'", c.block);
+  else if (c.alarm[0] && strcmp(c.alarm, "*") != 0 && (i = fdi_alarm_find(L->e, b, c.alarm)) < 0)
+    snprintf(why, sizeof why, "block '%s' has no alarm '%s'", c.block, c.alarm);
+  else if (fdi_alarm_command(L->e, b, c.command, i, c.duration, why, sizeof why) != FDI_OK &&
+           !why[0])
+    snprintf(why, sizeof why, "not applied");
+  int ok = !why[0];
+  if (ok)
+    L->commands_applied++;
+  else
+    L->commands_refused++;
+  if (L->log)
+    fprintf(L->log, "t = %.2f s: operator '%s': %s %s%s%s (%s)%s%s\n", fdi_engine_time(L->e),
+            c.operator_id, c.command, i < 0 ? "every alarm" : "'", i < 0 ? "" : c.alarm,
+            i < 0 ? "" : "'", c.block, ok ? "" : ": refused: ", why);
+  fdi_alarm_command_t_decode_cleanup(&c);
 }
 
 /* Writes values into the input block; a value the block refuses (outside its lo/hi, or not
@@ -603,6 +719,16 @@ static void publish_all(live *L, int64_t seq, double t) {
                            .symptoms = sy,
                            .names = p->names};
       fdi_residuals_t_publish(L->lcm, p->channel, &m);
+    } else if (p->board >= 0) {
+      /* changes go out as they happen (on_alarm_change); the whole list now and then, for a
+       * station that joined late */
+      if (!(p->refresh > 0.0) || t - p->last_refresh < p->refresh - 1e-9) continue;
+      p->last_refresh = t;
+      for (int j = 0; j < fdi_alarm_count(L->e, p->board); j++) {
+        fdi_alarm_info a;
+        if (fdi_alarm_get(L->e, p->board, j, &a) == FDI_OK)
+          publish_board_alarm(L, p, j, &a, seq, t);
+      }
     } else {
       int fault = (int)fdi_engine_read(L->e, p->fault).v;
       if (fault == p->last_fault) continue; /* alarms are events: publish changes only */
@@ -622,12 +748,18 @@ static void publish_all(live *L, int64_t seq, double t) {
                                : "fault");
       fdi_alarm_t m = {.utime = ut,
                        .seq = seq,
+                       .t = t,
+                       .block = p->block,
+                       .index = -1,
+                       .name = name,
+                       .state = FDI_ALARM_UNACK,
+                       .priority = FDI_PRIORITY_HIGH,
+                       .active = 1,
+                       .t_raised = t,
+                       .shelved_until = -1.0,
                        .fault_id = fault,
-                       .fault_name = name,
                        .n_candidates = nc,
-                       .candidates = cands,
-                       .t_detect = t,
-                       .block = p->block};
+                       .candidates = cands};
       if (!L->readonly) fdi_alarm_t_publish(L->lcm, p->channel, &m);
       if (L->log)
         fprintf(L->log, "t = %.2f s: ALARM from %s: fault %d (%s)\n", t, p->block, fault, name);
@@ -733,6 +865,7 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
         }
       }
       if (fdi_engine_tick_end(L->e) != FDI_OK) goto fault;
+      fdi_alarm_watch_scan(L->watch, t, on_alarm_change, L);
       if (!L->lockstep && k > 0) check_overrun(L, release, P, seq, t);
     } else {
       /* Diagram: wait for sample k. Lost (a later one came and k did not follow within a
@@ -751,6 +884,7 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
       int complete = all_have(L, seq);
       apply_sample(L, seq, t);
       if (fdi_engine_tick(L->e) != FDI_OK) goto fault;
+      fdi_alarm_watch_scan(L->watch, t, on_alarm_change, L);
       publish_all(L, seq, t);
       L->last_done = seq;
       L->last_t = t;
@@ -767,7 +901,10 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
       }
       fputc('\n', csv);
     }
-    if (L->log && L->status_every > 0 && k % (uint64_t)L->status_every == 0) print_status(L, t);
+    if (L->view)
+      fdi_view_update(L->view, t, 0);
+    else if (L->log && L->status_every > 0 && k % (uint64_t)L->status_every == 0)
+      print_status(L, t);
   }
   return 0;
 fault:
@@ -817,6 +954,12 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
              eq ? (int)(eq - o->status[i]) : (int)strlen(sig), o->status[i]);
     L.n_status = i + 1;
   }
+  L.watch = fdi_alarm_watch_new(L.e, o->has_onset ? o->onset : NAN);
+  if (!L.watch) {
+    fprintf(stderr, "fdi: out of memory\n");
+    rc = 1;
+    goto done;
+  }
   L.readonly = strncmp(url, "file://", 7) == 0;
   L.lcm = lcm_create(url);
   if (!L.lcm) {
@@ -845,6 +988,22 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
      * live run the queue stays short; lockstep waits for every sample anyway. */
     if (sub) lcm_subscription_set_queue_capacity(sub, L.readonly ? 1000000 : 1000);
   }
+  if (L.alarm_commands[0]) lcm_subscribe(L.lcm, L.alarm_commands, on_alarm_command, &L);
+  if (o->view > 0 || (o->view < 0 && isatty(STDOUT_FILENO))) {
+    char title[512];
+    snprintf(title, sizeof title, "fdi %s: %s", is_plant ? "plant" : "run", o->config);
+    L.view = fdi_view_new(stdout, L.e, title);
+    for (int i = 0; L.view && i < L.n_status; i++)
+      fdi_view_add_signal(L.view, L.status_label[i], L.status[i]);
+    for (int i = 0; L.view && i < L.n_pub; i++) {
+      const pub_link *p = &L.pub[i];
+      if (p->type != T_RESIDUALS) continue;
+      for (int j = 0; j < p->n; j++)
+        fdi_view_add_residual(L.view, p->names[j], p->ref[j], p->thr[j], j < p->n_sym,
+                              j < p->n_sym ? p->sym[j] : p->ref[j]);
+    }
+    if (L.view) L.log = fdi_view_log(L.view);
+  }
   if (o->record) {
     n_rec = fdi_engine_record_count(L.e);
     csv = fdi_open_out(o->record);
@@ -868,6 +1027,11 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   uint64_t ticks = o->ticks ? o->ticks : fdi_engine_sim_ticks(L.e);
   if (!ticks) ticks = UINT64_MAX;
   rc = run_loop(&L, is_plant, ticks, csv, rec, n_rec, o);
+  if (L.view) {
+    fdi_view_close(L.view, fdi_engine_time(L.e) - fdi_engine_base_tick(L.e), stderr);
+    L.view = NULL;
+    L.log = stderr;
+  }
   long lost = 0, rejected = 0, alarms = 0, dup = 0, refused = 0, stale = 0, skipped = 0;
   for (int i = 0; i < L.n_sub; i++) {
     const sub_link *k = &L.sub[i];
@@ -889,7 +1053,13 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
             "fdi run: %ld duplicate or late, %ld values refused, %ld overruns (worst %.3g s "
             "late), %ld scans skipped to catch up\n",
             dup, refused, L.overruns, L.worst_late, skipped);
+  if (L.alarm_commands[0])
+    fprintf(stderr, "fdi %s: %ld operator alarm commands applied, %ld refused\n",
+            is_plant ? "plant" : "run", L.commands_applied, L.commands_refused);
+  fdi_alarm_watch_report(L.watch, stderr, is_plant ? "fdi plant: " : "fdi run: ");
 done:
+  if (L.view) fdi_view_close(L.view, fdi_engine_time(L.e), stderr);
+  fdi_alarm_watch_free(L.watch);
   if (csv) fdi_close_out(csv);
   if (L.lcm) lcm_destroy(L.lcm);
   for (int i = 0; i < L.n_pub; i++) {

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # `make run`: the three-tank plant and its FDI diagram as two processes over LCM, in real time
 # at 25 times the wall clock (340 s of plant time in about 14 s). A -8 mm bias appears on the
-# h1 sensor at t = 204 s (sample 300). The diagram shows a status line every 25 samples, the
-# alarm when it is raised, and at the end a summary; the plot of the run goes to build/run/.
+# h1 sensor at t = 204 s (sample 300). On a terminal the diagram shows its live view (signals,
+# residuals against their bound, the alarm list); otherwise a status line every 25 samples.
+# Either way each alarm change is logged and the run ends with its own summary (first alarm and
+# its delay after the onset, false alarms, messages lost); the plot goes to build/run/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
@@ -22,7 +24,7 @@ echo "a ${BIAS} mm bias on the h1 sensor from t = ${ONSET} s"
   -o "$OUT/plant.csv" configs/live/three_tank_plant.cfg 2> "$OUT/plant.log" &
 plant=$!
 trap 'kill $plant 2>/dev/null || true' EXIT INT TERM
-"$FDI" run --lcm "$URL" --realtime="$SPEED" -o "$OUT/diagram.csv" --every 25 \
+"$FDI" run --lcm "$URL" --realtime="$SPEED" -o "$OUT/diagram.csv" --every 25 --onset "$ONSET" \
   --show h1=meas.OUT[0] --show h2=meas.OUT[1] --show h3=meas.OUT[2] \
   --show "| r'1=est.RPRIME[0]" --show "r'2=est.RPRIME[1]" --show "r'3=est.RPRIME[2]" \
   --show "(t' 0.1) | alarm=board.FIRST_OUT" \
@@ -30,18 +32,6 @@ trap 'kill $plant 2>/dev/null || true' EXIT INT TERM
 wait $plant
 trap - EXIT INT TERM
 
-# Summary from the diagram's record: first isolation, and alarms before the fault (false).
-awk -F, -v onset="$ONSET" '
-  NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
-  { f = $col["isolate.FAULT"]; t = $1 - 0
-    if (f != 0 && t < onset && !fa) { fa = 1; fat = t }
-    if (f != 0 && t >= onset && !det) { det = 1; dt = t; df = f } }
-  END {
-    printf "summary: "
-    if (det) printf "fault isolated at t = %.2f s, %.2f s (%d samples) after the onset: sensor h%d\n", dt, dt - onset, (dt - onset) / 0.68 + 0.5, df
-    else printf "the fault was not isolated\n"
-    if (fa) printf "         false alarm at t = %.2f s, before the fault\n", fat
-    else printf "         no false alarm before the fault\n" }' "$OUT/diagram.csv"
 if /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
   paste -d, "$OUT/plant.csv" <(cut -d, -f2- "$OUT/diagram.csv") > "$OUT/run.csv"
   scripts/plot_csv.py "$OUT/run.csv" "$OUT/run.png" \

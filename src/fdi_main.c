@@ -17,6 +17,7 @@
 #include "fdi/plant.h"
 #include "fmea.h"
 #include "tree.h"
+#include "../engine/alarm_watch.h"
 #include "../engine/csv.h"
 #include "identify.h"
 #include "fdi/live.h"
@@ -37,6 +38,7 @@ static const char *const main_usage =
     "  linearize  linearise a plant block at its initial state, as JSON\n"
     "  plant      run a plant config as its own process, exchanging signals over LCM\n"
     "  run        run a diagram live against a plant over LCM\n"
+    "  alarm      acknowledge, shelve, ... a live diagram's alarms, or list them (over LCM)\n"
     "  mc         run a Monte-Carlo study over fault scenarios and seeds, on all cores\n"
     "  identify   identify a Takagi-Sugeno (ts) or fuzzy relational (frm) model from CSV\n"
     "  fmea       fault sensitivity analysis (normalised sensitivities, seed 002 table 1)\n"
@@ -75,7 +77,11 @@ static const char *const sim_usage =
     "  -r, --realtime[=X]   pace ticks by the wall clock, X times real time (default 1)\n"
     "  -S, --stats          print per-task scan statistics to standard error at the end\n"
     "  -v, --verbose        print each plant's CVODE statistics to standard error at the end\n"
-    "  -D, --set B.P=V      set parameter P of block B to V (config syntax), repeatable\n";
+    "  -D, --set B.P=V      set parameter P of block B to V (config syntax), repeatable\n"
+    "      --onset S        a fault starts at S s: the alarm summary gives the delay after it\n"
+    "                       and counts the alarms before it as false\n"
+    "A diagram with alarm blocks ends with an alarm summary on standard error: the first\n"
+    "alarm and the EEMUA 191 figures (docs/blocks/alarm.md).\n";
 
 /* ---- fdi blocks ----------------------------------------------------------------------------- */
 
@@ -312,22 +318,37 @@ static int parse_u64(const char *s, uint64_t *out) {
 }
 
 static int cmd_sim(int argc, char **argv) {
-  static const struct option opts[] = {
-      {"ticks", required_argument, 0, 'n'},    {"output", required_argument, 0, 'o'},
-      {"seed", required_argument, 0, 's'},     {"quality", no_argument, 0, 'q'},
-      {"realtime", optional_argument, 0, 'r'}, {"stats", no_argument, 0, 'S'},
-      {"verbose", no_argument, 0, 'v'},        {"set", required_argument, 0, 'D'},
-      {"help", no_argument, 0, 'h'},           {0, 0, 0, 0}};
+  static const struct option opts[] = {{"ticks", required_argument, 0, 'n'},
+                                       {"output", required_argument, 0, 'o'},
+                                       {"seed", required_argument, 0, 's'},
+                                       {"quality", no_argument, 0, 'q'},
+                                       {"realtime", optional_argument, 0, 'r'},
+                                       {"stats", no_argument, 0, 'S'},
+                                       {"verbose", no_argument, 0, 'v'},
+                                       {"set", required_argument, 0, 'D'},
+                                       {"onset", required_argument, 0, 'O'},
+                                       {"help", no_argument, 0, 'h'},
+                                       {0, 0, 0, 0}};
   uint64_t ticks = 0, seed = 0;
   const char **sets = calloc((size_t)argc + 1, sizeof *sets);
   int n_sets = 0;
   if (!sets) return EXIT_RUN;
   int have_ticks = 0, have_seed = 0, quality = 0, stats = 0, verbose = 0, c;
-  double speed = 0.0;
+  double speed = 0.0, onset = NAN;
   const char *output = NULL;
-  while ((c = getopt_long(argc, argv, "n:o:s:qr::SvD:h", opts, NULL)) != -1) {
+  while ((c = getopt_long(argc, argv, "n:o:s:qr::SvD:O:h", opts, NULL)) != -1) {
     switch (c) {
     case 'v': verbose = 1; break;
+    case 'O': {
+      char *end;
+      onset = strtod(optarg, &end);
+      if (*end || !isfinite(onset)) {
+        fprintf(stderr, "fdi sim: --onset wants a time in seconds, not '%s'\n", optarg);
+        free(sets);
+        return EXIT_USAGE;
+      }
+      break;
+    }
     case 'D': sets[n_sets++] = optarg; break;
     case 'n':
       if (parse_u64(optarg, &ticks)) {
@@ -387,6 +408,7 @@ static int cmd_sim(int argc, char **argv) {
   char **names = NULL;
   int rc = 0;
   FILE *out = stdout;
+  fdi_alarm_watch *watch = NULL;
   for (int i = 0; i < n_given; i++) {
     const char *given = optind < argc ? argv[optind + i] : fdi_engine_record_name(e, i);
     fdi_ref r;
@@ -443,6 +465,7 @@ static int cmd_sim(int argc, char **argv) {
     if (quality) fprintf(out, ",%s.q", names[i]);
   }
   fputc('\n', out);
+  watch = fdi_alarm_watch_new(e, onset);
   for (uint64_t k = 0; k < ticks; k++) {
     double t = fdi_engine_time(e);
     fdi_status st = fdi_engine_run(e, 1, speed);
@@ -451,6 +474,7 @@ static int cmd_sim(int argc, char **argv) {
       rc = EXIT_RUN;
       break;
     }
+    fdi_alarm_watch_scan(watch, t, NULL, NULL);
     char num[32];
     fputs(fdi_shortest(num, t), out);
     for (int i = 0; i < n_sig; i++) {
@@ -475,6 +499,7 @@ static int cmd_sim(int argc, char **argv) {
             fdi_engine_block_name(e, b), t->name, ps.steps, ps.rhs_evals, ps.jac_evals,
             ps.lin_setups, ps.err_test_fails, ps.conv_fails, ps.restarts, ps.root_events);
   }
+  fdi_alarm_watch_report(watch, stderr, "fdi sim: ");
   if (stats || speed > 0.0) {
     /* A paced run always says whether it kept its periods. */
     for (int k = 0; k < fdi_engine_task_count(e); k++) {
@@ -497,6 +522,7 @@ done:
   free(refs);
   for (int i = 0; i < n_sig; i++) free(names[i]);
   free(names);
+  fdi_alarm_watch_free(watch);
   fdi_engine_free(e);
   return rc;
 }
@@ -661,6 +687,12 @@ static const char *const plant_usage =
     "  -D, --set B.P=V      set a parameter (repeatable);  -s, --seed N  override the seed\n"
     "      --drop K         do not publish sample K (to test loss handling; repeatable)\n"
     "      --loss F         do not publish a fraction F of the samples, at random (seeded)\n"
+    "      --onset S        a fault starts at S s: the summary gives the first alarm's delay\n"
+    "                       after it and counts the alarms before it as false\n"
+    "      --view, --no-view  the live terminal view (signals, residuals against their bounds,\n"
+    "                       the alarm list): on by default when standard output is a terminal\n"
+    "The run ends with a summary on standard error: messages lost and rejected, and for a\n"
+    "diagram with alarm blocks the first alarm and the EEMUA 191 figures.\n"
     "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 config.\n";
 
 static const char *const run_usage =
@@ -726,13 +758,16 @@ static int cmd_live(int argc, char **argv, int is_plant) {
                                        {"loss", required_argument, 0, 'L'},
                                        {"peer-timeout", required_argument, 0, 'P'},
                                        {"period", required_argument, 0, 'T'},
+                                       {"onset", required_argument, 0, 'O'},
+                                       {"view", no_argument, 0, 'V'},
+                                       {"no-view", no_argument, 0, 'N'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
   const char *usage = is_plant ? plant_usage : run_usage;
   const char **sets = calloc((size_t)argc + 1, sizeof *sets);
   const char **show = calloc((size_t)argc + 1, sizeof *show);
   int *drop = calloc((size_t)argc + 1, sizeof *drop);
-  fdi_live_options o = {.lockstep = 1, .speed = 1.0};
+  fdi_live_options o = {.lockstep = 1, .speed = 1.0, .view = -1};
   double period = 1.0;
   int c, rc = -1;
   if (!sets || !show || !drop) rc = EXIT_RUN;
@@ -775,6 +810,17 @@ static int cmd_live(int argc, char **argv, int is_plant) {
       o.use_seed = 1;
       break;
     case 'X': drop[o.n_drop++] = atoi(optarg); break;
+    case 'O': {
+      char *end;
+      o.onset = strtod(optarg, &end);
+      o.has_onset = 1;
+      if (*end || !isfinite(o.onset))
+        fprintf(stderr, "fdi: --onset wants a time in seconds, not '%s'\n", optarg),
+            rc = EXIT_USAGE;
+      break;
+    }
+    case 'V': o.view = 1; break;
+    case 'N': o.view = 0; break;
     case 'L':
       o.loss = strtod(optarg, NULL);
       if (!(o.loss >= 0.0 && o.loss < 1.0))
@@ -807,6 +853,85 @@ static int cmd_live(int argc, char **argv, int is_plant) {
   free(sets), free(show), free(drop);
   if (generated[0]) remove(generated);
   return rc;
+}
+
+/* ---- fdi alarm ---------------------------------------------------------------------------- */
+
+static const char *const alarm_usage =
+    "usage: fdi alarm [options] COMMAND BLOCK [ALARM]\n"
+    "       fdi alarm [options] list\n"
+    "\n"
+    "An operator's station over LCM. COMMAND goes to the alarm block BLOCK of a live diagram\n"
+    "(`fdi run` with lcm.alarm_commands): ack (acknowledge; resets a latched alarm), reset,\n"
+    "shelve (for --for S, at most the block's shelve_time), unshelve, remove (out of service),\n"
+    "restore. ALARM is an alarm's name or 0-based index; without it, every alarm of BLOCK.\n"
+    "The diagram applies it at its next scan and publishes the alarm's new state. `list`\n"
+    "listens to the alarms channel for --wait S and prints the latest state of each alarm.\n"
+    "  -l, --lcm URL        LCM provider (default: LCM's, as fdi run without --lcm)\n"
+    "  -c, --channel C      the channel (default FDI_ALARM_COMMANDS; list: FDI_ALARMS)\n"
+    "  -f, --for S          shelve: for S seconds (default: the block's shelve_time)\n"
+    "  -u, --operator NAME  who acts, for the diagram's log (default: $USER)\n"
+    "  -w, --wait S         list: how long to listen (default 11 s: a board's refresh is 10 s)\n"
+    "Exit status: 0 sent (list: something heard), 1 not sent (list: nothing heard), 2 usage.\n";
+
+static int cmd_alarm(int argc, char **argv) {
+  static const struct option opts[] = {{"lcm", required_argument, 0, 'l'},
+                                       {"channel", required_argument, 0, 'c'},
+                                       {"for", required_argument, 0, 'f'},
+                                       {"operator", required_argument, 0, 'u'},
+                                       {"wait", required_argument, 0, 'w'},
+                                       {"help", no_argument, 0, 'h'},
+                                       {0, 0, 0, 0}};
+  const char *url = NULL, *channel = NULL, *who = getenv("USER");
+  double duration = 0.0, wait = 11.0;
+  int c;
+  while ((c = getopt_long(argc, argv, "l:c:f:u:w:h", opts, NULL)) != -1) {
+    char *end = NULL;
+    switch (c) {
+    case 'l': url = optarg; break;
+    case 'c': channel = optarg; break;
+    case 'u': who = optarg; break;
+    case 'f':
+      duration = strtod(optarg, &end);
+      if (*end || !(duration > 0.0)) {
+        fprintf(stderr, "fdi alarm: --for wants a positive number of seconds, not '%s'\n", optarg);
+        return EXIT_USAGE;
+      }
+      break;
+    case 'w':
+      wait = strtod(optarg, &end);
+      if (*end || !(wait > 0.0)) {
+        fprintf(stderr, "fdi alarm: --wait wants a positive number of seconds, not '%s'\n", optarg);
+        return EXIT_USAGE;
+      }
+      break;
+    case 'h': fputs(alarm_usage, stdout); return 0;
+    default: fputs(alarm_usage, stderr); return EXIT_USAGE;
+    }
+  }
+  char err[FDI_ERR_LEN];
+  int left = argc - optind;
+  if (left == 1 && !strcmp(argv[optind], "list")) {
+    int n = fdi_live_list_alarms(url, channel, wait, stdout, err, sizeof err);
+    if (n < 0) fprintf(stderr, "fdi alarm: %s\n", err);
+    if (n == 0) fprintf(stderr, "fdi alarm: no alarm heard within %g s\n", wait);
+    return n > 0 ? 0 : EXIT_RUN;
+  }
+  if (left < 2 || left > 3) {
+    fputs(alarm_usage, stderr);
+    return EXIT_USAGE;
+  }
+  if (duration > 0.0 && strcmp(argv[optind], "shelve") != 0) {
+    fprintf(stderr, "fdi alarm: --for goes with shelve, not %s\n", argv[optind]);
+    return EXIT_USAGE;
+  }
+  if (fdi_live_send_alarm_command(url, channel, argv[optind + 1],
+                                  left == 3 ? argv[optind + 2] : NULL, argv[optind], duration,
+                                  who ? who : "", err, sizeof err)) {
+    fprintf(stderr, "fdi alarm: %s\n", err);
+    return strstr(err, "unknown alarm command") ? EXIT_USAGE : EXIT_RUN;
+  }
+  return 0;
 }
 
 static const char *const mc_usage =
@@ -897,6 +1022,7 @@ static const command commands[] = {
     {"linearize", cmd_linearize, &linearize_usage},
     {"plant", cmd_plant, &plant_usage},
     {"run", cmd_run, &run_usage},
+    {"alarm", cmd_alarm, &alarm_usage},
     {"mc", cmd_mc, &mc_usage},
     {"identify", fdi_identify_main, &fdi_identify_usage},
     {"fmea", fdi_fmea_main, &fdi_fmea_usage},

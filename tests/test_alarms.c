@@ -247,6 +247,12 @@ static void test_bad_quality_alarm_of_its_own(void **state) {
   assert_int_equal(fdi_alarm_find(e, b, "LT-101 high"), 0);
   assert_int_equal(fdi_alarm_find(e, b, "1"), 1);
   assert_int_equal(fdi_alarm_find(e, b, "nothing"), -1);
+  /* BAD from the start: initialising, not failed; no bad-quality alarm */
+  for (int k = 0; k < 3; k++) {
+    assert_int_equal(fdi_engine_write(e, ref_of(e, "c.OUT[0]"), NAN, FDI_BAD), FDI_OK);
+    fdi_engine_tick(e);
+  }
+  assert_near(value_of(e, "a.BAD_STATE[0]"), A, 0.0);
   scan1(e, 1, 0);
   assert_int_equal(scan1(e, 1, 0), B); /* after the 1 s on-delay */
   for (int k = 0; k < 3; k++) {

@@ -6,7 +6,9 @@
 #ifndef FDI_LIVE_H
 #define FDI_LIVE_H
 
+#include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 typedef struct {
   const char *config;
@@ -27,11 +29,26 @@ typedef struct {
   int status_every; /* ticks between status lines, 0 none */
   const int *drop;  /* plant: samples not published (to test loss handling) */
   int n_drop;
-  double loss; /* plant: fraction of samples not sent, at random (seeded): real-time loss */
+  double loss;  /* plant: fraction of samples not sent, at random (seeded): real-time loss */
+  double onset; /* a fault's known onset, s, for the summary (NAN or 0 with has_onset 0) */
+  int has_onset;
+  int view; /* terminal view: -1 when stdout is a terminal, 0 off, 1 on */
 } fdi_live_options;
 
 /* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or a signal
  * stops it. Returns the exit status: 0, 1 (run failed, peer lost), 2 (usage), 3 (config). */
 int fdi_live_main(int is_plant, const fdi_live_options *o);
+
+/* An operator's command to a live diagram's alarm block (`fdi alarm`): publishes one
+ * fdi.alarm_command_t on channel (NULL: FDI_ALARM_COMMANDS) at url (NULL: LCM's default).
+ * alarm: a name or 0-based index, NULL or "*" for all. 0, or -1 with a message in err. */
+int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
+                                const char *alarm, const char *command, double duration,
+                                const char *operator_id, char *err, size_t len);
+
+/* Listens on channel (NULL: FDI_ALARMS) for wait seconds and prints the latest state of every
+ * alarm heard, one line each. Returns how many were heard, or -1 with a message in err. */
+int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE *out, char *err,
+                         size_t len);
 
 #endif

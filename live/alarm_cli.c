@@ -1,0 +1,126 @@
+/* alarm_cli.c - `fdi alarm`: an operator station's two acts over LCM, sending a command to a
+ * live diagram's alarm block and listing the alarms it publishes (fdi/live.h). */
+#define _POSIX_C_SOURCE 200809L
+#include <lcm/lcm.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "fdi/alarms.h"
+#include "fdi/live.h"
+#include "fdi_alarm_command_t.h"
+#include "fdi_alarm_t.h"
+
+static int64_t epoch_us(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static lcm_t *open_lcm(const char *url, char *err, size_t len) {
+  lcm_t *lcm = lcm_create(url);
+  if (!lcm)
+    snprintf(err, len, "cannot open LCM at %s (udpm needs a multicast route: see docs/live.md)",
+             url ? url : "the default URL");
+  return lcm;
+}
+
+int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
+                                const char *alarm, const char *command, double duration,
+                                const char *operator_id, char *err, size_t len) {
+  static const char *const verbs[] = {"ack", "reset", "shelve", "unshelve", "remove", "restore"};
+  int known = 0;
+  for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
+    known |= command && strcmp(command, verbs[i]) == 0;
+  if (!known) {
+    snprintf(err, len, "unknown alarm command '%s': ack, reset, shelve, unshelve, remove, restore",
+             command ? command : "");
+    return -1;
+  }
+  if (!(duration >= 0.0)) {
+    snprintf(err, len, "a shelve duration is 0 or more seconds, not %g", duration);
+    return -1;
+  }
+  lcm_t *lcm = open_lcm(url, err, len);
+  if (!lcm) return -1;
+  fdi_alarm_command_t c = {.utime = epoch_us(),
+                           .block = (char *)block,
+                           .alarm = (char *)(alarm ? alarm : "*"),
+                           .command = (char *)command,
+                           .duration = duration,
+                           .operator_id = (char *)(operator_id ? operator_id : "")};
+  int rc = fdi_alarm_command_t_publish(lcm, channel ? channel : "FDI_ALARM_COMMANDS", &c);
+  lcm_destroy(lcm);
+  if (rc != 0) snprintf(err, len, "could not publish the command (LCM error %d)", rc);
+  return rc == 0 ? 0 : -1;
+}
+
+/* The latest message of each alarm heard, by block and index. */
+typedef struct {
+  char block[128], name[128];
+  int index, state, priority, active;
+  double t, t_raised, shelved_until;
+} heard_alarm;
+
+typedef struct {
+  heard_alarm *a;
+  int n, cap;
+} heard_list;
+
+static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) {
+  (void)channel;
+  heard_list *h = user;
+  fdi_alarm_t m;
+  if (fdi_alarm_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0) return;
+  int k;
+  for (k = 0; k < h->n; k++)
+    if (h->a[k].index == m.index && strcmp(h->a[k].block, m.block) == 0 &&
+        (m.index >= 0 || strcmp(h->a[k].name, m.name) == 0))
+      break;
+  if (k == h->n && h->n < h->cap) h->n++;
+  if (k < h->n && (h->a[k].block[0] == '\0' || m.t >= h->a[k].t)) {
+    heard_alarm *a = &h->a[k];
+    snprintf(a->block, sizeof a->block, "%s", m.block);
+    snprintf(a->name, sizeof a->name, "%s", m.name);
+    a->index = m.index, a->state = m.state, a->priority = m.priority, a->active = m.active;
+    a->t = m.t, a->t_raised = m.t_raised, a->shelved_until = m.shelved_until;
+  }
+  fdi_alarm_t_decode_cleanup(&m);
+}
+
+static double wall_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE *out, char *err,
+                         size_t len) {
+  lcm_t *lcm = open_lcm(url, err, len);
+  if (!lcm) return -1;
+  heard_list h = {.a = calloc(1024, sizeof(heard_alarm)), .cap = 1024};
+  if (!h.a) {
+    lcm_destroy(lcm);
+    snprintf(err, len, "out of memory");
+    return -1;
+  }
+  lcm_subscribe(lcm, channel ? channel : "FDI_ALARMS", on_alarm, &h);
+  for (double end = wall_s() + wait, now; (now = wall_s()) < end;)
+    lcm_handle_timeout(lcm, (int)fmax(1.0, fmin(100.0, (end - now) * 1000.0)));
+  lcm_destroy(lcm);
+  fprintf(out, "%-12s %-5s %-32s %-9s %-15s %-6s %10s  %s\n", "block", "index", "alarm", "priority",
+          "state", "active", "raised", "as of");
+  for (int k = 0; k < h.n; k++) {
+    const heard_alarm *a = &h.a[k];
+    char raised[32] = "-";
+    if (a->t_raised >= 0.0) snprintf(raised, sizeof raised, "%.2f s", a->t_raised);
+    fprintf(out, "%-12s %-5d %-32s %-9s %-15s %-6s %10s  t = %.2f s%s\n", a->block, a->index,
+            a->name, fdi_alarm_priority_str(a->priority), fdi_alarm_state_str(a->state),
+            a->active ? "yes" : "no", raised, a->t, a->shelved_until >= 0.0 ? " (shelved)" : "");
+  }
+  int n = h.n;
+  free(h.a);
+  return n;
+}

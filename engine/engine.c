@@ -416,6 +416,15 @@ fdi_status fdi_engine_find(fdi_engine *e, const char *name, fdi_ref *ref) {
   return FDI_OK;
 }
 
+const char *fdi_engine_label(const fdi_engine *e, fdi_ref r) {
+  for (int i = 0; e && i < e->n_labels; i++) {
+    const fdi_ref *l = &e->labels[i].ref;
+    if (l->block == r.block && l->port == r.port && l->element == r.element)
+      return e->labels[i].text;
+  }
+  return NULL;
+}
+
 int fdi_engine_port_width(const fdi_engine *e, fdi_ref r) {
   if (!e || r.block < 0 || r.block >= e->n_blocks) return 0;
   const fdi_block *b = &e->blocks[r.block];
@@ -538,6 +547,8 @@ uint64_t fdi_engine_sim_ticks(const fdi_engine *e) { return e ? e->sim_ticks : 0
 
 void fdi_engine_free(fdi_engine *e) {
   if (!e) return;
+  for (int i = 0; i < e->n_labels; i++) free(e->labels[i].text);
+  free(e->labels);
   for (int i = 0; i < e->n_blocks; i++) {
     fdi_block *b = &e->blocks[i];
     if (b->params && b->type) {

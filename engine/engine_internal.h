@@ -65,6 +65,12 @@ struct fdi_engine {
   uint64_t seed;
   char **record;
   int n_record;
+  /* labels = ( { signal = ...; label = ...; unit = ...; } ): what people call a signal */
+  struct fdi_label {
+    fdi_ref ref;
+    char *text; /* "h1 [mm]" */
+  } * labels;
+  int n_labels;
   uint64_t sim_ticks;
   char error[FDI_ERR_LEN]; /* last message: a block fault, or a failed lookup */
   int faulted;             /* a block raised a fault: ticks refused until reset */

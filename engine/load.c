@@ -915,7 +915,7 @@ static fdi_status load_tasks(loader *L) {
 
 static const char *const top_keys[] = {"seed",        "base_tick",   "plugins", "blocks",
                                        "connections", "tasks",       "sim",     "description",
-                                       "lcm",         "stats_every", 0};
+                                       "lcm",         "stats_every", "labels",  0};
 
 static fdi_status check_top_keys(loader *L) {
   const config_setting_t *root = config_root_setting(&L->cfg);
@@ -927,7 +927,7 @@ static fdi_status check_top_keys(loader *L) {
     if (!top_keys[j])
       return fail(L, line_of(L, s),
                   "unknown setting '%s'; a config has: seed, base_tick, plugins, "
-                  "blocks, connections, tasks, sim, lcm, description, stats_every",
+                  "blocks, connections, tasks, sim, labels, lcm, description, stats_every",
                   config_setting_name(s));
   }
   return FDI_OK;
@@ -994,6 +994,112 @@ static fdi_status load_sim(loader *L) {
     } else {
       return fail(L, line_of(L, s), "unknown setting sim.%s (sim has ticks, duration, record)",
                   key);
+    }
+  }
+  return FDI_OK;
+}
+
+/* The port descriptor a reference points into. */
+static const fdi_port_desc *port_of(const fdi_engine *e, fdi_ref r) {
+  const fdi_block_type *t = e->blocks[r.block].type;
+  return r.port >= 0 ? &t->outputs[r.port] : &t->inputs[-r.port - 1];
+}
+
+static fdi_status add_label(loader *L, int line, fdi_ref ref, const char *label, const char *unit) {
+  fdi_engine *e = L->e;
+  char text[256];
+  if (unit && *unit)
+    snprintf(text, sizeof text, "%s [%s]", label, unit);
+  else
+    snprintf(text, sizeof text, "%s", label);
+  if (strpbrk(text, ",\"\n"))
+    return fail(L, line, "labels: '%s' has a comma, a quote or a line break: it heads a CSV column",
+                text);
+  for (int i = 0; i < e->n_labels; i++) {
+    const struct fdi_label *o = &e->labels[i];
+    if (o->ref.block == ref.block && o->ref.port == ref.port && o->ref.element == ref.element)
+      return fail(L, line, "labels: %s.%s[%d] is labelled twice ('%s' and '%s')",
+                  e->blocks[ref.block].name, port_of(e, ref)->name, ref.element, o->text, text);
+    if (strcmp(o->text, text) == 0)
+      return fail(L, line,
+                  "labels: '%s' names two signals: a CSV column or message element "
+                  "must say which one it is",
+                  text);
+  }
+  struct fdi_label *l = &e->labels[e->n_labels];
+  if (!(l->text = dup_str(text))) return fail(L, 0, "out of memory");
+  l->ref = ref;
+  e->n_labels++;
+  return FDI_OK;
+}
+
+/* labels = ( { signal = "tank.H"; label = ["h1", "h2", "h3"]; unit = "mm"; }, ... ): the names
+ * a CSV header, a plot legend and an LCM message use instead of block.PORT[i]. The unit defaults
+ * to the port's. */
+static fdi_status load_labels(loader *L) {
+  fdi_engine *e = L->e;
+  const config_setting_t *ls = config_lookup(&L->cfg, "labels");
+  if (!ls) return FDI_OK;
+  if (!config_setting_is_list(ls) && !config_setting_is_array(ls))
+    return fail(
+        L, line_of(L, ls),
+        "labels must be a list ( { signal = \"b.PORT\"; label = \"...\"; unit = \"...\"; } )");
+  int cap = 0;
+  for (int k = 0; k < config_setting_length(ls); k++) {
+    const config_setting_t *g = config_setting_get_elem(ls, (unsigned)k);
+    const char *sig = NULL;
+    if (!config_setting_is_group(g) || !config_setting_lookup_string(g, "signal", &sig))
+      return fail(L, line_of(L, g), "labels: entry %d needs signal = \"block.PORT\" (a group)",
+                  k + 1);
+    fdi_ref r;
+    if (fdi_engine_find(e, sig, &r) != FDI_OK)
+      return fail(L, line_of(L, g), "labels: %s", e->error);
+    cap += fdi_engine_port_width(e, r);
+  }
+  e->labels = calloc((size_t)(cap > 0 ? cap : 1), sizeof *e->labels);
+  if (!e->labels) return fail(L, 0, "out of memory");
+  for (int k = 0; k < config_setting_length(ls); k++) {
+    const config_setting_t *g = config_setting_get_elem(ls, (unsigned)k);
+    int line = line_of(L, g);
+    const char *sig = NULL, *unit = NULL;
+    config_setting_lookup_string(g, "signal", &sig);
+    for (int m = 0; m < config_setting_length(g); m++) {
+      const char *key = config_setting_name(config_setting_get_elem(g, (unsigned)m));
+      if (strcmp(key, "signal") && strcmp(key, "label") && strcmp(key, "unit"))
+        return fail(L, line, "labels: unknown setting '%s' (an entry has signal, label, unit)",
+                    key);
+    }
+    fdi_ref r;
+    fdi_engine_find(e, sig, &r);
+    const config_setting_t *lab = config_setting_get_member(g, "label");
+    if (!lab) return fail(L, line, "labels: %s has no label", sig);
+    if (config_setting_lookup_string(g, "unit", &unit) == CONFIG_FALSE) unit = port_of(e, r)->unit;
+    int whole = !strchr(sig, '['), width = whole ? fdi_engine_port_width(e, r) : 1;
+    fdi_status st;
+    if (config_setting_type(lab) == CONFIG_TYPE_STRING) {
+      const char *text = config_setting_get_string(lab);
+      for (int i = 0; i < width; i++) {
+        char one[200];
+        if (width > 1)
+          snprintf(one, sizeof one, "%s[%d]", text, i);
+        else
+          snprintf(one, sizeof one, "%s", text);
+        fdi_ref ri = r;
+        ri.element = r.element + i;
+        if ((st = add_label(L, line_of(L, lab), ri, one, unit)) != FDI_OK) return st;
+      }
+    } else if (config_setting_is_aggregate(lab) && config_setting_length(lab) == width) {
+      for (int i = 0; i < width; i++) {
+        const char *text = config_setting_get_string(config_setting_get_elem(lab, (unsigned)i));
+        if (!text) return fail(L, line_of(L, lab), "labels: the labels of %s are strings", sig);
+        fdi_ref ri = r;
+        ri.element = r.element + i;
+        if ((st = add_label(L, line_of(L, lab), ri, text, unit)) != FDI_OK) return st;
+      }
+    } else {
+      return fail(L, line_of(L, lab),
+                  "labels: %s has %d element%s: give one label, or a list of %d", sig, width,
+                  width == 1 ? "" : "s", width);
     }
   }
   return FDI_OK;
@@ -1114,6 +1220,7 @@ static fdi_status build(loader *L, const fdi_load_options *opt) {
       return fail(L, line, "%s", msg);
   }
   if ((st = load_sim(L)) != FDI_OK) return st;
+  if ((st = load_labels(L)) != FDI_OK) return st;
 
   seed_blocks(e);
   char msg[FDI_ERR_LEN];

@@ -165,7 +165,8 @@ static int take_refs(live *L, const config_setting_t *arr, fdi_ref *refs, char *
     if (!s || fdi_engine_find(L->e, s, &refs[i]) != FDI_OK)
       return fail(err, len, L->path, (int)config_setting_source_line(el),
                   s ? fdi_engine_error(L->e) : "signal names are strings", NULL);
-    if (names) names[i] = strdup(s);
+    const char *label = fdi_engine_label(L->e, refs[i]); /* the config's labels = (...) */
+    if (names) names[i] = strdup(label ? label : s);
   }
   return 0;
 }
@@ -578,10 +579,11 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
     L->commands_applied++;
   else
     L->commands_refused++;
+  int all = !c.alarm[0] || strcmp(c.alarm, "*") == 0;
   if (L->log)
     fprintf(L->log, "t = %.2f s: operator '%s': %s %s%s%s (%s)%s%s\n", fdi_engine_time(L->e),
-            c.operator_id, c.command, i < 0 ? "every alarm" : "'", i < 0 ? "" : c.alarm,
-            i < 0 ? "" : "'", c.block, ok ? "" : ": refused: ", why);
+            c.operator_id, c.command, all ? "every alarm" : "'", all ? "" : c.alarm, all ? "" : "'",
+            c.block, ok ? "" : ": refused: ", why);
   fdi_alarm_command_t_decode_cleanup(&c);
 }
 
@@ -1015,7 +1017,9 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     fprintf(csv, "t");
     for (int i = 0; i < n_rec && i < MAX_SIG; i++) {
       fdi_engine_find(L.e, fdi_engine_record_name(L.e, i), &rec[i]);
-      fprintf(csv, ",%s,%s.q", fdi_engine_record_name(L.e, i), fdi_engine_record_name(L.e, i));
+      const char *label = fdi_engine_label(L.e, rec[i]);
+      if (!label) label = fdi_engine_record_name(L.e, i);
+      fprintf(csv, ",%s,%s.q", label, label);
     }
     fputc('\n', csv);
   }

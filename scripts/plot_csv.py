@@ -4,7 +4,16 @@
     scripts/plot_csv.py run.csv run.png --panel "reactor.T_MEAS,ctl.SP_USED" --panel "ctl.OUT" \
         --title "PFC on the reactor" [--ylabel "degC" --ylabel "%"]
 
-Each --panel is a comma-separated list of column names sharing an axis; the x axis is `t`.
+Each --panel is a comma-separated list of column names sharing an axis (the labels of the
+config's `labels`, "h1 [mm]", or block.PORT[i]); the x axis is `t`.
+
+    --vline 204:onset        a vertical marker on every panel (a fault's onset)
+    --hline 2:0.1:"t' 0.1"   a horizontal line on one panel (0-based): a threshold
+    --quality                shade where a plotted signal was BAD (red) or UNCERTAIN (amber),
+                             from its ".q" column (fdi sim -q, fdi run -o)
+    --states 3               panel 3 shows alarm states (alarm.STATE): drawn as steps, the
+                             y axis naming them (normal, unack, acked, ...)
+
 Needs matplotlib (Debian python3-matplotlib; scripts/install-deps.sh). Runs without a display.
 """
 import argparse
@@ -17,6 +26,25 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+# ISA-18.2 alarm states, as the alarm block's STATE output codes them (fdi/alarms.h)
+STATES = ["normal", "unack", "acked", "rtn-unack", "latched", "shelved", "suppressed",
+          "out of service"]
+
+
+def shade(ax, t, q):
+    """Shades the spans where quality q is BAD (2) or UNCERTAIN (1)."""
+    start = None
+    for k in range(len(t) + 1):
+        level = q[k] if k < len(t) else 0
+        if start is not None and (level != q[start]):
+            end = t[k] if k < len(t) else t[-1]
+            ax.axvspan(t[start], end, color="red" if q[start] == 2 else "orange", alpha=0.15,
+                       linewidth=0)
+            start = None
+        if start is None and level != 0:
+            start = k
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("csv")
@@ -26,6 +54,12 @@ def main():
     ap.add_argument("--title", default="")
     ap.add_argument("--hline", action="append", default=[],
                     help="PANEL:VALUE:LABEL, a horizontal line (a threshold) on panel PANEL (0-based)")
+    ap.add_argument("--vline", action="append", default=[],
+                    help="T:LABEL, a vertical marker at time T on every panel")
+    ap.add_argument("--quality", action="store_true",
+                    help="shade where a signal's quality column says BAD or UNCERTAIN")
+    ap.add_argument("--states", action="append", type=int, default=[],
+                    help="a panel (0-based) of ISA-18.2 alarm states, drawn as steps")
     args = ap.parse_args()
     with open(args.csv) as f:
         rows = list(csv.DictReader(f))
@@ -36,10 +70,18 @@ def main():
                              squeeze=False)
     for i, panel in enumerate(args.panel):
         ax = axes[i][0]
+        states = i in args.states
         for name in panel.split(","):
             if name not in rows[0]:
                 sys.exit("plot_csv: no column '%s'; columns: %s" % (name, ", ".join(rows[0])))
-            ax.plot(t, [float(r[name]) for r in rows], label=name, linewidth=1.2)
+            ax.plot(t, [float(r[name]) for r in rows], label=name, linewidth=1.2,
+                    drawstyle="steps-post" if states else "default")
+            if args.quality and name + ".q" in rows[0]:
+                shade(ax, t, [int(float(r[name + ".q"])) for r in rows])
+        if states:
+            ax.set_yticks(range(len(STATES)))
+            ax.set_yticklabels(STATES, fontsize=7)
+            ax.set_ylim(-0.5, len(STATES) - 0.5)
         if i < len(args.ylabel):
             ax.set_ylabel(args.ylabel[i])
         ax.grid(True, alpha=0.3)
@@ -48,6 +90,13 @@ def main():
         panel, value, label = (h.split(":", 2) + [""])[:3]
         axes[int(panel)][0].axhline(float(value), color="red", linestyle="--", linewidth=1, label=label)
         axes[int(panel)][0].legend(loc="best", fontsize=8)
+    for v in args.vline:
+        when, label = (v.split(":", 1) + [""])[:2]
+        for k, row in enumerate(axes):
+            row[0].axvline(float(when), color="black", linestyle=":", linewidth=1.2,
+                           label=label if k == 0 and label else None)
+        if label:
+            axes[0][0].legend(loc="best", fontsize=8)
     axes[-1][0].set_xlabel("t (s)")
     if args.title:
         axes[0][0].set_title(args.title)

@@ -34,9 +34,11 @@ trap - EXIT INT TERM
 
 if /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
   paste -d, "$OUT/plant.csv" <(cut -d, -f2- "$OUT/diagram.csv") > "$OUT/run.csv"
-  scripts/plot_csv.py "$OUT/run.csv" "$OUT/run.png" \
-    --panel "tank.H1,fault1.OUT,tank.H2,tank.H3" --panel "est.LAMBDA[0],est.LAMBDA[1],est.LAMBDA[2]" \
-    --panel "isolate.FAULT" --ylabel "level (mm)" --ylabel "lambda (alarm < 0.9)" --ylabel "fault" \
+  scripts/plot_csv.py "$OUT/run.csv" "$OUT/run.png" --quality \
+    --panel "h1 true [mm],h1 [mm]" --panel "h2 true [mm],h3 true [mm]" \
+    --panel "r'1 (h1),r'2 (h2),r'3 (h3)" --panel "h1 alarm,h2 alarm,h3 alarm" --states 3 \
+    --ylabel "faulty sensor (mm)" --ylabel "level (mm)" --ylabel "r' = 1 - lambda" \
+    --ylabel "alarm state" --hline "2:0.1:t' = 0.1" --vline "${ONSET}:fault onset" \
     --title "three-tank, fuzzy RLS diagnosis, ${BIAS} mm bias on h1 at ${ONSET} s"
   echo "plot of the run: $OUT/run.png; signals: $OUT/plant.csv, $OUT/diagram.csv"
 fi

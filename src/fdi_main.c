@@ -438,7 +438,8 @@ static int cmd_sim(int argc, char **argv) {
         snprintf(name, sizeof name, "%s", given);
       refs[n_sig] = r;
       refs[n_sig].element = w > 1 ? j : r.element;
-      names[n_sig] = strdup(name);
+      const char *label = fdi_engine_label(e, refs[n_sig]); /* the config's name for it */
+      names[n_sig] = strdup(label ? label : name);
       if (!names[n_sig]) {
         fprintf(stderr, "fdi sim: out of memory\n");
         rc = EXIT_RUN;

@@ -330,6 +330,39 @@ static void test_lcm_publication_names_are_checked(void **state) {
       strstr(out, "names.cfg:4: lcm: names must be a list of one string per signal (2 signals)"));
 }
 
+/* scripts/plot_csv.py with the labelled columns fdi sim writes, markers, quality shading and an
+ * alarm-state panel; a missing column is named. Needs matplotlib (install-deps.sh installs it). */
+static void test_plot_csv_draws_labels_markers_quality_and_states(void **state) {
+  (void)state;
+  if (system("/usr/bin/python3 -c 'import matplotlib' 2> /dev/null") != 0) skip();
+  char path[512], png[512], cmd[2048];
+  snprintf(path, sizeof path, "%s/tests/plot_in.csv", build_dir());
+  snprintf(png, sizeof png, "%s/tests/plot_out.png", build_dir());
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "t,h1 [mm],h1 [mm].q,h1 alarm\n");
+  for (int k = 0; k < 50; k++)
+    fprintf(f, "%g,%g,%d,%d\n", 0.1 * k, k < 20 ? 1.0 : 2.0, k >= 30 && k < 35 ? 2 : 0,
+            k < 20   ? 0
+            : k < 40 ? 1
+                     : 2);
+  fclose(f);
+  remove(png);
+  snprintf(cmd, sizeof cmd,
+           "scripts/plot_csv.py %s %s --quality --panel 'h1 [mm]' --panel 'h1 alarm' --states 1 "
+           "--vline '2:fault onset' --hline '0:1.5:limit' 2>&1",
+           path, png);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  f = fopen(png, "rb");
+  assert_non_null(f);
+  fseek(f, 0, SEEK_END);
+  assert_true(ftell(f) > 10000);
+  fclose(f);
+  snprintf(cmd, sizeof cmd, "scripts/plot_csv.py %s %s --panel 'h1 [mm],nosuch' 2>&1", path, png);
+  assert_int_not_equal(run_command(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, "no column 'nosuch'; columns: t, h1 [mm], h1 [mm].q, h1 alarm"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sim_csv_matches_the_closed_form),
@@ -345,6 +378,7 @@ int main(void) {
       cmocka_unit_test(test_lcm_log_that_cannot_be_opened_is_named),
       cmocka_unit_test(test_lcm_publication_names_are_checked),
       cmocka_unit_test(test_make_spy_starts_lcm_spy),
+      cmocka_unit_test(test_plot_csv_draws_labels_markers_quality_and_states),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

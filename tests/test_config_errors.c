@@ -379,6 +379,38 @@ static void test_did_you_mean(void **state) {
   assert_non_null(strstr(err, "has no parameter 't' (did you mean 'T'?)"));
 }
 
+/* labels: each mistake refused with its line; a good set read back by fdi_engine_label. */
+static void test_labels_are_checked_and_read_back(void **state) {
+  (void)state;
+#define TWO                                                                                        \
+  PRELUDE "blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },\n"                      \
+          "  { name = \"m\"; type = \"input\"; width = 2; } );\n"
+  expect_error(TWO "labels = (\n { signal = \"c.OTU\"; label = \"x\"; } );\n", 5,
+               "labels:", "no port 'OTU'");
+  expect_error(TWO "labels = ( { signal = \"m.OUT\";\n label = [\"a\", \"b\", \"c\"]; } );\n", 5,
+               "m.OUT has 2 elements: give one label, or a list of 2", NULL);
+  expect_error(TWO "labels = ( { signal = \"c.OUT\"; label = \"x\"; },\n"
+                   " { signal = \"m.OUT[1]\"; label = \"x\"; } );\n",
+               5, "'x' names two signals", NULL);
+  expect_error(TWO "labels = ( { signal = \"c.OUT\"; label = \"x\"; },\n"
+                   " { signal = \"c.OUT\"; label = \"y\"; } );\n",
+               5, "c.OUT[0] is labelled twice ('x' and 'y')", NULL);
+  expect_error(TWO "labels = ( { signal = \"c.OUT\";\n label = \"a, b\"; } );\n", 5,
+               "'a, b' has a comma", NULL);
+  expect_error(TWO "labels = ( { signal = \"c.OUT\"; label = \"x\"; colour = \"red\"; } );\n", 4,
+               "unknown setting 'colour'", NULL);
+  fdi_engine *e =
+      load_ok(TWO "labels = ( { signal = \"m.OUT\"; label = \"level\"; unit = \"mm\"; },\n"
+                  "  { signal = \"c.OUT\"; label = \"one\"; } );\n");
+  assert_string_equal(fdi_engine_label(e, ref_of(e, "m.OUT[1]")), "level[1] [mm]");
+  assert_string_equal(fdi_engine_label(e, ref_of(e, "c.OUT")), "one");
+  fdi_engine_free(e);
+  e = load_ok(TWO);
+  assert_null(fdi_engine_label(e, ref_of(e, "c.OUT")));
+  fdi_engine_free(e);
+#undef TWO
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_did_you_mean),
@@ -409,6 +441,7 @@ int main(void) {
       cmocka_unit_test(test_unknown_record_signal),
       cmocka_unit_test(test_missing_file_names_the_file),
       cmocka_unit_test(test_parameter_overrides_are_checked_like_the_file),
+      cmocka_unit_test(test_labels_are_checked_and_read_back),
   };
   return cmocka_run_group_tests_name("config errors", tests, NULL, NULL);
 }

@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
 #include "fdi_signals_t.h"
 #include "support.h"
@@ -75,7 +76,8 @@ static void test_lockstep_over_udpm_is_bit_identical_to_one_process(void **state
            "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg tank.H1 "
            "tank.H2 tank.H3 fault1.OUT > %s/tests/live1_ref_plant.csv && "
            "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg "
-           "est.LAMBDA[0] est.LAMBDA[1] est.LAMBDA[2] isolate.FAULT lq.U[0] lq.U[1] > "
+           "est.LAMBDA[0] est.LAMBDA[1] est.LAMBDA[2] isolate.FAULT lq.U[0] lq.U[1] est.RPRIME[0] "
+           "est.RPRIME[1] est.RPRIME[2] board.STATE[0] board.STATE[1] board.STATE[2] > "
            "%s/tests/live1_ref_diagram.csv",
            build_dir(), build_dir(), build_dir(), build_dir());
   assert_int_equal(system(cmd), 0);
@@ -621,6 +623,161 @@ static void test_fdi_sim_realtime_paces_by_the_wall_clock(void **state) {
   if (took < 0.95) fail_msg("20 ticks of 0.05 s in %.3f s", took);
 }
 
+/* ---- Alarms: the operator's round trip, and the terminal view ---------------------------- */
+
+static const char *alarm_diagram = "tests/data/live_alarm_diagram.cfg";
+
+typedef struct {
+  int states[64]; /* the states of board alarm 0, in the order they changed */
+  int n, refreshes, last;
+  char name[64];
+  int priority;
+} alarm_trace;
+
+static void on_alarm(const lcm_recv_buf_t *rb, const char *ch, void *user) {
+  (void)ch;
+  alarm_trace *a = user;
+  fdi_alarm_t m;
+  if (fdi_alarm_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0) return;
+  if (m.index == 0 && strcmp(m.block, "board") == 0) {
+    if (m.state != a->last && a->n < 64)
+      a->states[a->n++] = m.state;
+    else
+      a->refreshes++;
+    a->last = m.state;
+    snprintf(a->name, sizeof a->name, "%s", m.name);
+    a->priority = m.priority;
+  }
+  fdi_alarm_t_decode_cleanup(&m);
+}
+
+/* Plays the plant of the alarm diagram for its 200 samples (0.05 s): the level is 20 (above
+ * h = 10) in [20, 60) and from 80 on; at the samples in `at` it runs the operator's commands
+ * `cmds` (fdi alarm ..., in the background). */
+static void play_alarm_plant(lcm_t *lcm, heard *h, const char *url, const int *at,
+                             const char *const *cmds, int n_cmds, pid_t *pids) {
+  handshake(lcm, h);
+  double start = now_s();
+  for (int k = 1; k < 200; k++) {
+    sleep_until_s(start + 0.05 * (k - 1));
+    double level = (k >= 20 && k < 60) || k >= 80 ? 20.0 : 0.0;
+    send_sample(lcm, k, level, 0.0);
+    if (n_cmds && k == 10) lcm_publish(lcm, "FDI_ALARM_COMMANDS", "junk", 4); /* refused */
+    for (int c = 0; c < n_cmds; c++)
+      if (at[c] == k) {
+        char cmd[1024];
+        snprintf(cmd, sizeof cmd, "exec %s/fdi alarm --lcm '%s' %s", build_dir(), url, cmds[c]);
+        pids[c] = spawn(cmd);
+      }
+    lcm_handle_timeout(lcm, 0);
+  }
+}
+
+static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
+  (void)state;
+  char url[128], cmd[2048], log[512], out[512], listed[512];
+  url_for(11, url, sizeof url);
+  snprintf(log, sizeof log, "%s/tests/live11.log", build_dir());
+  snprintf(out, sizeof out, "%s/tests/live11.out", build_dir());
+  snprintf(listed, sizeof listed, "%s/tests/live11_list.txt", build_dir());
+  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' --onset 1.0 %s > %s 2> %s",
+           build_dir(), url, alarm_diagram, out, log);
+  pid_t diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  heard h = {.last_seq = -1};
+  alarm_trace a = {.last = -1};
+  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
+  lcm_subscribe(lcm, "FDI_ALARMS", on_alarm, &a);
+  char list_cmd[600];
+  snprintf(list_cmd, sizeof list_cmd, "--wait 1.2 list > %s", listed);
+  const int at[] = {30, 90, 125, 130, 160, 165};
+  const char *const cmds[] = {
+      "-u tester ack board 'level high'", "-u tester --for 1.0 shelve board 0",
+      "-u tester ack board nosuch",       list_cmd,
+      "-u tester remove board",           "--for 5 ack board"};
+  pid_t pids[6];
+  play_alarm_plant(lcm, &h, url, at, cmds, 6, pids);
+  int rc = wait_exit(diagram);
+  for (int c = 0; c < 6; c++) pids[c] = wait_exit(pids[c]);
+  lcm_handle_timeout(lcm, 50);
+  lcm_destroy(lcm);
+  char *text = read_text(log);
+  if (rc != 0) fail_msg("fdi run exited %d:\n%s", rc, text);
+  assert_int_equal(pids[0], 0);
+  assert_int_equal(pids[2], 0); /* sent; the diagram refuses it */
+  assert_int_equal(pids[5], 2); /* --for goes with shelve: a usage error, nothing sent */
+  /* normal, annunciated at 1 s, acknowledged, back to normal at 3 s; again at 4 s, shelved for
+   * 1 s, annunciated again when the shelve ran out, then removed from service */
+  const int want[] = {FDI_ALARM_UNACK,   FDI_ALARM_ACKED, FDI_ALARM_NORMAL,        FDI_ALARM_UNACK,
+                      FDI_ALARM_SHELVED, FDI_ALARM_UNACK, FDI_ALARM_OUT_OF_SERVICE};
+  int from = a.n > 0 && a.states[0] == FDI_ALARM_NORMAL; /* the first refresh may come first */
+  if (a.n - from != 7) fail_msg("%d state changes heard:\n%s", a.n - from, text);
+  for (int i = 0; i < 7; i++) assert_int_equal(a.states[from + i], want[i]);
+  assert_true(a.refreshes >= 10); /* the whole list every 0.5 s over 10 s */
+  assert_string_equal(a.name, "level high");
+  assert_int_equal(a.priority, 1);
+  assert_non_null(strstr(text, "alarm 'level high' (board, critical): unack, active"));
+  assert_non_null(strstr(text, "operator 'tester': ack 'level high' (board)"));
+  assert_non_null(strstr(text, "operator 'tester': shelve '0' (board)"));
+  assert_non_null(strstr(text, "operator 'tester': ack 'nosuch' (board): refused: block 'board' "
+                               "has no alarm 'nosuch'"));
+  assert_non_null(strstr(text, "operator 'tester': remove every alarm (board)"));
+  assert_non_null(strstr(text, "FDI_ALARM_COMMANDS: refused a message (4 bytes): not an alarm "
+                               "command"));
+  assert_non_null(strstr(text, "3 operator alarm commands applied, 2 refused"));
+  assert_non_null(strstr(text, "first alarm after the onset at 1.00 s: 'level high' (board) at "
+                               "t = 1.00 s, 0.00 s (0 samples) later"));
+  assert_non_null(strstr(text, "no false alarm before the onset"));
+  assert_non_null(strstr(text, "alarms of 'board': 3 annunciated"));
+  free(text);
+  text = read_text(listed);
+  assert_non_null(strstr(text, "level high"));
+  assert_non_null(strstr(text, "critical"));
+  free(text);
+  text = read_text(out); /* standard output was no terminal: no view, no escape codes */
+  assert_null(strchr(text, '\x1b'));
+  free(text);
+}
+
+/* The same run on a pseudo-terminal (script(1) gives it one): the view draws in place. */
+static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
+  (void)state;
+  if (system("command -v script > /dev/null") != 0) skip();
+  char url[128], cmd[2048], out[512];
+  url_for(12, url, sizeof url);
+  snprintf(out, sizeof out, "%s/tests/live12_tty.txt", build_dir());
+  snprintf(cmd, sizeof cmd,
+           "exec script -qefc \"%s/fdi run --realtime --lcm '%s' -w level=meas.OUT[0] %s\" "
+           "/dev/null > %s 2>&1 < /dev/null",
+           build_dir(), url, alarm_diagram, out);
+  pid_t diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  heard h = {.last_seq = -1};
+  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
+  play_alarm_plant(lcm, &h, url, NULL, NULL, 0, NULL);
+  int rc = wait_exit(diagram);
+  lcm_destroy(lcm);
+  char *text = read_text(out);
+  if (rc != 0) fail_msg("the run on a pty exited %d:\n%s", rc, text);
+  int homes = 0;
+  for (const char *p = text; (p = strstr(p, "\x1b[H")) != NULL; p++) homes++;
+  if (homes < 20) fail_msg("the view was drawn %d times:\n%s", homes, text);
+  assert_non_null(strstr(text, "SIGNALS"));
+  assert_non_null(strstr(text, "RESIDUALS"));
+  assert_non_null(strstr(text, "level [mm]"));
+  assert_non_null(strstr(text, " SYMPTOM "));
+  assert_non_null(strstr(text, "ALARMS"));
+  assert_non_null(strstr(text, "critical  unack"));
+  assert_non_null(strstr(text, "level high"));
+  /* the messages kept while the view was up come out after it, with the summary */
+  const char *last_draw = strstr(text, "fdi run: ended");
+  assert_non_null(last_draw);
+  assert_non_null(strstr(text, "alarm 'level high' (board, critical): rtn-unack"));
+  free(text);
+}
+
 int main(void) {
   signal(SIGPIPE, SIG_IGN);
   const struct CMUnitTest tests[] = {
@@ -634,6 +791,8 @@ int main(void) {
       cmocka_unit_test(test_a_stalled_diagram_reports_its_overruns_and_catches_up),
       cmocka_unit_test(test_a_real_time_plant_holds_stale_commands_then_falls_back),
       cmocka_unit_test(test_fdi_sim_realtime_paces_by_the_wall_clock),
+      cmocka_unit_test(test_an_operator_acknowledges_and_shelves_over_lcm),
+      cmocka_unit_test(test_the_terminal_view_draws_in_a_pseudo_terminal),
   };
   return cmocka_run_group_tests_name("live", tests, NULL, NULL);
 }

@@ -91,6 +91,8 @@ typedef struct {
 fdi_status fdi_engine_find(fdi_engine *e, const char *name, fdi_ref *ref);
 /* Reads an output or input element. */
 fdi_signal fdi_engine_read(const fdi_engine *e, fdi_ref ref);
+/* The config's label of a signal element ("h1 [mm]", from `labels`), NULL when it has none. */
+const char *fdi_engine_label(const fdi_engine *e, fdi_ref ref);
 /* Width of the port a reference points into (1 for a scalar port, 0 for a bad reference). */
 int fdi_engine_port_width(const fdi_engine *e, fdi_ref ref);
 /* Writes an output of an `input` block: how a host feeds the diagram. Refused elsewhere. A value

@@ -43,6 +43,36 @@ void fdi_fis_forgetting_box(fdi_fis *f, double eta_min, double eta_max, const do
   f->in2[2] = f->out[2] = fdi_mf_right_shoulder(l[2], l[3]);
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++) f->rule[i][j] = (int)r[i * 3 + j];
+  fdi_fis_prepare(f);
+}
+
+static void sort_small(double *t, int n);
+
+void fdi_fis_prepare(fdi_fis *f) {
+  double z[FDI_FIS_GRID], *g = f->grid;
+  int m = 0, n = 0;
+  for (int k = 0; k < f->n_out; k++)
+    for (int i = 0; i < f->out[k].n; i++)
+      if (f->out[k].x[i] > f->lo && f->out[k].x[i] < f->hi) z[m++] = f->out[k].x[i];
+  sort_small(z, m);
+  g[n++] = f->lo;
+  for (int j = 0; j < m; j++)
+    if (z[j] != g[n - 1]) g[n++] = z[j];
+  g[n++] = f->hi;
+  /* Each set is linear inside an interval: its values at the ends, as limits from inside (a set
+   * may jump at a breakpoint), from two interior points. */
+  for (int i = 0; i + 1 < n; i++) {
+    double a = g[i], h = g[i + 1] - a;
+    for (int k = 0; k < f->n_out; k++) {
+      double q1 = fdi_mf_eval(&f->out[k], a + 0.25 * h), q3 = fdi_mf_eval(&f->out[k], a + 0.75 * h);
+      f->v0[i][k] = 1.5 * q1 - 0.5 * q3;
+      f->v1[i][k] = 1.5 * q3 - 0.5 * q1;
+      double dv = f->v1[i][k] - f->v0[i][k];
+      f->inv_dv[i][k] = dv != 0.0 ? 1.0 / dv : 0.0;
+    }
+  }
+  f->n_grid = n;
+  f->prepared = 1;
 }
 
 void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level) {
@@ -54,7 +84,7 @@ void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level) {
     for (int j = 0; j < f->n2; j++) {
       int k = f->rule[i][j];
       if (k < 0 || k >= f->n_out) continue;
-      double w = fmin(m1[i], m2[j]);
+      double w = m1[i] < m2[j] ? m1[i] : m2[j];
       if (w > level[k]) level[k] = w;
     }
 }
@@ -120,18 +150,118 @@ static int breakpoints(const fdi_fis *f, const double *level, double *pts) {
   return n;
 }
 
+/* Adds the exact area and moment of a membership linear from (za, ma) to (zb, mb). */
+static void add_linear(double za, double zb, double ma, double mb, double *area, double *moment) {
+  double h = zb - za;
+  *area += 0.5 * h * (ma + mb);
+  *moment += h * (1.0 / 6.0) * (za * (2.0 * ma + mb) + zb * (ma + 2.0 * mb));
+}
+
+static void sort_small(double *t, int n) {
+  for (int i = 1; i < n; i++)
+    for (int j = i; j > 0 && t[j - 1] > t[j]; j--) {
+      double x = t[j];
+      t[j] = t[j - 1], t[j - 1] = x;
+    }
+}
+
+static double min2(double a, double b) { return a < b ? a : b; }
+static double max2(double a, double b) { return a > b ? a : b; }
+
+/* Interval i of the grid: each fired set k is min(L_k, v0 + dv t) for t in [0, 1]. The clip
+ * levels split it where a set meets its level; between those splits every clipped set is
+ * linear, and the aggregate (their max) changes line only where two of them cross. Divisions are
+ * few (1 / dv is precomputed): a scan's cost is mostly here. */
+static void centroid_interval(const fdi_fis *f, int i, const int *fired, int nf,
+                              const double *level, double *area, double *moment) {
+  double L[FDI_FUZZY_SETS], v0[FDI_FUZZY_SETS], dv[FDI_FUZZY_SETS], cut[FDI_FUZZY_SETS + 2];
+  int na = 0, nc = 0;
+  cut[nc++] = 0.0;
+  for (int a = 0; a < nf; a++) {
+    int k = fired[a];
+    double x0 = f->v0[i][k], x1 = f->v1[i][k];
+    if (!(x0 > 0.0 || x1 > 0.0)) continue; /* zero all along this interval */
+    L[na] = level[k], v0[na] = x0, dv[na] = x1 - x0;
+    double t = (L[na] - x0) * f->inv_dv[i][k];
+    if (t > 0.0 && t < 1.0) cut[nc++] = t;
+    na++;
+  }
+  if (!na) return;
+  double za = f->grid[i], h = f->grid[i + 1] - za;
+  if (na == 1) { /* one set here: linear, or two pieces meeting at its clip level */
+    double m0 = min2(L[0], v0[0]), m1 = min2(L[0], v0[0] + dv[0]);
+    if (nc == 1) {
+      add_linear(za, za + h, m0, m1, area, moment);
+    } else {
+      double zc = za + h * cut[1];
+      add_linear(za, zc, m0, L[0], area, moment);
+      add_linear(zc, za + h, L[0], m1, area, moment);
+    }
+    return;
+  }
+  sort_small(cut + 1, nc - 1);
+  cut[nc++] = 1.0;
+  for (int c = 0; c + 1 < nc; c++) {
+    double ta = cut[c], tb = cut[c + 1];
+    if (!(tb > ta)) continue;
+    double t[FDI_FUZZY_SETS * FDI_FUZZY_SETS + 2];
+    int nt = 0;
+    t[nt++] = ta;
+    if (na > 1) {
+      double fa[FDI_FUZZY_SETS], fb[FDI_FUZZY_SETS];
+      for (int a = 0; a < na; a++) {
+        fa[a] = min2(L[a], v0[a] + dv[a] * ta);
+        fb[a] = min2(L[a], v0[a] + dv[a] * tb);
+      }
+      for (int p = 0; p < na; p++)
+        for (int q = p + 1; q < na; q++) {
+          double da = fa[p] - fa[q], db = fb[p] - fb[q];
+          if ((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0))
+            t[nt++] = ta + (tb - ta) * da / (da - db);
+        }
+      sort_small(t + 1, nt - 1);
+    }
+    t[nt++] = tb;
+    /* the max at each split point: every set is on one line between ta and tb */
+    double prev = 0.0;
+    for (int m = 0; m < nt; m++) {
+      double mu = 0.0;
+      for (int a = 0; a < na; a++) mu = max2(mu, min2(L[a], v0[a] + dv[a] * t[m]));
+      if (m > 0 && t[m] > t[m - 1])
+        add_linear(za + h * t[m - 1], za + h * t[m], prev, mu, area, moment);
+      prev = mu;
+    }
+  }
+}
+
 double fdi_fis_centroid(const fdi_fis *f, double x1, double x2) {
+  fdi_fis local;
+  if (!f->prepared) { /* a system set up by hand: sort its breakpoints now */
+    local = *f;
+    fdi_fis_prepare(&local);
+    f = &local;
+  }
+  double level[FDI_FUZZY_SETS];
+  fdi_fis_clip(f, x1, x2, level);
+  int fired[FDI_FUZZY_SETS], nf = 0;
+  for (int k = 0; k < f->n_out; k++)
+    if (level[k] > 0.0) fired[nf++] = k; /* sets no rule fired add nothing */
+  double area = 0.0, moment = 0.0;
+  for (int i = 0; nf && i + 1 < f->n_grid; i++)
+    centroid_interval(f, i, fired, nf, level, &area, &moment);
+  return area > 0.0 ? moment / area : 0.5 * (f->lo + f->hi);
+}
+
+double fdi_fis_centroid_reference(const fdi_fis *f, double x1, double x2) {
   double level[FDI_FUZZY_SETS], pts[MAX_PTS];
   fdi_fis_clip(f, x1, x2, level);
   int n = breakpoints(f, level, pts);
   double area = 0.0, moment = 0.0;
   for (int i = 0; i + 1 < n; i++) {
-    double a = pts[i], b = pts[i + 1], h = b - a;
-    if (h <= 0.0) continue;
-    double ma = fdi_fis_aggregate(f, level, a), mb = fdi_fis_aggregate(f, level, b);
-    /* Exact for a linear membership on [a, b]. */
-    area += 0.5 * h * (ma + mb);
-    moment += h / 6.0 * (a * (2.0 * ma + mb) + b * (ma + 2.0 * mb));
+    double a = pts[i], b = pts[i + 1];
+    if (b > a)
+      add_linear(a, b, fdi_fis_aggregate(f, level, a), fdi_fis_aggregate(f, level, b), &area,
+                 &moment);
   }
   return area > 0.0 ? moment / area : 0.5 * (f->lo + f->hi);
 }

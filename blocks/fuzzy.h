@@ -11,13 +11,14 @@
  * max-min: rule strength min(mu_1i(x1), mu_2j(x2)); each output set is clipped at the largest
  * strength of its rules, and the output set is the max of the clipped sets. The centre of gravity
  * of that piecewise-linear set over the output universe is computed exactly, interval by
- * interval between every breakpoint, clipping point and crossing: no sampling. Everything runs in
- * bounded time without allocation.
+ * interval between every breakpoint, clipping point and crossing: no sampling. The sets'
+ * breakpoints are sorted once (fdi_fis_prepare), so a scan only finds where the clip levels and
+ * the crossings fall inside each interval. Everything runs in bounded time without allocation.
  */
 #ifndef FDI_BLOCKS_FUZZY_H
 #define FDI_BLOCKS_FUZZY_H
 
-enum { FDI_MF_POINTS = 4, FDI_FUZZY_SETS = 5 };
+enum { FDI_MF_POINTS = 4, FDI_FUZZY_SETS = 5, FDI_FIS_GRID = FDI_MF_POINTS * FDI_FUZZY_SETS + 2 };
 
 typedef struct {
   int n; /* points, 1 to FDI_MF_POINTS, x increasing */
@@ -29,6 +30,12 @@ typedef struct {
   fdi_mf in1[FDI_FUZZY_SETS], in2[FDI_FUZZY_SETS], out[FDI_FUZZY_SETS];
   int rule[FDI_FUZZY_SETS][FDI_FUZZY_SETS];
   double lo, hi; /* output universe */
+  /* Filled by fdi_fis_prepare: every output set's breakpoints in [lo, hi], sorted, so that each
+   * set is linear between two of them (from v0 at the left end to v1 at the right). */
+  int prepared, n_grid;
+  double grid[FDI_FIS_GRID];
+  double v0[FDI_FIS_GRID][FDI_FUZZY_SETS], v1[FDI_FIS_GRID][FDI_FUZZY_SETS];
+  double inv_dv[FDI_FIS_GRID][FDI_FUZZY_SETS]; /* 1 / (v1 - v0), 0 where the set is flat */
 } fdi_fis;
 
 /* Membership of x. */
@@ -53,10 +60,17 @@ extern const double fdi_seed000_rules[9];
 void fdi_fis_forgetting_box(fdi_fis *f, double eta_min, double eta_max, const double *lp,
                             const double *rules9);
 
+/* Precomputes the output sets' grid (once the sets are set up); the centroid does it on the fly
+ * for a system not prepared. fdi_fis_forgetting_box prepares its own. */
+void fdi_fis_prepare(fdi_fis *f);
 /* Clip levels of the output sets for inputs (x1, x2): level[k] = max strength of rules -> k. */
 void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level);
 /* Centre of gravity of the aggregated output; (lo + hi) / 2 when no rule fires. */
 double fdi_fis_centroid(const fdi_fis *f, double x1, double x2);
+/* The same centroid by the general method: every breakpoint, clip point and crossing of the
+ * aggregate found and sorted at each call, the aggregate evaluated between them. About three
+ * times slower; kept as the independent cross-check of fdi_fis_centroid (tests/test_rls.c). */
+double fdi_fis_centroid_reference(const fdi_fis *f, double x1, double x2);
 /* Mean of maxima of the aggregated output. */
 double fdi_fis_mean_of_maxima(const fdi_fis *f, double x1, double x2);
 /* The aggregated output membership at z, for given clip levels (for tests and plots). */

@@ -73,6 +73,31 @@ static void test_centroid_equals_fine_sampling(void **state) {
   }
 }
 
+/* The fast centroid (grid sorted once, clip points and crossings per interval) against the
+ * general one (everything sorted per call), on the paper's box and on a lopsided one with
+ * another rule table: two exact methods, so they agree to rounding. */
+static void test_fast_centroid_equals_the_general_method(void **state) {
+  (void)state;
+  fdi_fis boxes[2];
+  fdi_fis_forgetting_box(&boxes[0], 1.25, 10.0, NULL, NULL);
+  const double lp[5] = {0.7, 0.78, 0.9, 0.93, 1.0}, rules[9] = {2, 1, 0, 0, 2, 1, 1, 0, 2};
+  fdi_fis_forgetting_box(&boxes[1], 0.5, 3.0, lp, rules);
+  unsigned long seed = 99;
+  double worst = 0.0;
+  for (int b = 0; b < 2; b++)
+    for (int trial = 0; trial < 20000; trial++) {
+      seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+      double de = ((double)(seed >> 11) / 9007199254740992.0 - 0.5) * 30.0;
+      seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+      double l = 0.68 + 0.34 * (double)(seed >> 11) / 9007199254740992.0;
+      double d =
+          fabs(fdi_fis_centroid(&boxes[b], de, l) - fdi_fis_centroid_reference(&boxes[b], de, l));
+      if (d > worst) worst = d;
+    }
+  print_message("fast centroid against the general method: worst |difference| %.2g\n", worst);
+  assert_true(worst < 1e-14);
+}
+
 /* ---- RLS against batch least squares --------------------------------------------------------- */
 
 /* A 2-output, 1-input ARX process y(k+1) = A y(k) + B u(k) + noise. */
@@ -463,6 +488,7 @@ int main(void) {
       cmocka_unit_test(test_exponential_forgetting_closed_form),
       cmocka_unit_test(test_centroids_by_hand),
       cmocka_unit_test(test_centroid_equals_fine_sampling),
+      cmocka_unit_test(test_fast_centroid_equals_the_general_method),
       cmocka_unit_test(test_lambda_one_converges_to_the_true_parameters),
       cmocka_unit_test(test_constant_forgetting_equals_weighted_batch_least_squares),
       cmocka_unit_test(test_fuzzy_forgetting_tracks_a_jump_faster_than_constant),

@@ -28,7 +28,7 @@ WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes 
 CFLAGS ?= -O2 -g
 ALL_CFLAGS := -std=c11 $(WARN) $(CFLAGS) $(SAN) -fPIC -Iinclude -MMD -MP
 LDFLAGS_ALL := $(LDFLAGS) $(SAN)
-SUNDIALS_LIBS := -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense
+SUNDIALS_LIBS := -lsundials_cvode -lsundials_arkode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense
 # Three libraries: libfdi (blocks, engine, loader, registry: libconfig only), libfdi-sim (the
 # plants: SUNDIALS), libfdi-lcm (the live bridge: LCM); the fdi program links all three.
 CORE_LIBS := $(PKG_LIBS) -ldl -lm

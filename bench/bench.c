@@ -326,6 +326,17 @@ int main(void) {
               "{ name = \"q\"; type = \"sum\"; signs = [1.0]; bias = 33.0; }, "
               "{ name = \"b\"; type = \"plant.three_tank\"; }",
               "\"src.OUT -> g.IN\", \"g.OUT -> q.IN\", \"q.OUT -> b.Q1\", \"q.OUT -> b.Q2\"");
+  /* the same with each integrator named (the model's default is the first line's) */
+  bench_block("plant.three_tank.moving(bdf)",
+              "{ name = \"g\"; type = \"gain\"; k = 5.0; }, "
+              "{ name = \"q\"; type = \"sum\"; signs = [1.0]; bias = 33.0; }, "
+              "{ name = \"b\"; type = \"plant.three_tank\"; method = \"bdf\"; }",
+              "\"src.OUT -> g.IN\", \"g.OUT -> q.IN\", \"q.OUT -> b.Q1\", \"q.OUT -> b.Q2\"");
+  bench_block("plant.three_tank.moving(erk)",
+              "{ name = \"g\"; type = \"gain\"; k = 5.0; }, "
+              "{ name = \"q\"; type = \"sum\"; signs = [1.0]; bias = 33.0; }, "
+              "{ name = \"b\"; type = \"plant.three_tank\"; method = \"erk\"; }",
+              "\"src.OUT -> g.IN\", \"g.OUT -> q.IN\", \"q.OUT -> b.Q1\", \"q.OUT -> b.Q2\"");
 
   memory_per_instance();
   allocations_during_scans();

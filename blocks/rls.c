@@ -637,8 +637,11 @@ static void rls_step(void *state, const fdi_io *io) {
   for (int j = 0; j < s->ny; j++)
     for (int a = 0; a < s->nth; a++) fdi_set(&io->out[4][j * s->nth + a], s->theta[j][a], q);
   /* Push y(k), u(k) and form phi(k) for the next scan. */
-  memmove(&s->hy[1], &s->hy[0], sizeof s->hy[0] * MAX_D);
-  memmove(&s->hu[1], &s->hu[0], sizeof s->hu[0] * MAX_D);
+  /* only the rows and columns in use: the regressor reaches back `depth` samples */
+  for (int d = s->depth; d > 0; d--) {
+    memcpy(s->hy[d], s->hy[d - 1], (size_t)s->ny * sizeof s->hy[0][0]);
+    memcpy(s->hu[d], s->hu[d - 1], (size_t)s->nu * sizeof s->hu[0][0]);
+  }
   for (int i = 0; i < s->ny; i++)
     s->hy[0][i] = s->have_phi ? fdi_observer_feedback(&s->sw[i], Y[i].v, yhat[i]) : Y[i].v;
   for (int i = 0; i < s->nu; i++) s->hu[0][i] = have_u ? Uin[i].v : 0.0;

@@ -6,6 +6,7 @@
  * the input is held; the integrator is re-initialised only when the applied input changed (or a
  * projection moved the state), and a stop time keeps it from stepping past the sample.
  */
+#include <arkode/arkode_erkstep.h>
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <stdio.h>
@@ -17,7 +18,8 @@
 
 #include "fdi/plant.h"
 
-const char *const fdi_plant_methods[] = {"bdf", "adams", NULL};
+const char *const fdi_plant_methods[] = {"bdf", "adams", "erk", NULL};
+enum { METHOD_BDF, METHOD_ADAMS, METHOD_ERK };
 
 struct fdi_plant {
   const fdi_plant_model *m;
@@ -38,6 +40,10 @@ struct fdi_plant {
   SUNContext sun;
   N_Vector xv;
   void *cvode;
+  void *erk;     /* method = erk: ARKODE's explicit Runge-Kutta stepper instead of CVODE */
+  double h_last; /* erk: the last step, the first one after an input change */
+  int method_adams;
+  long erk_base[3]; /* erk: its counters (steps, rhs, error-test failures) at the last reset */
   SUNMatrix A;
   SUNLinearSolver LS;
   char solver_msg[160];
@@ -47,6 +53,16 @@ struct fdi_plant {
 
 /* The counts CVODE holds since its last (re)start. */
 static void cvode_counts(const fdi_plant *p, fdi_plant_stats *c) {
+  if (p->erk) { /* ERKStep's counters run on across resets */
+    long steps = 0, nfe = 0, fails = 0;
+    ERKStepGetNumSteps(p->erk, &steps);
+    ERKStepGetNumRhsEvals(p->erk, &nfe);
+    ERKStepGetNumErrTestFails(p->erk, &fails);
+    *c = (fdi_plant_stats){.steps = steps - p->erk_base[0],
+                           .rhs_evals = nfe - p->erk_base[1],
+                           .err_test_fails = fails - p->erk_base[2]};
+    return;
+  }
   long v[6] = {0, 0, 0, 0, 0, 0};
   CVodeGetNumSteps(p->cvode, &v[0]);
   CVodeGetNumRhsEvals(p->cvode, &v[1]);
@@ -64,6 +80,14 @@ static void cvode_counts(const fdi_plant *p, fdi_plant_stats *c) {
 
 /* A restart resets CVODE's counters: keep what it had counted. */
 static void reinit(fdi_plant *p, double t0) {
+  if (p->erk) {
+    /* One-step method: nothing to restart but the first stage, at the new input; keep the step
+     * size it had reached (its own estimate would start far smaller). */
+    p->restarts++;
+    if (p->h_last > 0.0) ERKStepSetInitStep(p->erk, p->h_last);
+    ERKStepReset(p->erk, t0, p->xv);
+    return;
+  }
   fdi_plant_stats c;
   cvode_counts(p, &c);
   p->total.steps += c.steps, p->total.rhs_evals += c.rhs_evals;
@@ -113,6 +137,7 @@ static void cv_error(int code, const char *module, const char *function, char *m
 static void plant_free(fdi_plant *p) {
   if (!p) return;
   if (p->cvode) CVodeFree(&p->cvode);
+  if (p->erk) ERKStepFree(&p->erk);
   if (p->LS) SUNLinSolFree(p->LS);
   if (p->A) SUNMatDestroy(p->A);
   if (p->xv) N_VDestroy(p->xv);
@@ -173,15 +198,30 @@ fdi_status fdi_plant_init(void *state, fdi_init_ctx *ctx, const fdi_plant_model 
   fill_history(p);
   p->in_q = FDI_GOOD;
 
-  int method = pv[FDI_PLANT_P_METHOD].integer == 1 ? CV_ADAMS : CV_BDF;
+  int method = (int)pv[FDI_PLANT_P_METHOD].integer;
   const char *what = NULL;
   if (SUNContext_Create(NULL, &p->sun) != 0)
     what = "SUNContext_Create";
   else if (!(p->xv = N_VNew_Serial((sunindextype)n, p->sun)))
     what = "N_VNew_Serial";
-  else if (!(p->cvode = CVodeCreate(method, p->sun)))
+  else if (method == METHOD_ERK) {
+    memcpy(N_VGetArrayPointer(p->xv), p->x0, n * sizeof(double));
+    N_VEnableFusedOps_Serial(p->xv, SUNTRUE); /* one pass for a stage's linear combination */
+    if (!(p->erk = ERKStepCreate(cv_rhs, 0.0, p->xv, p->sun)))
+      what = "ERKStepCreate";
+    else if (ERKStepSetErrHandlerFn(p->erk, cv_error, p) || ERKStepSetUserData(p->erk, p))
+      what = "ERKStepSet...";
+    else if (ERKStepSStolerances(p->erk, pv[FDI_PLANT_P_RTOL].real, pv[FDI_PLANT_P_ATOL].real))
+      what = "ERKStepSStolerances";
+    else if (ERKStepSetOrder(p->erk, 4) ||
+             ERKStepSetMaxNumSteps(p->erk, pv[FDI_PLANT_P_MAX_STEPS].integer))
+      what = "ERKStepSetOrder";
+    else if (m->n_roots > 0 && m->roots && ERKStepRootInit(p->erk, m->n_roots, cv_roots))
+      what = "ERKStepRootInit";
+  } else if (p->method_adams = method == METHOD_ADAMS,
+             !(p->cvode = CVodeCreate(p->method_adams ? CV_ADAMS : CV_BDF, p->sun)))
     what = "CVodeCreate";
-  if (!what) {
+  if (!what && !p->erk) {
     memcpy(N_VGetArrayPointer(p->xv), p->x0, n * sizeof(double));
     CVodeSetErrHandlerFn(p->cvode, cv_error, p);
     if (CVodeInit(p->cvode, cv_rhs, 0.0, p->xv) != CV_SUCCESS)
@@ -225,7 +265,16 @@ void fdi_plant_reset(void *state) {
   p->in_q = FDI_GOOD;
   p->failed = 0;
   p->solver_msg[0] = '\0';
-  CVodeReInit(p->cvode, 0.0, p->xv);
+  if (p->erk) {
+    p->h_last = 0.0;
+    ERKStepSetInitStep(p->erk, 0.0); /* its own estimate again */
+    ERKStepReset(p->erk, 0.0, p->xv);
+    ERKStepGetNumSteps(p->erk, &p->erk_base[0]);
+    ERKStepGetNumRhsEvals(p->erk, &p->erk_base[1]);
+    ERKStepGetNumErrTestFails(p->erk, &p->erk_base[2]);
+  } else {
+    CVodeReInit(p->cvode, 0.0, p->xv);
+  }
   p->total = (fdi_plant_stats){0};
   p->restarts = p->root_events = 0;
   p->need_reinit = 0;
@@ -269,6 +318,22 @@ static void report_failure(fdi_plant *p, const fdi_io *io, int flag, double t) {
   for (int i = 0; i < p->ny; i++) io->out[i][0].q = FDI_BAD;
 }
 
+/* One call of the solver up to t1, never past it. CV_ROOT_RETURN and ARK_ROOT_RETURN are both 2,
+ * and the failures of both are negative. */
+static int advance(fdi_plant *p, double t1, sunrealtype *tret) {
+  if (!p->erk) {
+    CVodeSetStopTime(p->cvode, t1);
+    return CVode(p->cvode, t1, p->xv, tret, CV_NORMAL);
+  }
+  ERKStepSetStopTime(p->erk, t1);
+  int flag = ERKStepEvolve(p->erk, t1, p->xv, tret, ARK_NORMAL);
+  sunrealtype h = 0.0;
+  /* the step it would take next is the best first step after an input change; the last one may
+   * have been cut short by the stop time */
+  if (ERKStepGetCurrentStep(p->erk, &h) == ARK_SUCCESS && h > 0.0) p->h_last = h;
+  return flag;
+}
+
 /* Integrates [t0, t1] with input u held. */
 static int integrate(fdi_plant *p, const fdi_io *io, double t0, double t1, const double *u) {
   if (t1 <= t0) return 0;
@@ -277,17 +342,15 @@ static int integrate(fdi_plant *p, const fdi_io *io, double t0, double t1, const
     reinit(p, t0);
     p->need_reinit = 0;
   }
-  CVodeSetStopTime(p->cvode, t1);
   sunrealtype tret = t0;
-  int flag = CVode(p->cvode, t1, p->xv, &tret, CV_NORMAL);
+  int flag = advance(p, t1, &tret);
   /* A switching surface crossed inside the interval: stop there, put the state on the surface,
    * restart, and go on to t1 (a bound on the events keeps a chattering model from looping). */
   for (int events = 0; flag == CV_ROOT_RETURN && events < 1000; events++) {
     p->root_events++;
     if (p->m->project) p->m->project(N_VGetArrayPointer(p->xv), p->data);
     reinit(p, tret);
-    CVodeSetStopTime(p->cvode, t1);
-    flag = CVode(p->cvode, t1, p->xv, &tret, CV_NORMAL);
+    flag = advance(p, t1, &tret);
   }
   if (flag < 0) {
     report_failure(p, io, flag, tret);
@@ -486,7 +549,7 @@ double fdi_plant_equilibrium(const fdi_plant_model *m, const void *data, const d
 
 fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st) {
   const fdi_plant *p = ((const fdi_plant_handle *)state)->p;
-  if (!p || !p->cvode) return FDI_ERR_ARG;
+  if (!p || (!p->cvode && !p->erk)) return FDI_ERR_ARG;
   fdi_plant_stats c;
   cvode_counts(p, &c);
   *st = p->total;
@@ -495,5 +558,6 @@ fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st) {
   st->conv_fails += c.conv_fails;
   st->restarts = p->restarts;
   st->root_events = p->root_events;
+  st->solver = p->erk ? "ARKODE ERK" : p->method_adams ? "CVODE Adams" : "CVODE BDF";
   return FDI_OK;
 }

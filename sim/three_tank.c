@@ -31,7 +31,8 @@ static const double default_h0[] = {400.0, 300.0, 200.0};
   }
 
 static const fdi_param_desc params[] = {
-    FDI_PLANT_COMMON_PARAMS,
+    /* explicit Runge-Kutta: non-stiff, and its inputs change every sample (docs/plants.md) */
+    FDI_PLANT_COMMON_PARAMS_WITH("erk"),
     [P_S] = {.name = "section",
              .kind = FDI_PARAM_REAL,
              .def = 0.0154,

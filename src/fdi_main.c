@@ -494,10 +494,10 @@ static int cmd_sim(int argc, char **argv) {
         fdi_plant_get_stats(fdi_engine_block_state(e, b), &ps) != FDI_OK)
       continue;
     fprintf(stderr,
-            "plant %s (%s): CVODE %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, "
+            "plant %s (%s): %s %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, "
             "%ld linear-solver setups, %ld error-test and %ld convergence failures, %ld restarts "
             "(an input changed or a switching surface was crossed: %ld of those)\n",
-            fdi_engine_block_name(e, b), t->name, ps.steps, ps.rhs_evals, ps.jac_evals,
+            fdi_engine_block_name(e, b), t->name, ps.solver, ps.steps, ps.rhs_evals, ps.jac_evals,
             ps.lin_setups, ps.err_test_fails, ps.conv_fails, ps.restarts, ps.root_events);
   }
   fdi_alarm_watch_report(watch, stderr, "fdi sim: ");

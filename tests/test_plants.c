@@ -437,31 +437,77 @@ static void test_lq_design_reproduces_the_shipped_gains(void **state) {
 /* The solver statistics a plant keeps (fdi sim -v): with constant inputs CVODE runs on from its
  * one start, with an input that changes every sample it restarts every sample and works far
  * harder (the closed-loop cost docs/performance.md reports); a reset clears the counts. */
+/* The solver's counters, per integrator: CVODE BDF restarts at order 1 with a small step after
+ * every input change, so a moving input costs it several times the steps; the explicit
+ * Runge-Kutta default of the three-tank keeps its step across the change. Both count a restart
+ * per change, and a reset zeroes the counters. */
 static void test_plant_solver_statistics(void **state) {
   (void)state;
-  fdi_plant_stats st[2];
-  for (int moving = 0; moving < 2; moving++) {
-    fdi_engine *e = tank_with_inputs(
-        moving ? "{ name = \"q1\"; type = \"source.sine\"; offset = 35.0; amplitude = 5.0; "
-                 "frequency = 0.01; }"
-               : "{ name = \"q1\"; type = \"constant\"; value = 35.0; }",
-        "{ name = \"q2\"; type = \"constant\"; value = 31.8; }", "");
-    for (int k = 0; k < 100; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
-    const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "tank"));
-    assert_int_equal(fdi_plant_get_stats(ps, &st[moving]), FDI_OK);
-    assert_true(st[moving].steps > 0 && st[moving].rhs_evals >= st[moving].steps);
-    fdi_engine_reset(e);
-    fdi_plant_stats zero;
-    assert_int_equal(fdi_plant_get_stats(ps, &zero), FDI_OK);
-    assert_int_equal(zero.steps + zero.restarts, 0);
+  const char *methods[2] = {"method = \"bdf\";", ""}; /* "": the model's default, erk */
+  const char *solvers[2] = {"CVODE BDF", "ARKODE ERK"};
+  for (int m = 0; m < 2; m++) {
+    fdi_plant_stats st[2];
+    for (int moving = 0; moving < 2; moving++) {
+      fdi_engine *e = tank_with_inputs(
+          moving ? "{ name = \"q1\"; type = \"source.sine\"; offset = 35.0; amplitude = 5.0; "
+                   "frequency = 0.01; }"
+                 : "{ name = \"q1\"; type = \"constant\"; value = 35.0; }",
+          "{ name = \"q2\"; type = \"constant\"; value = 31.8; }", methods[m]);
+      for (int k = 0; k < 100; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "tank"));
+      assert_int_equal(fdi_plant_get_stats(ps, &st[moving]), FDI_OK);
+      assert_string_equal(st[moving].solver, solvers[m]);
+      assert_true(st[moving].steps > 0 && st[moving].rhs_evals >= st[moving].steps);
+      fdi_engine_reset(e);
+      fdi_plant_stats zero;
+      assert_int_equal(fdi_plant_get_stats(ps, &zero), FDI_OK);
+      assert_int_equal(zero.steps + zero.restarts + zero.rhs_evals, 0);
+      fdi_engine_free(e);
+    }
+    print_message("%s, 100 samples: %ld steps, %ld restarts with constant inputs; %ld steps, "
+                  "%ld restarts with a moving one\n",
+                  solvers[m], st[0].steps, st[0].restarts, st[1].steps, st[1].restarts);
+    assert_true(st[0].restarts <= 1);
+    assert_true(st[1].restarts >= 99);
+    if (m == 0)
+      assert_true(st[1].steps > 3 * st[0].steps);
+    else
+      assert_true(st[1].steps <= 2 * st[0].steps);
+  }
+}
+
+/* The default integrator of the three-tank in closed loop (configs/three_tank_fuzzy_rls.cfg:
+ * LQ servo on noisy levels, 1000 samples, the pump commands changing every sample) against a
+ * tight reference (CVODE BDF at rtol 1e-12, atol 1e-14 m), and against itself converged (rtol
+ * 1e-13): issue 21 asks for 1e-6 mm. */
+static void test_closed_loop_levels_match_a_tight_reference(void **state) {
+  (void)state;
+  const char *sets[3][2] = {{"tank.method=\"erk\"", NULL},
+                            {"tank.method=\"bdf\"", "tank.rtol=1e-12"},
+                            {"tank.rtol=1e-13", "tank.atol=1e-15"}};
+  static double h[3][1000][3];
+  for (int r = 0; r < 3; r++) {
+    const char *ov[3] = {sets[r][0], sets[r][1], r == 1 ? "tank.atol=1e-14" : NULL};
+    fdi_load_options opt = {.overrides = ov, .n_overrides = ov[1] ? (ov[2] ? 3 : 2) : 1};
+    fdi_engine *e = load_file_ok("configs/three_tank_fuzzy_rls.cfg", &opt);
+    for (int k = 0; k < 1000; k++) {
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      h[r][k][0] = value_of(e, "tank.H1"), h[r][k][1] = value_of(e, "tank.H2");
+      h[r][k][2] = value_of(e, "tank.H3");
+    }
     fdi_engine_free(e);
   }
-  print_message("100 samples: %ld steps, %ld restarts with constant inputs; %ld steps, %ld "
-                "restarts with a moving one\n",
-                st[0].steps, st[0].restarts, st[1].steps, st[1].restarts);
-  assert_true(st[0].restarts <= 1);
-  assert_true(st[1].restarts >= 99);
-  assert_true(st[1].steps > 3 * st[0].steps);
+  double vs_bdf = 0.0, vs_converged = 0.0;
+  for (int k = 0; k < 1000; k++)
+    for (int i = 0; i < 3; i++) {
+      vs_bdf = fmax(vs_bdf, fabs(h[0][k][i] - h[1][k][i]));
+      vs_converged = fmax(vs_converged, fabs(h[0][k][i] - h[2][k][i]));
+    }
+  print_message("erk (default tolerances) against CVODE BDF at rtol 1e-12: %.2g mm; against "
+                "itself at rtol 1e-13: %.2g mm\n",
+                vs_bdf, vs_converged);
+  assert_true(vs_bdf < 1e-6);
+  assert_true(vs_converged < 1e-8);
 }
 
 /* Overflow and emptying are switching surfaces that CVODE's rootfinding locates: the integration
@@ -470,10 +516,10 @@ static void test_plant_solver_statistics(void **state) {
  * 1e-9 of what was pumped. Draining tanks come to rest on 0 without chattering on it: resting
  * on a bound is no crossing (a first version counted one every step, 4.3 million events in 5000
  * samples); T3 ends at 0 and never below. */
-static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
-  (void)state;
+static void overflow_and_emptying(const char *method, int bdf) {
+  print_message("%s\n", bdf ? "CVODE BDF" : "ARKODE ERK (the default)");
   fdi_engine *e = tank_with_inputs("{ name = \"q1\"; type = \"constant\"; value = 100.0; }",
-                                   "{ name = \"q2\"; type = \"constant\"; value = 0.0; }", "");
+                                   "{ name = \"q2\"; type = \"constant\"; value = 0.0; }", method);
   const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "tank"));
   double h1max = 0.0;
   for (int k = 0; k < 3000; k++) {
@@ -482,7 +528,9 @@ static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
   }
   fdi_plant_stats st;
   assert_int_equal(fdi_plant_get_stats(ps, &st), FDI_OK);
-  assert_true(st.root_events >= 1);
+  /* CVODE finds the crossing; the explicit Runge-Kutta steps resolve the kink by their error
+   * control (its overshoot stays inside the nanometre the surface sits beyond h_max) */
+  if (bdf) assert_true(st.root_events >= 1);
   assert_true(h1max <= 620.0);
   assert_near(value_of(e, "tank.H1"), 620.0, 1e-9);
   double stored =
@@ -495,7 +543,7 @@ static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
                 st.root_events, st.steps, st.err_test_fails);
   fdi_engine_free(e);
   e = tank_with_inputs("{ name = \"q1\"; type = \"constant\"; value = 0.0; }",
-                       "{ name = \"q2\"; type = \"constant\"; value = 0.0; }", "");
+                       "{ name = \"q2\"; type = \"constant\"; value = 0.0; }", method);
   ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "tank"));
   for (int k = 0; k < 20000; k++) {
     assert_int_equal(fdi_engine_tick(e), FDI_OK);
@@ -510,6 +558,11 @@ static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
   fdi_engine_free(e);
 }
 
+static void test_overflow_and_emptying_are_found_by_rootfinding(void **state) {
+  (void)state;
+  for (int m = 0; m < 2; m++) overflow_and_emptying(m ? "" : "method = \"bdf\";", m == 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_three_tank_operating_point_is_an_equilibrium),
@@ -517,6 +570,7 @@ int main(void) {
       cmocka_unit_test(test_levels_stay_within_the_tanks),
       cmocka_unit_test(test_linearisation_matches_the_analytic_jacobian),
       cmocka_unit_test(test_plant_solver_statistics),
+      cmocka_unit_test(test_closed_loop_levels_match_a_tight_reference),
       cmocka_unit_test(test_overflow_and_emptying_are_found_by_rootfinding),
       cmocka_unit_test(test_first_order_step_equals_the_exponential),
       cmocka_unit_test(test_reactor_follows_the_second_order_transfer),

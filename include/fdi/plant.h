@@ -77,12 +77,16 @@ enum {
 
 extern const char *const fdi_plant_methods[]; /* "bdf", "adams", NULL */
 
-#define FDI_PLANT_COMMON_PARAMS                                                                    \
+/* The parameters every plant has; a model whose default integrator is not BDF names its own
+ * with FDI_PLANT_COMMON_PARAMS_WITH("erk"). */
+#define FDI_PLANT_COMMON_PARAMS FDI_PLANT_COMMON_PARAMS_WITH("bdf")
+#define FDI_PLANT_COMMON_PARAMS_WITH(default_method)                                               \
   [FDI_PLANT_P_METHOD] = {.name = "method",                                                        \
                           .kind = FDI_PARAM_ENUM,                                                  \
-                          .def_str = "bdf",                                                        \
+                          .def_str = default_method,                                               \
                           .enum_values = fdi_plant_methods,                                        \
-                          .description = "CVODE method: bdf (stiff) or adams (non-stiff)"},        \
+                          .description = "integrator: bdf or adams (CVODE), or erk (ARKODE's "     \
+                                         "explicit Runge-Kutta, order 5): docs/plants.md"},        \
   [FDI_PLANT_P_RTOL] = {.name = "rtol",                                                            \
                         .kind = FDI_PARAM_REAL,                                                    \
                         .def = 1e-8,                                                               \
@@ -145,11 +149,12 @@ typedef struct {
 
 /* ---- Analysis of a loaded plant block (for design tools and tests) -------------------------- */
 
-/* The integrator's work since the start (or reset) of a plant block: CVODE's counters summed
- * over its restarts (one per input change). */
+/* The integrator's work since the start (or reset) of a plant block: the solver's counters
+ * summed over its restarts (one per input change). */
 typedef struct {
   long steps, rhs_evals, lin_setups, jac_evals, err_test_fails, conv_fails, restarts;
-  long root_events; /* switching surfaces crossed (the restarts they caused are in restarts) */
+  long root_events;   /* switching surfaces crossed (the restarts they caused are in restarts) */
+  const char *solver; /* "CVODE BDF", "CVODE Adams" or "ARKODE ERK" (the method parameter) */
 } fdi_plant_stats;
 fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st);
 

@@ -300,6 +300,7 @@ typedef struct {
   double *ering[MAX_Y];                 /* window + 1 errors */
   double *r[MAX_Y], *R;                 /* batch normal equations: n_theta, n_theta^2 shared */
   double lambda[MAX_Y];
+  double trace[MAX_Y]; /* trace(P) of each output, kept as U and D change */
   int ecount;
   double last_reset;
   int batch_failed; /* the batch fit was singular: theta0 kept, outputs UNCERTAIN */
@@ -332,11 +333,14 @@ static void place(rls_state *s, double *mem) {
   s->R = mem;
 }
 
+static double trace_of(const rls_state *s, int j);
+
 static void reset_covariance(rls_state *s, int j) {
   for (int a = 0; a < s->nth; a++) {
     for (int b = 0; b < s->nth; b++) s->U[j][a * s->nth + b] = a == b;
     s->D[j][a] = s->G;
   }
+  s->trace[j] = trace_of(s, j);
 }
 
 static void rls_reset(void *state) {
@@ -496,9 +500,22 @@ static void ud_update(rls_state *s, int j, const double *phi, double lambda, dou
     }
   }
   for (int a = 0; a < n; a++) K[a] /= beta;
-  double tr = trace_of(s, j);
-  if (tr > s->trace_max)
-    for (int a = 0; a < n; a++) D[a] *= s->trace_max / tr;
+  /* trace(P) as trace_of computes it, keeping each column's 1 + sum U^2: scaled, only D moved */
+  double tr = 0.0, col[MAX_THETA];
+  for (int a = 0; a < n; a++) {
+    col[a] = 1.0;
+    for (int b = 0; b < a; b++) col[a] += U[b * n + a] * U[b * n + a];
+    tr += D[a] * col[a];
+  }
+  if (tr > s->trace_max) {
+    double scale = s->trace_max / tr;
+    tr = 0.0;
+    for (int a = 0; a < n; a++) {
+      D[a] *= scale;
+      tr += D[a] * col[a];
+    }
+  }
+  s->trace[j] = tr; /* what TRACE shows: U and D do not change again this scan */
 }
 
 /* Samples at or beyond this magnitude are not used: their squares would overflow. */
@@ -622,7 +639,7 @@ static void rls_step(void *state, const fdi_io *io) {
     io->out[2][j] = (fdi_signal){.v = s->lambda[j], .q = q};
     io->out[3][j] = (fdi_signal){.v = 1.0 - s->lambda[j], .q = q};
     io->out[5][j] = (fdi_signal){.v = m, .q = q};
-    fdi_set(&io->out[6][j], trace_of(s, j), q);
+    fdi_set(&io->out[6][j], s->trace[j], q);
   }
   if (counted) s->ecount++;
   if (usable && s->batch_left > 0 && --s->batch_left == 0)

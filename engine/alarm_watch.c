@@ -20,6 +20,7 @@ struct fdi_alarm_watch {
   int first_block, first_index, detect_block, detect_index;
   double t_first, t_detect;
   long false_alarms; /* annunciations before the onset */
+  long raised;       /* annunciations seen */
 };
 
 fdi_alarm_watch *fdi_alarm_watch_new(const fdi_engine *e, double onset) {
@@ -61,6 +62,7 @@ void fdi_alarm_watch_free(fdi_alarm_watch *w) {
 }
 
 int fdi_alarm_watch_boards(const fdi_alarm_watch *w) { return w ? w->n_boards : 0; }
+long fdi_alarm_watch_raised(const fdi_alarm_watch *w) { return w ? w->raised : 0; }
 
 void fdi_alarm_watch_scan(fdi_alarm_watch *w, double t, fdi_alarm_change_fn fn, void *user) {
   if (!w) return;
@@ -70,6 +72,7 @@ void fdi_alarm_watch_scan(fdi_alarm_watch *w, double t, fdi_alarm_change_fn fn, 
       fdi_alarm_info a;
       if (fdi_alarm_get(w->e, b->block, k, &a) != FDI_OK) continue;
       if (a.count > b->count[k]) { /* annunciated in this scan */
+        w->raised++;
         if (w->first_block < 0) w->first_block = b->block, w->first_index = k, w->t_first = t;
         if (isfinite(w->onset) && t < w->onset - 1e-9) w->false_alarms++;
         if (isfinite(w->onset) && t >= w->onset - 1e-9 && w->detect_block < 0)

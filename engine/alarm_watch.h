@@ -23,7 +23,8 @@ fdi_alarm_watch *fdi_alarm_watch_new(const fdi_engine *e, double onset);
 void fdi_alarm_watch_free(fdi_alarm_watch *w);
 /* After each tick: t is the time of the scan that ran. */
 void fdi_alarm_watch_scan(fdi_alarm_watch *w, double t, fdi_alarm_change_fn fn, void *user);
-int fdi_alarm_watch_boards(const fdi_alarm_watch *w); /* alarm blocks followed */
+int fdi_alarm_watch_boards(const fdi_alarm_watch *w);  /* alarm blocks followed */
+long fdi_alarm_watch_raised(const fdi_alarm_watch *w); /* annunciations seen so far */
 /* The summary, lines starting with prefix ("fdi run: "). Nothing when there are no boards. */
 void fdi_alarm_watch_report(const fdi_alarm_watch *w, FILE *out, const char *prefix);
 

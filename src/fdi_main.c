@@ -80,8 +80,8 @@ static const char *const sim_usage =
     "  -D, --set B.P=V      set parameter P of block B to V (config syntax), repeatable\n"
     "      --onset S        a fault starts at S s: the alarm summary gives the delay after it\n"
     "                       and counts the alarms before it as false\n"
-    "A diagram with alarm blocks ends with an alarm summary on standard error: the first\n"
-    "alarm and the EEMUA 191 figures (docs/blocks/alarm.md).\n";
+    "A run whose alarm blocks raised an alarm (or given --onset) ends with an alarm summary\n"
+    "on standard error: the first alarm and the EEMUA 191 figures (docs/blocks/alarm.md).\n";
 
 /* ---- fdi blocks ----------------------------------------------------------------------------- */
 
@@ -500,7 +500,9 @@ static int cmd_sim(int argc, char **argv) {
             fdi_engine_block_name(e, b), t->name, ps.solver, ps.steps, ps.rhs_evals, ps.jac_evals,
             ps.lin_setups, ps.err_test_fails, ps.conv_fails, ps.restarts, ps.root_events);
   }
-  fdi_alarm_watch_report(watch, stderr, "fdi sim: ");
+  /* a quiet run of a diagram with alarm blocks says nothing more, unless an onset was given */
+  if (isfinite(onset) || fdi_alarm_watch_raised(watch) > 0)
+    fdi_alarm_watch_report(watch, stderr, "fdi sim: ");
   if (stats || speed > 0.0) {
     /* A paced run always says whether it kept its periods. */
     for (int k = 0; k < fdi_engine_task_count(e); k++) {

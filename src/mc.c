@@ -229,8 +229,15 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
   for (int i = 0; grid >= 0 && i < s->grid_n[grid]; i++) sets[n++] = s->grid[grid][i];
   snprintf(set, sizeof set, "%s.%s=%.17g", c->block, c->param, c->value);
   if (c->fault) sets[n++] = set;
-  fdi_load_options lo = {
-      .use_seed = 1, .seed = (uint64_t)seed, .overrides = sets, .n_overrides = n};
+  /* One registry for every run of this process: building one registers every type (a tenth of a
+   * short run's cost); the loader knows a plugin it has opened already. */
+  static fdi_registry *registry;
+  if (!registry) registry = fdi_registry_new();
+  fdi_load_options lo = {.registry = registry,
+                         .use_seed = 1,
+                         .seed = (uint64_t)seed,
+                         .overrides = sets,
+                         .n_overrides = n};
   fdi_engine *e = fdi_engine_load(s->config, &lo, err, len);
   if (!e) return -1;
   fdi_ref refs[MAX_METHODS];

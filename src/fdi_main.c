@@ -693,7 +693,7 @@ static const char *const plant_usage =
     "      --onset S        a fault starts at S s: the summary gives the first alarm's delay\n"
     "                       after it and counts the alarms before it as false\n"
     "      --view, --no-view  the live terminal view (signals, residuals against their bounds,\n"
-    "                       the alarm list): on by default when standard output is a terminal\n"
+    "                       the alarm list): fdi run's is on when standard output is a terminal\n"
     "The run ends with a summary on standard error: messages lost and rejected, and for a\n"
     "diagram with alarm blocks the first alarm and the EEMUA 191 figures.\n"
     "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 config.\n";
@@ -770,7 +770,8 @@ static int cmd_live(int argc, char **argv, int is_plant) {
   const char **sets = calloc((size_t)argc + 1, sizeof *sets);
   const char **show = calloc((size_t)argc + 1, sizeof *show);
   int *drop = calloc((size_t)argc + 1, sizeof *drop);
-  fdi_live_options o = {.lockstep = 1, .speed = 1.0, .view = -1};
+  /* the view is the diagram's; a plant shows it only when asked (two on one terminal clash) */
+  fdi_live_options o = {.lockstep = 1, .speed = 1.0, .view = is_plant ? 0 : -1};
   double period = 1.0;
   int c, rc = -1;
   if (!sets || !show || !drop) rc = EXIT_RUN;

@@ -58,6 +58,11 @@ fdi_view *fdi_view_new(FILE *tty, const fdi_engine *e, const char *title) {
 void fdi_view_add_signal(fdi_view *v, const char *label, fdi_ref ref) {
   if (!v || v->n_sig == MAX_ROWS) return;
   row *r = &v->sig[v->n_sig++];
+  /* a status-line label may carry separators for that line ("| r'1", "(t' 0.1) | alarm"): the
+   * view has its own layout, so only the name after the last '|' is kept */
+  const char *bar = strrchr(label, '|');
+  if (bar) label = bar + 1;
+  while (*label == ' ') label++;
   snprintf(r->label, sizeof r->label, "%s", label);
   r->ref = ref;
 }

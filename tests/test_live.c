@@ -748,7 +748,7 @@ static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   url_for(12, url, sizeof url);
   snprintf(out, sizeof out, "%s/tests/live12_tty.txt", build_dir());
   snprintf(cmd, sizeof cmd,
-           "exec script -qefc \"%s/fdi run --realtime --lcm '%s' -w level=meas.OUT[0] %s\" "
+           "exec script -qefc \"%s/fdi run --realtime --lcm '%s' -w '| level=meas.OUT[0]' %s\" "
            "/dev/null > %s 2>&1 < /dev/null",
            build_dir(), url, alarm_diagram, out);
   pid_t diagram = spawn(cmd);
@@ -765,6 +765,8 @@ static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   for (const char *p = text; (p = strstr(p, "\x1b[H")) != NULL; p++) homes++;
   if (homes < 20) fail_msg("the view was drawn %d times:\n%s", homes, text);
   assert_non_null(strstr(text, "SIGNALS"));
+  assert_null(strstr(text, "| level")); /* the status line's separator is not the view's */
+  assert_non_null(strstr(text, "  level "));
   assert_non_null(strstr(text, "RESIDUALS"));
   assert_non_null(strstr(text, "level [mm]"));
   assert_non_null(strstr(text, " SYMPTOM "));

@@ -77,12 +77,16 @@ void fdi_fis_prepare(fdi_fis *f) {
 
 void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level) {
   double m1[FDI_FUZZY_SETS], m2[FDI_FUZZY_SETS];
-  for (int i = 0; i < f->n1; i++) m1[i] = fdi_mf_eval(&f->in1[i], x1);
-  for (int j = 0; j < f->n2; j++) m2[j] = fdi_mf_eval(&f->in2[j], x2);
-  for (int k = 0; k < f->n_out; k++) level[k] = 0.0;
+  int on1[FDI_FUZZY_SETS], on2[FDI_FUZZY_SETS], n1 = 0, n2 = 0;
   for (int i = 0; i < f->n1; i++)
-    for (int j = 0; j < f->n2; j++) {
-      int k = f->rule[i][j];
+    if ((m1[i] = fdi_mf_eval(&f->in1[i], x1)) > 0.0) on1[n1++] = i;
+  for (int j = 0; j < f->n2; j++)
+    if ((m2[j] = fdi_mf_eval(&f->in2[j], x2)) > 0.0) on2[n2++] = j;
+  for (int k = 0; k < f->n_out; k++) level[k] = 0.0;
+  /* only rules whose two premises both hold can raise a level above 0 */
+  for (int a = 0; a < n1; a++)
+    for (int b = 0; b < n2; b++) {
+      int i = on1[a], j = on2[b], k = f->rule[i][j];
       if (k < 0 || k >= f->n_out) continue;
       double w = m1[i] < m2[j] ? m1[i] : m2[j];
       if (w > level[k]) level[k] = w;

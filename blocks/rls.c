@@ -528,11 +528,16 @@ static void ud_update(rls_state *s, int j, const double *phi, double lambda, dou
 static int update_channel(rls_state *s, int j, double e, double *K) {
   int n = s->nth;
   ud_update(s, j, s->phi, s->lambda[j], K);
+  /* x * 0 is 0 for every finite x and NaN for an infinite or NaN one: one sum says whether all
+   * of D, the new theta and U's upper triangle are finite, without a branch per element */
+  double nonfinite = 0.0;
   int ok = 1;
-  for (int a = 0; a < n && ok; a++) {
-    ok = isfinite(s->D[j][a]) && s->D[j][a] >= 0.0 && isfinite(s->theta[j][a] + K[a] * e);
-    for (int b = a + 1; b < n && ok; b++) ok = isfinite(s->U[j][a * n + b]);
+  for (int a = 0; a < n; a++) {
+    nonfinite += s->D[j][a] * 0.0 + (s->theta[j][a] + K[a] * e) * 0.0;
+    ok &= s->D[j][a] >= 0.0;
+    for (int b = a + 1; b < n; b++) nonfinite += s->U[j][a * n + b] * 0.0;
   }
+  ok &= nonfinite == 0.0;
   if (!ok) {
     reset_covariance(s, j);
     return 0;

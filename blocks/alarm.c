@@ -71,6 +71,19 @@ enum {
 
 static const double zero[] = {0.0}, one[] = {1.0}, medium[] = {FDI_PRIORITY_MEDIUM};
 
+/* A real array of one value for every alarm, or one per alarm. */
+#define PER_ALARM(id, nm, def, lim, lo, hi, un, text)                                              \
+  [id] = {.name = nm,                                                                              \
+          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
+          .def_array = def,                                                                        \
+          .def_array_len = 1,                                                                      \
+          .min_len = 1,                                                                            \
+          .limits = lim,                                                                           \
+          .min = lo,                                                                               \
+          .max = hi,                                                                               \
+          .unit = un,                                                                              \
+          .description = text}
+
 static const fdi_param_desc params[] = {
     [P_WIDTH] = {.name = "width",
                  .kind = FDI_PARAM_INT,
@@ -82,43 +95,14 @@ static const fdi_param_desc params[] = {
     [P_NAMES] = {.name = "names",
                  .kind = FDI_PARAM_STRING_ARRAY,
                  .description = "one name per alarm (\"LT-101 level high\"); default block[i]"},
-    [P_PRIORITY] = {.name = "priority",
-                    .kind = FDI_PARAM_REAL_ARRAY,
-                    .def_array = medium,
-                    .def_array_len = 1,
-                    .min_len = 1,
-                    .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                    .min = 1,
-                    .max = 4,
-                    .description = "1 critical, 2 high, 3 medium, 4 low: one, or one per alarm"},
-    [P_LATCHING] = {.name = "latching",
-                    .kind = FDI_PARAM_REAL_ARRAY,
-                    .def_array = zero,
-                    .def_array_len = 1,
-                    .min_len = 1,
-                    .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                    .min = 0,
-                    .max = 1,
-                    .description =
-                        "1: stays latched after it clears until reset (one or per alarm)"},
-    [P_ON_DELAY] = {.name = "on_delay",
-                    .kind = FDI_PARAM_REAL_ARRAY,
-                    .def_array = zero,
-                    .def_array_len = 1,
-                    .min_len = 1,
-                    .limits = FDI_HAS_MIN,
-                    .min = 0,
-                    .unit = "s",
-                    .description = "the condition must hold this long to count (one or per alarm)"},
-    [P_OFF_DELAY] = {.name = "off_delay",
-                     .kind = FDI_PARAM_REAL_ARRAY,
-                     .def_array = zero,
-                     .def_array_len = 1,
-                     .min_len = 1,
-                     .limits = FDI_HAS_MIN,
-                     .min = 0,
-                     .unit = "s",
-                     .description = "it must stay clear this long to clear (one or per alarm)"},
+    PER_ALARM(P_PRIORITY, "priority", medium, FDI_HAS_MIN | FDI_HAS_MAX, 1, 4, NULL,
+              "1 critical, 2 high, 3 medium, 4 low: one, or one per alarm"),
+    PER_ALARM(P_LATCHING, "latching", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
+              "1: stays latched after it clears until reset (one or per alarm)"),
+    PER_ALARM(P_ON_DELAY, "on_delay", zero, FDI_HAS_MIN, 0, 0, "s",
+              "the condition must hold this long to count (one or per alarm)"),
+    PER_ALARM(P_OFF_DELAY, "off_delay", zero, FDI_HAS_MIN, 0, 0, "s",
+              "it must stay clear this long to clear (one or per alarm)"),
     [P_SHELVE_TIME] = {.name = "shelve_time",
                        .kind = FDI_PARAM_REAL,
                        .def = 3600.0,
@@ -130,25 +114,10 @@ static const fdi_param_desc params[] = {
                      .kind = FDI_PARAM_BOOL,
                      .def = 1,
                      .description = "a bad-quality alarm per channel, raised while IN[i] is BAD"},
-    [P_SUPPRESSIBLE] = {.name = "suppressible",
-                        .kind = FDI_PARAM_REAL_ARRAY,
-                        .def_array = one,
-                        .def_array_len = 1,
-                        .min_len = 1,
-                        .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                        .min = 0,
-                        .max = 1,
-                        .description =
-                            "1: suppressed while SUPPRESS is nonzero (one or per alarm)"},
-    [P_OUT_OF_SERVICE] = {.name = "out_of_service",
-                          .kind = FDI_PARAM_REAL_ARRAY,
-                          .def_array = zero,
-                          .def_array_len = 1,
-                          .min_len = 1,
-                          .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                          .min = 0,
-                          .max = 1,
-                          .description = "1: starts out of service (one or per alarm)"},
+    PER_ALARM(P_SUPPRESSIBLE, "suppressible", one, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
+              "1: suppressed while SUPPRESS is nonzero (one or per alarm)"),
+    PER_ALARM(P_OUT_OF_SERVICE, "out_of_service", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
+              "1: starts out of service (one or per alarm)"),
     [P_STANDING] = {.name = "standing_time",
                     .kind = FDI_PARAM_REAL,
                     .def = 86400.0,

@@ -330,6 +330,56 @@ static void test_lcm_publication_names_are_checked(void **state) {
       strstr(out, "names.cfg:4: lcm: names must be a list of one string per signal (2 signals)"));
 }
 
+/* The alarm side of a live config and of fdi alarm: each mistake named with its line, or a usage
+ * error before anything is sent. */
+static void test_live_alarm_settings_and_fdi_alarm_are_checked(void **state) {
+  (void)state;
+  static const struct {
+    const char *lcm, *want;
+  } cases[] = {
+      {"publish = ( { channel = \"A\"; type = \"alarm\"; board = \"x\"; } );",
+       "alarm.cfg:5: lcm: board must name an alarm block; no such block: x"},
+      {"publish = ( { channel = \"A\"; type = \"alarm\"; board = \"b\"; refresh = -1.0; } );",
+       "alarm.cfg:5: lcm: refresh must be 0 (never) or more seconds"},
+      {"publish = ( { channel = \"A\"; type = \"alarm\"; } );",
+       "alarm.cfg:5: lcm: an alarm publication needs board = \"an alarm block\" or fault"},
+      {"alarm_commands = 5;", "alarm.cfg:5: lcm: alarm_commands is the channel"},
+  };
+  char path[512], args[700];
+  snprintf(path, sizeof path, "%s/tests/alarm.cfg", build_dir());
+  for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f,
+            "base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; },\n"
+            "  { name = \"b\"; type = \"alarm\"; } );\nconnections = [ \"x.OUT -> b.IN\" ];\n"
+            "lcm = { %s };\n",
+            cases[c].lcm);
+    fclose(f);
+    snprintf(args, sizeof args, "run --lcm memq:// -n 1 %s 2>&1", path);
+    assert_int_equal(fdi(args), 3);
+    if (!strstr(out, cases[c].want)) fail_msg("expected '%s' in: %s", cases[c].want, out);
+  }
+  /* a diagram without alarm blocks has nothing to take commands */
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs("base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; } );\n"
+        "lcm = { alarm_commands = \"C\"; };\n",
+        f);
+  fclose(f);
+  snprintf(args, sizeof args, "run --lcm memq:// -n 1 %s 2>&1", path);
+  assert_int_equal(fdi(args), 3);
+  assert_non_null(strstr(out, "alarm.cfg:3: lcm: alarm_commands given, but the diagram has no "
+                              "alarm block to take them"));
+  assert_int_equal(fdi("alarm --lcm memq:// silence board 2>&1"), 2);
+  assert_non_null(strstr(out, "unknown alarm command 'silence': ack, reset, shelve"));
+  assert_int_equal(fdi("alarm --lcm memq:// --for 0 shelve board 2>&1"), 2);
+  assert_non_null(strstr(out, "--for wants a positive number of seconds, not '0'"));
+  assert_int_equal(fdi("alarm --lcm memq:// ack 2>&1"), 2); /* no block */
+  assert_int_equal(fdi("alarm --lcm memq:// --wait 0.2 list 2>&1"), 1);
+  assert_non_null(strstr(out, "no alarm heard within 0.2 s"));
+}
+
 /* scripts/plot_csv.py with the labelled columns fdi sim writes, markers, quality shading and an
  * alarm-state panel; a missing column is named. Needs matplotlib (install-deps.sh installs it). */
 static void test_plot_csv_draws_labels_markers_quality_and_states(void **state) {
@@ -379,6 +429,7 @@ int main(void) {
       cmocka_unit_test(test_lcm_publication_names_are_checked),
       cmocka_unit_test(test_make_spy_starts_lcm_spy),
       cmocka_unit_test(test_plot_csv_draws_labels_markers_quality_and_states),
+      cmocka_unit_test(test_live_alarm_settings_and_fdi_alarm_are_checked),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

@@ -477,7 +477,9 @@ int fdi_rls_covariance(const void *state, int output, double *P) {
 }
 
 /* Bierman's UD measurement update with forgetting; returns the gain in K. */
-static void ud_update(rls_state *s, int j, const double *phi, double lambda, double *K) {
+/* Bierman's UD measurement update with forgetting; returns the gain in K, and the sum of U's
+ * new entries times 0 (NaN when one is not finite: update_channel's check). */
+static double ud_update(rls_state *s, int j, const double *phi, double lambda, double *K) {
   int n = s->nth;
   double *U = s->U[j], *D = s->D[j], f[MAX_THETA], v[MAX_THETA];
   for (int a = 0; a < n; a++) {
@@ -486,28 +488,27 @@ static void ud_update(rls_state *s, int j, const double *phi, double lambda, dou
     f[a] = t; /* f = U^T phi */
     v[a] = D[a] * f[a];
   }
-  double beta = lambda;
+  /* Column a of U and D[a] are final once step a is done: trace(P) = sum D_a (1 + sum U_ba^2)
+   * is summed as they are, in the order trace_of sums it. */
+  double beta = lambda, tr = 0.0, col[MAX_THETA], nonfinite = 0.0;
   for (int a = 0; a < n; a++) {
     double prev = beta;
     beta += f[a] * v[a];
     D[a] *= prev / (beta * lambda);
     double mu = -f[a] / prev;
     K[a] = v[a];
+    col[a] = 1.0;
     for (int b = 0; b < a; b++) {
       double u = U[b * n + a];
-      U[b * n + a] = u + K[b] * mu;
+      double w = U[b * n + a] = u + K[b] * mu;
       K[b] += u * v[a];
+      col[a] += w * w;
+      nonfinite += w * 0.0;
     }
-  }
-  for (int a = 0; a < n; a++) K[a] /= beta;
-  /* trace(P) as trace_of computes it, keeping each column's 1 + sum U^2: scaled, only D moved */
-  double tr = 0.0, col[MAX_THETA];
-  for (int a = 0; a < n; a++) {
-    col[a] = 1.0;
-    for (int b = 0; b < a; b++) col[a] += U[b * n + a] * U[b * n + a];
     tr += D[a] * col[a];
   }
-  if (tr > s->trace_max) {
+  for (int a = 0; a < n; a++) K[a] /= beta;
+  if (tr > s->trace_max) { /* scaled: only D moves */
     double scale = s->trace_max / tr;
     tr = 0.0;
     for (int a = 0; a < n; a++) {
@@ -516,6 +517,7 @@ static void ud_update(rls_state *s, int j, const double *phi, double lambda, dou
     }
   }
   s->trace[j] = tr; /* what TRACE shows: U and D do not change again this scan */
+  return nonfinite;
 }
 
 /* Samples at or beyond this magnitude are not used: their squares would overflow. */
@@ -527,15 +529,13 @@ static void ud_update(rls_state *s, int j, const double *phi, double lambda, dou
  * estimator adapts afresh. Returns 1 when the update was kept. */
 static int update_channel(rls_state *s, int j, double e, double *K) {
   int n = s->nth;
-  ud_update(s, j, s->phi, s->lambda[j], K);
   /* x * 0 is 0 for every finite x and NaN for an infinite or NaN one: one sum says whether all
-   * of D, the new theta and U's upper triangle are finite, without a branch per element */
-  double nonfinite = 0.0;
+   * of U's new entries, D and the new theta are finite, without a branch per element */
+  double nonfinite = ud_update(s, j, s->phi, s->lambda[j], K);
   int ok = 1;
   for (int a = 0; a < n; a++) {
     nonfinite += s->D[j][a] * 0.0 + (s->theta[j][a] + K[a] * e) * 0.0;
     ok &= s->D[j][a] >= 0.0;
-    for (int b = a + 1; b < n; b++) nonfinite += s->U[j][a * n + b] * 0.0;
   }
   ok &= nonfinite == 0.0;
   if (!ok) {

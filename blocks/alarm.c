@@ -71,19 +71,6 @@ enum {
 
 static const double zero[] = {0.0}, one[] = {1.0}, medium[] = {FDI_PRIORITY_MEDIUM};
 
-/* A real array of one value for every alarm, or one per alarm. */
-#define PER_ALARM(id, nm, def, lim, lo, hi, un, text)                                              \
-  [id] = {.name = nm,                                                                              \
-          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
-          .def_array = def,                                                                        \
-          .def_array_len = 1,                                                                      \
-          .min_len = 1,                                                                            \
-          .limits = lim,                                                                           \
-          .min = lo,                                                                               \
-          .max = hi,                                                                               \
-          .unit = un,                                                                              \
-          .description = text}
-
 static const fdi_param_desc params[] = {
     [P_WIDTH] = {.name = "width",
                  .kind = FDI_PARAM_INT,
@@ -95,14 +82,14 @@ static const fdi_param_desc params[] = {
     [P_NAMES] = {.name = "names",
                  .kind = FDI_PARAM_STRING_ARRAY,
                  .description = "one name per alarm (\"LT-101 level high\"); default block[i]"},
-    PER_ALARM(P_PRIORITY, "priority", medium, FDI_HAS_MIN | FDI_HAS_MAX, 1, 4, NULL,
-              "1 critical, 2 high, 3 medium, 4 low: one, or one per alarm"),
-    PER_ALARM(P_LATCHING, "latching", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
-              "1: stays latched after it clears until reset (one or per alarm)"),
-    PER_ALARM(P_ON_DELAY, "on_delay", zero, FDI_HAS_MIN, 0, 0, "s",
-              "the condition must hold this long to count (one or per alarm)"),
-    PER_ALARM(P_OFF_DELAY, "off_delay", zero, FDI_HAS_MIN, 0, 0, "s",
-              "it must stay clear this long to clear (one or per alarm)"),
+    FDI_REAL_ARRAY_PARAM(P_PRIORITY, "priority", medium, FDI_HAS_MIN | FDI_HAS_MAX, 1, 4, NULL,
+                         "1 critical, 2 high, 3 medium, 4 low: one, or one per alarm"),
+    FDI_REAL_ARRAY_PARAM(P_LATCHING, "latching", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
+                         "1: stays latched after it clears until reset (one or per alarm)"),
+    FDI_REAL_ARRAY_PARAM(P_ON_DELAY, "on_delay", zero, FDI_HAS_MIN, 0, 0, "s",
+                         "the condition must hold this long to count (one or per alarm)"),
+    FDI_REAL_ARRAY_PARAM(P_OFF_DELAY, "off_delay", zero, FDI_HAS_MIN, 0, 0, "s",
+                         "it must stay clear this long to clear (one or per alarm)"),
     [P_SHELVE_TIME] = {.name = "shelve_time",
                        .kind = FDI_PARAM_REAL,
                        .def = 3600.0,
@@ -114,10 +101,10 @@ static const fdi_param_desc params[] = {
                      .kind = FDI_PARAM_BOOL,
                      .def = 1,
                      .description = "a bad-quality alarm per channel, raised while IN[i] is BAD"},
-    PER_ALARM(P_SUPPRESSIBLE, "suppressible", one, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
-              "1: suppressed while SUPPRESS is nonzero (one or per alarm)"),
-    PER_ALARM(P_OUT_OF_SERVICE, "out_of_service", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
-              "1: starts out of service (one or per alarm)"),
+    FDI_REAL_ARRAY_PARAM(P_SUPPRESSIBLE, "suppressible", one, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
+                         "1: suppressed while SUPPRESS is nonzero (one or per alarm)"),
+    FDI_REAL_ARRAY_PARAM(P_OUT_OF_SERVICE, "out_of_service", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1,
+                         NULL, "1: starts out of service (one or per alarm)"),
     [P_STANDING] = {.name = "standing_time",
                     .kind = FDI_PARAM_REAL,
                     .def = 86400.0,
@@ -206,8 +193,6 @@ static size_t alarm_extra(const fdi_param_value *p, double dt) {
 }
 
 static double elem(const double *a, int len, int i) { return a[len == 1 ? 0 : i]; }
-
-static int in_alarm(int st) { return st >= FDI_ALARM_UNACK && st <= FDI_ALARM_LATCHED; }
 
 static void alarm_reset(void *state) {
   alarm_state *s = state;
@@ -433,7 +418,7 @@ static void alarm_step(void *state, const fdi_io *io) {
   int suppress = io->in_connected[I_SUPPRESS] && fdi_usable(&io->in[I_SUPPRESS][0]) &&
                  io->in[I_SUPPRESS][0].v != 0.0;
   int all_clear = 1;
-  for (int i = 0; i < s->n_total; i++) all_clear &= !in_alarm(s->rec[i].state);
+  for (int i = 0; i < s->n_total; i++) all_clear &= !fdi_alarm_on_board(s->rec[i].state);
   int first = 0;
   for (int i = 0; i < s->n; i++) {
     const fdi_signal *in = &io->in[I_IN][i];
@@ -452,9 +437,8 @@ static void alarm_step(void *state, const fdi_io *io) {
       step_record(s, s->n + i, t, ack, sup, &first);
     }
     uint8_t q = usable ? in->q : (uint8_t)FDI_UNCERTAIN;
-    io->out[O_ALARM][i] = (fdi_signal){.v = in_alarm(r->state), .q = q};
-    io->out[O_UNACK][i] =
-        (fdi_signal){.v = r->state == FDI_ALARM_UNACK || r->state == FDI_ALARM_RTN_UNACK, .q = q};
+    io->out[O_ALARM][i] = (fdi_signal){.v = fdi_alarm_on_board(r->state), .q = q};
+    io->out[O_UNACK][i] = (fdi_signal){.v = fdi_alarm_unacked(r->state), .q = q};
     io->out[O_STATE][i] = (fdi_signal){.v = r->state, .q = q};
     io->out[O_BAD_STATE][i] =
         (fdi_signal){.v = s->n_total > s->n ? s->rec[s->n + i].state : 0, .q = FDI_GOOD};
@@ -466,7 +450,7 @@ static void alarm_step(void *state, const fdi_io *io) {
   int any = 0, standing = 0;
   for (int i = 0; i < s->n_total; i++) {
     const alarm_record *r = &s->rec[i];
-    any |= in_alarm(r->state);
+    any |= fdi_alarm_on_board(r->state);
     standing += (r->state == FDI_ALARM_UNACK || r->state == FDI_ALARM_ACKED) && r->active &&
                 elapsed(t, r->t_active, s->standing_time);
   }

@@ -55,7 +55,6 @@ typedef struct {
   double last_ack;
   double *last_edge; /* per-record previous ACK_EACH / SHELVE inputs, 2 per process alarm */
   alarm_record *rec;
-  double on_delay_default, off_delay_default;
   const double *on_delay, *off_delay; /* per process alarm (1 or n elements) */
   int n_on_delay, n_off_delay;
   double shelve_time, standing_time, chatter_window;

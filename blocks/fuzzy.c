@@ -239,12 +239,8 @@ static void centroid_interval(const fdi_fis *f, int i, const int *fired, int nf,
 }
 
 double fdi_fis_centroid(const fdi_fis *f, double x1, double x2) {
-  fdi_fis local;
-  if (!f->prepared) { /* a system set up by hand: sort its breakpoints now */
-    local = *f;
-    fdi_fis_prepare(&local);
-    f = &local;
-  }
+  /* a system set up by hand and never prepared: the general method, as exact, no copy made */
+  if (!f->prepared) return fdi_fis_centroid_reference(f, x1, x2);
   double level[FDI_FUZZY_SETS];
   fdi_fis_clip(f, x1, x2, level);
   int fired[FDI_FUZZY_SETS], nf = 0;

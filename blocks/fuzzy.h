@@ -60,8 +60,8 @@ extern const double fdi_seed000_rules[9];
 void fdi_fis_forgetting_box(fdi_fis *f, double eta_min, double eta_max, const double *lp,
                             const double *rules9);
 
-/* Precomputes the output sets' grid (once the sets are set up); the centroid does it on the fly
- * for a system not prepared. fdi_fis_forgetting_box prepares its own. */
+/* Precomputes the output sets' grid (once the sets are set up); fdi_fis_forgetting_box prepares
+ * its own. The centroid of a system never prepared is computed by the general method. */
 void fdi_fis_prepare(fdi_fis *f);
 /* Clip levels of the output sets for inputs (x1, x2): level[k] = max strength of rules -> k. */
 void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level);

@@ -124,19 +124,18 @@ void fdi_alarm_watch_report(const fdi_alarm_watch *w, FILE *out, const char *pre
   for (int i = 0; i < w->n_boards; i++) {
     fdi_alarm_metrics m;
     if (fdi_alarm_get_metrics(w->e, w->b[i].block, &m) != FDI_OK) continue;
-    int standing_now = 0, shown = 0;
+    int shown = 0;
     for (int k = 0; k < w->b[i].n; k++) {
       fdi_alarm_info a;
       fdi_alarm_get(w->e, w->b[i].block, k, &a);
-      shown += a.state >= FDI_ALARM_UNACK && a.state <= FDI_ALARM_LATCHED;
+      shown += fdi_alarm_on_board(a.state);
     }
-    standing_now = (int)m.standing;
     fprintf(out,
             "%salarms of '%s': %.0f annunciated in %.0f s (%.2f per 10 min, peak %.0f in a 10-min "
             "period), %.0f of %.0f periods over the flood rate, %.0f flood%s, %.0f chattering, "
             "%d standing, %d on the board at the end\n",
             prefix, fdi_engine_block_name(w->e, w->b[i].block), m.annunciated, m.duration,
             m.per_10min, m.peak_10min, m.flood_periods, m.periods, m.floods,
-            m.floods == 1.0 ? "" : "s", m.chattering, standing_now, shown);
+            m.floods == 1.0 ? "" : "s", m.chattering, (int)m.standing, shown);
   }
 }

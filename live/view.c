@@ -100,6 +100,24 @@ static const char *state_colour(int st) {
   }
 }
 
+/* Prints the alarms on the board (on_board) of priority prio (0: any), or the others, up to
+ * ALARM_ROWS rows in all; returns the rows printed so far. */
+static int draw_alarm_rows(const fdi_view *v, FILE *f, int on_board, int prio, int rows) {
+  for (int b = 0; b < fdi_engine_block_count(v->e); b++)
+    for (int i = 0; i < fdi_alarm_count(v->e, b) && rows < ALARM_ROWS; i++) {
+      fdi_alarm_info a;
+      fdi_alarm_get(v->e, b, i, &a);
+      if (fdi_alarm_on_board(a.state) != on_board || (prio && a.priority != prio)) continue;
+      char raised[32] = "-";
+      if (a.t_raised >= 0.0) snprintf(raised, sizeof raised, "%.2f s", a.t_raised);
+      fprintf(f, "  %s%-9s %-15s %-32.32s %10s %6.0f%s" RESET EOL, state_colour(a.state),
+              fdi_alarm_priority_str(a.priority), fdi_alarm_state_str(a.state), a.name, raised,
+              a.count, a.chattering ? " chattering" : "");
+      rows++;
+    }
+  return rows;
+}
+
 static void draw_alarms(fdi_view *v, FILE *f) {
   int total = 0, shown = 0, unack = 0;
   for (int b = 0; b < fdi_engine_block_count(v->e); b++)
@@ -107,8 +125,8 @@ static void draw_alarms(fdi_view *v, FILE *f) {
       fdi_alarm_info a;
       fdi_alarm_get(v->e, b, i, &a);
       total++;
-      shown += a.state >= FDI_ALARM_UNACK && a.state <= FDI_ALARM_LATCHED;
-      unack += a.state == FDI_ALARM_UNACK || a.state == FDI_ALARM_RTN_UNACK;
+      shown += fdi_alarm_on_board(a.state);
+      unack += fdi_alarm_unacked(a.state);
     }
   if (!total) return;
   fprintf(f, BOLD "ALARMS" RESET "  %d on the board, %d unacknowledged, of %d" EOL, shown, unack,
@@ -116,22 +134,9 @@ static void draw_alarms(fdi_view *v, FILE *f) {
   fprintf(f, "  %-9s %-15s %-32s %10s %6s" EOL, "priority", "state", "alarm", "raised", "count");
   /* the ones needing the operator first, most urgent first; then the rest in order */
   int rows = 0;
-  for (int pass = 0; pass < 2; pass++)
-    for (int prio = 1; prio <= 4 && rows < ALARM_ROWS; prio++)
-      for (int b = 0; b < fdi_engine_block_count(v->e); b++)
-        for (int i = 0; i < fdi_alarm_count(v->e, b) && rows < ALARM_ROWS; i++) {
-          fdi_alarm_info a;
-          fdi_alarm_get(v->e, b, i, &a);
-          int needs = a.state >= FDI_ALARM_UNACK && a.state <= FDI_ALARM_LATCHED;
-          if (needs != (pass == 0) || (pass == 0 && a.priority != prio) || (pass == 1 && prio != 1))
-            continue;
-          char raised[32] = "-";
-          if (a.t_raised >= 0.0) snprintf(raised, sizeof raised, "%.2f s", a.t_raised);
-          fprintf(f, "  %s%-9s %-15s %-32.32s %10s %6.0f%s" RESET EOL, state_colour(a.state),
-                  fdi_alarm_priority_str(a.priority), fdi_alarm_state_str(a.state), a.name, raised,
-                  a.count, a.chattering ? " chattering" : "");
-          rows++;
-        }
+  for (int prio = FDI_PRIORITY_CRITICAL; prio <= FDI_PRIORITY_LOW; prio++)
+    rows = draw_alarm_rows(v, f, 1, prio, rows);
+  rows = draw_alarm_rows(v, f, 0, 0, rows);
   if (rows < total) fprintf(f, DIM "  ... %d more" RESET EOL, total - rows);
 }
 

@@ -773,10 +773,13 @@ static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   assert_non_null(strstr(text, "ALARMS"));
   assert_non_null(strstr(text, "critical  unack"));
   assert_non_null(strstr(text, "level high"));
-  /* the messages kept while the view was up come out after it, with the summary */
-  const char *last_draw = strstr(text, "fdi run: ended");
-  assert_non_null(last_draw);
-  assert_non_null(strstr(text, "alarm 'level high' (board, critical): rtn-unack"));
+  /* the messages kept while the view was up come out after its last drawing, then the summary */
+  const char *after = NULL;
+  for (const char *p = text; (p = strstr(p, "\x1b[J")) != NULL; p++) after = p;
+  assert_non_null(after);
+  const char *kept = strstr(after, "alarm 'level high' (board, critical): rtn-unack");
+  assert_non_null(kept);
+  assert_non_null(strstr(kept, "fdi run: ended"));
   free(text);
 }
 

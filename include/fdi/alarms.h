@@ -34,6 +34,15 @@ typedef enum {
   FDI_ALARM_N_STATES
 } fdi_alarm_state;
 
+/* On the board: the alarm needs the operator (B-E). */
+static inline int fdi_alarm_on_board(int state) {
+  return state >= FDI_ALARM_UNACK && state <= FDI_ALARM_LATCHED;
+}
+/* Not yet acknowledged (B, D). */
+static inline int fdi_alarm_unacked(int state) {
+  return state == FDI_ALARM_UNACK || state == FDI_ALARM_RTN_UNACK;
+}
+
 /* Priorities, ISA-18.2 style: 1 is the most urgent. */
 enum { FDI_PRIORITY_CRITICAL = 1, FDI_PRIORITY_HIGH, FDI_PRIORITY_MEDIUM, FDI_PRIORITY_LOW };
 

@@ -3,7 +3,8 @@
 
 #include <math.h>
 
-double fdi_mf_eval(const fdi_mf *mf, double x) {
+/* Inlined where the inference calls it: a call per membership was a fifth of an inference. */
+static inline double mf_eval(const fdi_mf *mf, double x) {
   if (x <= mf->x[0]) return mf->y[0];
   for (int i = 1; i < mf->n; i++)
     if (x <= mf->x[i]) {
@@ -13,6 +14,8 @@ double fdi_mf_eval(const fdi_mf *mf, double x) {
     }
   return mf->y[mf->n - 1];
 }
+
+double fdi_mf_eval(const fdi_mf *mf, double x) { return mf_eval(mf, x); }
 
 fdi_mf fdi_mf_triangle(double a, double b, double c) {
   return (fdi_mf){.n = 3, .x = {a, b, c}, .y = {0.0, 1.0, 0.0}};
@@ -63,25 +66,31 @@ void fdi_fis_prepare(fdi_fis *f) {
    * may jump at a breakpoint), from two interior points. */
   for (int i = 0; i + 1 < n; i++) {
     double a = g[i], h = g[i + 1] - a;
+    f->nonzero[i] = 0;
     for (int k = 0; k < f->n_out; k++) {
       double q1 = fdi_mf_eval(&f->out[k], a + 0.25 * h), q3 = fdi_mf_eval(&f->out[k], a + 0.75 * h);
       f->v0[i][k] = 1.5 * q1 - 0.5 * q3;
       f->v1[i][k] = 1.5 * q3 - 0.5 * q1;
       double dv = f->v1[i][k] - f->v0[i][k];
       f->inv_dv[i][k] = dv != 0.0 ? 1.0 / dv : 0.0;
+      if (f->v0[i][k] > 0.0 || f->v1[i][k] > 0.0) f->nonzero[i] |= 1u << k;
     }
   }
   f->n_grid = n;
   f->prepared = 1;
 }
 
-void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level) {
-  double m1[FDI_FUZZY_SETS], m2[FDI_FUZZY_SETS];
-  int on1[FDI_FUZZY_SETS], on2[FDI_FUZZY_SETS], n1 = 0, n2 = 0;
-  for (int i = 0; i < f->n1; i++)
-    if ((m1[i] = fdi_mf_eval(&f->in1[i], x1)) > 0.0) on1[n1++] = i;
-  for (int j = 0; j < f->n2; j++)
-    if ((m2[j] = fdi_mf_eval(&f->in2[j], x2)) > 0.0) on2[n2++] = j;
+/* Memberships of x in n sets; the indices of those above 0 in on, their count returned. */
+static int memberships(const fdi_mf *sets, int n, double x, double *m, int *on) {
+  int count = 0;
+  for (int i = 0; i < n; i++)
+    if ((m[i] = mf_eval(&sets[i], x)) > 0.0) on[count++] = i;
+  return count;
+}
+
+/* The clip levels from the premises that hold. */
+static void fire(const fdi_fis *f, const double *m1, const int *on1, int n1, const double *m2,
+                 const int *on2, int n2, double *level) {
   for (int k = 0; k < f->n_out; k++) level[k] = 0.0;
   /* only rules whose two premises both hold can raise a level above 0 */
   for (int a = 0; a < n1; a++)
@@ -91,6 +100,13 @@ void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level) {
       double w = m1[i] < m2[j] ? m1[i] : m2[j];
       if (w > level[k]) level[k] = w;
     }
+}
+
+void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level) {
+  double m1[FDI_FUZZY_SETS], m2[FDI_FUZZY_SETS];
+  int on1[FDI_FUZZY_SETS], on2[FDI_FUZZY_SETS];
+  int n1 = memberships(f->in1, f->n1, x1, m1, on1), n2 = memberships(f->in2, f->n2, x2, m2, on2);
+  fire(f, m1, on1, n1, m2, on2, n2, level);
 }
 
 double fdi_fis_aggregate(const fdi_fis *f, const double *level, double z) {
@@ -176,21 +192,20 @@ static double max2(double a, double b) { return a > b ? a : b; }
  * levels split it where a set meets its level; between those splits every clipped set is
  * linear, and the aggregate (their max) changes line only where two of them cross. Divisions are
  * few (1 / dv is precomputed): a scan's cost is mostly here. */
-static void centroid_interval(const fdi_fis *f, int i, const int *fired, int nf,
-                              const double *level, double *area, double *moment) {
+static void centroid_interval(const fdi_fis *f, int i, unsigned sets, const double *level,
+                              double *area, double *moment) {
   double L[FDI_FUZZY_SETS], v0[FDI_FUZZY_SETS], dv[FDI_FUZZY_SETS], cut[FDI_FUZZY_SETS + 2];
   int na = 0, nc = 0;
   cut[nc++] = 0.0;
-  for (int a = 0; a < nf; a++) {
-    int k = fired[a];
-    double x0 = f->v0[i][k], x1 = f->v1[i][k];
-    if (!(x0 > 0.0 || x1 > 0.0)) continue; /* zero all along this interval */
-    L[na] = level[k], v0[na] = x0, dv[na] = x1 - x0;
+  for (int k = 0; sets; k++, sets >>= 1) {
+    if (!(sets & 1u)) continue;
+    double x0 = f->v0[i][k];
+    L[na] = level[k], v0[na] = x0, dv[na] = f->v1[i][k] - x0;
     double t = (L[na] - x0) * f->inv_dv[i][k];
-    if (t > 0.0 && t < 1.0) cut[nc++] = t;
+    cut[nc] = t;
+    nc += t > 0.0 && t < 1.0;
     na++;
   }
-  if (!na) return;
   double za = f->grid[i], h = f->grid[i + 1] - za;
   if (na == 1) { /* one set here: linear, or two pieces meeting at its clip level */
     double m0 = min2(L[0], v0[0]), m1 = min2(L[0], v0[0] + dv[0]);
@@ -238,18 +253,43 @@ static void centroid_interval(const fdi_fis *f, int i, const int *fired, int nf,
   }
 }
 
+/* The centroid for given clip levels, on the prepared grid. */
+static double centroid_of_levels(const fdi_fis *f, const double *level) {
+  unsigned fired = 0; /* sets no rule fired add nothing */
+  for (int k = 0; k < f->n_out; k++) fired |= (unsigned)(level[k] > 0.0) << k;
+  double area = 0.0, moment = 0.0;
+  /* nor do the sets that are 0 all along an interval */
+  for (int i = 0; fired && i + 1 < f->n_grid; i++)
+    if (fired & f->nonzero[i])
+      centroid_interval(f, i, fired & f->nonzero[i], level, &area, &moment);
+  return area > 0.0 ? moment / area : 0.5 * (f->lo + f->hi);
+}
+
 double fdi_fis_centroid(const fdi_fis *f, double x1, double x2) {
   /* a system set up by hand and never prepared: the general method, as exact, no copy made */
   if (!f->prepared) return fdi_fis_centroid_reference(f, x1, x2);
   double level[FDI_FUZZY_SETS];
   fdi_fis_clip(f, x1, x2, level);
-  int fired[FDI_FUZZY_SETS], nf = 0;
-  for (int k = 0; k < f->n_out; k++)
-    if (level[k] > 0.0) fired[nf++] = k; /* sets no rule fired add nothing */
-  double area = 0.0, moment = 0.0;
-  for (int i = 0; nf && i + 1 < f->n_grid; i++)
-    centroid_interval(f, i, fired, nf, level, &area, &moment);
-  return area > 0.0 ? moment / area : 0.5 * (f->lo + f->hi);
+  return centroid_of_levels(f, level);
+}
+
+double fdi_fis_centroid_memo(const fdi_fis *f, fdi_fis_memo *m, double x1, double x2) {
+  if (!f->prepared) return fdi_fis_centroid_reference(f, x1, x2);
+  double m1[FDI_FUZZY_SETS], level[FDI_FUZZY_SETS];
+  int on1[FDI_FUZZY_SETS], n1 = memberships(f->in1, f->n1, x1, m1, on1);
+  /* the second input (lambda for the forgetting box) repeats while the estimator is at rest */
+  if (!m->have_x2 || !(x2 == m->x2)) {
+    m->n2 = memberships(f->in2, f->n2, x2, m->m2, m->on2);
+    m->x2 = x2;
+    m->have_x2 = 1;
+  }
+  fire(f, m1, on1, n1, m->m2, m->on2, m->n2, level);
+  int same = m->valid;
+  for (int k = 0; k < f->n_out; k++) same &= level[k] == m->level[k];
+  if (same) return m->value; /* the centroid is a function of the levels alone */
+  for (int k = 0; k < f->n_out; k++) m->level[k] = level[k];
+  m->valid = 1;
+  return m->value = centroid_of_levels(f, level);
 }
 
 double fdi_fis_centroid_reference(const fdi_fis *f, double x1, double x2) {

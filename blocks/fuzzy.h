@@ -36,6 +36,7 @@ typedef struct {
   double grid[FDI_FIS_GRID];
   double v0[FDI_FIS_GRID][FDI_FUZZY_SETS], v1[FDI_FIS_GRID][FDI_FUZZY_SETS];
   double inv_dv[FDI_FIS_GRID][FDI_FUZZY_SETS]; /* 1 / (v1 - v0), 0 where the set is flat */
+  unsigned nonzero[FDI_FIS_GRID];              /* bit k: set k is above 0 in interval i */
 } fdi_fis;
 
 /* Membership of x. */
@@ -67,6 +68,18 @@ void fdi_fis_prepare(fdi_fis *f);
 void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level);
 /* Centre of gravity of the aggregated output; (lo + hi) / 2 when no rule fires. */
 double fdi_fis_centroid(const fdi_fis *f, double x1, double x2);
+/* What one user of a system saw last: the second input and its memberships (have_x2), the clip
+ * levels and the centroid they gave (valid). A memo of zeros holds nothing. */
+typedef struct {
+  double x2, m2[FDI_FUZZY_SETS];
+  int on2[FDI_FUZZY_SETS], n2, have_x2;
+  double level[FDI_FUZZY_SETS], value;
+  int valid;
+} fdi_fis_memo;
+/* fdi_fis_centroid, bit for bit, skipping the second input's memberships when it is the last
+ * call's and the aggregation when the clip levels are. An estimator at rest (d_eps Null, lambda
+ * at the fixed point of its rule) repeats both exactly, scan after scan. */
+double fdi_fis_centroid_memo(const fdi_fis *f, fdi_fis_memo *m, double x1, double x2);
 /* The same centroid by the general method: every breakpoint, clip point and crossing of the
  * aggregate found and sorted at each call, the aggregate evaluated between them. About three
  * times slower; kept as the independent cross-check of fdi_fis_centroid (tests/test_rls.c). */

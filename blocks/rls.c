@@ -289,6 +289,7 @@ typedef struct {
   double lambda0, lambda_start, G, trace_max, su, sy, sign;
   double umax[MAX_U], yn[MAX_Y];
   fdi_fis fis;
+  fdi_fis_memo memo[MAX_Y]; /* per output: the box's last levels and lambda */
   /* history of y and u, newest first after push: hy[d][i] = y_i(k - d) */
   double hy[MAX_D + 1][MAX_Y], hu[MAX_D + 1][MAX_U];
   int filled, clean; /* samples in the history; samples since the last bad one */
@@ -351,6 +352,7 @@ static void rls_reset(void *state) {
     memset(s->r[j], 0, (size_t)s->nth * sizeof(double));
     reset_covariance(s, j);
     s->lambda[j] = s->forget != F_CONST && s->lambda_start > 0.0 ? s->lambda_start : s->lambda0;
+    s->memo[j] = (fdi_fis_memo){.valid = 0};
   }
   memset(s->hy, 0, sizeof s->hy);
   memset(s->hu, 0, sizeof s->hu);
@@ -452,7 +454,7 @@ static double trace_of(const rls_state *s, int j) {
   double tr = 0.0;
   for (int a = 0; a < n; a++) {
     double col = 1.0;
-    for (int b = 0; b < a; b++) col += s->U[j][b * n + a] * s->U[j][b * n + a];
+    for (int b = 0; b < a; b++) col += s->U[j][a * n + b] * s->U[j][a * n + b];
     tr += s->D[j][a] * col;
   }
   return tr;
@@ -467,8 +469,8 @@ int fdi_rls_covariance(const void *state, int output, double *P) {
     for (int b = 0; b < n; b++) {
       double v = 0.0;
       for (int k = 0; k < n; k++) {
-        double ua = k == a ? 1.0 : k > a ? U[a * n + k] : 0.0;
-        double ub = k == b ? 1.0 : k > b ? U[b * n + k] : 0.0;
+        double ua = k == a ? 1.0 : k > a ? U[k * n + a] : 0.0; /* U_ak, kept by columns */
+        double ub = k == b ? 1.0 : k > b ? U[k * n + b] : 0.0;
         v += ua * D[k] * ub;
       }
       P[a * n + b] = v;
@@ -476,48 +478,87 @@ int fdi_rls_covariance(const void *state, int output, double *P) {
   return n;
 }
 
-/* Bierman's UD measurement update with forgetting; returns the gain in K. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#define UNROLL        _Pragma("GCC unroll 8")
+#elif defined(__GNUC__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#define UNROLL
+#else
+#define ALWAYS_INLINE inline
+#define UNROLL
+#endif
+
 /* Bierman's UD measurement update with forgetting; returns the gain in K, and the sum of U's
- * new entries times 0 (NaN when one is not finite: update_channel's check). */
-static double ud_update(rls_state *s, int j, const double *phi, double lambda, double *K) {
-  int n = s->nth;
-  double *U = s->U[j], *D = s->D[j], f[MAX_THETA], v[MAX_THETA];
-  for (int a = 0; a < n; a++) {
+ * new entries and D times 0 (NaN when one is not finite: update_channel's check). U is kept by
+ * columns (U[a n + b] = U_ba, b < a): the inner loops run over contiguous memory, and restrict
+ * tells the compiler that the gain, U and D do not overlap, so they stay in registers. For the
+ * small models (2 to 6 parameters) the loops are unrolled for each size: at 5 parameters the
+ * loop overhead of its triangular loops was about a third of the update (callgrind). */
+static ALWAYS_INLINE double ud_update_n(rls_state *s, int j, const double *restrict phi,
+                                        double lambda, double *restrict K, const int n) {
+  double *restrict U = s->U[j], *restrict D = s->D[j];
+  double f[MAX_THETA], v[MAX_THETA];
+  UNROLL for (int a = 0; a < n; a++) {
+    const double *restrict ua = U + a * n;
     double t = phi[a];
-    for (int b = 0; b < a; b++) t += U[b * n + a] * phi[b];
+    UNROLL for (int b = 0; b < a; b++) t += ua[b] * phi[b];
     f[a] = t; /* f = U^T phi */
-    v[a] = D[a] * f[a];
+    v[a] = D[a] * t;
+  }
+  /* beta_a = lambda + sum_{b<a} f_b v_b depends on f and v alone: its divisions are made first,
+   * independent of each other, so that they overlap instead of waiting for the column updates
+   * (the same quotients in the same order as one loop would make them). */
+  double mu[MAX_THETA], scale_d[MAX_THETA], beta = lambda;
+  UNROLL for (int a = 0; a < n; a++) {
+    double prev = beta;
+    beta += f[a] * v[a];
+    scale_d[a] = prev / (beta * lambda);
+    mu[a] = -f[a] / prev;
   }
   /* Column a of U and D[a] are final once step a is done: trace(P) = sum D_a (1 + sum U_ba^2)
    * is summed as they are, in the order trace_of sums it. */
-  double beta = lambda, tr = 0.0, col[MAX_THETA], nonfinite = 0.0;
-  for (int a = 0; a < n; a++) {
-    double prev = beta;
-    beta += f[a] * v[a];
-    D[a] *= prev / (beta * lambda);
-    double mu = -f[a] / prev;
-    K[a] = v[a];
-    col[a] = 1.0;
-    for (int b = 0; b < a; b++) {
-      double u = U[b * n + a];
-      double w = U[b * n + a] = u + K[b] * mu;
-      K[b] += u * v[a];
-      col[a] += w * w;
-      nonfinite += w * 0.0;
+  double tr = 0.0, col[MAX_THETA], nonfinite = 0.0;
+  UNROLL for (int a = 0; a < n; a++) {
+    double *restrict ua = U + a * n;
+    const double va = v[a], ma = mu[a], d = D[a] * scale_d[a];
+    double c = 1.0;
+    UNROLL for (int b = 0; b < a; b++) {
+      double u = ua[b], w = u + K[b] * ma;
+      ua[b] = w;
+      K[b] += u * va;
+      c += w * w;
     }
-    tr += D[a] * col[a];
+    K[a] = va;
+    D[a] = d;
+    col[a] = c;
+    /* c is 1 + sum w^2: not finite iff some w is not (or is beyond 1e154, as unusable) */
+    nonfinite += (c + d) * 0.0;
+    tr += d * c;
   }
-  for (int a = 0; a < n; a++) K[a] /= beta;
+  UNROLL for (int a = 0; a < n; a++) K[a] /= beta;
   if (tr > s->trace_max) { /* scaled: only D moves */
     double scale = s->trace_max / tr;
     tr = 0.0;
-    for (int a = 0; a < n; a++) {
+    UNROLL for (int a = 0; a < n; a++) {
       D[a] *= scale;
       tr += D[a] * col[a];
     }
   }
   s->trace[j] = tr; /* what TRACE shows: U and D do not change again this scan */
   return nonfinite;
+}
+
+static double ud_update(rls_state *s, int j, const double *restrict phi, double lambda,
+                        double *restrict K) {
+  switch (s->nth) {
+  case 2: return ud_update_n(s, j, phi, lambda, K, 2);
+  case 3: return ud_update_n(s, j, phi, lambda, K, 3);
+  case 4: return ud_update_n(s, j, phi, lambda, K, 4);
+  case 5: return ud_update_n(s, j, phi, lambda, K, 5);
+  case 6: return ud_update_n(s, j, phi, lambda, K, 6);
+  default: return ud_update_n(s, j, phi, lambda, K, s->nth);
+  }
 }
 
 /* Samples at or beyond this magnitude are not used: their squares would overflow. */
@@ -527,22 +568,23 @@ static double ud_update(rls_state *s, int j, const double *phi, double lambda, d
  * ill-conditioned covariance meeting a wild sample), theta is left as it was and the channel's
  * covariance goes back to G I, as a RESET would: no copy of U and D on every scan, and the
  * estimator adapts afresh. Returns 1 when the update was kept. */
-static int update_channel(rls_state *s, int j, double e, double *K) {
-  int n = s->nth;
+static int update_channel(rls_state *s, int j, double e, double *restrict K) {
+  const int n = s->nth;
   /* x * 0 is 0 for every finite x and NaN for an infinite or NaN one: one sum says whether all
    * of U's new entries, D and the new theta are finite, without a branch per element */
   double nonfinite = ud_update(s, j, s->phi, s->lambda[j], K);
+  double *restrict theta = s->theta[j], *restrict D = s->D[j], next[MAX_THETA];
   int ok = 1;
   for (int a = 0; a < n; a++) {
-    nonfinite += s->D[j][a] * 0.0 + (s->theta[j][a] + K[a] * e) * 0.0;
-    ok &= s->D[j][a] >= 0.0;
+    next[a] = theta[a] + K[a] * e;
+    nonfinite += next[a] * 0.0;
+    ok &= D[a] >= 0.0;
   }
-  ok &= nonfinite == 0.0;
-  if (!ok) {
+  if (!ok || nonfinite != 0.0) {
     reset_covariance(s, j);
     return 0;
   }
-  for (int a = 0; a < n; a++) s->theta[j][a] += K[a] * e;
+  memcpy(theta, next, (size_t)n * sizeof *theta);
   return 1;
 }
 
@@ -557,7 +599,7 @@ static double next_lambda(rls_state *s, int j, double e) {
     s->ering[j][pos] = e;
     double de = 0.0;
     if (s->ecount >= N) de = s->sign * (e - s->ering[j][(pos + 1) % (N + 1)]) / N;
-    return fdi_fis_centroid(&s->fis, de, l);
+    return fdi_fis_centroid_memo(&s->fis, &s->memo[j], de, l);
   }
   }
 }

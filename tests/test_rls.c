@@ -98,6 +98,33 @@ static void test_fast_centroid_equals_the_general_method(void **state) {
   assert_true(worst < 1e-14);
 }
 
+/* The memo gives what the centroid gives, bit for bit, in stretches of 50 inputs: random ones,
+ * the estimator at rest (d_eps inside Null, lambda fixed: the levels repeat), and lambda fixed
+ * where Small and Mean overlap with d_eps random (its memberships reused, the levels changing). */
+static void test_memo_centroid_is_the_centroid(void **state) {
+  (void)state;
+  fdi_fis f = paper_box();
+  fdi_fis_memo memo = {.valid = 0};
+  unsigned long seed = 5;
+  int repeats = 0;
+  for (int k = 0; k < 20000; k++) {
+    seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+    double u = (double)(seed >> 11) / 9007199254740992.0;
+    int kind = (k / 50) % 3;
+    double de = kind == 1 ? (u - 0.5) * 2.0 : (u - 0.5) * 30.0;
+    double l = kind == 0 ? 0.75 + 0.3 * u : kind == 1 ? 0.97 : 0.87;
+    double level[FDI_FUZZY_SETS];
+    fdi_fis_clip(&f, de, l, level);
+    int same = memo.valid;
+    for (int i = 0; i < f.n_out; i++) same &= level[i] == memo.level[i];
+    repeats += same && kind == 1;
+    double got = fdi_fis_centroid_memo(&f, &memo, de, l), want = fdi_fis_centroid(&f, de, l);
+    assert_memory_equal(&got, &want, sizeof got);
+  }
+  /* all but the first input of each of the 133 stretches at rest reuse the levels */
+  assert_int_equal(repeats, 133 * 49);
+}
+
 /* ---- RLS against batch least squares --------------------------------------------------------- */
 
 /* A 2-output, 1-input ARX process y(k+1) = A y(k) + B u(k) + noise. */
@@ -120,71 +147,98 @@ static fdi_engine *rls_engine(const char *params) {
   return load_ok(cfg);
 }
 
-/* Solves the 3 x 3 system M x = b (Gaussian elimination with pivoting). */
-static void solve3(double M[3][3], double b[3], double x[3]) {
-  for (int c = 0; c < 3; c++) {
+enum { MAXN = 12, MAXK = 400 };
+
+/* Solves the n x n system M x = b (Gaussian elimination with partial pivoting). */
+static void solve(int n, double M[MAXN][MAXN], double b[MAXN], double x[MAXN]) {
+  for (int c = 0; c < n; c++) {
     int p = c;
-    for (int r = c + 1; r < 3; r++)
+    for (int r = c + 1; r < n; r++)
       if (fabs(M[r][c]) > fabs(M[p][c])) p = r;
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < n; k++) {
       double t = M[c][k];
       M[c][k] = M[p][k], M[p][k] = t;
     }
     double t = b[c];
     b[c] = b[p], b[p] = t;
-    for (int r = c + 1; r < 3; r++) {
+    for (int r = c + 1; r < n; r++) {
       double f = M[r][c] / M[c][c];
-      for (int k = c; k < 3; k++) M[r][k] -= f * M[c][k];
+      for (int k = c; k < n; k++) M[r][k] -= f * M[c][k];
       b[r] -= f * b[c];
     }
   }
-  for (int c = 2; c >= 0; c--) {
+  for (int c = n - 1; c >= 0; c--) {
     x[c] = b[c];
-    for (int k = c + 1; k < 3; k++) x[c] -= M[c][k] * x[k];
+    for (int k = c + 1; k < n; k++) x[c] -= M[c][k] * x[k];
     x[c] /= M[c][c];
   }
 }
 
+/* A regressor: delays of both outputs, of the input, and whether a constant 1 ends it. */
+typedef struct {
+  int nyd, yd[3], nud, ud[3], cst;
+} regressor;
+
+static int regressor_size(const regressor *g) { return 2 * g->nyd + g->nud + g->cst; }
+
 /* Feeds n samples of the ARX process to the estimator, accumulating the exponentially weighted
- * normal equations with P(0) = G I, theta(0) = 0, and compares theta with their solution. */
-static void compare_with_batch(double lambda, double G, double noise, int n, double tol_batch,
-                               double tol_true) {
-  char params[256];
+ * normal equations with P(0) = G I, theta(0) = 0, and compares theta with their solution (and,
+ * tol_true > 0, with the process's parameters: the regressor y(k), u(k) only). */
+static void compare_with_batch(const regressor *g, double lambda, double G, double noise, int n,
+                               double tol_batch, double tol_true) {
+  char params[512], list[2][64];
+  for (int w = 0; w < 2; w++) {
+    int len = w ? g->nud : g->nyd, pos = snprintf(list[w], sizeof list[w], "[");
+    for (int i = 0; i < len; i++)
+      pos += snprintf(list[w] + pos, sizeof list[w] - (size_t)pos, "%s%d.0", i ? ", " : "",
+                      w ? g->ud[i] : g->yd[i]);
+    snprintf(list[w] + pos, sizeof list[w] - (size_t)pos, "]");
+  }
   snprintf(params, sizeof params,
-           "forgetting = \"constant\"; lambda0 = %.17g; G = %.17g; trace_max = 1e30;", lambda, G);
+           "forgetting = \"constant\"; lambda0 = %.17g; G = %.17g; trace_max = 1e30; "
+           "y_delays = %s; u_delays = %s; constant = %s;",
+           lambda, G, list[0], list[1], g->cst ? "true" : "false");
   fdi_engine *e = rls_engine(params);
+  const int nth = regressor_size(g);
+  int depth = 1;
+  for (int i = 0; i < g->nyd; i++) depth = g->yd[i] > depth ? g->yd[i] : depth;
+  for (int i = 0; i < g->nud; i++) depth = g->ud[i] > depth ? g->ud[i] : depth;
   unsigned long seed = 99;
-  double y[2] = {0.0, 0.0}, u = 0.0, R[3][3] = {{0}}, r[2][3] = {{0}};
-  for (int a = 0; a < 3; a++) R[a][a] = 1.0 / G; /* lambda^k P(0)^-1, decayed below */
-  int have_phi = 0;
-  double phi[3];
+  static double Y[MAXK][2], U[MAXK];
+  double y[2] = {0.0, 0.0}, R[MAXN][MAXN] = {{0}}, r[2][MAXN] = {{0}};
+  for (int a = 0; a < nth; a++) R[a][a] = 1.0 / G; /* lambda^k P(0)^-1, decayed below */
+  assert_true(n <= MAXK && nth <= MAXN);
   for (int k = 0; k < n; k++) {
+    Y[k][0] = y[0], Y[k][1] = y[1], U[k] = uniform(&seed) * 4.0;
     fdi_engine_write(e, ref_of(e, "y.OUT[0]"), y[0], FDI_GOOD);
     fdi_engine_write(e, ref_of(e, "y.OUT[1]"), y[1], FDI_GOOD);
-    u = uniform(&seed) * 4.0;
-    fdi_engine_write(e, ref_of(e, "u.OUT"), u, FDI_GOOD);
+    fdi_engine_write(e, ref_of(e, "u.OUT"), U[k], FDI_GOOD);
     fdi_engine_tick(e);
-    if (have_phi) { /* the block updated with phi(k-1) and y(k) */
-      for (int a = 0; a < 3; a++) {
-        for (int b = 0; b < 3; b++) R[a][b] = lambda * R[a][b] + phi[a] * phi[b];
-        for (int j = 0; j < 2; j++) r[j][a] = lambda * r[j][a] + phi[a] * y[j];
+    if (k >= depth) { /* the block updated with phi(k-1) = [y(k-d); u(k-d); 1] and y(k) */
+      double phi[MAXN];
+      int m = 0;
+      for (int i = 0; i < g->nyd; i++)
+        for (int o = 0; o < 2; o++) phi[m++] = Y[k - g->yd[i]][o];
+      for (int i = 0; i < g->nud; i++) phi[m++] = U[k - g->ud[i]];
+      if (g->cst) phi[m++] = 1.0;
+      for (int a = 0; a < nth; a++) {
+        for (int b = 0; b < nth; b++) R[a][b] = lambda * R[a][b] + phi[a] * phi[b];
+        for (int j = 0; j < 2; j++) r[j][a] = lambda * r[j][a] + phi[a] * Y[k][j];
       }
     }
-    phi[0] = y[0], phi[1] = y[1], phi[2] = u;
-    have_phi = 1;
-    double n0 = TA[0][0] * y[0] + TA[0][1] * y[1] + TB[0] * u + noise * uniform(&seed);
-    double n1 = TA[1][0] * y[0] + TA[1][1] * y[1] + TB[1] * u + noise * uniform(&seed);
+    double n0 = TA[0][0] * y[0] + TA[0][1] * y[1] + TB[0] * U[k] + noise * uniform(&seed);
+    double n1 = TA[1][0] * y[0] + TA[1][1] * y[1] + TB[1] * U[k] + noise * uniform(&seed);
     y[0] = n0, y[1] = n1;
   }
   for (int j = 0; j < 2; j++) {
-    double M[3][3], b[3], th[3];
+    double M[MAXN][MAXN], b[MAXN], th[MAXN];
     memcpy(M, R, sizeof M);
     memcpy(b, r[j], sizeof b);
-    solve3(M, b, th);
+    solve(nth, M, b, th);
     const double truth[3] = {TA[j][0], TA[j][1], TB[j]};
-    for (int a = 0; a < 3; a++) {
+    for (int a = 0; a < nth; a++) {
       char name[32];
-      snprintf(name, sizeof name, "est.THETA[%d]", j * 3 + a);
+      snprintf(name, sizeof name, "est.THETA[%d]", j * nth + a);
       double got = value_of(e, name);
       assert_near(got, th[a], tol_batch * fmax(1.0, fabs(th[a])));
       if (tol_true > 0.0) assert_near(got, truth[a], tol_true);
@@ -193,15 +247,36 @@ static void compare_with_batch(double lambda, double G, double noise, int n, dou
   fdi_engine_free(e);
 }
 
+static const regressor first_order = {.nyd = 1, .yd = {1}, .nud = 1, .ud = {1}};
+
 static void test_lambda_one_converges_to_the_true_parameters(void **state) {
   (void)state;
   /* Noise-free: the true parameters to 1e-8, the (regularised) batch solution to 1e-9. */
-  compare_with_batch(1.0, 1e8, 0.0, 400, 1e-9, 1e-8);
+  compare_with_batch(&first_order, 1.0, 1e8, 0.0, 400, 1e-9, 1e-8);
 }
 
 static void test_constant_forgetting_equals_weighted_batch_least_squares(void **state) {
   (void)state;
-  compare_with_batch(0.95, 10.0, 0.2, 300, 1e-9, 0.0);
+  compare_with_batch(&first_order, 0.95, 10.0, 0.2, 300, 1e-9, 0.0);
+}
+
+/* Every model size from 1 to 10 parameters: the UD update has a form unrolled per size for 2 to
+ * 6 and the general loop for the others; all agree with the batch solution. */
+static void test_every_model_size_equals_weighted_batch_least_squares(void **state) {
+  (void)state;
+  const regressor sizes[] = {
+      {.nud = 1, .ud = {1}},                                            /* 1 */
+      {.nyd = 1, .yd = {1}},                                            /* 2 */
+      {.nyd = 1, .yd = {1}, .nud = 1, .ud = {1}},                       /* 3 */
+      {.nyd = 1, .yd = {1}, .nud = 1, .ud = {1}, .cst = 1},             /* 4 */
+      {.nyd = 1, .yd = {1}, .nud = 3, .ud = {1, 2, 3}},                 /* 5 */
+      {.nyd = 2, .yd = {1, 2}, .nud = 1, .ud = {1}, .cst = 1},          /* 6 */
+      {.nyd = 2, .yd = {1, 2}, .nud = 3, .ud = {1, 2, 3}},              /* 7 */
+      {.nyd = 3, .yd = {1, 2, 3}, .nud = 2, .ud = {1, 3}},              /* 8 */
+      {.nyd = 3, .yd = {1, 2, 3}, .nud = 3, .ud = {1, 2, 3}, .cst = 1}, /* 10 */
+  };
+  for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
+    compare_with_batch(&sizes[i], 0.95, 10.0, 0.2, 300, 1e-9, 0.0);
 }
 
 /* Samples after a parameter jump until |theta - theta_new| < 0.02 for 20 samples in a row. */
@@ -489,8 +564,10 @@ int main(void) {
       cmocka_unit_test(test_centroids_by_hand),
       cmocka_unit_test(test_centroid_equals_fine_sampling),
       cmocka_unit_test(test_fast_centroid_equals_the_general_method),
+      cmocka_unit_test(test_memo_centroid_is_the_centroid),
       cmocka_unit_test(test_lambda_one_converges_to_the_true_parameters),
       cmocka_unit_test(test_constant_forgetting_equals_weighted_batch_least_squares),
+      cmocka_unit_test(test_every_model_size_equals_weighted_batch_least_squares),
       cmocka_unit_test(test_fuzzy_forgetting_tracks_a_jump_faster_than_constant),
       cmocka_unit_test(test_covariance_stays_positive_definite_and_bounded),
       cmocka_unit_test(test_bad_sample_freezes_the_update),

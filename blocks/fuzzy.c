@@ -17,6 +17,24 @@ static inline double mf_eval(const fdi_mf *mf, double x) {
 
 double fdi_mf_eval(const fdi_mf *mf, double x) { return mf_eval(mf, x); }
 
+/* Narrows (lo, hi) to the open interval around x where mf_eval gives exactly what it gives at x:
+ * a flat segment (y + 0 * t is y), or beyond the first or last point; empty on a slope. */
+static void mf_flat(const fdi_mf *mf, double x, double *lo, double *hi) {
+  double a = -HUGE_VAL, b = HUGE_VAL;
+  if (x <= mf->x[0]) {
+    b = mf->x[0];
+  } else if (x > mf->x[mf->n - 1]) {
+    a = mf->x[mf->n - 1];
+  } else {
+    int i = 1;
+    while (x > mf->x[i]) i++;
+    if (mf->y[i] == mf->y[i - 1]) a = mf->x[i - 1], b = mf->x[i];
+    else a = b = x;
+  }
+  if (a > *lo) *lo = a;
+  if (b < *hi) *hi = b;
+}
+
 fdi_mf fdi_mf_triangle(double a, double b, double c) {
   return (fdi_mf){.n = 3, .x = {a, b, c}, .y = {0.0, 1.0, 0.0}};
 }
@@ -275,9 +293,13 @@ double fdi_fis_centroid(const fdi_fis *f, double x1, double x2) {
 
 double fdi_fis_centroid_memo(const fdi_fis *f, fdi_fis_memo *m, double x1, double x2) {
   if (!f->prepared) return fdi_fis_centroid_reference(f, x1, x2);
+  /* x1 where the first input's memberships are those of the last call, x2 the same: so are the
+   * levels and the centroid (the estimator at rest: d_eps inside Null, lambda at a fixed point) */
+  if (m->valid && x1 > m->lo1 && x1 < m->hi1 && x2 == m->x2) return m->value;
   double m1[FDI_FUZZY_SETS], level[FDI_FUZZY_SETS];
   int on1[FDI_FUZZY_SETS], n1 = memberships(f->in1, f->n1, x1, m1, on1);
-  /* the second input (lambda for the forgetting box) repeats while the estimator is at rest */
+  m->lo1 = -HUGE_VAL, m->hi1 = HUGE_VAL;
+  for (int i = 0; i < f->n1; i++) mf_flat(&f->in1[i], x1, &m->lo1, &m->hi1);
   if (!m->have_x2 || !(x2 == m->x2)) {
     m->n2 = memberships(f->in2, f->n2, x2, m->m2, m->on2);
     m->x2 = x2;

@@ -68,17 +68,20 @@ void fdi_fis_prepare(fdi_fis *f);
 void fdi_fis_clip(const fdi_fis *f, double x1, double x2, double *level);
 /* Centre of gravity of the aggregated output; (lo + hi) / 2 when no rule fires. */
 double fdi_fis_centroid(const fdi_fis *f, double x1, double x2);
-/* What one user of a system saw last: the second input and its memberships (have_x2), the clip
- * levels and the centroid they gave (valid). A memo of zeros holds nothing. */
+/* What one user of a system saw last: the second input and its memberships (have_x2), the open
+ * interval of the first input where its memberships stay as they were, the clip levels and the
+ * centroid they gave (valid). A memo of zeros holds nothing. */
 typedef struct {
   double x2, m2[FDI_FUZZY_SETS];
   int on2[FDI_FUZZY_SETS], n2, have_x2;
+  double lo1, hi1;
   double level[FDI_FUZZY_SETS], value;
   int valid;
 } fdi_fis_memo;
-/* fdi_fis_centroid, bit for bit, skipping the second input's memberships when it is the last
- * call's and the aggregation when the clip levels are. An estimator at rest (d_eps Null, lambda
- * at the fixed point of its rule) repeats both exactly, scan after scan. */
+/* fdi_fis_centroid, bit for bit, with as little recomputed as the inputs allow: nothing when the
+ * second input is the last call's and the first stays where its memberships are flat, the
+ * aggregation when the clip levels come out the same. An estimator at rest (d_eps inside Null,
+ * lambda at the fixed point of its rule) repeats them exactly, scan after scan. */
 double fdi_fis_centroid_memo(const fdi_fis *f, fdi_fis_memo *m, double x1, double x2);
 /* The same centroid by the general method: every breakpoint, clip point and crossing of the
  * aggregate found and sorted at each call, the aggregate evaluated between them. About three

@@ -166,11 +166,16 @@ $(BUILD)/tests/test_live.o: $(LCM_GEN_C)
 $(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB) $(FDI)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
 
+# test_udpm_rx receives LCM's datagrams with live/udpm_rx.c and publishes with LCM.
+$(BUILD)/tests/test_udpm_rx.o: ALL_CFLAGS += $(LCM_CFLAGS)
+$(BUILD)/tests/test_udpm_rx: $(BUILD)/tests/test_udpm_rx.o $(BUILD)/tests/support.o $(BUILD)/live/udpm_rx.o $(STATIC_LIB)
+	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
+
 # test_fuzz_replay replays tests/fuzz/ through the fuzz targets (fuzz/targets.c).
 $(BUILD)/tests/test_fuzz_replay: $(BUILD)/tests/test_fuzz_replay.o $(BUILD)/tests/support.o $(BUILD)/fuzz/targets.o $(BUILD)/live/wire.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
-$(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_live $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
+$(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_live $(BUILD)/tests/test_udpm_rx $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -rdynamic -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
 $(BUILD)/tests/plugins/%.so: tests/plugins/%.c include/fdi/plugin.h include/fdi/block.h | deps

@@ -291,13 +291,12 @@ int main(void) {
   /* The same with noise (sigma 20) on the outputs: d_eps leaves Null and lambda moves, so the
    * box's memo rarely holds and every scan runs three whole inferences (the noise block's cost
    * is in the figure too). */
-  bench_block(
-      "block.rls(3x5,fuzzy,noisy)",
-      "{ name = \"g\"; type = \"gain\"; k = 0.5; }, "
-      "{ name = \"n\"; type = \"fault.noise\"; sigma = 20.0; }, "
-      "{ name = \"b\"; type = \"rls\"; outputs = 3; inputs = 2; forgetting = \"fuzzy\"; }",
-      "\"src.OUT -> g.IN\", \"src.OUT -> n.IN\", \"n.OUT -> b.Y[0]\", \"g.OUT -> b.Y[1]\", "
-      "\"n.OUT -> b.Y[2]\", \"g.OUT -> b.U[0]\", \"src.OUT -> b.U[1]\"");
+  bench_block("block.rls(3x5,fuzzy,noisy)",
+              "{ name = \"g\"; type = \"gain\"; k = 0.5; }, "
+              "{ name = \"n\"; type = \"fault.noise\"; sigma = 20.0; }, "
+              "{ name = \"b\"; type = \"rls\"; outputs = 3; inputs = 2; forgetting = \"fuzzy\"; }",
+              "\"src.OUT -> g.IN\", \"src.OUT -> n.IN\", \"n.OUT -> b.Y[0]\", \"g.OUT -> b.Y[1]\", "
+              "\"n.OUT -> b.Y[2]\", \"g.OUT -> b.U[0]\", \"src.OUT -> b.U[1]\"");
   bench_block(
       "block.rls(3x5,constant)",
       "{ name = \"g\"; type = \"gain\"; k = 0.5; }, "

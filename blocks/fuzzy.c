@@ -28,8 +28,10 @@ static void mf_flat(const fdi_mf *mf, double x, double *lo, double *hi) {
   } else {
     int i = 1;
     while (x > mf->x[i]) i++;
-    if (mf->y[i] == mf->y[i - 1]) a = mf->x[i - 1], b = mf->x[i];
-    else a = b = x;
+    if (mf->y[i] == mf->y[i - 1])
+      a = mf->x[i - 1], b = mf->x[i];
+    else
+      a = b = x;
   }
   if (a > *lo) *lo = a;
   if (b < *hi) *hi = b;

@@ -15,6 +15,7 @@
  *         candidates = "isolate.CANDIDATES"; names = ["h1 sensor", ...]; },
  *       { channel = "FDI_ALARMS"; type = "alarm"; board = "board"; refresh = 10.0; } );
  *     alarm_commands = "FDI_ALARM_COMMANDS";   # operators' ack/shelve/... (fdi alarm)
+ *     receiver = "direct";    # udpm read on the scan's thread (udpm_rx.h); "lcm": LCM's thread
  *   };
  *
  * Lockstep: the plant runs the first half of tick k (its outputs), publishes them as sample k,
@@ -48,6 +49,7 @@
 #include "fdi_signals_t.h"
 #include "../blocks/rng.h"
 #include "fdi/live.h"
+#include "udpm_rx.h"
 #include "view.h"
 #include "wire.h"
 
@@ -105,6 +107,8 @@ typedef struct {
 struct live {
   fdi_engine *e;
   lcm_t *lcm;
+  fdi_udpm_rx *rx;     /* udpm received on this thread (lcm.receiver = "direct"), or NULL */
+  int receiver_direct; /* lcm.receiver: 1 direct (default), 0 LCM's own receive thread */
   const char *path;
   double timeout, peer_timeout;
   int lockstep, readonly;
@@ -368,6 +372,20 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
     if (config_setting_lookup_string(g, "url", &u)) snprintf(url, url_len, "%s", u);
     if (config_setting_lookup_float(g, "timeout", &x)) L->timeout = x;
     if (config_setting_lookup_float(g, "peer_timeout", &x)) L->peer_timeout = x;
+    L->receiver_direct = 1;
+    const config_setting_t *r = config_setting_get_member(g, "receiver");
+    if (r) {
+      const char *v = config_setting_get_string(r);
+      if (!v || (strcmp(v, "direct") != 0 && strcmp(v, "lcm") != 0)) {
+        int line = (int)config_setting_source_line(r);
+        config_destroy(&cfg);
+        return fail(err, len, path, line,
+                    "receiver is \"direct\" (udpm read on the scan's thread) or \"lcm\" (LCM's "
+                    "receive thread)",
+                    NULL);
+      }
+      L->receiver_direct = strcmp(v, "direct") == 0;
+    }
     rc = parse_links(L, g, err, len);
     if (!rc) rc = parse_commands_channel(L, g, err, len);
   }
@@ -464,6 +482,11 @@ static int has_sample(const sub_link *k, int64_t seq) {
 
 static void publish_all(live *L, int64_t seq, double t);
 
+/* Handles what has come, waiting up to ms for something when nothing has; < 0 on failure. */
+static int handle_messages(live *L, int ms) {
+  return L->rx ? fdi_udpm_rx_handle(L->rx, ms) : lcm_handle_timeout(L->lcm, ms);
+}
+
 /* Handles messages until `ready(L, seq)` or until `deadline`. With a gap window, a sample that
  * is still missing when a later one has been there for `gap` seconds is given up (lost, or so
  * late that its scan is due). A repeated sample means the peer missed our answer: answer it. */
@@ -482,7 +505,7 @@ static void wait_for(live *L, int (*ready)(live *, int64_t), int64_t seq, double
     double until = gap_deadline > 0.0 ? fmin(deadline, gap_deadline) : deadline;
     if (now >= until) return;
     int ms = (int)fmin((until - now) * 1000.0 + 1.0, 100.0);
-    if (lcm_handle_timeout(L->lcm, ms) < 0) return;
+    if (handle_messages(L, ms) < 0) return;
   }
 }
 
@@ -857,7 +880,7 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
         apply_commands(L, seq, t);
         if (!L->lockstep) start = wall(); /* the pace counts from the handshake */
       } else {
-        lcm_handle_timeout(L->lcm, 0);
+        handle_messages(L, 0);
         for (int i = 0; i < L->n_sub; i++)
           if (L->sub[i].accepted) last_peer = fmax(last_peer, L->sub[i].last_rx);
         apply_commands(L, seq, t);
@@ -984,13 +1007,26 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     rc = 1;
     goto done;
   }
-  for (int i = 0; i < L.n_sub; i++) {
-    lcm_subscription_t *sub = lcm_subscribe(L.lcm, L.sub[i].channel, on_message, &L.sub[i]);
-    /* A log replayed at full speed arrives faster than we take it: queue, do not drop. In a
-     * live run the queue stays short; lockstep waits for every sample anyway. */
-    if (sub) lcm_subscription_set_queue_capacity(sub, L.readonly ? 1000000 : 1000);
+  if (L.receiver_direct && fdi_udpm_rx_applies(url)) {
+    /* udpm: read on this thread, not handed over from LCM's (udpm_rx.h); published by LCM */
+    L.rx = fdi_udpm_rx_open(url, L.lcm, err, sizeof err);
+    if (!L.rx) {
+      fprintf(stderr, "fdi: cannot receive on %s (lcm.receiver = \"lcm\" uses LCM's own)\n", err);
+      rc = 1;
+      goto done;
+    }
+    for (int i = 0; i < L.n_sub; i++)
+      fdi_udpm_rx_subscribe(L.rx, L.sub[i].channel, on_message, &L.sub[i]);
+    if (L.alarm_commands[0]) fdi_udpm_rx_subscribe(L.rx, L.alarm_commands, on_alarm_command, &L);
+  } else {
+    for (int i = 0; i < L.n_sub; i++) {
+      lcm_subscription_t *sub = lcm_subscribe(L.lcm, L.sub[i].channel, on_message, &L.sub[i]);
+      /* A log replayed at full speed arrives faster than we take it: queue, do not drop. In a
+       * live run the queue stays short; lockstep waits for every sample anyway. */
+      if (sub) lcm_subscription_set_queue_capacity(sub, L.readonly ? 1000000 : 1000);
+    }
+    if (L.alarm_commands[0]) lcm_subscribe(L.lcm, L.alarm_commands, on_alarm_command, &L);
   }
-  if (L.alarm_commands[0]) lcm_subscribe(L.lcm, L.alarm_commands, on_alarm_command, &L);
   if (o->view > 0 || (o->view < 0 && isatty(STDOUT_FILENO))) {
     char title[512];
     snprintf(title, sizeof title, "fdi %s: %s", is_plant ? "plant" : "run", o->config);
@@ -1057,6 +1093,11 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
             "fdi run: %ld duplicate or late, %ld values refused, %ld overruns (worst %.3g s "
             "late), %ld scans skipped to catch up\n",
             dup, refused, L.overruns, L.worst_late, skipped);
+  if (L.rx && fdi_udpm_rx_discarded(L.rx) > 0) /* garbage on the group, or a message cut short */
+    fprintf(stderr,
+            "fdi %s: %ld datagrams on the group were not LCM messages or not whole ones "
+            "(skipped)\n",
+            is_plant ? "plant" : "run", fdi_udpm_rx_discarded(L.rx));
   if (L.alarm_commands[0])
     fprintf(stderr, "fdi %s: %ld operator alarm commands applied, %ld refused\n",
             is_plant ? "plant" : "run", L.commands_applied, L.commands_refused);
@@ -1065,6 +1106,7 @@ done:
   if (L.view) fdi_view_close(L.view, fdi_engine_time(L.e), stderr);
   fdi_alarm_watch_free(L.watch);
   if (csv) fdi_close_out(csv);
+  fdi_udpm_rx_close(L.rx);
   if (L.lcm) lcm_destroy(L.lcm);
   for (int i = 0; i < L.n_pub; i++) {
     for (int j = 0; j < L.pub[i].n; j++) free(L.pub[i].names[j]);

@@ -344,6 +344,8 @@ static void test_live_alarm_settings_and_fdi_alarm_are_checked(void **state) {
       {"publish = ( { channel = \"A\"; type = \"alarm\"; } );",
        "alarm.cfg:5: lcm: an alarm publication needs board = \"an alarm block\" or fault"},
       {"alarm_commands = 5;", "alarm.cfg:5: lcm: alarm_commands is the channel"},
+      {"receiver = \"thread\";",
+       "alarm.cfg:5: lcm: receiver is \"direct\" (udpm read on the scan's thread) or \"lcm\""},
   };
   char path[512], args[700];
   snprintf(path, sizeof path, "%s/tests/alarm.cfg", build_dir());

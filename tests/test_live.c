@@ -8,6 +8,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -45,23 +48,64 @@ static int wait_exit(pid_t pid) {
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-/* Runs plant and diagram in lockstep; the plant's extra options in `plant_opts`. */
-static void lockstep_pair(int test, const char *plant_opts, const char *diagram_opts, int *plant_rc,
-                          int *diagram_rc) {
+/* Runs plant and diagram in lockstep from the given configs; extra options in `*_opts`. */
+static void lockstep_configs(int test, const char *pcfg, const char *dcfg, const char *plant_opts,
+                             const char *diagram_opts, int *plant_rc, int *diagram_rc) {
   char url[128], cmd[2048];
   url_for(test, url, sizeof url);
   snprintf(cmd, sizeof cmd,
            "exec %s/fdi plant --lcm '%s' --set fault1.bias=-8.0 -o %s/tests/live%d_plant.csv %s %s "
            "2> %s/tests/live%d_plant.log",
-           build_dir(), url, build_dir(), test, plant_opts, plant_cfg, build_dir(), test);
+           build_dir(), url, build_dir(), test, plant_opts, pcfg, build_dir(), test);
   pid_t plant = spawn(cmd);
   snprintf(cmd, sizeof cmd,
            "exec %s/fdi run --lcm '%s' -o %s/tests/live%d_diagram.csv %s %s 2> "
            "%s/tests/live%d_diagram.log",
-           build_dir(), url, build_dir(), test, diagram_opts, diagram_cfg, build_dir(), test);
+           build_dir(), url, build_dir(), test, diagram_opts, dcfg, build_dir(), test);
   pid_t diagram = spawn(cmd);
   *diagram_rc = wait_exit(diagram);
   *plant_rc = wait_exit(plant);
+}
+
+/* Runs plant and diagram in lockstep; the plant's extra options in `plant_opts`. */
+static void lockstep_pair(int test, const char *plant_opts, const char *diagram_opts, int *plant_rc,
+                          int *diagram_rc) {
+  lockstep_configs(test, plant_cfg, diagram_cfg, plant_opts, diagram_opts, plant_rc, diagram_rc);
+}
+
+/* The lockstep run of test `test` against the same blocks in one engine
+ * (configs/three_tank_fuzzy_rls.cfg), recorded the same way: byte for byte. */
+static void assert_lockstep_equals_one_process(int test) {
+  char cmd[1024], path[512], names[2][2][64];
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg tank.H1 "
+           "tank.H2 tank.H3 fault1.OUT > %s/tests/live%d_ref_plant.csv && "
+           "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg "
+           "est.LAMBDA[0] est.LAMBDA[1] est.LAMBDA[2] isolate.FAULT lq.U[0] lq.U[1] est.RPRIME[0] "
+           "est.RPRIME[1] est.RPRIME[2] board.STATE[0] board.STATE[1] board.STATE[2] > "
+           "%s/tests/live%d_ref_diagram.csv",
+           build_dir(), build_dir(), test, build_dir(), build_dir(), test);
+  assert_int_equal(system(cmd), 0);
+  const char *side[2] = {"plant", "diagram"};
+  for (int i = 0; i < 2; i++) {
+    snprintf(names[i][0], sizeof names[i][0], "live%d_%s.csv", test, side[i]);
+    snprintf(names[i][1], sizeof names[i][1], "live%d_ref_%s.csv", test, side[i]);
+    snprintf(path, sizeof path, "%s/tests/%s", build_dir(), names[i][0]);
+    char *live = read_text(path);
+    snprintf(path, sizeof path, "%s/tests/%s", build_dir(), names[i][1]);
+    char *ref = read_text(path);
+    assert_non_null(live);
+    assert_non_null(ref);
+    assert_true(strlen(ref) > 10000); /* 500 rows of 17-digit numbers */
+    if (strcmp(live, ref) != 0) fail_msg("%s differs from %s", names[i][0], names[i][1]);
+    free(live), free(ref);
+  }
+  /* And the diagnosis: sensor 1 named one sample after the onset. */
+  snprintf(path, sizeof path, "%s/tests/live%d_diagram.log", build_dir(), test);
+  char *log = read_text(path);
+  assert_non_null(strstr(log, "t = 204.68 s: ALARM from isolate: fault 1 (h1 sensor)"));
+  assert_non_null(strstr(log, "0 messages lost, 0 rejected, 0 communication alarms"));
+  free(log);
 }
 
 static void test_lockstep_over_udpm_is_bit_identical_to_one_process(void **state) {
@@ -70,36 +114,36 @@ static void test_lockstep_over_udpm_is_bit_identical_to_one_process(void **state
   lockstep_pair(1, "", "", &prc, &drc);
   assert_int_equal(prc, 0);
   assert_int_equal(drc, 0);
-  /* The same blocks in one engine (configs/three_tank_fuzzy_rls.cfg), recorded the same way. */
-  char cmd[1024], path[512];
-  snprintf(cmd, sizeof cmd,
-           "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg tank.H1 "
-           "tank.H2 tank.H3 fault1.OUT > %s/tests/live1_ref_plant.csv && "
-           "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg "
-           "est.LAMBDA[0] est.LAMBDA[1] est.LAMBDA[2] isolate.FAULT lq.U[0] lq.U[1] est.RPRIME[0] "
-           "est.RPRIME[1] est.RPRIME[2] board.STATE[0] board.STATE[1] board.STATE[2] > "
-           "%s/tests/live1_ref_diagram.csv",
-           build_dir(), build_dir(), build_dir(), build_dir());
-  assert_int_equal(system(cmd), 0);
-  const char *pairs[2][2] = {{"live1_plant.csv", "live1_ref_plant.csv"},
-                             {"live1_diagram.csv", "live1_ref_diagram.csv"}};
-  for (int i = 0; i < 2; i++) {
-    snprintf(path, sizeof path, "%s/tests/%s", build_dir(), pairs[i][0]);
-    char *live = read_text(path);
-    snprintf(path, sizeof path, "%s/tests/%s", build_dir(), pairs[i][1]);
-    char *ref = read_text(path);
-    assert_non_null(live);
-    assert_non_null(ref);
-    assert_true(strlen(ref) > 10000); /* 500 rows of 17-digit numbers */
-    if (strcmp(live, ref) != 0) fail_msg("%s differs from %s", pairs[i][0], pairs[i][1]);
-    free(live), free(ref);
-  }
-  /* And the diagnosis: sensor 1 named one sample after the onset. */
-  snprintf(path, sizeof path, "%s/tests/live1_diagram.log", build_dir());
-  char *log = read_text(path);
-  assert_non_null(strstr(log, "t = 204.68 s: ALARM from isolate: fault 1 (h1 sensor)"));
-  assert_non_null(strstr(log, "0 messages lost, 0 rejected, 0 communication alarms"));
-  free(log);
+  assert_lockstep_equals_one_process(1);
+}
+
+/* A copy of a config with `line` added at the start of its lcm group, in the build folder. */
+static void config_with_lcm_line(const char *from, const char *to, const char *line) {
+  char *text = read_text(from);
+  assert_non_null(text);
+  char *at = strstr(text, "lcm = {\n");
+  assert_non_null(at);
+  at += strlen("lcm = {\n");
+  FILE *f = fopen(to, "w");
+  assert_non_null(f);
+  fprintf(f, "%.*s%s\n%s", (int)(at - text), text, line, at);
+  fclose(f);
+  free(text);
+}
+
+/* LCM's own receive thread (lcm.receiver = "lcm") gives the same run as the direct receiver. */
+static void test_lockstep_with_lcms_receive_thread_is_the_same(void **state) {
+  (void)state;
+  char pcfg[512], dcfg[512];
+  snprintf(pcfg, sizeof pcfg, "%s/tests/plant_lcm_receiver.cfg", build_dir());
+  snprintf(dcfg, sizeof dcfg, "%s/tests/diagram_lcm_receiver.cfg", build_dir());
+  config_with_lcm_line(plant_cfg, pcfg, "  receiver = \"lcm\";");
+  config_with_lcm_line(diagram_cfg, dcfg, "  receiver = \"lcm\";");
+  int prc, drc;
+  lockstep_configs(13, pcfg, dcfg, "", "", &prc, &drc);
+  assert_int_equal(prc, 0);
+  assert_int_equal(drc, 0);
+  assert_lockstep_equals_one_process(13);
 }
 
 static void test_lost_sample_turns_inputs_bad_and_raises_a_communication_alarm(void **state) {
@@ -148,6 +192,15 @@ static void test_malformed_messages_are_counted_and_rejected(void **state) {
   unsigned char other[64] = {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88};
   lcm_publish(lcm, "FDI_SENSORS", other, sizeof other);
   lcm_destroy(lcm);
+  /* And a datagram on the group that is not LCM's at all: skipped, and said in the summary. */
+  int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  unsigned char ttl = 0;
+  setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
+  struct sockaddr_in to = {.sin_family = AF_INET,
+                           .sin_port = htons((uint16_t)atoi(strrchr(url, ':') + 1))};
+  inet_pton(AF_INET, "239.255.76.67", &to.sin_addr);
+  assert_int_equal(sendto(fd, "not lcm", 7, 0, (struct sockaddr *)&to, sizeof to), 7);
+  close(fd);
   /* Then a plant, and the run goes on normally. */
   snprintf(cmd, sizeof cmd, "exec %s/fdi plant --lcm '%s' -n 20 %s 2> %s/tests/live3_plant.log",
            build_dir(), url, plant_cfg, build_dir());
@@ -158,6 +211,7 @@ static void test_malformed_messages_are_counted_and_rejected(void **state) {
   char *log = read_text(path);
   assert_non_null(strstr(log, "rejected a message (17 bytes): shorter than a message header"));
   assert_non_null(strstr(log, "0 messages lost, 3 rejected, 0 communication alarms"));
+  assert_non_null(strstr(log, "1 datagrams on the group were not LCM messages or not whole ones"));
   free(log);
 }
 
@@ -787,6 +841,7 @@ int main(void) {
   signal(SIGPIPE, SIG_IGN);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lockstep_over_udpm_is_bit_identical_to_one_process),
+      cmocka_unit_test(test_lockstep_with_lcms_receive_thread_is_the_same),
       cmocka_unit_test(test_lost_sample_turns_inputs_bad_and_raises_a_communication_alarm),
       cmocka_unit_test(test_malformed_messages_are_counted_and_rejected),
       cmocka_unit_test(test_a_lost_peer_ends_the_run_with_status_1),

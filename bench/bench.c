@@ -7,11 +7,19 @@
  * so the figure includes the copy-in of its inputs; "scan.overhead" is the same diagram with
  * only the source. Median of 7 repeats of 50000 scans. docs/performance.md records results.
  */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* sched_setaffinity */
+#include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <fdi/fdi.h>
 #include <fdi/sim.h>
@@ -204,22 +212,164 @@ static void allocations_during_scans(void) {
 
 /* The lockstep loop over udpm on loopback: plant and diagram processes, 2000 samples, against
  * the same blocks in one process; the difference per sample is what LCM and the hand-over cost. */
-static void lcm_round_trip(void) {
+/* The floor under any transport on udpm: two processes sending one byte back and forth on a
+ * multicast group of this host through plain sockets, each hearing both (as LCM's receivers
+ * do); round trips a second. `pin` nonzero: both on processor 0. */
+static int group_socket(int port, int receive) {
+  int fd = socket(AF_INET, SOCK_DGRAM, 0), one = 1;
+  unsigned char ttl = 0, loop = 1;
+  if (fd < 0) return -1;
+  if (!receive) {
+    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
+    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop);
+    return fd;
+  }
+  setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
+  a.sin_addr.s_addr = htonl(INADDR_ANY);
+  struct ip_mreq m = {.imr_interface.s_addr = htonl(INADDR_ANY)};
+  inet_pton(AF_INET, "239.255.76.67", &m.imr_multiaddr);
+  if (bind(fd, (struct sockaddr *)&a, sizeof a) < 0 ||
+      setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &m, sizeof m) < 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+static int send_byte(int fd, int port, char c) {
+  struct sockaddr_in to = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
+  inet_pton(AF_INET, "239.255.76.67", &to.sin_addr);
+  return sendto(fd, &c, 1, 0, (struct sockaddr *)&to, sizeof to) == 1 ? 0 : -1;
+}
+
+static int wait_byte(int fd, char want) {
+  char c = 0;
+  while (c != want)
+    if (recv(fd, &c, 1, 0) < 0) return -1;
+  return 0;
+}
+
+static double multicast_round_trip_us(int pin, int n) {
+  const int port = 7691;
+  int r1 = group_socket(port, 1), r2 = group_socket(port, 1), t1 = group_socket(port, 0),
+      t2 = group_socket(port, 0);
+  double us = -1.0;
+  cpu_set_t was, cpu0;
+  CPU_ZERO(&cpu0);
+  CPU_SET(0, &cpu0);
+  int pinned = pin && sched_getaffinity(0, sizeof was, &was) == 0 &&
+               sched_setaffinity(0, sizeof cpu0, &cpu0) == 0; /* the child inherits it */
+  if (r1 >= 0 && r2 >= 0 && t1 >= 0 && t2 >= 0 && pinned == pin) {
+    pid_t child = fork();
+    if (child == 0) {
+      for (int i = 0; i < n + 10; i++)
+        if (wait_byte(r2, 'a') || send_byte(t2, port, 'b')) _exit(1);
+      _exit(0);
+    }
+    int ok = child > 0;
+    for (int i = 0; ok && i < 10; i++) ok = !send_byte(t1, port, 'a') && !wait_byte(r1, 'b');
+    double t0 = now_s();
+    for (int i = 0; ok && i < n; i++) ok = !send_byte(t1, port, 'a') && !wait_byte(r1, 'b');
+    if (ok) us = (now_s() - t0) / n * 1e6;
+    if (child > 0) {
+      if (!ok) kill(child, SIGKILL);
+      waitpid(child, NULL, 0);
+    }
+  }
+  if (pinned) sched_setaffinity(0, sizeof was, &was);
+  if (r1 >= 0) close(r1);
+  if (r2 >= 0) close(r2);
+  if (t1 >= 0) close(t1);
+  if (t2 >= 0) close(t2);
+  return us;
+}
+
+/* A copy of a live config with `line` at the start of its lcm group (build/bench/NAME). */
+static int config_with_lcm_line(const char *from, const char *name, const char *line, char *out,
+                                size_t len) {
+  static char text[1 << 16];
+  FILE *f = fopen(from, "r");
+  if (!f) return 0;
+  size_t n = fread(text, 1, sizeof text - 1, f);
+  fclose(f);
+  text[n] = '\0';
+  char *at = strstr(text, "lcm = {\n");
+  if (!at) return 0;
+  at += strlen("lcm = {\n");
+  snprintf(out, len, "build/bench/%s", name);
+  f = fopen(out, "w");
+  if (!f) return 0;
+  fprintf(f, "%.*s%s\n%s", (int)(at - text), text, line, at);
+  fclose(f);
+  return 1;
+}
+
+/* Wall seconds of a lockstep run of n samples; `pin` prefixes both processes (taskset). */
+static double lockstep_seconds(const char *pin, const char *plant, const char *diagram, int n) {
   const char *url = "udpm://239.255.76.67:7690?ttl=0";
-  char cmd[1024];
+  char cmd[2048];
   snprintf(cmd, sizeof cmd,
-           "build/fdi plant --lcm '%s' -n 2000 configs/live/three_tank_plant.cfg 2>/dev/null & "
-           "build/fdi run --lcm '%s' -n 2000 configs/live/three_tank_diagram.cfg 2>/dev/null; wait",
-           url, url);
-  double two = run_seconds(cmd);
-  double one = run_seconds("build/fdi sim -n 2000 configs/three_tank_fuzzy_rls.cfg > /dev/null");
-  if (two < 0.0 || one < 0.0) {
-    printf("bench %-24s (not measured: the live run failed)\n", "lcm.lockstep");
+           "%s build/fdi plant --lcm '%s' -n %d %s 2>/dev/null & "
+           "%s build/fdi run --lcm '%s' -n %d %s 2>/dev/null; wait",
+           pin, url, n, plant, pin, url, n, diagram);
+  return run_seconds(cmd);
+}
+
+/* The lockstep loop's cost a sample: the slope between runs of 1000 and 11000 samples (start-up
+ * and the handshake cancel out), median of 5, against the same blocks in one engine (the scans
+ * of configs/three_tank_fuzzy_rls.cfg). Both processes free, and both on one processor (the
+ * loop strictly alternates: a wake-up on the same processor is the cheaper one); with the
+ * direct receiver (udpm_rx.c, the default) and with LCM's receive thread. */
+static void lcm_round_trip(void) {
+  FILE *cfg = fopen("configs/three_tank_fuzzy_rls.cfg", "r");
+  static char text[1 << 16];
+  size_t n = cfg ? fread(text, 1, sizeof text - 1, cfg) : 0;
+  if (cfg) fclose(cfg);
+  text[n] = '\0';
+  double one = ns_per_tick(text) * 1e-3;
+  const char *plant = "configs/live/three_tank_plant.cfg",
+             *diagram = "configs/live/three_tank_diagram.cfg";
+  char plant_lcm[256], diagram_lcm[256];
+  if (!config_with_lcm_line(plant, "plant_lcm_receiver.cfg", "  receiver = \"lcm\";", plant_lcm,
+                            sizeof plant_lcm) ||
+      !config_with_lcm_line(diagram, "diagram_lcm_receiver.cfg", "  receiver = \"lcm\";",
+                            diagram_lcm, sizeof diagram_lcm)) {
+    printf("bench %-24s (not measured: the live configs cannot be read)\n", "lcm.lockstep");
     return;
   }
-  printf(
-      "bench %-24s %8.1f us/sample (two processes; one process: %.1f us/sample, LCM adds %.1f)\n",
-      "lcm.lockstep", 1e6 * two / 2000, 1e6 * one / 2000, 1e6 * (two - one) / 2000);
+  int pin_ok = system("taskset -c 0 true 2>/dev/null") == 0;
+  const struct {
+    const char *name, *pin, *plant, *diagram;
+  } runs[] = {
+      {"lcm.lockstep", "", plant, diagram},
+      {"lcm.lockstep(one cpu)", "taskset -c 0", plant, diagram},
+      {"lcm.lockstep(lcm thread)", "", plant_lcm, diagram_lcm},
+      {"lcm.lockstep(lcm thread,one cpu)", "taskset -c 0", plant_lcm, diagram_lcm},
+  };
+  for (int pin = 0; pin <= pin_ok; pin++) {
+    double us = multicast_round_trip_us(pin, 20000);
+    if (us > 0.0)
+      printf("bench %-24s %8.1f us/round trip (plain sockets, two processes%s)\n",
+             pin ? "udp.multicast(one cpu)" : "udp.multicast", us, pin ? ", one processor" : "");
+  }
+  for (size_t r = 0; r < sizeof runs / sizeof runs[0]; r++) {
+    if (runs[r].pin[0] && !pin_ok) continue;
+    double slope[5];
+    for (int k = 0; k < 5; k++) {
+      double a = lockstep_seconds(runs[r].pin, runs[r].plant, runs[r].diagram, 1000),
+             b = lockstep_seconds(runs[r].pin, runs[r].plant, runs[r].diagram, 11000);
+      if (a < 0.0 || b < 0.0) {
+        printf("bench %-24s (not measured: the live run failed)\n", runs[r].name);
+        return;
+      }
+      slope[k] = (b - a) / 10000 * 1e6;
+    }
+    qsort(slope, 5, sizeof slope[0], cmp_double);
+    printf("bench %-24s %8.1f us/sample (two processes; one engine: %.1f us/sample, LCM adds "
+           "%.1f; spread %.1f to %.1f)\n",
+           runs[r].name, slope[2], one, slope[2] - one, slope[0], slope[4]);
+  }
 }
 
 int main(void) {

@@ -319,8 +319,9 @@ static double lockstep_seconds(const char *pin, const char *plant, const char *d
 /* The lockstep loop's cost a sample: the slope between runs of 1000 and 11000 samples (start-up
  * and the handshake cancel out), median of 5, against the same blocks in one engine (the scans
  * of configs/three_tank_fuzzy_rls.cfg). Both processes free, and both on one processor (the
- * loop strictly alternates: a wake-up on the same processor is the cheaper one); with the
- * direct receiver (udpm_rx.c, the default) and with LCM's receive thread. */
+ * loop strictly alternates: a wake-up on the same processor is the cheaper one); as configured
+ * (the direct receiver of udpm_rx.c, polling 200 us before sleeping), sleeping at once
+ * (spin = 0), and as before issue 21 (LCM's receive thread, spin = 0). */
 static void lcm_round_trip(void) {
   FILE *cfg = fopen("configs/three_tank_fuzzy_rls.cfg", "r");
   static char text[1 << 16];
@@ -330,11 +331,17 @@ static void lcm_round_trip(void) {
   double one = ns_per_tick(text) * 1e-3;
   const char *plant = "configs/live/three_tank_plant.cfg",
              *diagram = "configs/live/three_tank_diagram.cfg";
-  char plant_lcm[256], diagram_lcm[256];
-  if (!config_with_lcm_line(plant, "plant_lcm_receiver.cfg", "  receiver = \"lcm\";", plant_lcm,
+  char plant_lcm[256], diagram_lcm[256], plant_nospin[256], diagram_nospin[256];
+  /* as before issue 21: LCM's receive thread, sleeping at once for each message */
+  const char *old_way = "  receiver = \"lcm\";\n  spin = 0.0;";
+  if (!config_with_lcm_line(plant, "plant_lcm_receiver.cfg", old_way, plant_lcm,
                             sizeof plant_lcm) ||
-      !config_with_lcm_line(diagram, "diagram_lcm_receiver.cfg", "  receiver = \"lcm\";",
-                            diagram_lcm, sizeof diagram_lcm)) {
+      !config_with_lcm_line(diagram, "diagram_lcm_receiver.cfg", old_way, diagram_lcm,
+                            sizeof diagram_lcm) ||
+      !config_with_lcm_line(plant, "plant_no_spin.cfg", "  spin = 0.0;", plant_nospin,
+                            sizeof plant_nospin) ||
+      !config_with_lcm_line(diagram, "diagram_no_spin.cfg", "  spin = 0.0;", diagram_nospin,
+                            sizeof diagram_nospin)) {
     printf("bench %-24s (not measured: the live configs cannot be read)\n", "lcm.lockstep");
     return;
   }
@@ -344,8 +351,10 @@ static void lcm_round_trip(void) {
   } runs[] = {
       {"lcm.lockstep", "", plant, diagram},
       {"lcm.lockstep(one cpu)", "taskset -c 0", plant, diagram},
-      {"lcm.lockstep(lcm thread)", "", plant_lcm, diagram_lcm},
-      {"lcm.lockstep(lcm thread,one cpu)", "taskset -c 0", plant_lcm, diagram_lcm},
+      {"lcm.lockstep(spin 0)", "", plant_nospin, diagram_nospin},
+      {"lcm.lockstep(spin 0,one cpu)", "taskset -c 0", plant_nospin, diagram_nospin},
+      {"lcm.lockstep(lcm thread,spin 0)", "", plant_lcm, diagram_lcm},
+      {"lcm.lockstep(lcm thread,spin 0,one cpu)", "taskset -c 0", plant_lcm, diagram_lcm},
   };
   for (int pin = 0; pin <= pin_ok; pin++) {
     double us = multicast_round_trip_us(pin, 20000);

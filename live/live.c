@@ -16,6 +16,7 @@
  *       { channel = "FDI_ALARMS"; type = "alarm"; board = "board"; refresh = 10.0; } );
  *     alarm_commands = "FDI_ALARM_COMMANDS";   # operators' ack/shelve/... (fdi alarm)
  *     receiver = "direct";    # udpm read on the scan's thread (udpm_rx.h); "lcm": LCM's thread
+ *     spin = 200e-6;          # lockstep: s of polling for the peer's message before sleeping
  *   };
  *
  * Lockstep: the plant runs the first half of tick k (its outputs), publishes them as sample k,
@@ -31,6 +32,7 @@
 #include <libconfig.h>
 #include <lcm/lcm.h>
 #include <math.h>
+#include <sched.h>
 #include <unistd.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -109,6 +111,7 @@ struct live {
   lcm_t *lcm;
   fdi_udpm_rx *rx;     /* udpm received on this thread (lcm.receiver = "direct"), or NULL */
   int receiver_direct; /* lcm.receiver: 1 direct (default), 0 LCM's own receive thread */
+  double spin;         /* lcm.spin: lockstep, s of polling before sleeping for a message */
   const char *path;
   double timeout, peer_timeout;
   int lockstep, readonly;
@@ -155,6 +158,15 @@ static int fail(char *err, size_t len, const char *path, int line, const char *m
   return -1;
 }
 
+/* A channel LCM can carry: 1 to 63 characters (LCM_MAX_CHANNEL_NAME_LENGTH). */
+static int bad_channel(const char *ch, char *err, size_t len, const char *path, int line) {
+  if (strlen(ch) >= 1 && strlen(ch) <= LCM_MAX_CHANNEL_NAME_LENGTH) return 0;
+  char msg[160];
+  snprintf(msg, sizeof msg, "channel names are 1 to %d characters (LCM's limit), not %zu:",
+           LCM_MAX_CHANNEL_NAME_LENGTH, strlen(ch));
+  return fail(err, len, path, line, msg, ch);
+}
+
 static int take_refs(live *L, const config_setting_t *arr, fdi_ref *refs, char **names, int *n,
                      char *err, size_t len) {
   if (!arr || !config_setting_is_aggregate(arr))
@@ -185,6 +197,7 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
     if (!config_setting_lookup_string(s, "channel", &ch) ||
         !config_setting_lookup_string(s, "block", &blk))
       return fail(err, len, L->path, line, "a subscription needs channel and block", NULL);
+    if (bad_channel(ch, err, len, L->path, line)) return -1;
     config_setting_lookup_string(s, "type", &type);
     sub_link *k = &L->sub[L->n_sub];
     *k = (sub_link){.L = L, .newest = -1, .applied = -1, .far_seq = -1};
@@ -240,6 +253,7 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
     if (L->n_pub == MAX_LINKS) return fail(err, len, L->path, line, "too many publications", NULL);
     if (!config_setting_lookup_string(s, "channel", &ch))
       return fail(err, len, L->path, line, "a publication needs a channel", NULL);
+    if (bad_channel(ch, err, len, L->path, line)) return -1;
     config_setting_lookup_string(s, "type", &type);
     pub_link *p = &L->pub[L->n_pub];
     memset(p, 0, sizeof *p);
@@ -339,6 +353,7 @@ static int parse_commands_channel(live *L, const config_setting_t *g, char *err,
   if (!ch || !*ch)
     return fail(err, len, L->path, (int)config_setting_source_line(c),
                 "alarm_commands is the channel operators' alarm commands come on, a string", NULL);
+  if (bad_channel(ch, err, len, L->path, (int)config_setting_source_line(c))) return -1;
   int boards = 0;
   for (int i = 0; i < fdi_engine_block_count(L->e); i++) boards += fdi_alarm_count(L->e, i) >= 0;
   if (!boards)
@@ -373,6 +388,20 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
     if (config_setting_lookup_float(g, "timeout", &x)) L->timeout = x;
     if (config_setting_lookup_float(g, "peer_timeout", &x)) L->peer_timeout = x;
     L->receiver_direct = 1;
+    L->spin = 200e-6;
+    const config_setting_t *sp = config_setting_get_member(g, "spin");
+    if (sp) {
+      double v = config_setting_get_float(sp);
+      if (config_setting_type(sp) != CONFIG_TYPE_FLOAT || !(v >= 0.0 && v <= 0.01)) {
+        int line = (int)config_setting_source_line(sp);
+        config_destroy(&cfg);
+        return fail(err, len, path, line,
+                    "spin is 0 (sleep at once) to 0.01 s of polling for the peer's message before "
+                    "sleeping, in lockstep",
+                    NULL);
+      }
+      L->spin = v;
+    }
     const config_setting_t *r = config_setting_get_member(g, "receiver");
     if (r) {
       const char *v = config_setting_get_string(r);
@@ -504,6 +533,19 @@ static void wait_for(live *L, int (*ready)(live *, int64_t), int64_t seq, double
         if (L->sub[i].newest > seq) gap_deadline = now + gap;
     double until = gap_deadline > 0.0 ? fmin(deadline, gap_deadline) : deadline;
     if (now >= until) return;
+    if (L->lockstep && L->spin > 0.0 && ready) {
+      /* The peer answers within microseconds: look again without sleeping for a while, so that
+       * neither side waits for a wake-up across processors (a fifth of a sample's cost became
+       * five here); yielding between looks lets a peer on the same processor run at once. */
+      double spin_until = fmin(until, now + L->spin);
+      int got = 0;
+      while (!got && !stop_requested && wall() < spin_until) {
+        got = handle_messages(L, 0);
+        if (!got) sched_yield(); /* a peer on this same processor runs at once */
+      }
+      if (got < 0) return;
+      if (got > 0) continue;
+    }
     int ms = (int)fmin((until - now) * 1000.0 + 1.0, 100.0);
     if (handle_messages(L, ms) < 0) return;
   }
@@ -1015,7 +1057,7 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
       rc = 1;
       goto done;
     }
-    for (int i = 0; i < L.n_sub; i++)
+    for (int i = 0; i < L.n_sub; i++) /* names checked against LCM's limit with the config */
       fdi_udpm_rx_subscribe(L.rx, L.sub[i].channel, on_message, &L.sub[i]);
     if (L.alarm_commands[0]) fdi_udpm_rx_subscribe(L.rx, L.alarm_commands, on_alarm_command, &L);
   } else {

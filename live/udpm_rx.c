@@ -24,7 +24,7 @@
 #include <unistd.h>
 
 enum {
-  MAX_CHANNELS = 16,
+  MAX_CHANNELS = 32,
   MAX_PARTIAL = 4,      /* messages being reassembled at once, from different senders */
   BATCH = 8,            /* datagrams taken by one system call */
   DATAGRAM = 65536,     /* the largest UDP payload, and one byte for a terminating NUL */

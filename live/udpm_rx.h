@@ -25,7 +25,8 @@ int fdi_udpm_rx_applies(const char *url);
 /* A receiver on the group and port of url; NULL with the reason in err. lcm is what the
  * handlers find in their lcm_recv_buf_t. */
 fdi_udpm_rx *fdi_udpm_rx_open(const char *url, lcm_t *lcm, char *err, size_t len);
-/* Calls handler for each message on channel (at most 16 channels); -1 when full. */
+/* Calls handler for each message on channel (at most 32 channels, names of at most 63
+ * characters, LCM's limit); -1 otherwise. */
 int fdi_udpm_rx_subscribe(fdi_udpm_rx *rx, const char *channel, lcm_msg_handler_t handler,
                           void *user);
 /* Handles every datagram waiting; when none is, waits up to timeout_ms (0: does not wait) for

@@ -344,6 +344,12 @@ static void test_live_alarm_settings_and_fdi_alarm_are_checked(void **state) {
       {"publish = ( { channel = \"A\"; type = \"alarm\"; } );",
        "alarm.cfg:5: lcm: an alarm publication needs board = \"an alarm block\" or fault"},
       {"alarm_commands = 5;", "alarm.cfg:5: lcm: alarm_commands is the channel"},
+      {"alarm_commands = \"C123456789C123456789C123456789C123456789C123456789C123456789C1234\";",
+       "alarm.cfg:5: lcm: channel names are 1 to 63 characters (LCM's limit), not 65: C1234"},
+      {"publish = ( { channel = \"\"; type = \"alarm\"; board = \"b\"; } );",
+       "alarm.cfg:5: lcm: channel names are 1 to 63 characters (LCM's limit), not 0:"},
+      {"spin = 0.5;", "alarm.cfg:5: lcm: spin is 0 (sleep at once) to 0.01 s of polling"},
+      {"spin = 1;", "alarm.cfg:5: lcm: spin is 0 (sleep at once) to 0.01 s of polling"},
       {"receiver = \"thread\";",
        "alarm.cfg:5: lcm: receiver is \"direct\" (udpm read on the scan's thread) or \"lcm\""},
   };

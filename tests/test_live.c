@@ -131,14 +131,15 @@ static void config_with_lcm_line(const char *from, const char *to, const char *l
   free(text);
 }
 
-/* LCM's own receive thread (lcm.receiver = "lcm") gives the same run as the direct receiver. */
-static void test_lockstep_with_lcms_receive_thread_is_the_same(void **state) {
+/* LCM's own receive thread (lcm.receiver = "lcm"), and sleeping at once for each message
+ * (spin = 0), give the same run as the direct receiver polling first. */
+static void test_lockstep_with_lcms_receive_thread_and_no_spin_is_the_same(void **state) {
   (void)state;
   char pcfg[512], dcfg[512];
   snprintf(pcfg, sizeof pcfg, "%s/tests/plant_lcm_receiver.cfg", build_dir());
   snprintf(dcfg, sizeof dcfg, "%s/tests/diagram_lcm_receiver.cfg", build_dir());
-  config_with_lcm_line(plant_cfg, pcfg, "  receiver = \"lcm\";");
-  config_with_lcm_line(diagram_cfg, dcfg, "  receiver = \"lcm\";");
+  config_with_lcm_line(plant_cfg, pcfg, "  receiver = \"lcm\";\n  spin = 0.0;");
+  config_with_lcm_line(diagram_cfg, dcfg, "  receiver = \"lcm\";\n  spin = 0.0;");
   int prc, drc;
   lockstep_configs(13, pcfg, dcfg, "", "", &prc, &drc);
   assert_int_equal(prc, 0);
@@ -841,7 +842,7 @@ int main(void) {
   signal(SIGPIPE, SIG_IGN);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lockstep_over_udpm_is_bit_identical_to_one_process),
-      cmocka_unit_test(test_lockstep_with_lcms_receive_thread_is_the_same),
+      cmocka_unit_test(test_lockstep_with_lcms_receive_thread_and_no_spin_is_the_same),
       cmocka_unit_test(test_lost_sample_turns_inputs_bad_and_raises_a_communication_alarm),
       cmocka_unit_test(test_malformed_messages_are_counted_and_rejected),
       cmocka_unit_test(test_a_lost_peer_ends_the_run_with_status_1),

@@ -6,6 +6,7 @@
  * Each block is timed in a diagram of its own (source -> block), as the engine runs it,
  * so the figure includes the copy-in of its inputs; "scan.overhead" is the same diagram with
  * only the source. Median of 7 repeats of 50000 scans. docs/performance.md records results.
+ * `bench lcm` prints only the LCM lockstep figures.
  */
 #define _GNU_SOURCE /* sched_setaffinity */
 #include <sched.h>
@@ -381,8 +382,16 @@ static void lcm_round_trip(void) {
   }
 }
 
-int main(void) {
+int main(int argc, char **argv) {
   fdi_sim_init();
+  if (argc > 1) { /* one group of figures: `build/bench/bench lcm` */
+    if (strcmp(argv[1], "lcm") != 0) {
+      fprintf(stderr, "usage: bench [lcm]  (no argument: every figure)\n");
+      return 2;
+    }
+    lcm_round_trip();
+    return 0;
+  }
   bench_block("scan.overhead", "", "");
   bench_block("block.gain", "{ name = \"b\"; type = \"gain\"; k = 2.0; }", "\"src.OUT -> b.IN\"");
   bench_block("block.sum", "{ name = \"b\"; type = \"sum\"; }",

@@ -21,6 +21,10 @@ double fdi_mf_eval(const fdi_mf *mf, double x) { return mf_eval(mf, x); }
  * a flat segment (y + 0 * t is y), or beyond the first or last point; empty on a slope. */
 static void mf_flat(const fdi_mf *mf, double x, double *lo, double *hi) {
   double a = -HUGE_VAL, b = HUGE_VAL;
+  if (isnan(x)) { /* what mf_eval gives for NaN holds for no number: an empty interval */
+    *lo = HUGE_VAL, *hi = -HUGE_VAL;
+    return;
+  }
   if (x <= mf->x[0]) {
     b = mf->x[0];
   } else if (x > mf->x[mf->n - 1]) {

@@ -123,6 +123,13 @@ static void test_memo_centroid_is_the_centroid(void **state) {
   }
   /* all but the first input of each of the 133 stretches at rest reuse the levels */
   assert_int_equal(repeats, 133 * 49);
+  /* a NaN d_eps leaves nothing to reuse for the numbers after it */
+  const double after_nan[][2] = {{NAN, 0.87}, {0.0, 0.87}, {NAN, 0.97}, {0.5, 0.97}, {12.0, 0.97}};
+  for (int i = 0; i < 5; i++) {
+    double got = fdi_fis_centroid_memo(&f, &memo, after_nan[i][0], after_nan[i][1]),
+           want = fdi_fis_centroid(&f, after_nan[i][0], after_nan[i][1]);
+    assert_memory_equal(&got, &want, sizeof got);
+  }
 }
 
 /* ---- RLS against batch least squares --------------------------------------------------------- */

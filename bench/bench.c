@@ -70,23 +70,8 @@ static void bench_block(const char *name, const char *block_cfg, const char *wir
   printf("bench %-24s %8.1f ns/scan\n", name, ns_per_tick(cfg));
 }
 
-/* A whole config file, scans per second. */
-static void bench_config(const char *name, const char *path) {
-  FILE *f = fopen(path, "r");
-  if (!f) {
-    fprintf(stderr, "bench: cannot open %s\n", path);
-    return;
-  }
-  static char text[1 << 16];
-  size_t n = fread(text, 1, sizeof text - 1, f);
-  fclose(f);
-  text[n] = '\0';
-  double ns = ns_per_tick(text);
-  printf("bench %-24s %8.1f ns/scan (%.2g scans/s)\n", name, ns, 1e9 / ns);
-}
-
-/* A parameter fragment (an identified model) into buf; 0 when it cannot be read. */
-static int read_fragment(const char *path, char *buf, size_t len) {
+/* A file (a config, an identified model's parameters) into buf; 0 when it cannot be read. */
+static int read_file(const char *path, char *buf, size_t len) {
   FILE *f = fopen(path, "r");
   if (!f) {
     fprintf(stderr, "bench: cannot open %s\n", path);
@@ -98,12 +83,20 @@ static int read_fragment(const char *path, char *buf, size_t len) {
   return 1;
 }
 
+/* A whole config file, scans per second. */
+static void bench_config(const char *name, const char *path) {
+  static char text[1 << 16];
+  if (!read_file(path, text, sizeof text)) return;
+  double ns = ns_per_tick(text);
+  printf("bench %-24s %8.1f ns/scan (%.2g scans/s)\n", name, ns, 1e9 / ns);
+}
+
 /* The ts block at seed 002's size (K = 7, n = 3, 5 inputs: 18 regressors), the parameters of
  * configs/diesel/r3.ts, one-step mode, driven by a sine on every input; and the whole diesel
  * bank diagram (plant, noise, three estimators, thresholds, isolation) in scans per second. */
 static void bench_ts(void) {
   static char params[1 << 16], cfg[1 << 17];
-  if (!read_fragment("configs/diesel/r3.ts", params, sizeof params)) return;
+  if (!read_file("configs/diesel/r3.ts", params, sizeof params)) return;
   snprintf(cfg, sizeof cfg,
            "base_tick = 0.1;\n"
            "blocks = ( { name = \"src\"; type = \"source.sine\"; frequency = 0.01; "
@@ -143,7 +136,7 @@ static double run_seconds(const char *cmd) {
  * (2997 samples): RLS passes (125 cells) and gradient steps, from the difference of two runs. */
 static void bench_frm(void) {
   static char params[1 << 16], cfg[1 << 17];
-  if (!read_fragment("configs/vehicle/ay.frm", params, sizeof params)) return;
+  if (!read_file("configs/vehicle/ay.frm", params, sizeof params)) return;
   snprintf(cfg, sizeof cfg,
            "base_tick = 0.04;\n"
            "blocks = ( { name = \"src\"; type = \"source.sine\"; frequency = 0.2; "
@@ -290,16 +283,12 @@ static double multicast_round_trip_us(int pin, int n) {
 static int config_with_lcm_line(const char *from, const char *name, const char *line, char *out,
                                 size_t len) {
   static char text[1 << 16];
-  FILE *f = fopen(from, "r");
-  if (!f) return 0;
-  size_t n = fread(text, 1, sizeof text - 1, f);
-  fclose(f);
-  text[n] = '\0';
+  if (!read_file(from, text, sizeof text)) return 0;
   char *at = strstr(text, "lcm = {\n");
   if (!at) return 0;
   at += strlen("lcm = {\n");
   snprintf(out, len, "build/bench/%s", name);
-  f = fopen(out, "w");
+  FILE *f = fopen(out, "w");
   if (!f) return 0;
   fprintf(f, "%.*s%s\n%s", (int)(at - text), text, line, at);
   fclose(f);
@@ -324,11 +313,8 @@ static double lockstep_seconds(const char *pin, const char *plant, const char *d
  * (the direct receiver of udpm_rx.c, polling 200 us before sleeping), sleeping at once
  * (spin = 0), and as before issue 21 (LCM's receive thread, spin = 0). */
 static void lcm_round_trip(void) {
-  FILE *cfg = fopen("configs/three_tank_fuzzy_rls.cfg", "r");
   static char text[1 << 16];
-  size_t n = cfg ? fread(text, 1, sizeof text - 1, cfg) : 0;
-  if (cfg) fclose(cfg);
-  text[n] = '\0';
+  if (!read_file("configs/three_tank_fuzzy_rls.cfg", text, sizeof text)) return;
   double one = ns_per_tick(text) * 1e-3;
   const char *plant = "configs/live/three_tank_plant.cfg",
              *diagram = "configs/live/three_tank_diagram.cfg";

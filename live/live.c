@@ -363,6 +363,33 @@ static int parse_commands_channel(live *L, const config_setting_t *g, char *err,
   return 0;
 }
 
+/* How messages are taken: lcm.receiver (direct or LCM's thread) and lcm.spin (lockstep). */
+static int parse_receiving(live *L, const config_setting_t *g, char *err, size_t len) {
+  L->receiver_direct = 1;
+  L->spin = 200e-6;
+  const config_setting_t *sp = config_setting_get_member(g, "spin");
+  if (sp) {
+    double v = config_setting_get_float(sp);
+    if (config_setting_type(sp) != CONFIG_TYPE_FLOAT || !(v >= 0.0 && v <= 0.01))
+      return fail(err, len, L->path, (int)config_setting_source_line(sp),
+                  "spin is 0 (sleep at once) to 0.01 s of polling for the peer's message before "
+                  "sleeping, in lockstep",
+                  NULL);
+    L->spin = v;
+  }
+  const config_setting_t *r = config_setting_get_member(g, "receiver");
+  if (r) {
+    const char *v = config_setting_get_string(r);
+    if (!v || (strcmp(v, "direct") != 0 && strcmp(v, "lcm") != 0))
+      return fail(err, len, L->path, (int)config_setting_source_line(r),
+                  "receiver is \"direct\" (udpm read on the scan's thread) or \"lcm\" (LCM's "
+                  "receive thread)",
+                  NULL);
+    L->receiver_direct = strcmp(v, "direct") == 0;
+  }
+  return 0;
+}
+
 static int load_lcm_section(live *L, const char *path, const char *url_override, char *url,
                             size_t url_len, char *err, size_t len) {
   config_t cfg;
@@ -387,35 +414,8 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
     if (config_setting_lookup_string(g, "url", &u)) snprintf(url, url_len, "%s", u);
     if (config_setting_lookup_float(g, "timeout", &x)) L->timeout = x;
     if (config_setting_lookup_float(g, "peer_timeout", &x)) L->peer_timeout = x;
-    L->receiver_direct = 1;
-    L->spin = 200e-6;
-    const config_setting_t *sp = config_setting_get_member(g, "spin");
-    if (sp) {
-      double v = config_setting_get_float(sp);
-      if (config_setting_type(sp) != CONFIG_TYPE_FLOAT || !(v >= 0.0 && v <= 0.01)) {
-        int line = (int)config_setting_source_line(sp);
-        config_destroy(&cfg);
-        return fail(err, len, path, line,
-                    "spin is 0 (sleep at once) to 0.01 s of polling for the peer's message before "
-                    "sleeping, in lockstep",
-                    NULL);
-      }
-      L->spin = v;
-    }
-    const config_setting_t *r = config_setting_get_member(g, "receiver");
-    if (r) {
-      const char *v = config_setting_get_string(r);
-      if (!v || (strcmp(v, "direct") != 0 && strcmp(v, "lcm") != 0)) {
-        int line = (int)config_setting_source_line(r);
-        config_destroy(&cfg);
-        return fail(err, len, path, line,
-                    "receiver is \"direct\" (udpm read on the scan's thread) or \"lcm\" (LCM's "
-                    "receive thread)",
-                    NULL);
-      }
-      L->receiver_direct = strcmp(v, "direct") == 0;
-    }
-    rc = parse_links(L, g, err, len);
+    rc = parse_receiving(L, g, err, len);
+    if (!rc) rc = parse_links(L, g, err, len);
     if (!rc) rc = parse_commands_channel(L, g, err, len);
   }
   if (url_override) snprintf(url, url_len, "%s", url_override);

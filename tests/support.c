@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -65,6 +66,17 @@ int run_command(const char *cmd, char *out, size_t len) {
   out[n] = '\0';
   int st = pclose(p);
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+void write_text(const char *path, const char *fmt, ...) {
+  FILE *f = fopen(path, "w");
+  if (!f) fail_msg("cannot write %s", path);
+  va_list ap;
+  va_start(ap, fmt);
+  int ok = vfprintf(f, fmt, ap) >= 0;
+  va_end(ap);
+  ok &= fclose(f) == 0;
+  if (!ok) fail_msg("cannot write %s", path);
 }
 
 char *read_text(const char *path) {

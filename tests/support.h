@@ -28,6 +28,12 @@ fdi_ref ref_of(fdi_engine *e, const char *name);
 double value_of(fdi_engine *e, const char *name);
 /* A whole file as a string (malloc'd; the caller frees it); fails the test when unreadable. */
 char *read_text(const char *path);
+/* Writes a file from a printf format; fails the test when it cannot. */
+void write_text(const char *path, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
 /* Runs a shell command, returns its exit status and its standard output in out. */
 int run_command(const char *cmd, char *out, size_t len);
 

@@ -60,12 +60,9 @@ static void test_sim_takes_signals_ticks_and_quality_from_the_command_line(void 
   /* a vector port without [i] is all its elements, one column each (it was element 0 alone) */
   char path[256], args[512];
   snprintf(path, sizeof path, "%s/vector.cfg", build_dir());
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs("blocks = ( { name = \"c\"; type = \"constant\"; value = [1.0, 2.0, 3.0]; } );\n"
-        "base_tick = 1.0;\n",
-        f);
-  fclose(f);
+  write_text(path, "%s",
+             "blocks = ( { name = \"c\"; type = \"constant\"; value = [1.0, 2.0, 3.0]; } );\n"
+             "base_tick = 1.0;\n");
   snprintf(args, sizeof args, "sim -n 1 %s c.OUT c.OUT[1]", path);
   assert_int_equal(fdi(args), 0);
   assert_string_equal(out, "t,c.OUT[0],c.OUT[1],c.OUT[2],c.OUT[1]\n0,1,2,3,2\n");
@@ -81,10 +78,8 @@ static void test_broken_config_exits_3_with_file_and_line(void **state) {
   (void)state;
   char path[512], args[600];
   snprintf(path, sizeof path, "%s/tests/broken.cfg", build_dir());
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs("base_tick = 0.1;\nblocks = ( { name = \"a\"; type = \"lag\"; T = 1.0; } );\n", f);
-  fclose(f);
+  write_text(path, "%s",
+             "base_tick = 0.1;\nblocks = ( { name = \"a\"; type = \"lag\"; T = 1.0; } );\n");
   snprintf(args, sizeof args, "check %s 2>&1", path);
   assert_int_equal(fdi(args), 3);
   char expect[600];
@@ -316,13 +311,10 @@ static void test_lcm_publication_names_are_checked(void **state) {
   (void)state;
   char path[512];
   snprintf(path, sizeof path, "%s/tests/names.cfg", build_dir());
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs("base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; width = 2; } );\n"
-        "lcm = { publish = ( { channel = \"C\"; type = \"signals\"; signals = [\"x.OUT[0]\", "
-        "\"x.OUT[1]\"];\n  names = [\"only one\"]; } ); };\n",
-        f);
-  fclose(f);
+  write_text(path, "%s",
+             "base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; width = 2; } );\n"
+             "lcm = { publish = ( { channel = \"C\"; type = \"signals\"; signals = [\"x.OUT[0]\", "
+             "\"x.OUT[1]\"];\n  names = [\"only one\"]; } ); };\n");
   char args[600];
   snprintf(args, sizeof args, "run --lcm memq:// -n 1 %s 2>&1", path);
   assert_int_not_equal(fdi(args), 0);
@@ -356,25 +348,19 @@ static void test_live_alarm_settings_and_fdi_alarm_are_checked(void **state) {
   char path[512], args[700];
   snprintf(path, sizeof path, "%s/tests/alarm.cfg", build_dir());
   for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fprintf(f,
-            "base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; },\n"
-            "  { name = \"b\"; type = \"alarm\"; } );\nconnections = [ \"x.OUT -> b.IN\" ];\n"
-            "lcm = { %s };\n",
-            cases[c].lcm);
-    fclose(f);
+    write_text(path,
+               "base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; },\n"
+               "  { name = \"b\"; type = \"alarm\"; } );\nconnections = [ \"x.OUT -> b.IN\" ];\n"
+               "lcm = { %s };\n",
+               cases[c].lcm);
     snprintf(args, sizeof args, "run --lcm memq:// -n 1 %s 2>&1", path);
     assert_int_equal(fdi(args), 3);
     if (!strstr(out, cases[c].want)) fail_msg("expected '%s' in: %s", cases[c].want, out);
   }
   /* a diagram without alarm blocks has nothing to take commands */
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs("base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; } );\n"
-        "lcm = { alarm_commands = \"C\"; };\n",
-        f);
-  fclose(f);
+  write_text(path, "%s",
+             "base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; } );\n"
+             "lcm = { alarm_commands = \"C\"; };\n");
   snprintf(args, sizeof args, "run --lcm memq:// -n 1 %s 2>&1", path);
   assert_int_equal(fdi(args), 3);
   assert_non_null(strstr(out, "alarm.cfg:3: lcm: alarm_commands given, but the diagram has no "

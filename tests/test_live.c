@@ -124,10 +124,7 @@ static void config_with_lcm_line(const char *from, const char *to, const char *l
   char *at = strstr(text, "lcm = {\n");
   assert_non_null(at);
   at += strlen("lcm = {\n");
-  FILE *f = fopen(to, "w");
-  assert_non_null(f);
-  fprintf(f, "%.*s%s\n%s", (int)(at - text), text, line, at);
-  fclose(f);
+  write_text(to, "%.*s%s\n%s", (int)(at - text), text, line, at);
   free(text);
 }
 

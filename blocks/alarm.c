@@ -188,8 +188,10 @@ static const fdi_port_desc outputs[] = {
 
 static size_t alarm_extra(const fdi_param_value *p, double dt) {
   (void)dt;
-  size_t n = (size_t)p[P_WIDTH].integer;
-  return 2 * n * sizeof(alarm_record) + 2 * n * sizeof(double);
+  size_t n = (size_t)p[P_WIDTH].integer, records = p[P_BAD_ALARM].integer ? 2 * n : n;
+  /* the records (a bad-quality alarm per channel only when bad_alarm is on), then two edge
+   * detectors per channel (ACK_EACH, SHELVE) */
+  return records * sizeof(alarm_record) + 2 * n * sizeof(double);
 }
 
 static double elem(const double *a, int len, int i) { return a[len == 1 ? 0 : i]; }
@@ -233,7 +235,7 @@ static fdi_status alarm_init(void *state, fdi_init_ctx *ctx) {
   s->n = n;
   s->n_total = p[P_BAD_ALARM].integer ? 2 * n : n;
   s->rec = ctx->extra;
-  s->last_edge = (double *)(s->rec + 2 * n);
+  s->last_edge = (double *)(s->rec + s->n_total);
   s->on_delay = p[P_ON_DELAY].array, s->n_on_delay = p[P_ON_DELAY].len;
   s->off_delay = p[P_OFF_DELAY].array, s->n_off_delay = p[P_OFF_DELAY].len;
   s->suppressible = p[P_SUPPRESSIBLE].array, s->n_suppressible = p[P_SUPPRESSIBLE].len;

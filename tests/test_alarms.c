@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../blocks/alarm.h"
 #include "support.h"
 
 enum { A = FDI_ALARM_NORMAL, B, C, D, E, F, G, H };
@@ -270,6 +271,12 @@ static void test_bad_quality_alarm_of_its_own(void **state) {
   fdi_engine_free(e);
   fdi_engine *f = board(1, "bad_alarm = false;");
   assert_int_equal(fdi_alarm_count(f, fdi_engine_find_block(f, "a")), 1);
+  /* and no record is reserved for the bad-quality alarm it does not have */
+  fdi_engine *g = board(1, "");
+  assert_int_equal(fdi_engine_block_memory(g, fdi_engine_find_block(g, "a")) -
+                       fdi_engine_block_memory(f, fdi_engine_find_block(f, "a")),
+                   sizeof(alarm_record));
+  fdi_engine_free(g);
   fdi_engine_free(f);
 }
 

@@ -280,6 +280,7 @@ static void test_every_model_size_equals_weighted_batch_least_squares(void **sta
       {.nyd = 2, .yd = {1, 2}, .nud = 1, .ud = {1}, .cst = 1},          /* 6 */
       {.nyd = 2, .yd = {1, 2}, .nud = 3, .ud = {1, 2, 3}},              /* 7 */
       {.nyd = 3, .yd = {1, 2, 3}, .nud = 2, .ud = {1, 3}},              /* 8 */
+      {.nyd = 3, .yd = {1, 2, 3}, .nud = 3, .ud = {1, 2, 3}},           /* 9 */
       {.nyd = 3, .yd = {1, 2, 3}, .nud = 3, .ud = {1, 2, 3}, .cst = 1}, /* 10 */
   };
   for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)

@@ -74,7 +74,7 @@ typedef struct {
   char *fault_names[MAX_SIG];
   char block[128];
   int board;      /* an alarm block's alarms (board = "..."), -1 for a diagnosis */
-  double refresh; /* s between full lists of the board's alarms, 0 none */
+  double refresh; /* wall-clock s between full lists of the board's alarms, 0 none */
   double last_refresh;
 } pub_link;
 
@@ -788,9 +788,12 @@ static void publish_all(live *L, int64_t seq, double t) {
       fdi_residuals_t_publish(L->lcm, p->channel, &m);
     } else if (p->board >= 0) {
       /* changes go out as they happen (on_alarm_change); the whole list now and then, for a
-       * station that joined late */
-      if (!(p->refresh > 0.0) || t - p->last_refresh < p->refresh - 1e-9) continue;
-      p->last_refresh = t;
+       * station that joined late: every `refresh` s of its clock, the wall clock (a lockstep
+       * run may go a thousand times faster than real time, and the list would be most of the
+       * traffic) */
+      double now = wall();
+      if (!(p->refresh > 0.0) || now - p->last_refresh < p->refresh) continue;
+      p->last_refresh = now;
       for (int j = 0; j < fdi_alarm_count(L->e, p->board); j++) {
         fdi_alarm_info a;
         if (fdi_alarm_get(L->e, p->board, j, &a) == FDI_OK)
@@ -904,14 +907,19 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
         fprintf(L->log, "t = %.2f s: sample %lld not sent (--drop)\n", t, (long long)seq);
       if (skip) L->not_sent++;
       if (L->lockstep || k == 0) {
-        /* Until the commands for sample k arrive, say it again every 0.1 s: the diagram may
-         * start after us, or a message may be lost. In real time only the first sample waits,
-         * so that both sides start on the same sample; the clock starts then. */
-        double deadline = wall() + L->peer_timeout;
+        /* Until the commands for sample k arrive, say it again every 0.1 s: a message may be
+         * lost. The first sample is said again after 2 ms, then 4 and 8, then every 10 ms: the
+         * diagram may start after us, and one started beside us listens within milliseconds;
+         * the run starts then, not up to a tenth of a second later. In real time only the
+         * first sample waits, so that both sides start on the same sample; the clock starts
+         * then. */
+        double deadline = wall() + L->peer_timeout, again = k == 0 ? 0.002 : 0.1,
+               most = k == 0 ? 0.01 : 0.1;
         for (;;) {
-          wait_for(L, all_commands_for, seq, fmin(wall() + 0.1, deadline), 0.0);
+          wait_for(L, all_commands_for, seq, fmin(wall() + again, deadline), 0.0);
           if (all_commands_for(L, seq) || stop_requested || wall() >= deadline) break;
           if (!skip) publish_all(L, seq, t);
+          again = fmin(2.0 * again, most);
         }
         for (int i = 0; i < L->n_sub; i++)
           if (!has_sample(&L->sub[i], seq) && !stop_requested) {

@@ -22,6 +22,9 @@
 #include <sys/time.h>
 #include <time.h>
 #include <unistd.h>
+#ifdef __linux__
+#include <linux/filter.h>
+#endif
 
 enum {
   MAX_CHANNELS = 32,
@@ -59,6 +62,7 @@ struct fdi_udpm_rx {
   unsigned char *buf; /* BATCH datagrams of DATAGRAM bytes */
   uint64_t datagrams;
   long discarded;
+  int filter_wanted, filtering; /* the kernel drops what nobody here subscribed to */
 };
 
 int fdi_udpm_rx_applies(const char *url) { return url && strncmp(url, "udpm://", 7) == 0; }
@@ -121,6 +125,7 @@ fdi_udpm_rx *fdi_udpm_rx_open(const char *url, lcm_t *lcm, char *err, size_t len
     return NULL;
   }
   rx->lcm = lcm;
+  rx->filter_wanted = 1;
   rx->fd = socket(AF_INET, SOCK_DGRAM, 0);
   const char *step = "socket";
   int one = 1;
@@ -151,6 +156,76 @@ fail:
   return NULL;
 }
 
+/* The socket filter: every short message (LC02) whose channel is none of ours is dropped by the
+ * kernel as it arrives, before it takes room in the socket's buffer or a system call to read.
+ * The group carries everything published on it, our own messages and other programs' traffic
+ * included: in a lockstep run two of the three datagrams of a sample reach each process for
+ * nothing. The program compares the channel, its NUL included, with each subscribed name (in
+ * words, then bytes, so that no load reads past a short datagram's end: a load out of bounds
+ * ends a classic BPF program with "drop"). Fragments (LC03), datagrams too short for the
+ * header and anything else pass, for datagram() to judge and count. Offsets count from the UDP
+ * header (8 bytes): the magic is at 8, the channel at 16. */
+#if defined(__linux__) && defined(SO_ATTACH_FILTER)
+enum { FILTER_MAX = 7 + MAX_CHANNELS * (2 * (64 / 4 + 3) + 1) };
+
+static void put_insn(struct sock_filter *prog, int *n, uint16_t code, uint8_t jt, uint8_t jf,
+                     uint32_t k) {
+  prog[(*n)++] = (struct sock_filter){.code = code, .jt = jt, .jf = jf, .k = k};
+}
+
+static int attach_filter(fdi_udpm_rx *rx) {
+  static const uint32_t ACCEPT = 0xffffffffu, DROP = 0, MAGIC_AT = 8, CHANNEL_AT = 16;
+  struct sock_filter prog[FILTER_MAX];
+  int n = 0;
+  put_insn(prog, &n, BPF_LD | BPF_W | BPF_LEN, 0, 0, 0); /* too short for a header: pass */
+  put_insn(prog, &n, BPF_JMP | BPF_JGE | BPF_K, 1, 0, CHANNEL_AT);
+  put_insn(prog, &n, BPF_RET | BPF_K, 0, 0, ACCEPT);
+  put_insn(prog, &n, BPF_LD | BPF_W | BPF_ABS, 0, 0, MAGIC_AT);
+  put_insn(prog, &n, BPF_JMP | BPF_JEQ | BPF_K, 1, 0, MAGIC_SHORT);
+  put_insn(prog, &n, BPF_RET | BPF_K, 0, 0, ACCEPT);
+  for (int c = 0; c < rx->n_sub; c++) {
+    const unsigned char *name = (const unsigned char *)rx->sub[c].name;
+    int len = (int)strlen(rx->sub[c].name) + 1, words = len / 4, pieces = words + len % 4;
+    for (int j = 0; j < pieces; j++) {
+      int at = j < words ? 4 * j : 4 * words + (j - words);
+      uint32_t v = j < words ? be32(name + at) : name[at];
+      put_insn(prog, &n, BPF_LD | (j < words ? BPF_W : BPF_B) | BPF_ABS, 0, 0,
+               CHANNEL_AT + (uint32_t)at);
+      /* not this name: on to the next one, past the rest of this block and its accept */
+      put_insn(prog, &n, BPF_JMP | BPF_JEQ | BPF_K, 0, (uint8_t)(2 * (pieces - j) - 1), v);
+    }
+    put_insn(prog, &n, BPF_RET | BPF_K, 0, 0, ACCEPT);
+  }
+  put_insn(prog, &n, BPF_RET | BPF_K, 0, 0, DROP);
+  struct sock_fprog fp = {.len = (unsigned short)n, .filter = prog};
+  return setsockopt(rx->fd, SOL_SOCKET, SO_ATTACH_FILTER, &fp, sizeof fp) == 0;
+}
+
+static void detach_filter(fdi_udpm_rx *rx) {
+  int zero = 0;
+  setsockopt(rx->fd, SOL_SOCKET, SO_DETACH_FILTER, &zero, sizeof zero);
+}
+#else
+static int attach_filter(fdi_udpm_rx *rx) {
+  (void)rx;
+  return 0;
+}
+static void detach_filter(fdi_udpm_rx *rx) { (void)rx; }
+#endif
+
+/* A failed attach leaves the socket taking everything (an older filter would drop the channel
+ * just subscribed): datagram() still skips what is not ours, only with more work. */
+static void update_filter(fdi_udpm_rx *rx) {
+  rx->filtering = rx->filter_wanted && rx->n_sub > 0 && attach_filter(rx);
+  if (!rx->filtering) detach_filter(rx);
+}
+
+int fdi_udpm_rx_kernel_filter(fdi_udpm_rx *rx, int on) {
+  rx->filter_wanted = on;
+  update_filter(rx);
+  return rx->filtering;
+}
+
 int fdi_udpm_rx_subscribe(fdi_udpm_rx *rx, const char *channel, lcm_msg_handler_t handler,
                           void *user) {
   if (rx->n_sub >= MAX_CHANNELS || strlen(channel) > LCM_MAX_CHANNEL_NAME_LENGTH) return -1;
@@ -158,6 +233,7 @@ int fdi_udpm_rx_subscribe(fdi_udpm_rx *rx, const char *channel, lcm_msg_handler_
   snprintf(s->name, sizeof s->name, "%s", channel);
   s->handler = handler;
   s->user = user;
+  update_filter(rx);
   return 0;
 }
 

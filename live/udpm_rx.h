@@ -29,6 +29,12 @@ fdi_udpm_rx *fdi_udpm_rx_open(const char *url, lcm_t *lcm, char *err, size_t len
  * characters, LCM's limit); -1 otherwise. */
 int fdi_udpm_rx_subscribe(fdi_udpm_rx *rx, const char *channel, lcm_msg_handler_t handler,
                           void *user);
+/* on nonzero (the default): the kernel drops short messages on channels not subscribed here,
+ * before they are queued (where the system has socket filters); 0: every datagram is read and
+ * judged here. Returns 1 when the kernel filters (from the first subscription on). A malformed
+ * datagram that begins like a short message is then dropped unread too, and not counted by
+ * fdi_udpm_rx_discarded. */
+int fdi_udpm_rx_kernel_filter(fdi_udpm_rx *rx, int on);
 /* Handles every datagram waiting; when none is, waits up to timeout_ms (0: does not wait) for
  * one. Returns the number of messages handed to handlers, -1 when the socket fails. */
 int fdi_udpm_rx_handle(fdi_udpm_rx *rx, int timeout_ms);

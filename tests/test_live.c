@@ -793,6 +793,53 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
 }
 
 /* The same run on a pseudo-terminal (script(1) gives it one): the view draws in place. */
+static void count_message(const lcm_recv_buf_t *rb, const char *ch, void *user) {
+  (void)rb, (void)ch;
+  ++*(int *)user;
+}
+
+/* The board's whole list goes out every `refresh` s of the wall clock, for a station that joins
+ * late: a fault-free lockstep run of 5000 samples (3400 s of process time) takes a fraction of
+ * a second and sends it once (counted by the process time, every 10 s, it was 340 lists of 6
+ * alarms: most of the run's traffic after the samples and commands). */
+static void test_alarm_lists_follow_the_wall_clock_in_lockstep(void **state) {
+  (void)state;
+  char url[128], cmd[2048];
+  url_for(14, url, sizeof url);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  int alarms = 0;
+  lcm_subscribe(lcm, "FDI_ALARMS", count_message, &alarms);
+  double t0 = now_s();
+  snprintf(cmd, sizeof cmd, "exec %s/fdi plant --lcm '%s' -n 5000 %s 2> %s/tests/live14_plant.log",
+           build_dir(), url, plant_cfg, build_dir());
+  pid_t plant = spawn(cmd);
+  snprintf(cmd, sizeof cmd, "exec %s/fdi run --lcm '%s' -n 5000 %s 2> %s/tests/live14_diagram.log",
+           build_dir(), url, diagram_cfg, build_dir());
+  pid_t diagram = spawn(cmd);
+  int st[2] = {-1, -1}, done = 0;
+  pid_t pid[2] = {plant, diagram};
+  while (done < 2) {
+    lcm_handle_timeout(lcm, 10);
+    for (int i = 0; i < 2; i++)
+      if (pid[i] > 0 && waitpid(pid[i], &st[i], WNOHANG) == pid[i]) pid[i] = 0, done++;
+  }
+  double took = now_s() - t0;
+  for (int i = 0; i < 20; i++) lcm_handle_timeout(lcm, 10); /* what is still on its way */
+  lcm_destroy(lcm);
+  assert_true(WIFEXITED(st[0]) && WEXITSTATUS(st[0]) == 0);
+  assert_true(WIFEXITED(st[1]) && WEXITSTATUS(st[1]) == 0);
+  char path[512];
+  snprintf(path, sizeof path, "%s/tests/live14_diagram.log", build_dir());
+  char *log = read_text(path);
+  assert_non_null(strstr(log, "no alarm was raised")); /* so every FDI_ALARMS message is a list */
+  free(log);
+  int lists_due = 1 + (int)(took / 10.0);
+  if (alarms < 1 || alarms > 6 * lists_due)
+    fail_msg("%d alarm messages in %.2f s: at most %d list(s) of 6 were due", alarms, took,
+             lists_due);
+}
+
 static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   (void)state;
   if (system("command -v script > /dev/null") != 0) skip();
@@ -840,6 +887,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lockstep_over_udpm_is_bit_identical_to_one_process),
       cmocka_unit_test(test_lockstep_with_lcms_receive_thread_and_no_spin_is_the_same),
+      cmocka_unit_test(test_alarm_lists_follow_the_wall_clock_in_lockstep),
       cmocka_unit_test(test_lost_sample_turns_inputs_bad_and_raises_a_communication_alarm),
       cmocka_unit_test(test_malformed_messages_are_counted_and_rejected),
       cmocka_unit_test(test_a_lost_peer_ends_the_run_with_status_1),

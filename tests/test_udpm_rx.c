@@ -1,6 +1,7 @@
 /* test_udpm_rx.c - the direct udpm receiver (live/udpm_rx.c) against messages LCM publishes:
- * short and fragmented ones byte for byte, unsubscribed channels left alone, malformed datagrams
- * counted and skipped, LCM's own receiver on the same group unaffected, bad URLs refused. */
+ * short and fragmented ones byte for byte, unsubscribed channels left alone (dropped by the
+ * kernel's filter), malformed datagrams counted and skipped, LCM's own receiver on the same group
+ * unaffected, bad URLs refused. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <lcm/lcm.h>
@@ -100,15 +101,17 @@ static size_t put32(unsigned char *p, uint32_t v) {
   return 4;
 }
 
-static void test_malformed_datagrams_are_counted_and_skipped(void **state) {
-  (void)state;
+/* The five malformed datagrams below, then a good message, to a receiver with the kernel's
+ * filter on or off: the good message arrives, and only it; returns how many were discarded. */
+static long malformed_then_good(int test, int filter) {
   char url[128], err[256];
-  url_for(2, url, sizeof url);
+  url_for(test, url, sizeof url);
   lcm_t *lcm = lcm_create(url);
   fdi_udpm_rx *rx = fdi_udpm_rx_open(url, lcm, err, sizeof err);
   assert_non_null(rx);
   got_t g = {0};
   fdi_udpm_rx_subscribe(rx, "FDI_A", keep, &g);
+  assert_int_equal(fdi_udpm_rx_kernel_filter(rx, filter), filter);
   unsigned char d[128];
   /* 1: too short for a header; 2: a wrong magic; 3: a channel without its NUL; 4: a channel of
    * 70 characters; 5: a fragment that says it lies beyond its message's end */
@@ -134,8 +137,45 @@ static void test_malformed_datagrams_are_counted_and_skipped(void **state) {
   assert_int_equal(g.count, 1);
   assert_int_equal(g.size, 2);
   assert_memory_equal(g.data, "ok", 2);
-  assert_int_equal(fdi_udpm_rx_discarded(rx), 5);
+  long discarded = fdi_udpm_rx_discarded(rx);
   free(g.data);
+  fdi_udpm_rx_close(rx);
+  lcm_destroy(lcm);
+  return discarded;
+}
+
+/* Read here, all five are counted; with the kernel's filter the two that look like short
+ * messages on a channel not subscribed (3 and 4) never reach the socket. */
+static void test_malformed_datagrams_are_counted_and_skipped(void **state) {
+  (void)state;
+  assert_int_equal(malformed_then_good(2, 0), 5);
+  assert_int_equal(malformed_then_good(4, 1), 3);
+}
+
+/* Traffic on channels nobody here listens to (another program's, our own publications) is
+ * dropped by the kernel: a flood of it, never read, leaves room in the socket's buffer for the
+ * one message that matters. Read here, the flood would fill the buffer (a few hundred small
+ * datagrams with the usual limits) and that message would be lost. */
+static void test_unsubscribed_traffic_does_not_crowd_out_a_subscribed_message(void **state) {
+  (void)state;
+  char url[128], err[256];
+  url_for(5, url, sizeof url);
+  lcm_t *lcm = lcm_create(url);
+  fdi_udpm_rx *rx = fdi_udpm_rx_open(url, lcm, err, sizeof err);
+  assert_non_null(rx);
+  got_t mine = {0}, others = {0};
+  fdi_udpm_rx_subscribe(rx, "FDI_MINE", keep, &mine);
+  unsigned char payload[200] = {0};
+  for (int k = 0; k < 5000; k++) assert_int_equal(lcm_publish(lcm, "FDI_OTHER", payload, 200), 0);
+  assert_int_equal(lcm_publish(lcm, "FDI_MINE", "here", 4), 0);
+  fdi_udpm_rx_subscribe(rx, "FDI_LATE", keep, &others); /* the filter, rebuilt, keeps MINE */
+  assert_int_equal(lcm_publish(lcm, "FDI_MINE", "again", 5), 0);
+  handle_until(rx, &mine, 2);
+  assert_int_equal(mine.count, 2);
+  assert_memory_equal(mine.data, "again", 5);
+  assert_int_equal(others.count, 0);
+  assert_int_equal(fdi_udpm_rx_discarded(rx), 0);
+  free(mine.data);
   fdi_udpm_rx_close(rx);
   lcm_destroy(lcm);
 }
@@ -195,6 +235,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_short_and_fragmented_messages_arrive_byte_for_byte),
       cmocka_unit_test(test_malformed_datagrams_are_counted_and_skipped),
+      cmocka_unit_test(test_unsubscribed_traffic_does_not_crowd_out_a_subscribed_message),
       cmocka_unit_test(test_lcm_receivers_on_the_group_still_hear_everything),
       cmocka_unit_test(test_bad_urls_are_refused_with_the_reason),
   };

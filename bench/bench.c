@@ -433,6 +433,13 @@ int main(int argc, char **argv) {
               "{ name = \"b\"; type = \"static_limits\"; x_min = -1.0; x_max = 1.0; bins = 5; "
               "min_count = 2; learn = 2000; settle_inputs = 1; settle_time = 2.0; band_s = 10.0; }",
               "\"src.OUT -> b.X\", \"src.OUT -> b.Y\", \"src.OUT -> b.S\"");
+  /* the same with a 60 s window (600 samples): the window's extremes are monotonic queues, so
+   * the scan should cost about the same */
+  bench_block(
+      "block.static_limits(5,600)",
+      "{ name = \"b\"; type = \"static_limits\"; x_min = -1.0; x_max = 1.0; bins = 5; "
+      "min_count = 2; learn = 2000; settle_inputs = 1; settle_time = 60.0; band_s = 10.0; }",
+      "\"src.OUT -> b.X\", \"src.OUT -> b.Y\", \"src.OUT -> b.S\"");
 
   /* RLS, 3 outputs x 5 regressors (y(k-1) of 3 outputs, u(k-1) of 2 inputs), fuzzy forgetting:
    * per output a UD update of 5 parameters and a Mamdani inference. */

@@ -20,8 +20,11 @@
  *
  * A bin with fewer than `min_count` learnt samples has no curve: X there (or outside
  * [x_min, x_max]) gives UNCERTAIN outputs and no symptom. BAD inputs: outputs BAD, settling
- * restarts. Memory: a ring of settle_time / Ts samples per watched signal (load time).
+ * restarts. Memory: a ring of settle_time / Ts samples per watched signal (load time), and
+ * for each a window maximum and minimum kept as monotonic queues (each sample enters and leaves
+ * each queue once), so a scan costs the same for a settling window of 5 samples or 5000.
  */
+#include <stdint.h>
 #include <string.h>
 
 #include "builtin.h"
@@ -134,10 +137,18 @@ static const fdi_port_desc outputs[] = {
     {.name = "LEARNING", .description = "1 while learning"},
 };
 
+/* A monotonic queue of ring slots: the window's samples that may still become its maximum
+ * (values decreasing from the front) or minimum (increasing); the front is the extreme. */
+typedef struct {
+  int head, len;
+} slot_queue;
+
 typedef struct {
   double xmin, xmax, k, min_sigma, band_x, band_s[MAX_S];
   int bins, min_count, learn, ns, n_ring;
-  double *ring; /* n_ring x (1 + ns): X then S, oldest overwritten (extra memory) */
+  double *ring;  /* n_ring x (1 + ns): X then S, oldest overwritten (extra memory) */
+  int32_t *slot; /* 2 (1 + ns) queues of n_ring slots: the max and min of each signal */
+  slot_queue q[2 * (1 + MAX_S)];
   long filled, pos;
   long count[MAX_BINS];
   double mx[MAX_BINS], my[MAX_BINS], cxx[MAX_BINS], cxy[MAX_BINS], cyy[MAX_BINS]; /* co-moments */
@@ -151,12 +162,19 @@ static int ring_len(const fdi_param_value *p, double dt) {
 }
 
 static size_t sl_extra(const fdi_param_value *p, double dt) {
-  return (size_t)ring_len(p, dt) * (size_t)(1 + p[P_WATCH].integer) * sizeof(double);
+  size_t per_sample = (size_t)(1 + p[P_WATCH].integer) * (sizeof(double) + 2 * sizeof(int32_t));
+  return (size_t)ring_len(p, dt) * per_sample;
+}
+
+static void empty_window(sl_state *s) {
+  s->filled = 0;
+  memset(s->q, 0, sizeof s->q);
 }
 
 static void sl_reset(void *state) {
   sl_state *s = state;
-  s->filled = s->pos = 0;
+  empty_window(s);
+  s->pos = 0;
   memset(s->count, 0, sizeof s->count);
   memset(s->mx, 0, sizeof s->mx);
   memset(s->my, 0, sizeof s->my);
@@ -184,23 +202,51 @@ static fdi_status sl_init(void *state, fdi_init_ctx *ctx) {
   for (int i = 0; i < s->ns; i++) s->band_s[i] = fdi_param_elem(&p[P_BAND_S], i);
   s->n_ring = ring_len(p, ctx->dt);
   s->ring = ctx->extra;
+  s->slot = (int32_t *)(s->ring + (size_t)s->n_ring * (size_t)(1 + s->ns));
   sl_reset(s);
   return FDI_OK;
+}
+
+/* The sample just written at slot pos enters the queues of each signal. `full`: that slot held
+ * the window's oldest sample, which leaves (if still queued it is at the front: every later
+ * sample entered after it). Entries the new value dominates leave from the back: they can no
+ * longer be the window's extreme. */
+static void window_push(sl_state *s, int full) {
+  const int w = 1 + s->ns, n = s->n_ring, pos = (int)s->pos;
+  for (int c = 0; c < w; c++) {
+    double v = s->ring[pos * w + c];
+    for (int m = 0; m < 2; m++) { /* m = 0: the maximum's queue, 1: the minimum's */
+      slot_queue *q = &s->q[2 * c + m];
+      int32_t *slot = s->slot + (size_t)(2 * c + m) * (size_t)n;
+      if (full && q->len > 0 && slot[q->head] == pos)
+        q->head = q->head + 1 < n ? q->head + 1 : 0, q->len--;
+      while (q->len > 0) {
+        int back = q->head + q->len - 1;
+        double b = s->ring[slot[back < n ? back : back - n] * w + c];
+        if (m == 0 ? b > v : b < v) break;
+        q->len--;
+      }
+      int at = q->head + q->len;
+      slot[at < n ? at : at - n] = pos;
+      q->len++;
+    }
+  }
+}
+
+/* The window's extreme of signal c: m = 0 its maximum, 1 its minimum. */
+static double window_extreme(const sl_state *s, int c, int m) {
+  const slot_queue *q = &s->q[2 * c + m];
+  return s
+      ->ring[s->slot[(size_t)(2 * c + m) * (size_t)s->n_ring + (size_t)q->head] * (1 + s->ns) + c];
 }
 
 /* Whether every watched signal stayed within its band over the ring (full). */
 static int settled(const sl_state *s) {
   if (s->filled < s->n_ring) return 0;
-  const int w = 1 + s->ns;
-  for (int c = 0; c < w; c++) {
+  for (int c = 0; c < 1 + s->ns; c++) {
     double band = c == 0 ? s->band_x : s->band_s[c - 1];
     if (c == 0 && band <= 0.0) continue;
-    double lo = INFINITY, hi = -INFINITY;
-    for (int r = 0; r < s->n_ring; r++) {
-      double v = s->ring[r * w + c];
-      lo = fmin(lo, v), hi = fmax(hi, v);
-    }
-    if (hi - lo > band) return 0;
+    if (window_extreme(s, c, 0) - window_extreme(s, c, 1) > band) return 0;
   }
   return 1;
 }
@@ -247,19 +293,20 @@ static void sl_step(void *state, const fdi_io *io) {
   int have_s = s->ns > 0 && io->in_connected[2];
   if (have_s && !fdi_all_usable(S, s->ns, &qs)) qs = FDI_BAD;
   if (q == FDI_BAD || qs == FDI_BAD) {
-    s->filled = 0; /* settling starts again after the gap */
+    empty_window(s); /* settling starts again after the gap */
     upper->q = lower->q = dev->q = out->q = FDI_BAD;
     fdi_set(set, 0.0, FDI_GOOD);
     fdi_set(lrn, s->learning, FDI_GOOD);
     return;
   }
   q = fdi_worst(q, qs);
-  const int w = 1 + s->ns;
+  const int w = 1 + s->ns, full = s->filled == s->n_ring;
   double *slot = s->ring + s->pos * w;
   slot[0] = x->v;
   for (int i = 0; i < s->ns; i++) slot[1 + i] = have_s ? S[i].v : 0.0;
+  window_push(s, full);
   s->pos = (s->pos + 1) % s->n_ring;
-  if (s->filled < s->n_ring) s->filled++;
+  if (!full) s->filled++;
   int steady = settled(s);
   /* learning: the first `learn` settled samples, or while LEARN is high */
   if (s->learn == 0)

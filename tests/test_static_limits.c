@@ -97,6 +97,53 @@ static void test_settling_and_missing_curves(void **state) {
   assert_non_null(strstr(msg, "must exceed x_min"));
 }
 
+/* The settling window's max - min, kept by monotonic queues, against the plain scan of the last
+ * settle_time / Ts + 1 samples: X and S random walks with jumps (so SETTLED changes both ways),
+ * values rounded to 0.1 at times (ties), and a BAD sample now and then (the window starts
+ * again). SETTLED must be the brute-force answer at every one of 20 000 samples. */
+static void test_settling_window_equals_the_plain_scan(void **state) {
+  (void)state;
+  enum { N = 20000, WINDOW = 51 }; /* settle_time 50 s at 1 s: 51 samples */
+  fdi_engine *e = limits("settle_inputs = 1; settle_time = 50.0; band_s = 0.5; band_x = 0.8;");
+  static double xs[N], ss[N];
+  unsigned long long r = 12345;
+  double x = 5.0, sv = 1.0;
+  long since_bad = 0, n_settled = 0, n_moving = 0;
+  for (int k = 0; k < N; k++) {
+    r = r * 6364136223846793005ull + 1442695040888963407ull;
+    double u1 = (double)(r >> 11) / 9007199254740992.0;
+    r = r * 6364136223846793005ull + 1442695040888963407ull;
+    double u2 = (double)(r >> 11) / 9007199254740992.0;
+    x += 0.03 * (u1 - 0.5) + (u1 < 0.004 ? 1.0 : u1 > 0.996 ? -1.0 : 0.0);
+    sv += 0.02 * (u2 - 0.5) + (u2 < 0.003 ? 0.7 : 0.0);
+    if ((k / 700) % 2) x = round(x * 10.0) / 10.0, sv = round(sv * 10.0) / 10.0;
+    int bad = k % 997 == 500;
+    if (bad) {
+      assert_int_equal(fdi_engine_write(e, ref_of(e, "y.OUT"), NAN, FDI_GOOD), FDI_OK);
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      since_bad = 0;
+      continue;
+    }
+    put(e, x, 1.0, sv, 0.0);
+    xs[since_bad] = x, ss[since_bad] = sv;
+    since_bad++;
+    int want = 0;
+    if (since_bad >= WINDOW) {
+      double xlo = INFINITY, xhi = -INFINITY, slo = INFINITY, shi = -INFINITY;
+      for (long i = since_bad - WINDOW; i < since_bad; i++) {
+        xlo = fmin(xlo, xs[i]), xhi = fmax(xhi, xs[i]);
+        slo = fmin(slo, ss[i]), shi = fmax(shi, ss[i]);
+      }
+      want = xhi - xlo <= 0.8 && shi - slo <= 0.5;
+    }
+    double got = value_of(e, "m.SETTLED");
+    if (got != want) fail_msg("sample %d: SETTLED %g, the plain scan says %d", k, got, want);
+    n_settled += want, n_moving += !want;
+  }
+  assert_true(n_settled > N / 10 && n_moving > N / 10); /* both answers tested */
+  fdi_engine_free(e);
+}
+
 /* configs/three_tank_static_limits.cfg: learning to 180 000 s, normal to 240 000 s, then the
  * h3 sensor 8 mm low. No settled normal point outside the band; nearly every settled faulty one
  * outside (at least 99 %); and the faulty h3 readings inside the range h3 covered while
@@ -132,6 +179,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_band_is_the_closed_form),
       cmocka_unit_test(test_settling_and_missing_curves),
+      cmocka_unit_test(test_settling_window_equals_the_plain_scan),
       cmocka_unit_test(test_three_tank_experiment),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -207,6 +207,11 @@ static fdi_status sl_init(void *state, fdi_init_ctx *ctx) {
   return FDI_OK;
 }
 
+/* The slots of signal c's queue m (0: its maximum's, 1: its minimum's). */
+static int32_t *queue_slots(const sl_state *s, int c, int m) {
+  return s->slot + (size_t)(2 * c + m) * (size_t)s->n_ring;
+}
+
 /* The sample just written at slot pos enters the queues of each signal. `full`: that slot held
  * the window's oldest sample, which leaves (if still queued it is at the front: every later
  * sample entered after it). Entries the new value dominates leave from the back: they can no
@@ -215,9 +220,9 @@ static void window_push(sl_state *s, int full) {
   const int w = 1 + s->ns, n = s->n_ring, pos = (int)s->pos;
   for (int c = 0; c < w; c++) {
     double v = s->ring[pos * w + c];
-    for (int m = 0; m < 2; m++) { /* m = 0: the maximum's queue, 1: the minimum's */
+    for (int m = 0; m < 2; m++) {
       slot_queue *q = &s->q[2 * c + m];
-      int32_t *slot = s->slot + (size_t)(2 * c + m) * (size_t)n;
+      int32_t *slot = queue_slots(s, c, m);
       if (full && q->len > 0 && slot[q->head] == pos)
         q->head = q->head + 1 < n ? q->head + 1 : 0, q->len--;
       while (q->len > 0) {
@@ -235,9 +240,7 @@ static void window_push(sl_state *s, int full) {
 
 /* The window's extreme of signal c: m = 0 its maximum, 1 its minimum. */
 static double window_extreme(const sl_state *s, int c, int m) {
-  const slot_queue *q = &s->q[2 * c + m];
-  return s
-      ->ring[s->slot[(size_t)(2 * c + m) * (size_t)s->n_ring + (size_t)q->head] * (1 + s->ns) + c];
+  return s->ring[queue_slots(s, c, m)[s->q[2 * c + m].head] * (1 + s->ns) + c];
 }
 
 /* Whether every watched signal stayed within its band over the ring (full). */

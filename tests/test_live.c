@@ -793,6 +793,51 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
 }
 
 /* The same run on a pseudo-terminal (script(1) gives it one): the view draws in place. */
+typedef struct {
+  double at[16]; /* when each copy of sample 0 was heard */
+  int n;
+} first_sample;
+
+static void on_first_sample(const lcm_recv_buf_t *rb, const char *ch, void *user) {
+  (void)ch;
+  first_sample *f = user;
+  fdi_signals_t m;
+  if (fdi_signals_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0) return;
+  if (m.seq == 0 && f->n < 16) f->at[f->n++] = now_s();
+  fdi_signals_t_decode_cleanup(&m);
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+/* A plant with no diagram yet says its first sample again soon (2, 4, 8 ms, then every 10 ms),
+ * so that a diagram started a moment later begins the run at once: the gaps between the copies
+ * heard are milliseconds, not the 0.1 s of the repeats for later samples. */
+static void test_the_first_sample_is_repeated_within_milliseconds(void **state) {
+  (void)state;
+  char url[128], cmd[2048];
+  url_for(15, url, sizeof url);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  first_sample f = {.n = 0};
+  lcm_subscribe(lcm, "FDI_SENSORS", on_first_sample, &f);
+  snprintf(cmd, sizeof cmd, "exec %s/fdi plant --lcm '%s' -n 10 %s 2> /dev/null", build_dir(), url,
+           plant_cfg);
+  pid_t plant = spawn(cmd);
+  double until = now_s() + 3.0;
+  while (f.n < 11 && now_s() < until) lcm_handle_timeout(lcm, 10);
+  kill(plant, SIGTERM);
+  wait_exit(plant);
+  lcm_destroy(lcm);
+  if (f.n < 11) fail_msg("%d copies of sample 0 heard in 3 s", f.n);
+  double gap[10];
+  for (int i = 0; i < 10; i++) gap[i] = f.at[i + 1] - f.at[i];
+  qsort(gap, 10, sizeof gap[0], cmp_double);
+  if (gap[5] > 0.05) fail_msg("median gap between copies of sample 0: %.3f s", gap[5]);
+}
+
 static void count_message(const lcm_recv_buf_t *rb, const char *ch, void *user) {
   (void)rb, (void)ch;
   ++*(int *)user;
@@ -888,6 +933,7 @@ int main(void) {
       cmocka_unit_test(test_lockstep_over_udpm_is_bit_identical_to_one_process),
       cmocka_unit_test(test_lockstep_with_lcms_receive_thread_and_no_spin_is_the_same),
       cmocka_unit_test(test_alarm_lists_follow_the_wall_clock_in_lockstep),
+      cmocka_unit_test(test_the_first_sample_is_repeated_within_milliseconds),
       cmocka_unit_test(test_lost_sample_turns_inputs_bad_and_raises_a_communication_alarm),
       cmocka_unit_test(test_malformed_messages_are_counted_and_rejected),
       cmocka_unit_test(test_a_lost_peer_ends_the_run_with_status_1),

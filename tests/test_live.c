@@ -792,7 +792,6 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   free(text);
 }
 
-/* The same run on a pseudo-terminal (script(1) gives it one): the view draws in place. */
 typedef struct {
   double at[16]; /* when each copy of sample 0 was heard */
   int n;
@@ -885,6 +884,7 @@ static void test_alarm_lists_follow_the_wall_clock_in_lockstep(void **state) {
              lists_due);
 }
 
+/* The same run on a pseudo-terminal (script(1) gives it one): the view draws in place. */
 static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   (void)state;
   if (system("command -v script > /dev/null") != 0) skip();

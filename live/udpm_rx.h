@@ -9,7 +9,8 @@
  * udpm:// URL, as every LCM receiver on the host does, parses LCM's datagram format (short
  * messages and fragmented ones) and calls the handlers on the caller's thread; publishing stays
  * with lcm_publish, so the traffic is LCM's and lcm-spy, lcm-logger and other LCM programs see
- * it unchanged. Channels are matched by name, exactly.
+ * it unchanged. Channels are matched by name, exactly; a socket filter has the kernel drop the
+ * short messages of channels nobody here subscribed to before they are queued.
  */
 #ifndef FDI_LIVE_UDPM_RX_H
 #define FDI_LIVE_UDPM_RX_H
@@ -29,7 +30,7 @@ fdi_udpm_rx *fdi_udpm_rx_open(const char *url, lcm_t *lcm, char *err, size_t len
  * characters, LCM's limit); -1 otherwise. */
 int fdi_udpm_rx_subscribe(fdi_udpm_rx *rx, const char *channel, lcm_msg_handler_t handler,
                           void *user);
-/* on nonzero (the default): the kernel drops short messages on channels not subscribed here,
+/* `on` nonzero (the default): the kernel drops short messages on channels not subscribed here,
  * before they are queued (where the system has socket filters); 0: every datagram is read and
  * judged here. Returns 1 when the kernel filters (from the first subscription on). A malformed
  * datagram that begins like a short message is then dropped unread too, and not counted by

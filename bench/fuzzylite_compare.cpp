@@ -57,8 +57,24 @@ static fl::Engine *theirs(int resolution, fl::InputVariable **de, fl::InputVaria
   return e;
 }
 
+// ns per inference of one timed pass of fuzzylite at one resolution over the N inputs; the
+// largest difference from `exact` goes into *worst.
+static double their_pass(fl::Engine *e, fl::InputVariable *de, fl::InputVariable *lam,
+                         fl::OutputVariable *out, const double *x1, const double *x2,
+                         const double *exact, int n, double *worst) {
+  auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < n; i++) {
+    de->setValue(x1[i]);
+    lam->setValue(x2[i]);
+    e->process();
+    *worst = std::fmax(*worst, std::fabs(out->getValue() - exact[i]));
+  }
+  return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() /
+         (double)n;
+}
+
 int main() {
-  const int N = 2000;
+  const int N = 2000, ROUNDS = 15;
   fdi_fis f = ours();
   double x1[N], x2[N], exact[N];
   unsigned long s = 2024;
@@ -68,10 +84,17 @@ int main() {
     s = s * 6364136223846793005ul + 1442695040888963407ul;
     x2[i] = 0.8 + 0.2 * (double)(s >> 11) / 9007199254740992.0;
   }
-  /* Each figure is the best of several timed passes over the same 2000 inputs (this machine is
-   * shared: the best pass is the one least disturbed), for both libraries alike. */
-  double ns_ours = 1e300;
-  for (int pass = 0; pass < 9; pass++) {
+  const int resolutions[] = {100, 1000, 10000};
+  fl::InputVariable *de[3], *lam[3];
+  fl::OutputVariable *out[3];
+  fl::Engine *e[3];
+  double ns[3] = {1e300, 1e300, 1e300}, worst[3] = {0.0, 0.0, 0.0}, ns_ours = 1e300;
+  for (int k = 0; k < 3; k++) e[k] = theirs(resolutions[k], &de[k], &lam[k], &out[k]);
+  /* Each figure is the best of several timed passes over the same 2000 inputs, the passes of
+   * both libraries taken in turn (this machine is shared and its speed drifts: the best pass is
+   * the one least disturbed, and the two libraries see the same moments). Resolution 10 000
+   * takes 0.4 s a pass: two passes. */
+  for (int round = 0; round < ROUNDS; round++) {
     auto t0 = std::chrono::steady_clock::now();
     for (int rep = 0; rep < 20; rep++)
       for (int i = 0; i < N; i++) exact[i] = fdi_fis_centroid(&f, x1[i], x2[i]);
@@ -79,35 +102,19 @@ int main() {
         ns_ours,
         std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() /
             (20.0 * N));
+    for (int k = 0; k < 3; k++)
+      if (resolutions[k] < 10000 || round >= ROUNDS - 2)
+        ns[k] =
+            std::fmin(ns[k], their_pass(e[k], de[k], lam[k], out[k], x1, x2, exact, N, &worst[k]));
   }
   std::printf("bench %-24s %8.1f ns/inference\n", "fuzzy.exact_centroid", ns_ours);
-  const int resolutions[] = {100, 1000, 10000};
-  for (int r : resolutions) {
-    fl::InputVariable *de, *lam;
-    fl::OutputVariable *out;
-    fl::Engine *e = theirs(r, &de, &lam, &out);
-    double worst = 0.0, ns = 1e300;
-    int passes = r >= 10000 ? 2 : 5;
-    for (int pass = 0; pass < passes; pass++) {
-      auto t0 = std::chrono::steady_clock::now();
-      for (int i = 0; i < N; i++) {
-        de->setValue(x1[i]);
-        lam->setValue(x2[i]);
-        e->process();
-        double v = out->getValue();
-        if (pass == 0) worst = std::fmax(worst, std::fabs(v - exact[i]));
-      }
-      ns = std::fmin(
-          ns,
-          std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() /
-              (double)N);
-    }
+  for (int k = 0; k < 3; k++) {
     char name[64];
-    std::snprintf(name, sizeof name, "fuzzylite.centroid(%d)", r);
+    std::snprintf(name, sizeof name, "fuzzylite.centroid(%d)", resolutions[k]);
     std::printf(
         "bench %-24s %8.1f ns/inference (%.0fx ours); max |difference| %.2e, sampling step %.1e\n",
-        name, ns, ns / ns_ours, worst, 0.2 / r);
-    delete e;
+        name, ns[k], ns[k] / ns_ours, worst[k], 0.2 / resolutions[k]);
+    delete e[k];
   }
   return 0;
 }

@@ -12,6 +12,7 @@
  *     { name = "bias"; blocks = ["bias1", "bias2", "bias3"]; param = "bias";
  *       values = [-4.0, -8.0]; } );        # one cell per value and block; fault = block index
  *   symptoms = "symptoms.OUT";             # optional: recorded per run, a 0/1 column each
+ *   alarms = "board";                      # optional: an alarm block's load per run (EEMUA 191)
  *   set = ["est.eta_max=10"];              # optional: parameters set in every run (as --set)
  *   window = 0.68;                         # optional, s: only events up to onset + window
  *                                          # count as detections (a later one is a miss)
@@ -72,6 +73,7 @@ typedef struct {
   char method_name[MAX_METHODS][64], method_signal[MAX_METHODS][128];
   char symptom_signal[128]; /* optional: a vector port whose elements are recorded per run */
   int n_symptoms;
+  char alarm_block[64]; /* optional: an alarm block whose load is recorded per run */
   int has_window;
   double window; /* s after the onset in which an event is a detection */
   char sets[MAX_SETS][160];
@@ -171,6 +173,8 @@ static int load_study(const char *path, study *s, char *err, size_t len) {
   const char *sym;
   if (config_lookup_string(&cfg, "symptoms", &sym))
     snprintf(s->symptom_signal, sizeof s->symptom_signal, "%s", sym);
+  if (config_lookup_string(&cfg, "alarms", &sym))
+    snprintf(s->alarm_block, sizeof s->alarm_block, "%s", sym);
   const config_setting_t *sc = config_lookup(&cfg, "scenarios");
   for (int i = 0; sc && i < config_setting_length(sc); i++) {
     const config_setting_t *g = config_setting_get_elem(sc, (unsigned)i);
@@ -215,12 +219,17 @@ out:
   return rc;
 }
 
+/* The alarm block's load over one run (fdi_alarm_metrics, EEMUA 191). */
+typedef struct {
+  double annunciated, duration, floods, chattering, standing_max;
+} run_alarms;
+
 /* One run: for each method, the first event's time and value (0 when none). */
 /* `o` carries the command line's overrides, applied to every run before the cell's own. */
 /* The order: the study's `set`, the command line's, the grid entry's (`extra`), the cell's. */
 static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell *c, int seed,
                    double *t_event, int *v_event, double *t_iso, int *v_iso, int *symptom,
-                   char *err, size_t len) {
+                   run_alarms *alarms, char *err, size_t len) {
   char set[256];
   const char *sets[2 * MAX_SETS + 65];
   int n = 0;
@@ -263,6 +272,13 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
     }
     symptom[i] = 0;
   }
+  int board = s->alarm_block[0] ? fdi_engine_find_block(e, s->alarm_block) : -1;
+  if (s->alarm_block[0] && fdi_alarm_count(e, board) < 0) {
+    snprintf(err, len, "%.200s: alarms: '%.60s' is not an alarm block of the config", s->config,
+             s->alarm_block);
+    fdi_engine_free(e);
+    return -1;
+  }
   uint64_t ticks = s->ticks ? s->ticks : fdi_engine_sim_ticks(e);
   for (uint64_t k = 0; k < ticks; k++) {
     double t = fdi_engine_time(e);
@@ -288,6 +304,14 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
         if (v.q != FDI_BAD && v.v > 0.5) symptom[i] = 1;
       }
   }
+  *alarms = (run_alarms){0};
+  fdi_alarm_metrics m;
+  if (board >= 0 && fdi_alarm_get_metrics(e, board, &m) == FDI_OK)
+    *alarms = (run_alarms){.annunciated = m.annunciated,
+                           .duration = m.duration,
+                           .floods = m.floods,
+                           .chattering = m.chattering,
+                           .standing_max = m.standing_max};
   fdi_engine_free(e);
   return 0;
 }
@@ -326,6 +350,9 @@ static void csv_header(const study *s, FILE *f) {
   fprintf(f, "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
              "delay,isolation_delay");
   for (int i = 0; i < s->n_symptoms; i++) fprintf(f, ",symptom_%d", i + 1);
+  if (s->alarm_block[0])
+    fprintf(f, ",alarms_annunciated,alarms_duration,alarms_floods,alarms_chattering,"
+               "alarms_standing_max");
   fputc('\n', f);
 }
 
@@ -346,7 +373,8 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
   {
     double t[MAX_METHODS], ti[MAX_METHODS];
     int v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
-    if (run_one(s, o, grid, &s->cells[0], 1, t, v, ti, vi, sy, err, sizeof err)) {
+    run_alarms al;
+    if (run_one(s, o, grid, &s->cells[0], 1, t, v, ti, vi, sy, &al, err, sizeof err)) {
       fprintf(stderr, "%s\n", err);
       return NULL;
     }
@@ -369,7 +397,8 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
         const cell *c = &s->cells[j / s->runs];
         int seed = (int)(j % s->runs) + 1, v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
         double t[MAX_METHODS], ti[MAX_METHODS];
-        if (run_one(s, o, grid, c, seed, t, v, ti, vi, sy, err, sizeof err)) {
+        run_alarms al;
+        if (run_one(s, o, grid, c, seed, t, v, ti, vi, sy, &al, err, sizeof err)) {
           fprintf(stderr, "%s\n", err);
           _exit(1);
         }
@@ -381,6 +410,9 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
                   s->method_name[m], det, iso, fa, v[m] ? t[m] : -1.0, det ? t[m] - s->onset : -1.0,
                   iso ? ti[m] - s->onset : -1.0);
           for (int i = 0; i < s->n_symptoms; i++) fprintf(f, ",%d", sy[i]);
+          if (s->alarm_block[0])
+            fprintf(f, ",%.0f,%.6g,%.0f,%.0f,%.0f", al.annunciated, al.duration, al.floods,
+                    al.chattering, al.standing_max);
           fputc('\n', f);
         }
         if (write(progress[1], "x", 1) != 1) _exit(1);
@@ -542,6 +574,50 @@ static void count_rows(const study *s, const mc_row *rows, long nrows, mc_count 
   }
 }
 
+/* Per cell: the alarm block's load summed over the runs (from method 0's rows: one a run). */
+typedef struct {
+  long runs, flood_runs, chatter_runs;
+  double annunciated, duration, standing_max;
+} mc_alarm_count;
+
+static void count_alarms(const study *s, const mc_row *rows, long nrows, mc_alarm_count *a) {
+  memset(a, 0, sizeof(mc_alarm_count) * MAX_CELLS);
+  for (long i = 0; i < nrows; i++) {
+    if (rows[i].method != 0) continue;
+    const char *p = rows[i].text; /* after the 13 columns and the symptoms */
+    for (int skip = 0; p && skip < 13 + s->n_symptoms; skip++)
+      p = strchr(p, ','), p = p ? p + 1 : NULL;
+    double n, d, fl, ch, st;
+    if (!p || sscanf(p, "%lf,%lf,%lf,%lf,%lf", &n, &d, &fl, &ch, &st) != 5) continue;
+    mc_alarm_count *c = &a[rows[i].job / s->runs];
+    c->runs++, c->annunciated += n, c->duration += d, c->standing_max += st;
+    c->flood_runs += fl > 0.0, c->chatter_runs += ch > 0.0;
+  }
+}
+
+/* The alarm load per cell: what an operator would see from the board over these runs. */
+static void print_alarm_table(const study *s, const mc_alarm_count *a) {
+  printf("\n| scenario | block | value | alarms of '%s' annunciated per run | per 10 min | runs "
+         "with a flood %% | runs with a chattering alarm %% | most standing alarms, mean | 95 %% "
+         "Wilson: flood; chattering |\n|---|---|---|---|---|---|---|---|---|\n",
+         s->alarm_block);
+  for (int c = 0; c < s->n_cells; c++) {
+    const cell *x = &s->cells[c];
+    const mc_alarm_count *n = &a[c];
+    char val[32] = "-";
+    if (x->fault) snprintf(val, sizeof val, "%g", x->value);
+    long runs = n->runs > 0 ? n->runs : 1;
+    double ci[2][2];
+    wilson(n->flood_runs, n->runs, &ci[0][0], &ci[0][1]);
+    wilson(n->chatter_runs, n->runs, &ci[1][0], &ci[1][1]);
+    printf("| %s | %s | %s | %.2f | %.2f | %.1f | %.1f | %.2f | %.1f-%.1f; %.1f-%.1f |\n",
+           x->scenario, x->block[0] ? x->block : "-", val, n->annunciated / runs,
+           n->duration > 0.0 ? 600.0 * n->annunciated / n->duration : 0.0,
+           100.0 * n->flood_runs / runs, 100.0 * n->chatter_runs / runs, n->standing_max / runs,
+           ci[0][0], ci[0][1], ci[1][0], ci[1][1]);
+  }
+}
+
 static void fill_summary(const study *s, mc_count (*k)[MAX_METHODS], fdi_mc_summary *sum) {
   sum->n_cells = s->n_cells, sum->n_methods = s->n_methods, sum->runs = s->runs;
   for (int m = 0; m < s->n_methods; m++)
@@ -621,9 +697,10 @@ static int write_csv(const study *s, const char *path, const mc_row *rows, long 
 /* With -o, one CSV of every entry's runs: the columns of a study's CSV after grid (the entry's
  * index, from 0) and its setting. */
 static int sweep(study *s, const fdi_mc_options *o, const char *label) {
-  printf("| %s | method | false alarms %% | detected %% (mean over fault cells) | isolated %% "
-         "|\n|---|---|---|---|---|\n",
-         label);
+  int load = s->alarm_block[0] != 0; /* a column for the board's load without faults */
+  printf("| %s | method | false alarms %% | detected %% (mean over fault cells) | isolated %% |%s"
+         "\n|---|---|---|---|---|%s\n",
+         label, load ? " alarms per 10 min (fault-free) |" : "", load ? "---|" : "");
   FILE *csv = NULL;
   if (o->output) {
     csv = fopen(o->output, "w");
@@ -635,6 +712,7 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
     csv_header(s, csv);
   }
   static mc_count k[MAX_CELLS][MAX_METHODS];
+  static mc_alarm_count a[MAX_CELLS];
   for (int g = 0; g < s->n_grid; g++) {
     long nrows = 0;
     mc_row *rows = run_jobs(s, o, g, &nrows);
@@ -643,6 +721,7 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
       return 1;
     }
     count_rows(s, rows, nrows, k);
+    count_alarms(s, rows, nrows, a);
     for (long i = 0; csv && i < nrows; i++) {
       fprintf(csv, "%d,\"", g); /* the setting quoted: an array value has commas */
       for (int j = 0; j < s->grid_n[g]; j++) fprintf(csv, "%s%s", j ? " " : "", s->grid[g][j]);
@@ -667,8 +746,18 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
       char fas[32] = "-";
       if (fa >= 0) snprintf(fas, sizeof fas, "%.1f", 100.0 * fa / s->runs);
       double runs = (double)cells * s->runs;
-      printf("| %s | %s | %s | %.1f | %.1f |\n", name, s->method_name[m], fas,
+      printf("| %s | %s | %s | %.1f | %.1f |", name, s->method_name[m], fas,
              cells ? 100.0 * det / runs : 0.0, cells ? 100.0 * iso / runs : 0.0);
+      if (load) {
+        double n = 0.0, t = 0.0;
+        for (int c = 0; c < s->n_cells; c++)
+          if (!s->cells[c].fault) n += a[c].annunciated, t += a[c].duration;
+        if (t > 0.0)
+          printf(" %.2f |", 600.0 * n / t);
+        else
+          printf(" - |");
+      }
+      putchar('\n');
     }
     fflush(stdout);
   }
@@ -752,11 +841,15 @@ int fdi_mc_main(const fdi_mc_options *o) {
     return 0;
   }
   static mc_count k[MAX_CELLS][MAX_METHODS];
+  static mc_alarm_count a[MAX_CELLS];
   count_rows(&s, rows, nrows, k);
+  count_alarms(&s, rows, nrows, a);
   free_rows(rows, nrows);
   if (o->summary)
     fill_summary(&s, k, o->summary);
-  else if (!(o->output && !strcmp(o->output, "-")))
+  else if (!(o->output && !strcmp(o->output, "-"))) {
     print_tables(&s, o, k);
+    if (s.alarm_block[0]) print_alarm_table(&s, a);
+  }
   return 0;
 }

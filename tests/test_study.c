@@ -240,6 +240,114 @@ static void test_mc_prints_wilson_intervals(void **state) {
   assert_int_equal(rows, 2);
 }
 
+/* One run's alarm load as fdi sim's summary says it: annunciated, floods, chattering alarms. */
+static void sim_alarm_load(const char *set, int seed, double *n, double *floods, double *chatter) {
+  static char out[1 << 14];
+  char cmd[512];
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi sim -q -s %d %s --onset 100 tests/data/alarm_load.cfg board.STATE 2>&1 "
+           ">/dev/null",
+           build_dir(), seed, set);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  const char *p = strstr(out, "alarms of 'board': ");
+  assert_non_null(p);
+  assert_int_equal(sscanf(p, "alarms of 'board': %lf annunciated", n), 1);
+  p = strstr(p, "periods over the flood rate, ");
+  assert_non_null(p);
+  assert_int_equal(sscanf(p, "periods over the flood rate, %lf flood", floods), 1);
+  p = strchr(p + strlen("periods over the flood rate, "), ','); /* "1 flood, " or "0 floods, " */
+  assert_non_null(p);
+  assert_int_equal(sscanf(p, ", %lf chattering", chatter), 1);
+}
+
+/* `alarms = "board"`: the board's load per run in the CSV, each run's figures those fdi sim's
+ * summary gives for the same seed and settings, and the table's per-cell figures the means of
+ * the CSV's (annunciations per run and per 10 minutes, runs with a flood and with a chattering
+ * alarm, the most standing alarms); a sweep's fault-free load per setting. A block that is not
+ * an alarm block is refused by name. */
+static void test_mc_alarm_load_per_run_and_per_cell(void **state) {
+  (void)state;
+  static char out[1 << 14];
+  char cmd[512], csv[256];
+  snprintf(csv, sizeof csv, "%s/tests/alarm_load_runs.csv", build_dir());
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -o %s tests/data/alarm_load.study 2>/dev/null", build_dir(),
+           csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  char *text = read_text(csv);
+  assert_non_null(text);
+  assert_non_null(strstr(text, ",alarms_annunciated,alarms_duration,alarms_floods,"
+                               "alarms_chattering,alarms_standing_max\n"));
+  /* per cell: sums over its 12 runs */
+  double sum[2][5] = {{0}}, flood_runs[2] = {0}, chatter_runs[2] = {0};
+  int runs[2] = {0, 0}, checked = 0;
+  for (const char *p = strchr(text, '\n') + 1; *p; p = strchr(p, '\n') + 1) {
+    long job;
+    int seed;
+    char scen[32];
+    double v[5];
+    assert_int_equal(sscanf(p, "%ld,%31[^,],%*[^,],%*[^,],%*d,%d,", &job, scen, &seed), 3);
+    const char *q = p;
+    for (int c = 0; c < 13; c++) q = strchr(q, ',') + 1;
+    assert_int_equal(sscanf(q, "%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4]), 5);
+    int cell = strcmp(scen, "none") != 0;
+    for (int i = 0; i < 5; i++) sum[cell][i] += v[i];
+    flood_runs[cell] += v[2] > 0, chatter_runs[cell] += v[3] > 0, runs[cell]++;
+    assert_near(v[1], 600.0, 1e-9); /* observed: the whole run */
+    if (seed <= 2) {                /* the same run through fdi sim */
+      double n, floods, chatter;
+      sim_alarm_load(cell ? "--set shift.bias=2.5" : "", seed, &n, &floods, &chatter);
+      assert_near(v[0], n, 0.0);
+      assert_near(v[2], floods, 0.0);
+      assert_near(v[3], chatter, 0.0);
+      checked++;
+    }
+  }
+  free(text);
+  assert_int_equal(checked, 4);
+  assert_int_equal(runs[0], 12);
+  assert_int_equal(runs[1], 12);
+  const char *scen[2] = {"| none | - | - | ", "| shift | shift | 2.5 | "};
+  for (int c = 0; c < 2; c++) {
+    const char *p = strstr(out, "alarms of 'board' annunciated per run");
+    assert_non_null(p);
+    p = strstr(p, scen[c]);
+    assert_non_null(p);
+    double per_run, per_10, flood, chatter, standing;
+    assert_int_equal(sscanf(p + strlen(scen[c]), "%lf | %lf | %lf | %lf | %lf |", &per_run, &per_10,
+                            &flood, &chatter, &standing),
+                     5);
+    assert_near(per_run, sum[c][0] / 12, 0.005);
+    assert_near(per_10, 600.0 * sum[c][0] / sum[c][1], 0.005);
+    assert_near(flood, 100.0 * flood_runs[c] / 12, 0.05);
+    assert_near(chatter, 100.0 * chatter_runs[c] / 12, 0.05);
+    assert_near(standing, sum[c][4] / 12, 0.005);
+  }
+  /* a sweep gives the fault-free load per setting beside its false alarms: at the study's own
+   * limit, the figure above */
+  snprintf(cmd, sizeof cmd, "%s/fdi mc --roc high.t=2.5 tests/data/alarm_load.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, "| alarms per 10 min (fault-free) |"));
+  const char *line = strstr(out, "| 2.5 | limit | ");
+  assert_non_null(line);
+  double fa, det, iso, load;
+  assert_int_equal(sscanf(line, "| 2.5 | limit | %lf | %lf | %lf | %lf |", &fa, &det, &iso, &load),
+                   4);
+  assert_near(load, 600.0 * sum[0][0] / sum[0][1], 0.005);
+  /* the fault raises the load: more annunciations, floods and standing alarms than without */
+  assert_true(sum[1][0] > 5 * sum[0][0] && flood_runs[1] > flood_runs[0] && sum[1][4] > 0);
+  char study[256];
+  snprintf(study, sizeof study, "%s/tests/alarm_not_board.study", build_dir());
+  write_text(study,
+             "config = \"%s/tests/data/alarm_load.cfg\"; runs = 2; onset = 100.0;\n"
+             "methods = ( { name = \"limit\"; fault = \"isolate.FAULT\"; } );\n"
+             "scenarios = ( { name = \"none\"; } ); alarms = \"isolate\";\n",
+             getcwd(cmd, sizeof cmd));
+  snprintf(cmd, sizeof cmd, "%s/fdi mc %s 2>&1", build_dir(), study);
+  assert_int_not_equal(run_command(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, "alarms: 'isolate' is not an alarm block of the config"));
+}
+
 /* The parity study (docs/results.md, 1000 runs a cell) against 60 runs: detection and false
  * alarms within 4 binomial standard errors. */
 static void test_parity_study_agrees_with_its_page(void **state) {
@@ -794,6 +902,7 @@ int main(void) {
       cmocka_unit_test(test_diesel_study_agrees_with_its_page),
       cmocka_unit_test(test_vehicle_studies_agree_with_their_page),
       cmocka_unit_test(test_mc_prints_wilson_intervals),
+      cmocka_unit_test(test_mc_alarm_load_per_run_and_per_cell),
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),

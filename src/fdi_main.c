@@ -946,6 +946,8 @@ static const char *const mc_usage =
     "Runs the config of STUDY for every fault scenario and seed, on all cores, and prints a\n"
     "table per cell and decision method: detection, isolation and false-alarm rates and the\n"
     "mean detection delay (docs/results.md). A study with a grid runs once per grid entry.\n"
+    "A study with alarms = \"BOARD\" also gives that alarm block's EEMUA 191 load per run and\n"
+    "per cell (docs/cli.md).\n"
     "  -o, --output FILE    one CSV row per run and method (- for standard output)\n"
     "  -n, --runs N         runs per cell (default: the study's)\n"
     "  -j, --jobs N         worker processes (default: all cores)\n"

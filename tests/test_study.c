@@ -17,6 +17,10 @@ typedef struct {
   double detected, isolated, false_alarms;
 } row;
 
+/* The standard error of a binomial proportion p over n runs, p(1 - p) floored at that of 5 %:
+ * a rate published as 0 or 100 % is not known to be exactly that from a finite study. */
+static double binomial_se(double p, double n) { return sqrt(fmax(p * (1.0 - p), 0.05 * 0.95) / n); }
+
 /* Parses the table `fdi mc` prints. */
 static int parse_mc(const char *text, row *rows) {
   int n = 0;
@@ -78,7 +82,7 @@ static void test_small_study_agrees_with_the_published_one(void **state) {
     assert_false(isnan(full));
     /* 20 runs against 100 with the first 20 seeds in common: the difference is the mean of the
      * other 80 runs against these 20; 4 standard errors of a binomial proportion on 20 runs. */
-    double sd = sqrt(fmax(full * (1.0 - full), 0.05 * 0.95) / 20.0);
+    double sd = binomial_se(full, 20.0);
     if (fabs(rows[i].detected - full) > 4.0 * sd)
       fail_msg("%s: %.0f %% in 20 runs, %.0f %% published (docs/results.md stale? run make study)",
                rows[i].key, 100 * rows[i].detected, 100 * full);
@@ -97,7 +101,7 @@ static void test_small_study_agrees_with_the_published_one(void **state) {
     double full = atof(at + strlen(line)) / 100.0;
     for (int i = 0; i < n; i++)
       if (!strcmp(rows[i].key, key)) {
-        double sd = sqrt(fmax(full * (1.0 - full), 0.05 * 0.95) / 20.0);
+        double sd = binomial_se(full, 20.0);
         if (fabs(rows[i].false_alarms - full) > 4.0 * sd)
           fail_msg("%s: false alarms %.0f %% in 20 runs, %.0f %% published", methods[m],
                    100 * rows[i].false_alarms, 100 * full);
@@ -136,7 +140,7 @@ static void test_diesel_study_agrees_with_its_page(void **state) {
     const double got[2] = {rows[i].detected, rows[i].false_alarms};
     const double want[2] = {full->detected, full->false_alarms};
     for (int k = 0; k < 2; k++) {
-      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / 12.0);
+      double sd = binomial_se(want[k], 12.0);
       if (fabs(got[k] - want[k]) > 4.0 * sd)
         fail_msg("%s: %s %.0f %% in 12 runs, %.1f %% published (stale page? rerun the study)",
                  rows[i].key, k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
@@ -166,7 +170,7 @@ static void vehicle_study_agrees(const char *study, int runs, int want_rows) {
     const double got[2] = {rows[i].detected, rows[i].false_alarms};
     const double want[2] = {full->detected, full->false_alarms};
     for (int k = 0; k < 2; k++) {
-      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / runs);
+      double sd = binomial_se(want[k], runs);
       if (fabs(got[k] - want[k]) > 4.0 * sd)
         fail_msg("%s: %s %.1f %% in %d runs, %.1f %% published (stale page? rerun the study)",
                  rows[i].key, k ? "false alarms" : "detected", 100 * got[k], runs, 100 * want[k]);
@@ -371,7 +375,7 @@ static void test_parity_study_agrees_with_its_page(void **state) {
     const double got[2] = {rows[i].detected, rows[i].false_alarms};
     const double want[2] = {full->detected, full->false_alarms};
     for (int k = 0; k < 2; k++) {
-      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / 60.0);
+      double sd = binomial_se(want[k], 60.0);
       if (fabs(got[k] - want[k]) > 4.0 * sd)
         fail_msg("%s: %s %.1f %% in 60 runs, %.1f %% published (stale page? make study)",
                  rows[i].key, k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
@@ -478,7 +482,7 @@ static void test_model_error_study_agrees_with_its_page(void **state) {
     const double got[2] = {rows[i].detected, rows[i].false_alarms};
     const double want[2] = {full->detected, full->false_alarms};
     for (int k = 0; k < 2; k++) {
-      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / 30.0);
+      double sd = binomial_se(want[k], 30.0);
       if (fabs(got[k] - want[k]) > 4.0 * sd)
         fail_msg("%s: %s %.1f %% in 30 runs, %.1f %% published", rows[i].key,
                  k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
@@ -582,8 +586,8 @@ static void test_grid_study_agrees_with_the_page(void **state) {
     assert_int_equal(sscanf(r + strlen(want), "%lf | %lf | %lf", &fa, &det, &iso), 3);
     /* the page's score is false alarms + mean missed = fa + 100 - mean detected */
     double det_page = fa_page + 100.0 - score_page;
-    double sd_fa = 100.0 * sqrt(fmax(fa_page / 100 * (1 - fa_page / 100), 0.05 * 0.95) / 20.0);
-    double sd_det = 100.0 * sqrt(fmax(det_page / 100 * (1 - det_page / 100), 0.05 * 0.95) / 20.0);
+    double sd_fa = 100.0 * binomial_se(fa_page / 100, 20.0);
+    double sd_det = 100.0 * binomial_se(det_page / 100, 20.0);
     if (fabs(fa - fa_page) > 4.0 * sd_fa || fabs(det - det_page) > 4.0 * sd_det)
       fail_msg("%s %s: false alarms %.1f %%, detected %.1f %% in 20 runs; the page %.1f, %.1f",
                method, setting, fa, det, fa_page, det_page);
@@ -792,8 +796,8 @@ static void test_drift_study_agrees_with_the_parity_page(void **state) {
     assert_int_equal(sscanf(r, "| %lf | %31[^|]| %lf to %lf s |", &pdet, iso_text, &dlo, &dhi), 4);
     if (sscanf(iso_text, "%lf to %lf", &piso_lo, &piso_hi) != 2) piso_lo = piso_hi = atof(iso_text);
     double got_det = det[c] / n[c], got_iso = iso[c] / n[c];
-    double sd_det = sqrt(fmax(pdet / 100 * (1 - pdet / 100), 0.05 * 0.95) / n[c]);
-    double sd_iso = sqrt(fmax(piso_lo / 100 * (1 - piso_lo / 100), 0.05 * 0.95) / n[c]);
+    double sd_det = binomial_se(pdet / 100, n[c]);
+    double sd_iso = binomial_se(piso_lo / 100, n[c]);
     if (fabs(got_det - pdet / 100) > 4 * sd_det || got_iso < piso_lo / 100 - 4 * sd_iso ||
         got_iso > piso_hi / 100 + 4 * sd_iso)
       fail_msg("drift %g on h%d: detected %.0f %%, named %.0f %% in %.0f runs; page %g, %s", val[c],
@@ -808,7 +812,7 @@ static void test_drift_study_agrees_with_the_parity_page(void **state) {
   const char *q = strstr(page, "Fault-free runs of the same 1000 samples: ");
   assert_non_null(q);
   assert_int_equal(sscanf(q, "Fault-free runs of the same 1000 samples: %lf %%", &pfa), 1);
-  double sd = sqrt(fmax(pfa / 100 * (1 - pfa / 100), 0.05 * 0.95) / (double)fa_runs);
+  double sd = binomial_se(pfa / 100, (double)fa_runs);
   if (fabs((double)fa / fa_runs - pfa / 100) > 4 * sd)
     fail_msg("drift study: %ld false alarms in %ld runs; the page %g %%", fa, fa_runs, pfa);
   free(page);
@@ -846,7 +850,7 @@ static void test_variant_studies_agree_with_the_page(void **state) {
         if (!strcmp(rows[i].key, key)) r = &rows[i];
       if (!r) fail_msg("%s: no cell %s", variant[v], key);
       double want = col[v + 1] / 100.0;
-      double sd = sqrt(fmax(want * (1.0 - want), 0.05 * 0.95) / 20.0);
+      double sd = binomial_se(want, 20.0);
       if (fabs(r->detected - want) > 4.0 * sd)
         fail_msg("%s %s: detected %.0f %% in 20 runs, the page %.0f %%", variant[v], key,
                  100 * r->detected, 100 * want);
@@ -883,7 +887,7 @@ static void test_diesel_rate_sweep_agrees_with_its_page(void **state) {
     const double got[3] = {rows[i].detected, rows[i].isolated, rows[i].false_alarms};
     const double want[3] = {full->detected, full->isolated, full->false_alarms};
     for (int k = 0; k < 3; k++) {
-      double sd = sqrt(fmax(want[k] * (1.0 - want[k]), 0.05 * 0.95) / 8.0);
+      double sd = binomial_se(want[k], 8.0);
       if (fabs(got[k] - want[k]) > 4.0 * sd)
         fail_msg("%s: %s %.0f %% in 8 cycles, %.1f %% published", rows[i].key,
                  k == 0   ? "detected"

@@ -39,6 +39,25 @@ static int parse_mc(const char *text, row *rows) {
   return n;
 }
 
+/* Each row of a small study against the row of the same key on its page: detected and false
+ * alarms within 4 binomial standard errors of the published rates, `runs` runs a cell. */
+static void assert_rows_agree(const row *rows, int n, const row *published_rows, int np,
+                              double runs, const char *page) {
+  for (int i = 0; i < n; i++) {
+    const row *full = NULL;
+    for (int j = 0; j < np; j++)
+      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
+    if (!full) fail_msg("%s: not in %s", rows[i].key, page);
+    const double got[2] = {rows[i].detected, rows[i].false_alarms};
+    const double want[2] = {full->detected, full->false_alarms};
+    for (int k = 0; k < 2; k++)
+      if (fabs(got[k] - want[k]) > 4.0 * binomial_se(want[k], runs))
+        fail_msg("%s: %s %.1f %% in %g runs, %.1f %% published in %s (stale page? make study)",
+                 rows[i].key, k ? "false alarms" : "detected", 100 * got[k], runs, 100 * want[k],
+                 page);
+  }
+}
+
 /* The published figures: "paper / **ours** (isolated, delay)" cells of docs/results.md. */
 static double published(const char *results, const char *scen, int sensor, int column,
                         const char *method) {
@@ -132,20 +151,7 @@ static void test_diesel_study_agrees_with_its_page(void **state) {
   snprintf(section, sizeof section, "%.*s", (int)len, table); /* table 8 only, not the sweep */
   int np = parse_mc(section, published_rows);
   assert_true(np >= 4);
-  for (int i = 0; i < n; i++) {
-    const row *full = NULL;
-    for (int j = 0; j < np; j++)
-      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
-    if (!full) fail_msg("%s: not in docs/results-diesel.md's table 8", rows[i].key);
-    const double got[2] = {rows[i].detected, rows[i].false_alarms};
-    const double want[2] = {full->detected, full->false_alarms};
-    for (int k = 0; k < 2; k++) {
-      double sd = binomial_se(want[k], 12.0);
-      if (fabs(got[k] - want[k]) > 4.0 * sd)
-        fail_msg("%s: %s %.0f %% in 12 runs, %.1f %% published (stale page? rerun the study)",
-                 rows[i].key, k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
-    }
-  }
+  assert_rows_agree(rows, n, published_rows, np, 12.0, "docs/results-diesel.md's table 8");
   free(page);
 }
 
@@ -162,20 +168,7 @@ static void vehicle_study_agrees(const char *study, int runs, int want_rows) {
   static row rows[MAX_ROWS], published_rows[MAX_ROWS];
   int n = parse_mc(out, rows), np = parse_mc(raw, published_rows);
   assert_int_equal(n, want_rows);
-  for (int i = 0; i < n; i++) {
-    const row *full = NULL;
-    for (int j = 0; j < np; j++)
-      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
-    if (!full) fail_msg("%s: not in docs/results-vehicle.md", rows[i].key);
-    const double got[2] = {rows[i].detected, rows[i].false_alarms};
-    const double want[2] = {full->detected, full->false_alarms};
-    for (int k = 0; k < 2; k++) {
-      double sd = binomial_se(want[k], runs);
-      if (fabs(got[k] - want[k]) > 4.0 * sd)
-        fail_msg("%s: %s %.1f %% in %d runs, %.1f %% published (stale page? rerun the study)",
-                 rows[i].key, k ? "false alarms" : "detected", 100 * got[k], runs, 100 * want[k]);
-    }
-  }
+  assert_rows_agree(rows, n, published_rows, np, runs, "docs/results-vehicle.md");
   free(page);
 }
 
@@ -367,20 +360,7 @@ static void test_parity_study_agrees_with_its_page(void **state) {
   static row rows[MAX_ROWS], published_rows[MAX_ROWS];
   int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
   assert_int_equal(n, 22);
-  for (int i = 0; i < n; i++) {
-    const row *full = NULL;
-    for (int j = 0; j < np; j++)
-      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
-    if (!full) fail_msg("%s: not on docs/results.md", rows[i].key);
-    const double got[2] = {rows[i].detected, rows[i].false_alarms};
-    const double want[2] = {full->detected, full->false_alarms};
-    for (int k = 0; k < 2; k++) {
-      double sd = binomial_se(want[k], 60.0);
-      if (fabs(got[k] - want[k]) > 4.0 * sd)
-        fail_msg("%s: %s %.1f %% in 60 runs, %.1f %% published (stale page? make study)",
-                 rows[i].key, k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
-    }
-  }
+  assert_rows_agree(rows, n, published_rows, np, 60.0, "docs/results.md");
   free(page);
 }
 
@@ -474,20 +454,7 @@ static void test_model_error_study_agrees_with_its_page(void **state) {
   static row rows[MAX_ROWS], published_rows[MAX_ROWS];
   int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
   assert_int_equal(n, 8);
-  for (int i = 0; i < n; i++) {
-    const row *full = NULL;
-    for (int j = 0; j < np; j++)
-      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
-    if (!full) fail_msg("%s: not on docs/results-seed003.md", rows[i].key);
-    const double got[2] = {rows[i].detected, rows[i].false_alarms};
-    const double want[2] = {full->detected, full->false_alarms};
-    for (int k = 0; k < 2; k++) {
-      double sd = binomial_se(want[k], 30.0);
-      if (fabs(got[k] - want[k]) > 4.0 * sd)
-        fail_msg("%s: %s %.1f %% in 30 runs, %.1f %% published", rows[i].key,
-                 k ? "false alarms" : "detected", 100 * got[k], 100 * want[k]);
-    }
-  }
+  assert_rows_agree(rows, n, published_rows, np, 30.0, "docs/results-seed003.md");
   free(page);
 }
 

@@ -160,10 +160,10 @@ $(BUILD)/tests/alloc_counter.o $(BUILD)/tests/test_alloc.o: ALL_CFLAGS += $(if $
 $(BUILD)/tests/test_alloc: $(BUILD)/tests/test_alloc.o $(BUILD)/tests/alloc_counter.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) $(WRAP_ALLOC) -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
-# test_live talks LCM itself (it sends malformed messages).
+# test_live talks LCM itself (it sends malformed messages), and listens with live/udpm_rx.c.
 $(BUILD)/tests/test_live.o: ALL_CFLAGS += $(LCM_CFLAGS) -I$(BUILD)/lcm
 $(BUILD)/tests/test_live.o: $(LCM_GEN_C)
-$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB) $(FDI)
+$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(BUILD)/live/udpm_rx.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB) $(FDI)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
 
 # test_udpm_rx receives LCM's datagrams with live/udpm_rx.c and publishes with LCM.

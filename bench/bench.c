@@ -204,8 +204,6 @@ static void allocations_during_scans(void) {
   fdi_engine_free(e);
 }
 
-/* The lockstep loop over udpm on loopback: plant and diagram processes, 2000 samples, against
- * the same blocks in one process; the difference per sample is what LCM and the hand-over cost. */
 /* The floor under any transport on udpm: two processes sending one byte back and forth on a
  * multicast group of this host through plain sockets, each hearing both (as LCM's receivers
  * do); round trips a second. `pin` nonzero: both on processor 0. */

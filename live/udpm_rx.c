@@ -166,7 +166,9 @@ fail:
  * header and anything else pass, for datagram() to judge and count. Offsets count from the UDP
  * header (8 bytes): the magic is at 8, the channel at 16. */
 #if defined(__linux__) && defined(SO_ATTACH_FILTER)
-enum { FILTER_MAX = 7 + MAX_CHANNELS * (2 * (64 / 4 + 3) + 1) };
+/* the header checks, then per channel a load and a jump for each word and each trailing byte
+ * of its name and NUL (at most 64 bytes), and its accept; the final drop */
+enum { FILTER_MAX = 7 + MAX_CHANNELS * (2 * ((LCM_MAX_CHANNEL_NAME_LENGTH + 1) / 4 + 3) + 1) };
 
 static void put_insn(struct sock_filter *prog, int *n, uint16_t code, uint8_t jt, uint8_t jf,
                      uint32_t k) {

@@ -219,17 +219,12 @@ out:
   return rc;
 }
 
-/* The alarm block's load over one run (fdi_alarm_metrics, EEMUA 191). */
-typedef struct {
-  double annunciated, duration, floods, chattering, standing_max;
-} run_alarms;
-
 /* One run: for each method, the first event's time and value (0 when none). */
 /* `o` carries the command line's overrides, applied to every run before the cell's own. */
 /* The order: the study's `set`, the command line's, the grid entry's (`extra`), the cell's. */
 static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell *c, int seed,
                    double *t_event, int *v_event, double *t_iso, int *v_iso, int *symptom,
-                   run_alarms *alarms, char *err, size_t len) {
+                   fdi_alarm_metrics *alarms, char *err, size_t len) {
   char set[256];
   const char *sets[2 * MAX_SETS + 65];
   int n = 0;
@@ -304,14 +299,8 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
         if (v.q != FDI_BAD && v.v > 0.5) symptom[i] = 1;
       }
   }
-  *alarms = (run_alarms){0};
-  fdi_alarm_metrics m;
-  if (board >= 0 && fdi_alarm_get_metrics(e, board, &m) == FDI_OK)
-    *alarms = (run_alarms){.annunciated = m.annunciated,
-                           .duration = m.duration,
-                           .floods = m.floods,
-                           .chattering = m.chattering,
-                           .standing_max = m.standing_max};
+  *alarms = (fdi_alarm_metrics){0};
+  if (board >= 0) fdi_alarm_get_metrics(e, board, alarms);
   fdi_engine_free(e);
   return 0;
 }
@@ -346,6 +335,9 @@ static void free_rows(mc_row *rows, long n) {
   free(rows);
 }
 
+/* The columns every row has, before the symptoms and the alarm load (csv_header). */
+enum { RUN_COLUMNS = 13 };
+
 static void csv_header(const study *s, FILE *f) {
   fprintf(f, "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
              "delay,isolation_delay");
@@ -373,7 +365,7 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
   {
     double t[MAX_METHODS], ti[MAX_METHODS];
     int v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
-    run_alarms al;
+    fdi_alarm_metrics al;
     if (run_one(s, o, grid, &s->cells[0], 1, t, v, ti, vi, sy, &al, err, sizeof err)) {
       fprintf(stderr, "%s\n", err);
       return NULL;
@@ -397,7 +389,7 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
         const cell *c = &s->cells[j / s->runs];
         int seed = (int)(j % s->runs) + 1, v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
         double t[MAX_METHODS], ti[MAX_METHODS];
-        run_alarms al;
+        fdi_alarm_metrics al;
         if (run_one(s, o, grid, c, seed, t, v, ti, vi, sy, &al, err, sizeof err)) {
           fprintf(stderr, "%s\n", err);
           _exit(1);
@@ -584,8 +576,8 @@ static void count_alarms(const study *s, const mc_row *rows, long nrows, mc_alar
   memset(a, 0, sizeof(mc_alarm_count) * MAX_CELLS);
   for (long i = 0; i < nrows; i++) {
     if (rows[i].method != 0) continue;
-    const char *p = rows[i].text; /* after the 13 columns and the symptoms */
-    for (int skip = 0; p && skip < 13 + s->n_symptoms; skip++)
+    const char *p = rows[i].text; /* after the run's columns and the symptoms */
+    for (int skip = 0; p && skip < RUN_COLUMNS + s->n_symptoms; skip++)
       p = strchr(p, ','), p = p ? p + 1 : NULL;
     double n, d, fl, ch, st;
     if (!p || sscanf(p, "%lf,%lf,%lf,%lf,%lf", &n, &d, &fl, &ch, &st) != 5) continue;

@@ -17,6 +17,7 @@
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
 #include "fdi_signals_t.h"
+#include "../live/udpm_rx.h"
 #include "support.h"
 
 static const char *plant_cfg = "configs/live/three_tank_plant.cfg";
@@ -850,10 +851,15 @@ static void test_alarm_lists_follow_the_wall_clock_in_lockstep(void **state) {
   (void)state;
   char url[128], cmd[2048];
   url_for(14, url, sizeof url);
+  /* heard through the direct receiver: its kernel filter keeps the run's other 15 000
+   * datagrams out of its buffer, so none of the lists can be lost to them */
+  char err[256];
   lcm_t *lcm = lcm_create(url);
   assert_non_null(lcm);
+  fdi_udpm_rx *rx = fdi_udpm_rx_open(url, lcm, err, sizeof err);
+  assert_non_null(rx);
   int alarms = 0;
-  lcm_subscribe(lcm, "FDI_ALARMS", count_message, &alarms);
+  assert_int_equal(fdi_udpm_rx_subscribe(rx, "FDI_ALARMS", count_message, &alarms), 0);
   double t0 = now_s();
   snprintf(cmd, sizeof cmd, "exec %s/fdi plant --lcm '%s' -n 5000 %s 2> %s/tests/live14_plant.log",
            build_dir(), url, plant_cfg, build_dir());
@@ -864,12 +870,13 @@ static void test_alarm_lists_follow_the_wall_clock_in_lockstep(void **state) {
   int st[2] = {-1, -1}, done = 0;
   pid_t pid[2] = {plant, diagram};
   while (done < 2) {
-    lcm_handle_timeout(lcm, 10);
+    fdi_udpm_rx_handle(rx, 10);
     for (int i = 0; i < 2; i++)
       if (pid[i] > 0 && waitpid(pid[i], &st[i], WNOHANG) == pid[i]) pid[i] = 0, done++;
   }
   double took = now_s() - t0;
-  for (int i = 0; i < 20; i++) lcm_handle_timeout(lcm, 10); /* what is still on its way */
+  for (int i = 0; i < 20; i++) fdi_udpm_rx_handle(rx, 10); /* what is still on its way */
+  fdi_udpm_rx_close(rx);
   lcm_destroy(lcm);
   assert_true(WIFEXITED(st[0]) && WEXITSTATUS(st[0]) == 0);
   assert_true(WIFEXITED(st[1]) && WEXITSTATUS(st[1]) == 0);
@@ -878,10 +885,11 @@ static void test_alarm_lists_follow_the_wall_clock_in_lockstep(void **state) {
   char *log = read_text(path);
   assert_non_null(strstr(log, "no alarm was raised")); /* so every FDI_ALARMS message is a list */
   free(log);
+  /* whole lists of 6 (3 alarms and their bad-quality ones), the first at the first scan, then
+   * one every 10 s of the wall clock */
   int lists_due = 1 + (int)(took / 10.0);
-  if (alarms < 1 || alarms > 6 * lists_due)
-    fail_msg("%d alarm messages in %.2f s: at most %d list(s) of 6 were due", alarms, took,
-             lists_due);
+  if (alarms < 6 || alarms > 6 * lists_due || alarms % 6)
+    fail_msg("%d alarm messages in %.2f s: 1 to %d list(s) of 6 were due", alarms, took, lists_due);
 }
 
 /* The same run on a pseudo-terminal (script(1) gives it one): the view draws in place. */

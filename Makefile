@@ -79,7 +79,7 @@ $(BUILD)/engine/version.o: VERSION
 
 # The man page, from the help texts: fdi --help and --version by help2man, each command's usage
 # as a COMMANDS section.
-FDI_COMMANDS := blocks check sim linearize plant run alarm mc identify fmea tree
+FDI_COMMANDS := blocks check sim linearize plant run alarm keygen mc identify fmea tree
 $(MAN_PAGE): $(FDI)
 	@{ echo "[COMMANDS]"; for c in $(FDI_COMMANDS); do echo ".SS fdi $$c"; echo ".nf"; \
 	  ./$(FDI) help $$c | sed -e 's/\\/\\e/g' -e "s/^[.']/\\\\\&&/"; echo ".fi"; done; } > $(BUILD)/fdi-commands.h2m
@@ -111,7 +111,7 @@ LCM_TYPES := $(sort $(wildcard lcm_types/*.lcm))
 LCM_GEN_C := $(LCM_TYPES:lcm_types/%.lcm=$(BUILD)/lcm/fdi_%.c)
 LCM_OBJ := $(LCM_GEN_C:.c=.o)
 LCM_CFLAGS := $(shell pkg-config --cflags lcm 2>/dev/null)
-LCM_LIBS := $(shell pkg-config --libs lcm 2>/dev/null || echo -llcm)
+LCM_LIBS := $(shell pkg-config --libs lcm 2>/dev/null || echo -llcm) $(shell pkg-config --libs libsodium 2>/dev/null || echo -lsodium)
 LCM_JAR := $(BUILD)/lcm/fdi_lcm_types.jar
 
 $(BUILD)/lcm/fdi_%.c $(BUILD)/lcm/fdi_%.h: lcm_types/%.lcm | deps
@@ -163,7 +163,7 @@ $(BUILD)/tests/test_alloc: $(BUILD)/tests/test_alloc.o $(BUILD)/tests/alloc_coun
 # test_live talks LCM itself (it sends malformed messages), and listens with live/udpm_rx.c.
 $(BUILD)/tests/test_live.o: ALL_CFLAGS += $(LCM_CFLAGS) -I$(BUILD)/lcm
 $(BUILD)/tests/test_live.o: $(LCM_GEN_C)
-$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(BUILD)/live/udpm_rx.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB) $(FDI)
+$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(BUILD)/live/udpm_rx.o $(BUILD)/live/auth.o $(BUILD)/live/wire.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB) $(FDI)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
 
 # test_udpm_rx receives LCM's datagrams with live/udpm_rx.c and publishes with LCM.

@@ -8,15 +8,27 @@
 #include <string.h>
 #include <time.h>
 
+#include "auth.h"
 #include "fdi/alarms.h"
 #include "fdi/live.h"
 #include "fdi_alarm_command_t.h"
 #include "fdi_alarm_t.h"
+#include "wire.h"
 
-static int64_t epoch_us(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+static int64_t epoch_us(void) { return fdi_auth_now_us(); }
+
+static const char *operator_keys;
+
+void fdi_live_set_operator_keys(const char *keys) { operator_keys = keys; }
+
+/* The station's key file: set by fdi_live_set_operator_keys, else $FDI_LCM_KEYS; NULL none. */
+static const char *keys_path(void) {
+  const char *env = getenv("FDI_LCM_KEYS");
+  return operator_keys ? operator_keys : env && *env ? env : NULL;
+}
+
+int fdi_live_keygen(const char *path, const char *const *names, int n, char *err, size_t len) {
+  return fdi_auth_keygen(path, names, n, err, len);
 }
 
 static lcm_t *open_lcm(const char *url, char *err, size_t len) {
@@ -43,16 +55,37 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
     snprintf(err, len, "a shelve duration is 0 or more seconds, not %g", duration);
     return -1;
   }
+  const char *who = operator_id && *operator_id ? operator_id : "operator";
+  if (strlen(who) > FDI_WIRE_MAX_SENDER) {
+    snprintf(err, len, "an operator's name is at most %d characters", FDI_WIRE_MAX_SENDER);
+    return -1;
+  }
+  /* signed with the operator's own key, so that the diagram knows who acted */
+  fdi_auth *auth = NULL;
+  if (keys_path() && !(auth = fdi_auth_load(keys_path(), who, err, len))) return -1;
   lcm_t *lcm = open_lcm(url, err, len);
-  if (!lcm) return -1;
+  if (!lcm) {
+    fdi_auth_free(auth);
+    return -1;
+  }
+  const char *ch = channel ? channel : "FDI_ALARM_COMMANDS";
   fdi_alarm_command_t c = {.utime = epoch_us(),
                            .block = (char *)block,
                            .alarm = (char *)(alarm ? alarm : "*"),
                            .command = (char *)command,
                            .duration = duration,
-                           .operator_id = (char *)(operator_id ? operator_id : "")};
-  int rc = fdi_alarm_command_t_publish(lcm, channel ? channel : "FDI_ALARM_COMMANDS", &c);
+                           .operator_id = (char *)who};
+  /* a station's run is one command: its epoch is the moment, its counter 1 */
+  c.auth = (fdi_auth_t){.sender = (char *)who, .epoch = c.utime, .counter = 1};
+  int n = fdi_alarm_command_t_encoded_size(&c), rc = -1;
+  unsigned char *buf = n > 0 ? malloc((size_t)n) : NULL;
+  if (buf && fdi_alarm_command_t_encode(buf, 0, n, &c) == n) {
+    fdi_auth_sign(auth, ch, buf, (size_t)n);
+    rc = lcm_publish(lcm, ch, buf, (unsigned)n);
+  }
+  free(buf);
   lcm_destroy(lcm);
+  fdi_auth_free(auth);
   if (rc != 0) snprintf(err, len, "could not publish the command (LCM error %d)", rc);
   return rc == 0 ? 0 : -1;
 }
@@ -67,13 +100,34 @@ typedef struct {
 typedef struct {
   heard_alarm *a;
   int n, cap;
+  fdi_auth *auth;  /* with a key file: only alarms whose tag verifies are listed */
+  fdi_replay seen; /* and no alarm is taken twice */
+  long malformed, unauthenticated;
 } heard_list;
 
 static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) {
-  (void)channel;
   heard_list *h = user;
-  fdi_alarm_t m;
-  if (fdi_alarm_t_decode(rb->data, 0, (int)rb->data_size, &m) < 0) return;
+  fdi_wire_alarm m;
+  int32_t cand[64];
+  if (fdi_wire_decode_alarm(rb->data, rb->data_size, __fdi_alarm_t_get_hash(), &m, cand, 64) !=
+      FDI_WIRE_OK) {
+    h->malformed++;
+    return;
+  }
+  if (h->auth) {
+    int first;
+    double skew = 1e-6 * fabs((double)m.utime - (double)epoch_us());
+    if (fdi_auth_verify(h->auth, channel, rb->data, &m.auth) != FDI_AUTH_OK || !(skew <= 30.0)) {
+      h->unauthenticated++;
+      return;
+    }
+    fdi_replay_verdict v = fdi_replay_admit(&h->seen, m.auth.sender, m.auth.epoch,
+                                            m.auth.counter, &first);
+    if (v != FDI_REPLAY_FRESH && v != FDI_REPLAY_NEW_EPOCH) {
+      h->unauthenticated++;
+      return;
+    }
+  }
   int k;
   for (k = 0; k < h->n; k++)
     if (h->a[k].index == m.index && strcmp(h->a[k].block, m.block) == 0 &&
@@ -87,7 +141,6 @@ static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) 
     a->index = m.index, a->state = m.state, a->priority = m.priority, a->active = m.active;
     a->t = m.t, a->t_raised = m.t_raised, a->shelved_until = m.shelved_until;
   }
-  fdi_alarm_t_decode_cleanup(&m);
 }
 
 static double wall_s(void) {
@@ -98,11 +151,17 @@ static double wall_s(void) {
 
 int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE *out, char *err,
                          size_t len) {
+  heard_list h = {.cap = 1024};
+  if (keys_path() && !(h.auth = fdi_auth_load(keys_path(), NULL, err, len))) return -1;
   lcm_t *lcm = open_lcm(url, err, len);
-  if (!lcm) return -1;
-  heard_list h = {.a = calloc(1024, sizeof(heard_alarm)), .cap = 1024};
+  if (!lcm) {
+    fdi_auth_free(h.auth);
+    return -1;
+  }
+  h.a = calloc(1024, sizeof(heard_alarm));
   if (!h.a) {
     lcm_destroy(lcm);
+    fdi_auth_free(h.auth);
     snprintf(err, len, "out of memory");
     return -1;
   }
@@ -120,7 +179,13 @@ int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE
             a->name, fdi_alarm_priority_str(a->priority), fdi_alarm_state_str(a->state),
             a->active ? "yes" : "no", raised, a->t, a->shelved_until >= 0.0 ? " (shelved)" : "");
   }
+  if (h.malformed || h.unauthenticated)
+    fprintf(stderr, "fdi alarm: %ld malformed and %ld unauthenticated or replayed messages ignored\n",
+            h.malformed, h.unauthenticated);
+  if (!h.auth)
+    fprintf(stderr, "fdi alarm: no key file (FDI_LCM_KEYS, --keys): the list is not authenticated\n");
   int n = h.n;
   free(h.a);
+  fdi_auth_free(h.auth);
   return n;
 }

@@ -51,6 +51,7 @@
 #include "fdi_signals_t.h"
 #include "../blocks/rng.h"
 #include "fdi/live.h"
+#include "auth.h"
 #include "udpm_rx.h"
 #include "view.h"
 #include "wire.h"
@@ -76,6 +77,7 @@ typedef struct {
   int board;      /* an alarm block's alarms (board = "..."), -1 for a diagnosis */
   double refresh; /* wall-clock s between full lists of the board's alarms, 0 none */
   double last_refresh;
+  int64_t counter; /* the last auth counter sent on this channel (auth_t) */
 } pub_link;
 
 typedef struct live live;
@@ -104,6 +106,13 @@ typedef struct {
   long accepted, rejected, lost, duplicates, skipped, out_of_range, stale, comm_alarms;
   int in_alarm;
   int repeat; /* the peer sent a sample we had answered already: it missed our answer */
+  /* Who may send here (lcm.subscribe's `from`), and the epochs and counters heard (auth.h). */
+  char from[FDI_AUTH_MAX_SENDERS][FDI_WIRE_MAX_SENDER + 1];
+  int n_from;
+  fdi_replay replay;
+  int64_t offset; /* diagram: this scan = the peer's seq + offset (a peer that joined mid-run) */
+  int heard;      /* a sample of the peer's current epoch was accepted */
+  long unauthenticated, replayed, ahead, rejoined;
 } sub_link;
 
 struct live {
@@ -136,6 +145,25 @@ struct live {
   char alarm_commands[128]; /* channel of operators' alarm commands, "" none */
   long commands_applied, commands_refused;
   fdi_view *view;
+  /* Security (docs/security.md): the key file, this process's name and run, the senders whose
+   * operator commands are taken, the replay window of that channel. */
+  fdi_auth *auth;
+  int insecure;    /* no key: take commands anyway (--insecure) */
+  double max_skew; /* s: a message sent further from this clock is refused */
+  char identity[FDI_WIRE_MAX_SENDER + 1];
+  int64_t epoch;
+  int64_t comm_counter; /* FDI_COMM_ALARMS */
+  char operators[FDI_AUTH_MAX_SENDERS][FDI_WIRE_MAX_SENDER + 1];
+  int n_operators; /* 0: every key holder that is neither this process nor a subscription's peer */
+  fdi_replay cmd_replay;
+  unsigned char *tx; /* one encoded message, signed in place */
+  size_t tx_cap;
+  long not_encoded;
+  /* Real time: the diagram's scan k is due at anchor + k P (its clock: a window on the samples
+   * it accepts); the plant re-anchors after a stall. */
+  double anchor, P;
+  long stalls;
+  double stalled_for;
 };
 
 static volatile sig_atomic_t stop_requested;
@@ -206,6 +234,26 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
     if (strcmp(type, "commands") && strcmp(type, "signals"))
       return fail(err, len, L->path, line, "subscription type must be signals or commands, not",
                   type);
+    const config_setting_t *from = config_setting_get_member(s, "from");
+    if (from) {
+      int n = config_setting_is_aggregate(from) ? config_setting_length(from) : -1;
+      if (n < 1 || n > FDI_AUTH_MAX_SENDERS)
+        return fail(err, len, L->path, (int)config_setting_source_line(from),
+                    "from is a list of 1 to 16 sender names (the key file's)", NULL);
+      for (int j = 0; j < n; j++) {
+        const char *nm = config_setting_get_string(config_setting_get_elem(from, (unsigned)j));
+        if (!nm || !*nm || strlen(nm) > FDI_WIRE_MAX_SENDER)
+          return fail(err, len, L->path, (int)config_setting_source_line(from),
+                      "from: sender names are strings of 1 to 63 characters", NULL);
+        snprintf(k->from[j], sizeof k->from[j], "%s", nm);
+      }
+      k->n_from = n;
+    } else {
+      /* the peer's own default name: a diagram takes samples from "plant", a plant commands
+       * from "diagram" */
+      snprintf(k->from[0], sizeof k->from[0], "%s", L->is_plant ? "diagram" : "plant");
+      k->n_from = 1;
+    }
     k->block = fdi_engine_find_block(L->e, blk);
     const fdi_block_type *t = fdi_engine_block_type(L->e, k->block);
     if (!t || strcmp(t->name, "input") != 0)
@@ -363,6 +411,66 @@ static int parse_commands_channel(live *L, const config_setting_t *g, char *err,
   return 0;
 }
 
+/* lcm.security = { keys = "FILE"; identity = "NAME"; max_skew = S; operators = [...];
+ * insecure = false; }: what docs/security.md describes. keys_out gets the key file's path. */
+static int parse_security(live *L, const config_setting_t *g, char *keys_out, size_t keys_len,
+                          char *err, size_t len) {
+  const config_setting_t *sec = config_setting_get_member(g, "security");
+  L->max_skew = 30.0;
+  if (!sec) return 0;
+  int line = (int)config_setting_source_line(sec);
+  if (!config_setting_is_group(sec))
+    return fail(err, len, L->path, line, "security is a group: { keys = \"FILE\"; ... }", NULL);
+  static const char *const known[] = {"keys", "identity", "max_skew", "operators", "insecure"};
+  for (int i = 0; i < config_setting_length(sec); i++) {
+    const char *nm = config_setting_name(config_setting_get_elem(sec, (unsigned)i));
+    int ok = 0;
+    for (size_t j = 0; j < sizeof known / sizeof known[0]; j++) ok |= !strcmp(nm, known[j]);
+    if (!ok)
+      return fail(err, len, L->path,
+                  (int)config_setting_source_line(config_setting_get_elem(sec, (unsigned)i)),
+                  "security has keys, identity, max_skew, operators and insecure; not", nm);
+  }
+  const char *v;
+  if (config_setting_lookup_string(sec, "keys", &v)) snprintf(keys_out, keys_len, "%s", v);
+  if (config_setting_lookup_string(sec, "identity", &v)) {
+    if (!*v || strlen(v) > FDI_WIRE_MAX_SENDER)
+      return fail(err, len, L->path, line, "identity is a name of 1 to 63 characters", NULL);
+    snprintf(L->identity, sizeof L->identity, "%s", v);
+  }
+  const config_setting_t *ms = config_setting_get_member(sec, "max_skew");
+  if (ms) {
+    double x = config_setting_type(ms) == CONFIG_TYPE_FLOAT ? config_setting_get_float(ms)
+               : config_setting_type(ms) == CONFIG_TYPE_INT ? config_setting_get_int(ms)
+                                                              : NAN;
+    if (!(x > 0.0 && x <= 86400.0))
+      return fail(err, len, L->path, (int)config_setting_source_line(ms),
+                  "max_skew is the most seconds (0 to 86400) a message's send time may differ "
+                  "from this host's clock",
+                  NULL);
+    L->max_skew = x;
+  }
+  int b;
+  if (config_setting_lookup_bool(sec, "insecure", &b)) L->insecure = b;
+  const config_setting_t *ops = config_setting_get_member(sec, "operators");
+  if (ops) {
+    int n = config_setting_is_aggregate(ops) ? config_setting_length(ops) : -1;
+    if (n < 0 || n > FDI_AUTH_MAX_SENDERS)
+      return fail(err, len, L->path, (int)config_setting_source_line(ops),
+                  "operators is a list of at most 16 names (the key file's)", NULL);
+    for (int j = 0; j < n; j++) {
+      const char *nm = config_setting_get_string(config_setting_get_elem(ops, (unsigned)j));
+      if (!nm || !*nm || strlen(nm) > FDI_WIRE_MAX_SENDER)
+        return fail(err, len, L->path, (int)config_setting_source_line(ops),
+                    "operators: names are strings of 1 to 63 characters", NULL);
+      snprintf(L->operators[j], sizeof L->operators[j], "%s", nm);
+    }
+    L->n_operators = n;
+    if (n == 0) L->n_operators = -1; /* an empty list: nobody */
+  }
+  return 0;
+}
+
 /* How messages are taken: lcm.receiver (direct or LCM's thread) and lcm.spin (lockstep). */
 static int parse_receiving(live *L, const config_setting_t *g, char *err, size_t len) {
   L->receiver_direct = 1;
@@ -391,7 +499,7 @@ static int parse_receiving(live *L, const config_setting_t *g, char *err, size_t
 }
 
 static int load_lcm_section(live *L, const char *path, const char *url_override, char *url,
-                            size_t url_len, char *err, size_t len) {
+                            size_t url_len, char *keys, size_t keys_len, char *err, size_t len) {
   config_t cfg;
   config_init(&cfg);
   if (config_read_file(&cfg, path) != CONFIG_TRUE) {
@@ -415,6 +523,7 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
     if (config_setting_lookup_float(g, "timeout", &x)) L->timeout = x;
     if (config_setting_lookup_float(g, "peer_timeout", &x)) L->peer_timeout = x;
     rc = parse_receiving(L, g, err, len);
+    if (!rc) rc = parse_security(L, g, keys, keys_len, err, len);
     if (!rc) rc = parse_links(L, g, err, len);
     if (!rc) rc = parse_commands_channel(L, g, err, len);
   }
@@ -446,6 +555,85 @@ static void reject(sub_link *k, size_t size, const char *fmt, ...) {
     fprintf(k->L->log, "lcm: %s: further rejections are counted, not shown\n", k->channel);
 }
 
+enum { ADMITTED, NOT_AUTHENTIC, REPLAYED };
+
+/* Whether a decoded message may be taken (docs/security.md): with a key, its sender is one of
+ * `from`, its tag verifies under that sender's key, it was sent within max_skew of this clock;
+ * always, its (epoch, counter) is new on this channel. A replayed log (file://) is the user's
+ * own file and is not checked for tags. *new_epoch: the sender (re)started; *first: heard here
+ * for the first time. On refusal, why says why. */
+static int admit(live *L, const char *channel, const void *data, int64_t utime,
+                 const fdi_wire_auth *w, char (*from)[FDI_WIRE_MAX_SENDER + 1], int n_from,
+                 fdi_replay *rp, int *new_epoch, int *first, char *why, size_t wl) {
+  *new_epoch = *first = 0;
+  if (L->auth && !L->readonly) {
+    int allowed = 0;
+    for (int i = 0; i < n_from; i++) allowed |= strcmp(from[i], w->sender) == 0;
+    if (!allowed) {
+      snprintf(why, wl, "sender '%.63s' may not send on this channel", w->sender);
+      return NOT_AUTHENTIC;
+    }
+    fdi_auth_result r = fdi_auth_verify(L->auth, channel, data, w);
+    if (r != FDI_AUTH_OK) {
+      snprintf(why, wl, "%s '%.63s'",
+               r == FDI_AUTH_UNKNOWN_SENDER ? "no key for its sender"
+                                            : "its tag does not verify (forged, altered, moved "
+                                              "from another channel or signed with another key): "
+                                              "sender",
+               w->sender);
+      return NOT_AUTHENTIC;
+    }
+    double skew = 1e-6 * fabs((double)utime - (double)fdi_auth_now_us());
+    if (!(skew <= L->max_skew)) {
+      snprintf(why, wl,
+               "sent %.3g s away from this host's clock (max_skew %g s): replayed, or the two "
+               "clocks disagree",
+               skew, L->max_skew);
+      return NOT_AUTHENTIC;
+    }
+  }
+  fdi_replay_verdict v = fdi_replay_admit(rp, w->sender, w->epoch, w->counter, first);
+  if (v != FDI_REPLAY_FRESH && v != FDI_REPLAY_NEW_EPOCH) {
+    snprintf(why, wl, "%s (sender '%.63s')", fdi_replay_text(v), w->sender);
+    return REPLAYED;
+  }
+  *new_epoch = v == FDI_REPLAY_NEW_EPOCH;
+  return ADMITTED;
+}
+
+/* Diagram: the peer (re)joined with its sample peer_seq: that sample is the scan now due, and
+ * what came before from an earlier run of it is dropped. A rejoin after a restart leaves the
+ * scans it missed BAD (lost) and is logged. */
+static void rejoin(live *L, sub_link *k, int64_t peer_seq, int first) {
+  int64_t here = L->last_done + 1;
+  int64_t offset = here - peer_seq;
+  if (first && offset == 0) {
+    k->heard = 1;
+    return;
+  }
+  k->offset = offset;
+  for (int i = 0; i < RING; i++) k->ring_seq[i] = -1;
+  k->next = here;
+  k->newest = here - 1;
+  k->far_count = 0;
+  k->heard = 1;
+  if (!first) k->rejoined++;
+  if (L->log)
+    fprintf(L->log, "t = %.2f s: %s: %s: its sample %lld is scan %lld from now on\n",
+            fdi_engine_time(L->e), k->channel,
+            first ? "the peer was already running" : "the peer restarted (a new run epoch)",
+            (long long)peer_seq, (long long)here);
+}
+
+/* The newest sample the peer can have sent by now: lockstep, the one after the last answered;
+ * real time, what the diagram's clock allows, with a margin of a few samples. A sample beyond
+ * it is forged or from a confused peer: refused, never a new time base. */
+static int64_t newest_possible(const live *L) {
+  if (L->lockstep || L->anchor <= 0.0) return L->last_done + 1;
+  double k = (wall() - L->anchor) / L->P;
+  return (int64_t)(k + 4.0 + 1e-3 * k);
+}
+
 /* Raw handler: our own checked decoder (wire.c), so that no length field from the network is
  * trusted. A sample is placed in the ring by its sequence number: a lost sample leaves a gap
  * there, a late one still finds its place, a duplicate is recognised. */
@@ -464,7 +652,27 @@ static void on_message(const lcm_recv_buf_t *rb, const char *channel, void *user
   if (m.n != k->width)
     return reject(k, rb->data_size, "wrong number of values: %d, the input block has %d", (int)m.n,
                   k->width);
-  int64_t seq = m.seq;
+  char why[256];
+  int new_epoch, first;
+  int ad = admit(L, k->channel, rb->data, m.utime, &m.auth, k->from, k->n_from, &k->replay,
+                 &new_epoch, &first, why, sizeof why);
+  if (ad == NOT_AUTHENTIC) {
+    k->unauthenticated++;
+    return reject(k, rb->data_size, "not authenticated: %s", why);
+  }
+  if (ad == REPLAYED) {
+    k->replayed++;
+    return reject(k, rb->data_size, "%s", why);
+  }
+  if (!L->is_plant && (new_epoch || !k->heard)) rejoin(L, k, m.seq, first || !k->heard);
+  int64_t seq = k->offset > 0 && m.seq > INT64_MAX - k->offset ? INT64_MAX : m.seq + k->offset;
+  if (!L->is_plant && seq > newest_possible(L)) {
+    k->ahead++;
+    return reject(k, rb->data_size,
+                  "sample %lld is ahead of any the peer can have sent yet (at most %lld): "
+                  "refused, not taken as a new time base",
+                  (long long)seq, (long long)newest_possible(L));
+  }
   if (seq < k->next) {
     /* Older than what was consumed. A repeat of the sample we answered last means the peer
      * missed our answer (lockstep): answer again. */
@@ -565,6 +773,30 @@ static int64_t epoch_us(void) {
   return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
+/* This process's trailer for the next message on a channel whose last counter is *counter. */
+static fdi_auth_t auth_trailer(live *L, int64_t *counter) {
+  fdi_auth_t a = {.sender = L->identity, .epoch = L->epoch, .counter = ++*counter};
+  return a; /* tag zero: fdi_auth_sign fills it in place */
+}
+
+/* Publishes the n encoded bytes in L->tx on channel, signed when the run has a key. */
+static void send_datagram(live *L, const char *channel, int n) {
+  if (L->auth) fdi_auth_sign(L->auth, channel, L->tx, (size_t)n);
+  lcm_publish(L->lcm, channel, L->tx, (unsigned)n);
+}
+
+/* Encodes msg of lcm-gen type `type` with this process's trailer, signs it and publishes it;
+ * one too large for the buffer (never for the sizes the config allows) is counted. */
+#define SEND_SIGNED(L, channel, counter, type, msg)                                                \
+  do {                                                                                             \
+    (msg)->auth = auth_trailer((L), (counter));                                                    \
+    int n_ = type##_encoded_size(msg);                                                             \
+    if (n_ > 0 && (size_t)n_ <= (L)->tx_cap && type##_encode((L)->tx, 0, n_, (msg)) == n_)         \
+      send_datagram((L), (channel), n_);                                                           \
+    else                                                                                           \
+      (L)->not_encoded++;                                                                          \
+  } while (0)
+
 static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *what) {
   k->in_alarm = 1;
   k->comm_alarms++;
@@ -583,11 +815,11 @@ static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *
                    .fault_id = -100,
                    .n_candidates = 0,
                    .candidates = NULL};
-  if (!L->readonly) fdi_alarm_t_publish(L->lcm, "FDI_COMM_ALARMS", &a);
+  if (!L->readonly) SEND_SIGNED(L, "FDI_COMM_ALARMS", &L->comm_counter, fdi_alarm_t, &a);
 }
 
 /* One alarm of a board, as the message carries it. */
-static void publish_board_alarm(live *L, const pub_link *p, int i, const fdi_alarm_info *a,
+static void publish_board_alarm(live *L, pub_link *p, int i, const fdi_alarm_info *a,
                                 int64_t seq, double t) {
   fdi_alarm_t m = {.utime = epoch_us(),
                    .seq = seq,
@@ -603,7 +835,7 @@ static void publish_board_alarm(live *L, const pub_link *p, int i, const fdi_ala
                    .fault_id = 0,
                    .n_candidates = 0,
                    .candidates = NULL};
-  if (!L->readonly) fdi_alarm_t_publish(L->lcm, p->channel, &m);
+  if (!L->readonly) SEND_SIGNED(L, p->channel, &p->counter, fdi_alarm_t, &m);
 }
 
 /* The watch saw alarm i of block change: publish it on the board's channels and tell the
@@ -619,18 +851,54 @@ static void on_alarm_change(void *user, int block, int i, const fdi_alarm_info *
             fdi_alarm_state_str(a->state), a->active ? ", active" : "");
 }
 
-/* An operator's command (fdi alarm, or any station): checked, applied at the next scan. */
+/* Refuses an operator's command: counted always, said for the first few (a flood of forged
+ * commands must not flood the log). */
+static void refuse_command(live *L, const char *channel, size_t size, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+static void refuse_command(live *L, const char *channel, size_t size, const char *fmt, ...) {
+  L->commands_refused++;
+  if (!L->log || L->commands_refused > MAX_REJECT_LINES) return;
+  va_list ap;
+  va_start(ap, fmt);
+  fprintf(L->log, "t = %.2f s: lcm: %s: refused an alarm command (%zu bytes): ",
+          fdi_engine_time(L->e), channel, size);
+  vfprintf(L->log, fmt, ap);
+  fputc('\n', L->log);
+  va_end(ap);
+  if (L->commands_refused == MAX_REJECT_LINES)
+    fprintf(L->log, "lcm: %s: further refused commands are counted, not shown\n", channel);
+}
+
+/* An operator's command (fdi alarm, or any station): decoded by the checked decoder,
+ * authenticated, applied at the next scan, logged with who sent it. */
 static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void *user) {
   live *L = user;
-  fdi_alarm_command_t c;
+  fdi_wire_alarm_command c;
   char why[FDI_ERR_LEN] = "";
-  if (fdi_alarm_command_t_decode(rb->data, 0, (int)rb->data_size, &c) < 0) {
-    L->commands_refused++;
-    if (L->log)
-      fprintf(L->log, "lcm: %s: refused a message (%u bytes): not an alarm command\n", channel,
-              rb->data_size);
-    return;
-  }
+  fdi_wire_error we = fdi_wire_decode_alarm_command(rb->data, rb->data_size,
+                                                    __fdi_alarm_command_t_get_hash(), &c);
+  if (we != FDI_WIRE_OK)
+    return refuse_command(L, channel, rb->data_size, "not an alarm command: %s",
+                          fdi_wire_error_text(we));
+  if (!L->auth && !L->insecure && !L->readonly)
+    return refuse_command(L, channel, rb->data_size,
+                          "this run has no key, and commands from the network are not taken "
+                          "unauthenticated (docs/security.md; --insecure takes them)");
+  int new_epoch, first;
+  int ad = admit(L, channel, rb->data, c.utime, &c.auth, L->operators,
+                 L->n_operators > 0 ? L->n_operators : 0, &L->cmd_replay, &new_epoch, &first, why,
+                 sizeof why);
+  if (ad != ADMITTED)
+    return refuse_command(L, channel, rb->data_size, "%s%s",
+                          ad == NOT_AUTHENTIC ? "not authenticated: " : "", why);
+  if (L->auth && strcmp(c.operator_id, c.auth.sender) != 0)
+    return refuse_command(L, channel, rb->data_size,
+                          "it names operator '%s' but is signed by '%s'", c.operator_id,
+                          c.auth.sender);
   int b = fdi_engine_find_block(L->e, c.block), i = -1;
   if (fdi_alarm_count(L->e, b) < 0)
     snprintf(why, sizeof why, "no alarm block '%s'", c.block);
@@ -646,10 +914,10 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
     L->commands_refused++;
   int all = !c.alarm[0] || strcmp(c.alarm, "*") == 0;
   if (L->log)
-    fprintf(L->log, "t = %.2f s: operator '%s': %s %s%s%s (%s)%s%s\n", fdi_engine_time(L->e),
-            c.operator_id, c.command, all ? "every alarm" : "'", all ? "" : c.alarm, all ? "" : "'",
-            c.block, ok ? "" : ": refused: ", why);
-  fdi_alarm_command_t_decode_cleanup(&c);
+    fprintf(L->log, "t = %.2f s: operator '%s' (%s): %s %s%s%s (%s)%s%s\n", fdi_engine_time(L->e),
+            c.operator_id, L->auth && !L->readonly ? "authenticated" : "NOT authenticated",
+            c.command, all ? "every alarm" : "'", all ? "" : c.alarm, all ? "" : "'", c.block,
+            ok ? "" : ": refused: ", why);
 }
 
 /* Writes values into the input block; a value the block refuses (outside its lo/hi, or not
@@ -766,16 +1034,17 @@ static void publish_all(live *L, int64_t seq, double t) {
     if (p->type == T_SIGNALS) {
       fdi_signals_t m = {
           .utime = ut, .seq = seq, .t = t, .n = p->n, .values = v, .quality = q, .names = p->names};
-      fdi_signals_t_publish(L->lcm, p->channel, &m);
+      SEND_SIGNED(L, p->channel, &p->counter, fdi_signals_t, &m);
     } else if (p->type == T_COMMANDS) {
+      /* the peer's own sample number: it may have joined mid-run (rejoin) */
       fdi_commands_t m = {.utime = ut,
-                          .answers = seq,
+                          .answers = seq - (L->n_sub ? L->sub[0].offset : 0),
                           .t = t,
                           .n = p->n,
                           .values = v,
                           .quality = q,
                           .names = p->names};
-      fdi_commands_t_publish(L->lcm, p->channel, &m);
+      SEND_SIGNED(L, p->channel, &p->counter, fdi_commands_t, &m);
     } else if (p->type == T_RESIDUALS) {
       fdi_residuals_t m = {.utime = ut,
                            .seq = seq,
@@ -785,7 +1054,7 @@ static void publish_all(live *L, int64_t seq, double t) {
                            .thresholds = th,
                            .symptoms = sy,
                            .names = p->names};
-      fdi_residuals_t_publish(L->lcm, p->channel, &m);
+      SEND_SIGNED(L, p->channel, &p->counter, fdi_residuals_t, &m);
     } else if (p->board >= 0) {
       /* changes go out as they happen (on_alarm_change); the whole list now and then, for a
        * station that joined late: every `refresh` s of its clock, the wall clock (a lockstep
@@ -830,11 +1099,96 @@ static void publish_all(live *L, int64_t seq, double t) {
                        .fault_id = fault,
                        .n_candidates = nc,
                        .candidates = cands};
-      if (!L->readonly) fdi_alarm_t_publish(L->lcm, p->channel, &m);
+      if (!L->readonly) SEND_SIGNED(L, p->channel, &p->counter, fdi_alarm_t, &m);
       if (L->log)
         fprintf(L->log, "t = %.2f s: ALARM from %s: fault %d (%s)\n", t, p->block, fault, name);
     }
   }
+}
+
+/* ---- Security ----------------------------------------------------------------------------- */
+
+static int is_peer_name(const live *L, const char *name) {
+  for (int i = 0; i < L->n_sub; i++)
+    for (int j = 0; j < L->sub[i].n_from; j++)
+      if (!strcmp(L->sub[i].from[j], name)) return 1;
+  return 0;
+}
+
+/* The key (--keys, $FDI_LCM_KEYS, lcm.security.keys), the name this process signs as, its run
+ * epoch, and who may send operator commands; says at the start what a run without a key
+ * gives up. A plant takes actuator commands from the network: without a key it does not start
+ * unless told to (--insecure, lcm.security.insecure). */
+static int setup_security(live *L, const fdi_live_options *o, char *keys, size_t keys_len,
+                          int is_plant) {
+  char err[FDI_ERR_LEN];
+  const char *env = getenv("FDI_LCM_KEYS");
+  if (o->keys)
+    snprintf(keys, keys_len, "%s", o->keys);
+  else if (env && *env)
+    snprintf(keys, keys_len, "%s", env);
+  const char *id = o->identity ? o->identity : getenv("FDI_LCM_IDENTITY");
+  if (id && *id) snprintf(L->identity, sizeof L->identity, "%.63s", id);
+  if (!L->identity[0]) snprintf(L->identity, sizeof L->identity, "%s", is_plant ? "plant" : "diagram");
+  L->insecure |= o->insecure;
+  L->epoch = fdi_auth_now_us();
+  L->tx_cap = 1 << 16; /* LCM's fragments carry more, but no message of ours comes near */
+  L->tx = malloc(L->tx_cap);
+  if (!L->tx) {
+    fprintf(stderr, "fdi: out of memory\n");
+    return -1;
+  }
+  const char *who = is_plant ? "fdi plant" : "fdi run";
+  if (L->readonly) return 0; /* a log replayed from a file: the user's own, nothing to check */
+  if (keys[0]) {
+    L->auth = fdi_auth_load(keys, L->identity, err, sizeof err);
+    if (!L->auth) {
+      fprintf(stderr, "%s: %s\n", who, err);
+      return -1;
+    }
+    for (int i = 0; i < L->n_sub; i++)
+      for (int j = 0; j < L->sub[i].n_from; j++)
+        if (!fdi_auth_has_key(L->auth, L->sub[i].from[j])) {
+          fprintf(stderr,
+                  "%s: %s: %s takes messages from '%s', who has no key in %s "
+                  "(lcm.subscribe's `from`, docs/security.md)\n",
+                  who, o->config, L->sub[i].channel, L->sub[i].from[j], keys);
+          return -1;
+        }
+    if (L->alarm_commands[0] && L->n_operators == 0) {
+      /* by default every key holder that is neither this process nor a peer it takes samples
+       * or commands from */
+      for (int i = 0; i < fdi_auth_key_count(L->auth) && L->n_operators < FDI_AUTH_MAX_SENDERS;
+           i++) {
+        const char *nm = fdi_auth_key_name(L->auth, i);
+        if (strcmp(nm, L->identity) != 0 && !is_peer_name(L, nm))
+          snprintf(L->operators[L->n_operators++], sizeof L->operators[0], "%s", nm);
+      }
+    }
+    if (L->log)
+      fprintf(L->log, "%s: messages signed as '%s' and checked with the keys of %s\n", who,
+              L->identity, keys);
+    return 0;
+  }
+  int takes_commands = 0;
+  for (int i = 0; i < L->n_sub; i++) takes_commands |= L->sub[i].type == T_COMMANDS;
+  if (takes_commands && !L->insecure) {
+    fprintf(stderr,
+            "%s: no key file (--keys, FDI_LCM_KEYS or lcm.security.keys): actuator commands "
+            "from the network would be taken from anyone who can reach the port. Make one with "
+            "`fdi keygen FILE plant diagram`, or run with --insecure on a network you trust "
+            "(docs/security.md)\n",
+            who);
+    return -1;
+  }
+  fprintf(stderr,
+          "%s: WARNING: no key file: messages are sent unsigned and taken unchecked "
+          "(docs/security.md)%s\n",
+          who,
+          L->alarm_commands[0] && !L->insecure
+              ? "; operator commands over the network are refused (--insecure takes them)"
+              : "");
+  return 0;
 }
 
 /* ---- Main loops --------------------------------------------------------------------------- */
@@ -879,7 +1233,8 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
          last_release = start;
   /* Real time, diagram: sample k is due at anchor + k P (the plant starts its clock when the
    * answer to sample 0 reaches it); allow a twentieth of a period for the transport. */
-  double anchor = 0.0, slack = 0.05 * P;
+  double slack = 0.05 * P;
+  L->P = P;
   fdi_rng loss_rng;
   fdi_rng_seed(&loss_rng, fdi_engine_seed(L->e) ^ 0x6c6f7373ull); /* "loss": its own stream */
   for (uint64_t k = 0; k < ticks && !stop_requested; k++) {
@@ -890,6 +1245,20 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
       double release = wall();
       if (!L->lockstep && k > 0) {
         release = start + (double)k * P;
+        double behind = wall() - release;
+        if (behind > 2.0 * P) {
+          /* Stalled (stopped, swapped out, starved): the samples it missed are not run back to
+           * back on stale commands; the schedule starts again from now. */
+          L->stalls++;
+          L->stalled_for += behind;
+          if (L->log && L->stalls <= MAX_REJECT_LINES)
+            fprintf(L->log,
+                    "t = %.2f s: STALL: %.3g s (%.0f samples) behind the schedule: re-anchored "
+                    "to the wall clock, no burst\n",
+                    t, behind, behind / P);
+          start = wall() - (double)k * P;
+          release = wall();
+        }
         if (release > wall()) wait_for(L, NULL, seq, release, 0.0); /* pace, taking commands */
       } else if (Pmin > 0 && k > 0) {
         release = last_release + Pmin;
@@ -963,9 +1332,9 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
       publish_all(L, seq, t);
       L->last_done = seq;
       L->last_t = t;
-      if (!L->lockstep && k == 0) anchor = wall();
+      if (!L->lockstep && k == 0) L->anchor = wall();
       if (!L->lockstep && k > 0 && complete)
-        check_overrun(L, anchor + (double)k * P + slack, P, seq, t);
+        check_overrun(L, L->anchor + (double)k * P + slack, P, seq, t);
     }
     if (csv) {
       char num[32];
@@ -1010,7 +1379,9 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   FILE *csv = NULL;
   fdi_ref rec[MAX_SIG];
   int n_rec = 0;
-  if (load_lcm_section(&L, o->config, o->url, url, sizeof url, err, sizeof err)) {
+  char keys[4096] = "";
+  if (load_lcm_section(&L, o->config, o->url, url, sizeof url, keys, sizeof keys, err,
+                       sizeof err)) {
     fprintf(stderr, "%s\n", err);
     rc = 3;
     goto done;
@@ -1036,6 +1407,10 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     goto done;
   }
   L.readonly = strncmp(url, "file://", 7) == 0;
+  if (setup_security(&L, o, keys, sizeof keys, is_plant)) {
+    rc = 3;
+    goto done;
+  }
   L.lcm = lcm_create(url);
   if (!L.lcm) {
     if (L.readonly) { /* a log: say what is wrong with the file, not the network */
@@ -1123,10 +1498,13 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     L.log = stderr;
   }
   long lost = 0, rejected = 0, alarms = 0, dup = 0, refused = 0, stale = 0, skipped = 0;
+  long unauth = 0, replayed = 0, ahead = 0, rejoined = 0;
   for (int i = 0; i < L.n_sub; i++) {
     const sub_link *k = &L.sub[i];
     lost += k->lost, rejected += k->rejected, alarms += k->comm_alarms, dup += k->duplicates;
     refused += k->out_of_range, stale += k->stale, skipped += k->skipped;
+    unauth += k->unauthenticated, replayed += k->replayed, ahead += k->ahead;
+    rejoined += k->rejoined;
   }
   fprintf(stderr,
           "fdi %s: %s after %.2f s of process time: %ld messages lost, %ld rejected, %ld "
@@ -1148,6 +1526,17 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
             "fdi %s: %ld datagrams on the group were not LCM messages or not whole ones "
             "(skipped)\n",
             is_plant ? "plant" : "run", fdi_udpm_rx_discarded(L.rx));
+  if (unauth || replayed || ahead || rejoined || L.auth)
+    fprintf(stderr,
+            "fdi %s: of the rejected, %ld not authenticated, %ld replayed, %ld ahead of what "
+            "the peer can have sent; %ld rejoins of a restarted peer\n",
+            is_plant ? "plant" : "run", unauth, replayed, ahead, rejoined);
+  if (L.stalls)
+    fprintf(stderr, "fdi plant: %ld stalls (%.3g s in all): re-anchored to the wall clock\n",
+            L.stalls, L.stalled_for);
+  if (L.not_encoded)
+    fprintf(stderr, "fdi %s: %ld messages too large to send\n", is_plant ? "plant" : "run",
+            L.not_encoded);
   if (L.alarm_commands[0])
     fprintf(stderr, "fdi %s: %ld operator alarm commands applied, %ld refused\n",
             is_plant ? "plant" : "run", L.commands_applied, L.commands_refused);
@@ -1158,6 +1547,8 @@ done:
   if (csv) fdi_close_out(csv);
   fdi_udpm_rx_close(L.rx);
   if (L.lcm) lcm_destroy(L.lcm);
+  fdi_auth_free(L.auth);
+  free(L.tx);
   for (int i = 0; i < L.n_pub; i++) {
     for (int j = 0; j < L.pub[i].n; j++) free(L.pub[i].names[j]);
     for (int j = 0; j < L.pub[i].n_fault_names; j++) free(L.pub[i].fault_names[j]);

@@ -39,6 +39,7 @@ static const char *const main_usage =
     "  plant      run a plant config as its own process, exchanging signals over LCM\n"
     "  run        run a diagram live against a plant over LCM\n"
     "  alarm      acknowledge, shelve, ... a live diagram's alarms, or list them (over LCM)\n"
+    "  keygen     write a key file for authenticated live runs (docs/security.md)\n"
     "  mc         run a Monte-Carlo study over fault scenarios and seeds, on all cores\n"
     "  identify   identify a Takagi-Sugeno (ts) or fuzzy relational (frm) model from CSV\n"
     "  fmea       fault sensitivity analysis (normalised sensitivities, seed 002 table 1)\n"
@@ -694,6 +695,12 @@ static const char *const plant_usage =
     "                       after it and counts the alarms before it as false\n"
     "      --view, --no-view  the live terminal view (signals, residuals against their bounds,\n"
     "                       the alarm list): fdi run's is on when standard output is a terminal\n"
+    "  -k, --keys FILE      the run's key file (default $FDI_LCM_KEYS, else lcm.security.keys):\n"
+    "                       every message signed and every one received checked (docs/security.md)\n"
+    "  -i, --identity NAME  the name this process signs as (default $FDI_LCM_IDENTITY, else\n"
+    "                       lcm.security.identity, else plant or diagram)\n"
+    "      --insecure       without a key, take commands from the network anyway (a plant's\n"
+    "                       actuator commands, a diagram's operator commands): a trusted network only\n"
     "The run ends with a summary on standard error: messages lost and rejected, and for a\n"
     "diagram with alarm blocks the first alarm and the EEMUA 191 figures.\n"
     "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 config.\n";
@@ -764,6 +771,9 @@ static int cmd_live(int argc, char **argv, int is_plant) {
                                        {"onset", required_argument, 0, 'O'},
                                        {"view", no_argument, 0, 'V'},
                                        {"no-view", no_argument, 0, 'N'},
+                                       {"keys", required_argument, 0, 'k'},
+                                       {"identity", required_argument, 0, 'i'},
+                                       {"insecure", no_argument, 0, 'I'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
   const char *usage = is_plant ? plant_usage : run_usage;
@@ -775,8 +785,11 @@ static int cmd_live(int argc, char **argv, int is_plant) {
   double period = 1.0;
   int c, rc = -1;
   if (!sets || !show || !drop) rc = EXIT_RUN;
-  while (rc < 0 && (c = getopt_long(argc, argv, "l:r::p:n:t:o:w:e:D:s:P:T:h", opts, NULL)) != -1) {
+  while (rc < 0 && (c = getopt_long(argc, argv, "l:r::p:n:t:o:w:e:D:s:P:T:k:i:h", opts, NULL)) != -1) {
     switch (c) {
+    case 'k': o.keys = optarg; break;
+    case 'i': o.identity = optarg; break;
+    case 'I': o.insecure = 1; break;
     case 'l': o.url = optarg; break;
     case 'r':
       o.lockstep = 0;
@@ -874,7 +887,9 @@ static const char *const alarm_usage =
     "  -l, --lcm URL        LCM provider (default: LCM's, as fdi run without --lcm)\n"
     "  -c, --channel C      the channel (default FDI_ALARM_COMMANDS; list: FDI_ALARMS)\n"
     "  -f, --for S          shelve: for S seconds (default: the block's shelve_time)\n"
-    "  -u, --operator NAME  who acts, for the diagram's log (default: $USER)\n"
+    "  -u, --operator NAME  who acts: the name signed as and logged (default: $USER)\n"
+    "  -k, --keys FILE      key file with the operator's key (default $FDI_LCM_KEYS): the\n"
+    "                       command is signed with it, and `list` shows only alarms it verifies\n"
     "  -w, --wait S         list: how long to listen (default 11 s: a board's refresh is 10 s)\n"
     "Exit status: 0 sent (list: something heard), 1 not sent (list: nothing heard), 2 usage.\n";
 
@@ -884,14 +899,16 @@ static int cmd_alarm(int argc, char **argv) {
                                        {"for", required_argument, 0, 'f'},
                                        {"operator", required_argument, 0, 'u'},
                                        {"wait", required_argument, 0, 'w'},
+                                       {"keys", required_argument, 0, 'k'},
                                        {"help", no_argument, 0, 'h'},
                                        {0, 0, 0, 0}};
   const char *url = NULL, *channel = NULL, *who = getenv("USER");
   double duration = 0.0, wait = 11.0;
   int c;
-  while ((c = getopt_long(argc, argv, "l:c:f:u:w:h", opts, NULL)) != -1) {
+  while ((c = getopt_long(argc, argv, "l:c:f:u:w:k:h", opts, NULL)) != -1) {
     char *end = NULL;
     switch (c) {
+    case 'k': fdi_live_set_operator_keys(optarg); break;
     case 'l': url = optarg; break;
     case 'c': channel = optarg; break;
     case 'u': who = optarg; break;
@@ -935,6 +952,35 @@ static int cmd_alarm(int argc, char **argv) {
     fprintf(stderr, "fdi alarm: %s\n", err);
     return strstr(err, "unknown alarm command") ? EXIT_USAGE : EXIT_RUN;
   }
+  return 0;
+}
+
+/* ---- fdi keygen --------------------------------------------------------------------------- */
+
+static const char *const keygen_usage =
+    "usage: fdi keygen FILE NAME...\n"
+    "\n"
+    "Writes a key file for authenticated live runs (docs/security.md): a random 32-byte key for\n"
+    "each NAME (plant, diagram, each operator), mode 0600. It never overwrites a file. Give it\n"
+    "to the processes with --keys FILE or FDI_LCM_KEYS=FILE; a station that only sends needs\n"
+    "only its own line.\n"
+    "Exit status: 0 written, 1 not written, 2 usage.\n";
+
+static int cmd_keygen(int argc, char **argv) {
+  if (argc >= 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"))) {
+    fputs(keygen_usage, stdout);
+    return 0;
+  }
+  if (argc < 3) {
+    fputs(keygen_usage, stderr);
+    return EXIT_USAGE;
+  }
+  char err[FDI_ERR_LEN];
+  if (fdi_live_keygen(argv[1], (const char *const *)argv + 2, argc - 2, err, sizeof err)) {
+    fprintf(stderr, "fdi keygen: %s\n", err);
+    return EXIT_RUN;
+  }
+  fprintf(stderr, "fdi keygen: wrote %d keys to %s (mode 0600)\n", argc - 2, argv[1]);
   return 0;
 }
 
@@ -1029,6 +1075,7 @@ static const command commands[] = {
     {"plant", cmd_plant, &plant_usage},
     {"run", cmd_run, &run_usage},
     {"alarm", cmd_alarm, &alarm_usage},
+    {"keygen", cmd_keygen, &keygen_usage},
     {"mc", cmd_mc, &mc_usage},
     {"identify", fdi_identify_main, &fdi_identify_usage},
     {"fmea", fdi_fmea_main, &fdi_fmea_usage},

@@ -14,11 +14,31 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "fdi_alarm_command_t.h"
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
 #include "fdi_signals_t.h"
+#include "../live/auth.h"
 #include "../live/udpm_rx.h"
 #include "support.h"
+
+/* The run's key file (every child finds it in FDI_LCM_KEYS) and a forger's, with other keys
+ * under the same names. The test signs what it sends as the peer it plays. */
+static char keys_path[512], forger_path[512];
+static fdi_auth *as_plant, *as_diagram, *as_forger;
+static int64_t test_epoch, test_counter;
+
+/* The auth trailer of the next message the test sends as `who`. */
+static fdi_auth_t trailer(const char *who) {
+  return (fdi_auth_t){.sender = (char *)who, .epoch = test_epoch, .counter = ++test_counter};
+}
+
+/* Signs an encoded message with `key` (NULL: sent unsigned) and publishes it. */
+static void publish_signed(lcm_t *lcm, const fdi_auth *key, const char *channel,
+                           unsigned char *buf, int n) {
+  if (key) fdi_auth_sign(key, channel, buf, (size_t)n);
+  lcm_publish(lcm, channel, buf, (unsigned)n);
+}
 
 static const char *plant_cfg = "configs/live/three_tank_plant.cfg";
 static const char *diagram_cfg = "configs/live/three_tank_diagram.cfg";
@@ -369,20 +389,21 @@ static int encode_sample(unsigned char *buf, int len, int64_t seq, double v0, do
   double v[3] = {v0, v1, 0.0};
   int8_t q[3] = {0, 0, 0};
   char *names[3] = {"a", "b", "c"};
-  fdi_signals_t m = {.utime = seq * 50000,
+  fdi_signals_t m = {.utime = fdi_auth_now_us(),
                      .seq = seq,
                      .t = 0.05 * (double)seq,
                      .n = n,
                      .values = v,
                      .quality = q,
-                     .names = names};
+                     .names = names,
+                     .auth = trailer("plant")};
   return fdi_signals_t_encode(buf, 0, len, &m);
 }
 
 static void send_sample(lcm_t *lcm, int64_t seq, double v0, double v1) {
   unsigned char buf[256];
   int n = encode_sample(buf, sizeof buf, seq, v0, v1, 2);
-  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n);
+  publish_signed(lcm, as_plant, "FDI_SENSORS", buf, n);
 }
 
 static void put_be(unsigned char *p, uint64_t x, int bytes) {
@@ -398,30 +419,36 @@ static int send_forgeries(lcm_t *lcm, int64_t seq) {
     unsigned char m[256];
     memcpy(m, buf, (size_t)n);
     put_be(m + 32, counts[i], 4); /* n, after hash, utime, seq and t */
-    lcm_publish(lcm, "FDI_SENSORS", m, (unsigned)n), sent++;
+    publish_signed(lcm, as_plant, "FDI_SENSORS", m, n), sent++;
   }
-  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n - 5), sent++; /* truncated */
+  publish_signed(lcm, as_plant, "FDI_SENSORS", buf, n - 5), sent++; /* truncated */
   unsigned char longer[260];
   memcpy(longer, buf, (size_t)n);
   memset(longer + n, 0, 4);
-  lcm_publish(lcm, "FDI_SENSORS", longer, (unsigned)n + 4), sent++; /* trailing bytes */
+  publish_signed(lcm, as_plant, "FDI_SENSORS", longer, n + 4), sent++; /* trailing bytes */
   const uint64_t seqs[] = {0x7fffffffffffffffull, (uint64_t)-5};    /* INT64_MAX, negative */
   for (int i = 0; i < 2; i++) {
     unsigned char m[256];
     memcpy(m, buf, (size_t)n);
     put_be(m + 16, seqs[i], 8);
-    lcm_publish(lcm, "FDI_SENSORS", m, (unsigned)n), sent++;
+    publish_signed(lcm, as_plant, "FDI_SENSORS", m, n), sent++;
   }
   n = encode_sample(buf, sizeof buf, seq, 1.0, 2.0, 3); /* three values for a width of two */
-  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n), sent++;
+  publish_signed(lcm, as_plant, "FDI_SENSORS", buf, n), sent++;
   /* a commands message on the sensors' channel: the same layout, another fingerprint */
   double v[2] = {1.0, 2.0};
   int8_t q[2] = {0, 0};
   char *names[2] = {"a", "b"};
-  fdi_commands_t c = {
-      .utime = 0, .answers = seq, .t = 0.0, .n = 2, .values = v, .quality = q, .names = names};
+  fdi_commands_t c = {.utime = 0,
+                      .answers = seq,
+                      .t = 0.0,
+                      .n = 2,
+                      .values = v,
+                      .quality = q,
+                      .names = names,
+                      .auth = trailer("plant")};
   n = fdi_commands_t_encode(buf, 0, sizeof buf, &c);
-  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n), sent++;
+  publish_signed(lcm, as_plant, "FDI_SENSORS", buf, n), sent++;
   return sent;
 }
 
@@ -515,7 +542,7 @@ test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void
     if (k == 30) { /* one forged far-ahead sequence number: refused, changes nothing */
       unsigned char buf[256];
       int n = encode_sample(buf, sizeof buf, 1000000000000LL, 7.0, 7.0, 2);
-      lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n), forged++;
+      publish_signed(lcm, as_plant, "FDI_SENSORS", buf, n), forged++;
     }
     lcm_handle_timeout(lcm, 0);
   }
@@ -556,7 +583,8 @@ test_real_time_samples_land_by_sequence_despite_loss_reordering_and_forgery(void
   assert_non_null(strstr(log, "element count n out of range"));
   assert_non_null(strstr(log, "truncated"));
   assert_non_null(strstr(log, "bytes after the end of the message"));
-  assert_non_null(strstr(log, "sequence number 9223372036854775807 far from the expected"));
+  assert_non_null(strstr(log, "sample 9223372036854775807 is ahead of any the peer can have sent"));
+  assert_non_null(strstr(log, "sample 1000000000000 is ahead of any the peer can have sent"));
   assert_non_null(strstr(log, "negative sequence number"));
   assert_non_null(strstr(log, "not a message of this channel's type (fingerprint differs)"));
   assert_true(__fdi_signals_t_get_hash() != __fdi_commands_t_get_hash());
@@ -622,17 +650,22 @@ static void test_a_real_time_plant_holds_stale_commands_then_falls_back(void **s
     double v = 100.0 + (double)answered;
     int8_t q = 0;
     char *names[1] = {"u"};
-    fdi_commands_t c = {.utime = 0,
+    fdi_commands_t c = {.utime = fdi_auth_now_us(),
                         .answers = answered,
                         .t = 0.0,
                         .n = 1,
                         .values = &v,
                         .quality = &q,
-                        .names = names};
-    fdi_commands_t_publish(lcm, "FDI_COMMANDS", &c);
+                        .names = names,
+                        .auth = trailer("diagram")};
+    unsigned char buf[256];
+    int n = fdi_commands_t_encode(buf, 0, sizeof buf, &c);
+    publish_signed(lcm, as_diagram, "FDI_COMMANDS", buf, n);
     if (answered == 10) {
       c.answers = 1010;
-      fdi_commands_t_publish(lcm, "FDI_COMMANDS", &c);
+      c.auth = trailer("diagram");
+      n = fdi_commands_t_encode(buf, 0, sizeof buf, &c);
+      publish_signed(lcm, as_diagram, "FDI_COMMANDS", buf, n);
     }
   }
   assert_int_equal(wait_exit(plant), 0);
@@ -771,13 +804,13 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   assert_string_equal(a.name, "level high");
   assert_int_equal(a.priority, 1);
   assert_non_null(strstr(text, "alarm 'level high' (board, critical): unack, active"));
-  assert_non_null(strstr(text, "operator 'tester': ack 'level high' (board)"));
-  assert_non_null(strstr(text, "operator 'tester': shelve '0' (board)"));
-  assert_non_null(strstr(text, "operator 'tester': ack 'nosuch' (board): refused: block 'board' "
+  assert_non_null(strstr(text, "operator 'tester' (authenticated): ack 'level high' (board)"));
+  assert_non_null(strstr(text, "operator 'tester' (authenticated): shelve '0' (board)"));
+  assert_non_null(strstr(text, "operator 'tester' (authenticated): ack 'nosuch' (board): refused: block 'board' "
                                "has no alarm 'nosuch'"));
-  assert_non_null(strstr(text, "operator 'tester': remove every alarm (board)"));
-  assert_non_null(strstr(text, "FDI_ALARM_COMMANDS: refused a message (4 bytes): not an alarm "
-                               "command"));
+  assert_non_null(strstr(text, "operator 'tester' (authenticated): remove every alarm (board)"));
+  assert_non_null(strstr(text, "FDI_ALARM_COMMANDS: refused an alarm command (4 bytes): not an "
+                               "alarm command"));
   assert_non_null(strstr(text, "3 operator alarm commands applied, 2 refused"));
   assert_non_null(strstr(text, "first alarm after the onset at 1.00 s: 'level high' (board) at "
                                "t = 1.00 s, 0.00 s (0 samples) later"));
@@ -935,8 +968,330 @@ static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   free(text);
 }
 
+/* ---- Attacks, restarts and stalls (docs/security.md) ----------------------------------- */
+
+/* The first datagrams of the run's channels, as a third process on the port heard them. */
+typedef struct {
+  unsigned char data[2][4096];
+  unsigned size[2];
+  int64_t newest_seq; /* of the sensors heard */
+} capture;
+
+static void capture_raw(const lcm_recv_buf_t *rb, const char *ch, void *user) {
+  capture *c = user;
+  int i = strcmp(ch, "FDI_SENSORS") == 0 ? 0 : 1;
+  if (c->size[i] == 0 && rb->data_size <= sizeof c->data[i]) {
+    memcpy(c->data[i], rb->data, rb->data_size);
+    c->size[i] = rb->data_size;
+  }
+  if (i == 0 && rb->data_size > 24) {
+    const unsigned char *p = rb->data;
+    int64_t seq = 0;
+    for (int b = 16; b < 24; b++) seq = seq << 8 | p[b];
+    if (seq > c->newest_seq) c->newest_seq = seq;
+  }
+}
+
+/* A three-tank sample (three levels) from `who`, signed with key (NULL: unsigned). */
+static void send_three(lcm_t *lcm, const fdi_auth *key, const char *who, int64_t seq, double v) {
+  double vals[3] = {v, v, v};
+  int8_t q[3] = {0, 0, 0};
+  char *names[3] = {"h1 [mm]", "h2 [mm]", "h3 [mm]"};
+  fdi_signals_t m = {.utime = fdi_auth_now_us(),
+                     .seq = seq,
+                     .t = 0.68 * (double)seq,
+                     .n = 3,
+                     .values = vals,
+                     .quality = q,
+                     .names = names,
+                     .auth = trailer(who)};
+  unsigned char buf[512];
+  int n = fdi_signals_t_encode(buf, 0, sizeof buf, &m);
+  publish_signed(lcm, key, "FDI_SENSORS", buf, n);
+}
+
+/* Pump commands answering sample seq from `who`, signed with key. */
+static void send_pumps(lcm_t *lcm, const fdi_auth *key, const char *who, int64_t seq, double v) {
+  double vals[2] = {v, v};
+  int8_t q[2] = {0, 0};
+  char *names[2] = {"Q1 [ml/s]", "Q2 [ml/s]"};
+  fdi_commands_t c = {.utime = fdi_auth_now_us(),
+                      .answers = seq,
+                      .t = 0.68 * (double)seq,
+                      .n = 2,
+                      .values = vals,
+                      .quality = q,
+                      .names = names,
+                      .auth = trailer(who)};
+  unsigned char buf[512];
+  int n = fdi_commands_t_encode(buf, 0, sizeof buf, &c);
+  publish_signed(lcm, key, "FDI_COMMANDS", buf, n);
+}
+
+/* An operator's command from `who` (signed with key), encoded by lcm-gen. */
+static void send_alarm_command(lcm_t *lcm, const fdi_auth *key, const char *who,
+                               const char *command) {
+  int64_t now = fdi_auth_now_us();
+  fdi_alarm_command_t c = {.utime = now,
+                           .block = "board",
+                           .alarm = "*",
+                           .command = (char *)command,
+                           .duration = 0.0,
+                           .operator_id = (char *)who,
+                           .auth = {.sender = (char *)who, .epoch = now, .counter = 1}};
+  unsigned char buf[512];
+  int n = fdi_alarm_command_t_encode(buf, 0, sizeof buf, &c);
+  publish_signed(lcm, key, "FDI_ALARM_COMMANDS", buf, n);
+}
+
+/* The malformed alarm commands outside checks found: a string length of -1 in 26 bytes, one of
+ * 2^31 - 1 in 32, a string without its NUL, a message cut short. */
+static void send_bad_alarm_commands(lcm_t *lcm) {
+  unsigned char m[64];
+  memset(m, 'x', sizeof m);
+  put_be(m, (uint64_t)__fdi_alarm_command_t_get_hash(), 8);
+  put_be(m + 8, 0, 8);
+  put_be(m + 16, 0xffffffffu, 4); /* block: length -1 */
+  lcm_publish(lcm, "FDI_ALARM_COMMANDS", m, 26);
+  put_be(m + 16, 0x7fffffffu, 4); /* block: 2^31 - 1 bytes promised */
+  lcm_publish(lcm, "FDI_ALARM_COMMANDS", m, 32);
+  put_be(m + 16, 6, 4); /* "xxxxxx" with no NUL */
+  lcm_publish(lcm, "FDI_ALARM_COMMANDS", m, 40);
+  unsigned char buf[512];
+  int64_t now = fdi_auth_now_us();
+  fdi_alarm_command_t c = {.utime = now,
+                           .block = "board",
+                           .alarm = "*",
+                           .command = "remove",
+                           .operator_id = "tester",
+                           .auth = {.sender = "tester", .epoch = now, .counter = 1}};
+  int n = fdi_alarm_command_t_encode(buf, 0, sizeof buf, &c);
+  lcm_publish(lcm, "FDI_ALARM_COMMANDS", buf, (unsigned)n - 7); /* truncated */
+}
+
+/* A third process on the port, while a lockstep run lasts: replays the run's own datagrams,
+ * forges samples one and 900 ahead under the plant's name (with another key, and unsigned),
+ * sends samples as an operator, forges pump commands, forged, unsigned and malformed alarm
+ * commands. The run's record must be the clean run's, byte for byte. */
+static void test_forged_replayed_and_malformed_messages_change_nothing(void **state) {
+  (void)state;
+  char url[128], cmd[2048], path[512];
+  const int test = 16;
+  url_for(test, url, sizeof url);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi plant --lcm '%s' --pace 400 --set fault1.bias=-8.0 -o "
+           "%s/tests/live%d_plant.csv %s 2> %s/tests/live%d_plant.log",
+           build_dir(), url, build_dir(), test, plant_cfg, build_dir(), test);
+  pid_t plant = spawn(cmd);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi run --lcm '%s' --no-view -o %s/tests/live%d_diagram.csv %s 2> "
+           "%s/tests/live%d_diagram.log",
+           build_dir(), url, build_dir(), test, diagram_cfg, build_dir(), test);
+  pid_t diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  capture cap = {.newest_seq = -1};
+  lcm_subscribe(lcm, "FDI_SENSORS", capture_raw, &cap);
+  lcm_subscribe(lcm, "FDI_COMMANDS", capture_raw, &cap);
+  int rounds = 0, st = 0, done = 0;
+  while (!done) {
+    lcm_handle_timeout(lcm, 2);
+    if (cap.size[0] && cap.size[1]) {
+      int64_t s = cap.newest_seq;
+      lcm_publish(lcm, "FDI_SENSORS", cap.data[0], cap.size[0]);  /* replayed */
+      lcm_publish(lcm, "FDI_COMMANDS", cap.data[1], cap.size[1]); /* replayed */
+      send_three(lcm, as_forger, "plant", s + 1, 999.0);          /* one ahead, forged tag */
+      send_three(lcm, as_forger, "plant", s + 900, 999.0);        /* blinding, forged tag */
+      send_three(lcm, NULL, "plant", s + 1, 999.0);               /* unsigned */
+      send_three(lcm, as_diagram, "diagram", s + 1, 999.0);       /* a sender not allowed */
+      send_pumps(lcm, as_forger, "diagram", s, 1000.0);           /* drive the pumps */
+      send_pumps(lcm, NULL, "diagram", s, 1000.0);
+      send_alarm_command(lcm, as_forger, "tester", "remove"); /* forged operator */
+      send_alarm_command(lcm, NULL, "tester", "remove");      /* unsigned */
+      send_bad_alarm_commands(lcm);
+      rounds++;
+    }
+    if (waitpid(diagram, &st, WNOHANG) == diagram) done = 1;
+  }
+  lcm_destroy(lcm);
+  assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  assert_int_equal(wait_exit(plant), 0);
+  if (rounds < 20) fail_msg("only %d rounds of attacks during the run", rounds);
+  print_message("%d rounds of forged, replayed and malformed messages\n", rounds);
+  /* the record of both sides, byte for byte the clean run's in one process */
+  char ref[1024];
+  snprintf(ref, sizeof ref,
+           "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg tank.H1 "
+           "tank.H2 tank.H3 fault1.OUT > %s/tests/live%d_ref_plant.csv && "
+           "%s/fdi sim -n 500 -q --set fault1.bias=-8.0 configs/three_tank_fuzzy_rls.cfg "
+           "est.LAMBDA[0] est.LAMBDA[1] est.LAMBDA[2] isolate.FAULT lq.U[0] lq.U[1] est.RPRIME[0] "
+           "est.RPRIME[1] est.RPRIME[2] board.STATE[0] board.STATE[1] board.STATE[2] > "
+           "%s/tests/live%d_ref_diagram.csv",
+           build_dir(), build_dir(), test, build_dir(), build_dir(), test);
+  assert_int_equal(system(ref), 0);
+  const char *side[2] = {"plant", "diagram"};
+  for (int i = 0; i < 2; i++) {
+    snprintf(path, sizeof path, "%s/tests/live%d_%s.csv", build_dir(), test, side[i]);
+    char *got = read_text(path);
+    snprintf(path, sizeof path, "%s/tests/live%d_ref_%s.csv", build_dir(), test, side[i]);
+    char *want = read_text(path);
+    assert_non_null(got);
+    assert_non_null(want);
+    if (strcmp(got, want) != 0) fail_msg("the attacked %s's record differs from the clean run's", side[i]);
+    free(got), free(want);
+  }
+  snprintf(path, sizeof path, "%s/tests/live%d_diagram.log", build_dir(), test);
+  char *log = read_text(path);
+  assert_non_null(strstr(log, "t = 204.68 s: ALARM from isolate: fault 1 (h1 sensor)"));
+  assert_non_null(strstr(log, "its tag does not verify"));
+  assert_non_null(strstr(log, "sender 'diagram' may not send on this channel"));
+  assert_non_null(strstr(log, "replayed: its counter was seen before"));
+  assert_non_null(strstr(log, "not an alarm command: a string has a bad length or no terminating NUL"));
+  assert_non_null(strstr(log, "0 operator alarm commands applied"));
+  assert_null(strstr(log, "operator 'tester' (authenticated): remove"));
+  free(log);
+  snprintf(path, sizeof path, "%s/tests/live%d_plant.log", build_dir(), test);
+  log = read_text(path);
+  assert_non_null(strstr(log, "its tag does not verify"));
+  free(log);
+}
+
+/* Kill the plant in the middle of a lockstep run and start it again: the diagram rejoins it
+ * (a new run epoch), marks the scans it missed BAD and completes. Then kill the diagram: a new
+ * one joins the running plant where it is. */
+static void test_a_restarted_peer_rejoins_and_the_run_completes(void **state) {
+  (void)state;
+  char url[128], cmd[2048], path[512];
+  const int test = 17;
+  url_for(test, url, sizeof url);
+  const char *fmt_plant = "exec %s/fdi plant --lcm '%s' --pace 300 -n %d -P 2 -o "
+                          "%s/tests/live%d_plant%d.csv %s 2> %s/tests/live%d_plant%d.log";
+  snprintf(cmd, sizeof cmd, fmt_plant, build_dir(), url, 500, build_dir(), test, 1, plant_cfg,
+           build_dir(), test, 1);
+  pid_t plant = spawn(cmd);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi run --lcm '%s' --no-view -o %s/tests/live%d_diagram1.csv %s 2> "
+           "%s/tests/live%d_diagram1.log",
+           build_dir(), url, build_dir(), test, diagram_cfg, build_dir(), test);
+  pid_t diagram = spawn(cmd);
+  sleep_ms(400);
+  kill(plant, SIGKILL);
+  wait_exit(plant);
+  sleep_ms(300);
+  snprintf(cmd, sizeof cmd, fmt_plant, build_dir(), url, 100000, build_dir(), test, 2, plant_cfg,
+           build_dir(), test, 2);
+  plant = spawn(cmd);
+  int drc = wait_exit(diagram);
+  int prc = wait_exit(plant); /* peer lost once the diagram has done its 500 scans */
+  snprintf(path, sizeof path, "%s/tests/live%d_diagram1.log", build_dir(), test);
+  char *log = read_text(path);
+  if (drc != 0) fail_msg("the diagram exited %d:\n%s", drc, log);
+  assert_int_equal(prc, 1);
+  assert_non_null(strstr(log, "the peer restarted (a new run epoch)"));
+  assert_non_null(strstr(log, "1 rejoins of a restarted peer"));
+  assert_non_null(strstr(log, "COMMUNICATION ALARM: FDI_SENSORS"));
+  assert_non_null(strstr(log, "communication on FDI_SENSORS restored"));
+  free(log);
+  snprintf(path, sizeof path, "%s/tests/live%d_diagram1.csv", build_dir(), test);
+  log = read_text(path);
+  int rows = 0;
+  for (const char *p = log; (p = strchr(p, '\n')); p++) rows++;
+  assert_int_equal(rows, 501); /* header and 500 scans */
+  free(log);
+
+  /* The diagram dies; a new one joins the plant where it is. */
+  snprintf(cmd, sizeof cmd, fmt_plant, build_dir(), url, 100000, build_dir(), test, 3, plant_cfg,
+           build_dir(), test, 3);
+  plant = spawn(cmd);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi run --lcm '%s' --no-view -o %s/tests/live%d_diagram2.csv %s 2> /dev/null",
+           build_dir(), url, build_dir(), test, diagram_cfg);
+  diagram = spawn(cmd);
+  sleep_ms(400);
+  kill(diagram, SIGKILL);
+  wait_exit(diagram);
+  sleep_ms(300);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi run --lcm '%s' --no-view -n 100 -o %s/tests/live%d_diagram3.csv %s 2> "
+           "%s/tests/live%d_diagram3.log",
+           build_dir(), url, build_dir(), test, diagram_cfg, build_dir(), test);
+  diagram = spawn(cmd);
+  drc = wait_exit(diagram);
+  prc = wait_exit(plant);
+  snprintf(path, sizeof path, "%s/tests/live%d_diagram3.log", build_dir(), test);
+  log = read_text(path);
+  if (drc != 0) fail_msg("the second diagram exited %d:\n%s", drc, log);
+  assert_non_null(strstr(log, "the peer was already running"));
+  assert_non_null(strstr(log, "0 messages lost, 0 rejected"));
+  free(log);
+  snprintf(path, sizeof path, "%s/tests/live%d_plant3.log", build_dir(), test);
+  log = read_text(path);
+  assert_null(strstr(log, "fdi plant: no commands for sample 0 ")); /* the plant went on */
+  free(log);
+}
+
+/* A real-time plant stopped for 1.5 s resumes on the wall clock's schedule (re-anchored), not
+ * in a burst through stale commands; the diagnosis is the clean run's. */
+static void test_a_stalled_plant_re_anchors_instead_of_bursting(void **state) {
+  (void)state;
+  char url[128], cmd[2048], path[512];
+  const int test = 18;
+  url_for(test, url, sizeof url);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi plant --lcm '%s' --realtime=50 --set fault1.bias=-8.0 %s 2> "
+           "%s/tests/live%d_plant.log",
+           build_dir(), url, plant_cfg, build_dir(), test);
+  pid_t plant = spawn(cmd);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi run --lcm '%s' --realtime=50 --no-view -t 0.5 %s 2> %s/tests/live%d_diagram.log",
+           build_dir(), url, diagram_cfg, build_dir(), test);
+  pid_t diagram = spawn(cmd);
+  sleep_ms(1500);
+  kill(plant, SIGSTOP);
+  sleep_ms(1500);
+  kill(plant, SIGCONT);
+  int drc = wait_exit(diagram), prc = wait_exit(plant);
+  snprintf(path, sizeof path, "%s/tests/live%d_plant.log", build_dir(), test);
+  char *log = read_text(path);
+  if (prc != 0) fail_msg("the plant exited %d:\n%s", prc, log);
+  assert_non_null(strstr(log, "STALL: "));
+  assert_non_null(strstr(log, "re-anchored to the wall clock, no burst"));
+  assert_non_null(strstr(log, "fdi plant: 1 stalls"));
+  free(log);
+  snprintf(path, sizeof path, "%s/tests/live%d_diagram.log", build_dir(), test);
+  log = read_text(path);
+  if (drc != 0) fail_msg("the diagram exited %d:\n%s", drc, log);
+  assert_non_null(strstr(log, "ALARM from isolate: fault 1 (h1 sensor)"));
+  assert_non_null(strstr(log, "first alarm 'h1 sensor' (board) at t = 204.68 s"));
+  free(log);
+}
+
+/* Key files for the run and for a forger; FDI_LCM_KEYS names the run's to every child. */
+static void make_keys(void) {
+  char err[256];
+  const char *names[] = {"plant", "diagram", "tester"};
+  snprintf(keys_path, sizeof keys_path, "%s/tests/live.keys", build_dir());
+  snprintf(forger_path, sizeof forger_path, "%s/tests/live_forger.keys", build_dir());
+  remove(keys_path), remove(forger_path);
+  if (fdi_auth_keygen(keys_path, names, 3, err, sizeof err) ||
+      fdi_auth_keygen(forger_path, names, 3, err, sizeof err)) {
+    fprintf(stderr, "test_live: %s\n", err);
+    exit(1);
+  }
+  setenv("FDI_LCM_KEYS", keys_path, 1);
+  as_plant = fdi_auth_load(keys_path, "plant", err, sizeof err);
+  as_diagram = fdi_auth_load(keys_path, "diagram", err, sizeof err);
+  as_forger = fdi_auth_load(forger_path, "plant", err, sizeof err);
+  if (!as_plant || !as_diagram || !as_forger) {
+    fprintf(stderr, "test_live: %s\n", err);
+    exit(1);
+  }
+  test_epoch = fdi_auth_now_us();
+}
+
 int main(void) {
   signal(SIGPIPE, SIG_IGN);
+  make_keys();
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lockstep_over_udpm_is_bit_identical_to_one_process),
       cmocka_unit_test(test_lockstep_with_lcms_receive_thread_and_no_spin_is_the_same),
@@ -953,6 +1308,9 @@ int main(void) {
       cmocka_unit_test(test_fdi_sim_realtime_paces_by_the_wall_clock),
       cmocka_unit_test(test_an_operator_acknowledges_and_shelves_over_lcm),
       cmocka_unit_test(test_the_terminal_view_draws_in_a_pseudo_terminal),
+      cmocka_unit_test(test_forged_replayed_and_malformed_messages_change_nothing),
+      cmocka_unit_test(test_a_restarted_peer_rejoins_and_the_run_completes),
+      cmocka_unit_test(test_a_stalled_plant_re_anchors_instead_of_bursting),
   };
   return cmocka_run_group_tests_name("live", tests, NULL, NULL);
 }

@@ -33,6 +33,12 @@ typedef struct {
   double onset; /* a fault's known onset, s, for the summary (NAN or 0 with has_onset 0) */
   int has_onset;
   int view; /* terminal view: -1 when stdout is a terminal, 0 off, 1 on */
+  /* Security (docs/security.md): the key file (NULL: $FDI_LCM_KEYS, else lcm.security.keys),
+   * the name this process signs as (NULL: $FDI_LCM_IDENTITY, else lcm.security.identity, else
+   * "plant" or "diagram"), and whether a run without a key takes commands anyway. */
+  const char *keys;
+  const char *identity;
+  int insecure;
 } fdi_live_options;
 
 /* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or a signal
@@ -46,9 +52,19 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
                                 const char *alarm, const char *command, double duration,
                                 const char *operator_id, char *err, size_t len);
 
+/* The key file an operator station signs with and checks alarms by (NULL: $FDI_LCM_KEYS; none
+ * at all: commands go unsigned, and a diagram with a key refuses them). Set before the two
+ * calls here; the operator's name is its identity in the file. */
+void fdi_live_set_operator_keys(const char *keys);
+
 /* Listens on channel (NULL: FDI_ALARMS) for wait seconds and prints the latest state of every
- * alarm heard, one line each. Returns how many were heard, or -1 with a message in err. */
+ * alarm heard, one line each: with a key file, only alarms whose tag verifies (the others are
+ * counted on standard error). Returns how many were heard, or -1 with a message in err. */
 int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE *out, char *err,
                          size_t len);
+
+/* Writes a new key file at path (mode 0600, never over an existing file) with a random 32-byte
+ * key for each of the n names (`fdi keygen`). 0, or -1 with a message in err. */
+int fdi_live_keygen(const char *path, const char *const *names, int n, char *err, size_t len);
 
 #endif

@@ -1333,8 +1333,22 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
       L->last_done = seq;
       L->last_t = t;
       if (!L->lockstep && k == 0) L->anchor = wall();
-      if (!L->lockstep && k > 0 && complete)
+      if (!L->lockstep && k > 0 && complete) {
         check_overrun(L, L->anchor + (double)k * P + slack, P, seq, t);
+        double behind = wall() - (L->anchor + (double)(k + 1) * P);
+        int backlog = 0; /* the diagram itself fell behind: it catches up instead */
+        for (int i = 0; i < L->n_sub; i++) backlog |= L->sub[i].newest > seq;
+        if (behind > 2.0 * P && !backlog) {
+          /* The peer re-anchored after a stall: its samples now come this much later; follow
+           * its schedule (with a quarter period for jitter) rather than count every scan late. */
+          L->anchor += behind + 0.25 * P;
+          if (L->log)
+            fprintf(L->log,
+                    "t = %.2f s: the peer's samples come %.3g s later than the schedule: "
+                    "re-anchored to them\n",
+                    t, behind);
+        }
+      }
     }
     if (csv) {
       char num[32];

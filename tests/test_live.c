@@ -421,11 +421,12 @@ static int send_forgeries(lcm_t *lcm, int64_t seq) {
     put_be(m + 32, counts[i], 4); /* n, after hash, utime, seq and t */
     publish_signed(lcm, as_plant, "FDI_SENSORS", m, n), sent++;
   }
-  publish_signed(lcm, as_plant, "FDI_SENSORS", buf, n - 5), sent++; /* truncated */
+  lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n - 5), sent++; /* truncated (not signed:
+                                                                    * that would write into buf) */
   unsigned char longer[260];
   memcpy(longer, buf, (size_t)n);
   memset(longer + n, 0, 4);
-  publish_signed(lcm, as_plant, "FDI_SENSORS", longer, n + 4), sent++; /* trailing bytes */
+  lcm_publish(lcm, "FDI_SENSORS", longer, (unsigned)n + 4), sent++; /* trailing bytes */
   const uint64_t seqs[] = {0x7fffffffffffffffull, (uint64_t)-5};    /* INT64_MAX, negative */
   for (int i = 0; i < 2; i++) {
     unsigned char m[256];
@@ -1177,7 +1178,7 @@ static void test_a_restarted_peer_rejoins_and_the_run_completes(void **state) {
   sleep_ms(400);
   kill(plant, SIGKILL);
   wait_exit(plant);
-  sleep_ms(300);
+  sleep_ms(1300); /* longer than lcm.timeout: the diagram runs scans BAD meanwhile */
   snprintf(cmd, sizeof cmd, fmt_plant, build_dir(), url, 100000, build_dir(), test, 2, plant_cfg,
            build_dir(), test, 2);
   plant = spawn(cmd);
@@ -1261,8 +1262,16 @@ static void test_a_stalled_plant_re_anchors_instead_of_bursting(void **state) {
   snprintf(path, sizeof path, "%s/tests/live%d_diagram.log", build_dir(), test);
   log = read_text(path);
   if (drc != 0) fail_msg("the diagram exited %d:\n%s", drc, log);
-  assert_non_null(strstr(log, "ALARM from isolate: fault 1 (h1 sensor)"));
-  assert_non_null(strstr(log, "first alarm 'h1 sensor' (board) at t = 204.68 s"));
+  /* the stall's gap is BAD (its sensors' bad-quality alarms), and the fault is found when the
+   * clean run finds it */
+  assert_non_null(strstr(log, "alarm 'h1 sensor bad quality' (board, high): unack, active"));
+  assert_non_null(strstr(log, "t = 204.68 s: ALARM from isolate: fault 1 (h1 sensor)"));
+  assert_non_null(strstr(log, "t = 204.68 s: alarm 'h1 sensor' (board, high): unack, active"));
+  /* the diagram follows the plant's new schedule: one overrun for the stall, not one a scan */
+  assert_non_null(strstr(log, "the peer's samples come"));
+  int overruns = 0;
+  for (const char *p = log; (p = strstr(p, "OVERRUN")); p++) overruns++;
+  if (overruns > 3) fail_msg("%d overruns after the stall:\n%s", overruns, log);
   free(log);
 }
 

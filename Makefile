@@ -166,16 +166,22 @@ $(BUILD)/tests/test_live.o: $(LCM_GEN_C)
 $(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(BUILD)/live/udpm_rx.o $(BUILD)/live/auth.o $(BUILD)/live/wire.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB) $(FDI)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
 
+# test_auth signs and checks messages lcm-gen encoded (live/auth.c, live/wire.c; libsodium).
+$(BUILD)/tests/test_auth.o: ALL_CFLAGS += $(LCM_CFLAGS) -I$(BUILD)/lcm
+$(BUILD)/tests/test_auth.o: $(LCM_GEN_C)
+$(BUILD)/tests/test_auth: $(BUILD)/tests/test_auth.o $(BUILD)/tests/support.o $(BUILD)/live/auth.o $(BUILD)/live/wire.o $(LCM_OBJ) $(STATIC_LIB)
+	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
+
 # test_udpm_rx receives LCM's datagrams with live/udpm_rx.c and publishes with LCM.
 $(BUILD)/tests/test_udpm_rx.o: ALL_CFLAGS += $(LCM_CFLAGS)
 $(BUILD)/tests/test_udpm_rx: $(BUILD)/tests/test_udpm_rx.o $(BUILD)/tests/support.o $(BUILD)/live/udpm_rx.o $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
 
 # test_fuzz_replay replays tests/fuzz/ through the fuzz targets (fuzz/targets.c).
-$(BUILD)/tests/test_fuzz_replay: $(BUILD)/tests/test_fuzz_replay.o $(BUILD)/tests/support.o $(BUILD)/fuzz/targets.o $(BUILD)/live/wire.o $(SIM_LIB) $(STATIC_LIB)
-	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS)
+$(BUILD)/tests/test_fuzz_replay: $(BUILD)/tests/test_fuzz_replay.o $(BUILD)/tests/support.o $(BUILD)/fuzz/targets.o $(BUILD)/live/wire.o $(BUILD)/live/auth.o $(SIM_LIB) $(STATIC_LIB)
+	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) -lsodium
 
-$(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_live $(BUILD)/tests/test_udpm_rx $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
+$(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_auth $(BUILD)/tests/test_live $(BUILD)/tests/test_udpm_rx $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -rdynamic -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
 $(BUILD)/tests/plugins/%.so: tests/plugins/%.c include/fdi/plugin.h include/fdi/block.h | deps
@@ -206,12 +212,12 @@ FUZZ_SAN := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recov
 fuzz:
 	@[ -n "$(FDI_NO_DEPS)" ] || scripts/install-deps.sh --fuzz
 	$(MAKE) BUILD=build/fuzz CC=$(FUZZ_CC) SAN="$(FUZZ_SAN) -fsanitize=fuzzer-no-link" CFLAGS="-O1 -g" \
-	  build/fuzz/libfdi.a build/fuzz/libfdi-sim.a build/fuzz/fuzz/targets.o build/fuzz/live/wire.o \
+	  build/fuzz/libfdi.a build/fuzz/libfdi-sim.a build/fuzz/fuzz/targets.o build/fuzz/live/wire.o build/fuzz/live/auth.o \
 	  build/fuzz/fuzz/fuzz_config.o build/fuzz/fuzz/fuzz_wire.o
 	@mkdir -p build/fuzz/corpus/config build/fuzz/corpus/wire build/fuzz/crashes
 	for t in config wire; do \
 	  $(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer -o build/fuzz/fuzz_$$t build/fuzz/fuzz/fuzz_$$t.o \
-	    build/fuzz/fuzz/targets.o build/fuzz/live/wire.o build/fuzz/libfdi-sim.a build/fuzz/libfdi.a $(LIBS) || exit 1; \
+	    build/fuzz/fuzz/targets.o build/fuzz/live/wire.o build/fuzz/live/auth.o build/fuzz/libfdi-sim.a build/fuzz/libfdi.a $(LIBS) -lsodium || exit 1; \
 	  LSAN_OPTIONS=suppressions=fuzz/lsan.supp \
 	  build/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=build/fuzz/crashes/$$t- \
 	    -print_final_stats=1 build/fuzz/corpus/$$t tests/fuzz/$$t || exit 1; \

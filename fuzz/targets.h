@@ -10,7 +10,9 @@
 /* The bytes as a config file's text: loaded, and when it loads, checked and run a few ticks. */
 int fdi_fuzz_config(const uint8_t *data, size_t size);
 
-/* The bytes as an LCM datagram on a signals_t and on a commands_t channel (wire.c). */
+/* The bytes as an LCM datagram on every channel the project receives (wire.c): signals_t and
+ * commands_t (the vector channels), alarm_command_t (operators') and alarm_t (fdi alarm list),
+ * each decoded and, when it decodes, its tag checked and its counter judged (auth.c). */
 int fdi_fuzz_wire(const uint8_t *data, size_t size);
 
 #endif

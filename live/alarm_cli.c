@@ -121,8 +121,8 @@ static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) 
       h->unauthenticated++;
       return;
     }
-    fdi_replay_verdict v = fdi_replay_admit(&h->seen, m.auth.sender, m.auth.epoch,
-                                            m.auth.counter, &first);
+    fdi_replay_verdict v =
+        fdi_replay_admit(&h->seen, m.auth.sender, m.auth.epoch, m.auth.counter, &first);
     if (v != FDI_REPLAY_FRESH && v != FDI_REPLAY_NEW_EPOCH) {
       h->unauthenticated++;
       return;
@@ -180,10 +180,12 @@ int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE
             a->active ? "yes" : "no", raised, a->t, a->shelved_until >= 0.0 ? " (shelved)" : "");
   }
   if (h.malformed || h.unauthenticated)
-    fprintf(stderr, "fdi alarm: %ld malformed and %ld unauthenticated or replayed messages ignored\n",
+    fprintf(stderr,
+            "fdi alarm: %ld malformed and %ld unauthenticated or replayed messages ignored\n",
             h.malformed, h.unauthenticated);
   if (!h.auth)
-    fprintf(stderr, "fdi alarm: no key file (FDI_LCM_KEYS, --keys): the list is not authenticated\n");
+    fprintf(stderr,
+            "fdi alarm: no key file (FDI_LCM_KEYS, --keys): the list is not authenticated\n");
   int n = h.n;
   free(h.a);
   fdi_auth_free(h.auth);

@@ -52,9 +52,10 @@ static int valid_name(const char *s, size_t n) {
 }
 
 static int hexval(int c) {
-  return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10
-                                      : c >= 'A' && c <= 'F' ? c - 'A' + 10
-                                                             : -1;
+  return c >= '0' && c <= '9'   ? c - '0'
+         : c >= 'a' && c <= 'f' ? c - 'a' + 10
+         : c >= 'A' && c <= 'F' ? c - 'A' + 10
+                                : -1;
 }
 
 fdi_auth *fdi_auth_load(const char *path, const char *identity, char *err, size_t len) {
@@ -85,7 +86,10 @@ fdi_auth *fdi_auth_load(const char *path, const char *identity, char *err, size_
   fdi_auth *a = sodium_malloc(sizeof *a); /* guarded, locked memory: keys stay out of swap */
   if (!f || !a) {
     snprintf(err, len, "key file %s: out of memory", path);
-    if (f) fclose(f); else close(fd);
+    if (f)
+      fclose(f);
+    else
+      close(fd);
     if (a) sodium_free(a);
     return NULL;
   }
@@ -106,8 +110,10 @@ fdi_auth *fdi_auth_load(const char *path, const char *identity, char *err, size_
     int ok = valid_name(s, nl) && hl == 2 * FDI_AUTH_KEY_BYTES;
     for (size_t i = 0; ok && i < FDI_AUTH_KEY_BYTES; i++) {
       int hi = hexval(hex[2 * i]), lo = hexval(hex[2 * i + 1]);
-      if (hi < 0 || lo < 0) ok = 0;
-      else key[i] = (uint8_t)(hi << 4 | lo);
+      if (hi < 0 || lo < 0)
+        ok = 0;
+      else
+        key[i] = (uint8_t)(hi << 4 | lo);
     }
     if (!ok) {
       snprintf(err, len,

@@ -442,7 +442,7 @@ static int parse_security(live *L, const config_setting_t *g, char *keys_out, si
   if (ms) {
     double x = config_setting_type(ms) == CONFIG_TYPE_FLOAT ? config_setting_get_float(ms)
                : config_setting_type(ms) == CONFIG_TYPE_INT ? config_setting_get_int(ms)
-                                                              : NAN;
+                                                            : NAN;
     if (!(x > 0.0 && x <= 86400.0))
       return fail(err, len, L->path, (int)config_setting_source_line(ms),
                   "max_skew is the most seconds (0 to 86400) a message's send time may differ "
@@ -819,8 +819,8 @@ static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *
 }
 
 /* One alarm of a board, as the message carries it. */
-static void publish_board_alarm(live *L, pub_link *p, int i, const fdi_alarm_info *a,
-                                int64_t seq, double t) {
+static void publish_board_alarm(live *L, pub_link *p, int i, const fdi_alarm_info *a, int64_t seq,
+                                double t) {
   fdi_alarm_t m = {.utime = epoch_us(),
                    .seq = seq,
                    .t = t,
@@ -864,8 +864,9 @@ static void refuse_command(live *L, const char *channel, size_t size, const char
   if (!L->log || L->commands_refused > MAX_REJECT_LINES) return;
   va_list ap;
   va_start(ap, fmt);
-  fprintf(L->log, "t = %.2f s: lcm: %s: refused an alarm command (%zu bytes): ",
-          fdi_engine_time(L->e), channel, size);
+  fprintf(L->log,
+          "t = %.2f s: lcm: %s: refused an alarm command (%zu bytes): ", fdi_engine_time(L->e),
+          channel, size);
   vfprintf(L->log, fmt, ap);
   fputc('\n', L->log);
   va_end(ap);
@@ -879,8 +880,8 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
   live *L = user;
   fdi_wire_alarm_command c;
   char why[FDI_ERR_LEN] = "";
-  fdi_wire_error we = fdi_wire_decode_alarm_command(rb->data, rb->data_size,
-                                                    __fdi_alarm_command_t_get_hash(), &c);
+  fdi_wire_error we =
+      fdi_wire_decode_alarm_command(rb->data, rb->data_size, __fdi_alarm_command_t_get_hash(), &c);
   if (we != FDI_WIRE_OK)
     return refuse_command(L, channel, rb->data_size, "not an alarm command: %s",
                           fdi_wire_error_text(we));
@@ -896,9 +897,8 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
     return refuse_command(L, channel, rb->data_size, "%s%s",
                           ad == NOT_AUTHENTIC ? "not authenticated: " : "", why);
   if (L->auth && strcmp(c.operator_id, c.auth.sender) != 0)
-    return refuse_command(L, channel, rb->data_size,
-                          "it names operator '%s' but is signed by '%s'", c.operator_id,
-                          c.auth.sender);
+    return refuse_command(L, channel, rb->data_size, "it names operator '%s' but is signed by '%s'",
+                          c.operator_id, c.auth.sender);
   int b = fdi_engine_find_block(L->e, c.block), i = -1;
   if (fdi_alarm_count(L->e, b) < 0)
     snprintf(why, sizeof why, "no alarm block '%s'", c.block);
@@ -1129,7 +1129,8 @@ static int setup_security(live *L, const fdi_live_options *o, char *keys, size_t
     snprintf(keys, keys_len, "%s", env);
   const char *id = o->identity ? o->identity : getenv("FDI_LCM_IDENTITY");
   if (id && *id) snprintf(L->identity, sizeof L->identity, "%.63s", id);
-  if (!L->identity[0]) snprintf(L->identity, sizeof L->identity, "%s", is_plant ? "plant" : "diagram");
+  if (!L->identity[0])
+    snprintf(L->identity, sizeof L->identity, "%s", is_plant ? "plant" : "diagram");
   L->insecure |= o->insecure;
   L->epoch = fdi_auth_now_us();
   L->tx_cap = 1 << 16; /* LCM's fragments carry more, but no message of ours comes near */

@@ -696,11 +696,13 @@ static const char *const plant_usage =
     "      --view, --no-view  the live terminal view (signals, residuals against their bounds,\n"
     "                       the alarm list): fdi run's is on when standard output is a terminal\n"
     "  -k, --keys FILE      the run's key file (default $FDI_LCM_KEYS, else lcm.security.keys):\n"
-    "                       every message signed and every one received checked (docs/security.md)\n"
+    "                       every message signed and every one received checked "
+    "(docs/security.md)\n"
     "  -i, --identity NAME  the name this process signs as (default $FDI_LCM_IDENTITY, else\n"
     "                       lcm.security.identity, else plant or diagram)\n"
     "      --insecure       without a key, take commands from the network anyway (a plant's\n"
-    "                       actuator commands, a diagram's operator commands): a trusted network only\n"
+    "                       actuator commands, a diagram's operator commands): a trusted network "
+    "only\n"
     "The run ends with a summary on standard error: messages lost and rejected, and for a\n"
     "diagram with alarm blocks the first alarm and the EEMUA 191 figures.\n"
     "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 config.\n";
@@ -785,7 +787,8 @@ static int cmd_live(int argc, char **argv, int is_plant) {
   double period = 1.0;
   int c, rc = -1;
   if (!sets || !show || !drop) rc = EXIT_RUN;
-  while (rc < 0 && (c = getopt_long(argc, argv, "l:r::p:n:t:o:w:e:D:s:P:T:k:i:h", opts, NULL)) != -1) {
+  while (rc < 0 &&
+         (c = getopt_long(argc, argv, "l:r::p:n:t:o:w:e:D:s:P:T:k:i:h", opts, NULL)) != -1) {
     switch (c) {
     case 'k': o.keys = optarg; break;
     case 'i': o.identity = optarg; break;
@@ -894,14 +897,11 @@ static const char *const alarm_usage =
     "Exit status: 0 sent (list: something heard), 1 not sent (list: nothing heard), 2 usage.\n";
 
 static int cmd_alarm(int argc, char **argv) {
-  static const struct option opts[] = {{"lcm", required_argument, 0, 'l'},
-                                       {"channel", required_argument, 0, 'c'},
-                                       {"for", required_argument, 0, 'f'},
-                                       {"operator", required_argument, 0, 'u'},
-                                       {"wait", required_argument, 0, 'w'},
-                                       {"keys", required_argument, 0, 'k'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
+  static const struct option opts[] = {
+      {"lcm", required_argument, 0, 'l'},  {"channel", required_argument, 0, 'c'},
+      {"for", required_argument, 0, 'f'},  {"operator", required_argument, 0, 'u'},
+      {"wait", required_argument, 0, 'w'}, {"keys", required_argument, 0, 'k'},
+      {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
   const char *url = NULL, *channel = NULL, *who = getenv("USER");
   double duration = 0.0, wait = 11.0;
   int c;

@@ -34,8 +34,8 @@ static fdi_auth_t trailer(const char *who) {
 }
 
 /* Signs an encoded message with `key` (NULL: sent unsigned) and publishes it. */
-static void publish_signed(lcm_t *lcm, const fdi_auth *key, const char *channel,
-                           unsigned char *buf, int n) {
+static void publish_signed(lcm_t *lcm, const fdi_auth *key, const char *channel, unsigned char *buf,
+                           int n) {
   if (key) fdi_auth_sign(key, channel, buf, (size_t)n);
   lcm_publish(lcm, channel, buf, (unsigned)n);
 }
@@ -422,7 +422,7 @@ static int send_forgeries(lcm_t *lcm, int64_t seq) {
     publish_signed(lcm, as_plant, "FDI_SENSORS", m, n), sent++;
   }
   lcm_publish(lcm, "FDI_SENSORS", buf, (unsigned)n - 5), sent++; /* truncated (not signed:
-                                                                    * that would write into buf) */
+                                                                  * that would write into buf) */
   unsigned char longer[260];
   memcpy(longer, buf, (size_t)n);
   memset(longer + n, 0, 4);
@@ -807,8 +807,9 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   assert_non_null(strstr(text, "alarm 'level high' (board, critical): unack, active"));
   assert_non_null(strstr(text, "operator 'tester' (authenticated): ack 'level high' (board)"));
   assert_non_null(strstr(text, "operator 'tester' (authenticated): shelve '0' (board)"));
-  assert_non_null(strstr(text, "operator 'tester' (authenticated): ack 'nosuch' (board): refused: block 'board' "
-                               "has no alarm 'nosuch'"));
+  assert_non_null(strstr(
+      text, "operator 'tester' (authenticated): ack 'nosuch' (board): refused: block 'board' "
+            "has no alarm 'nosuch'"));
   assert_non_null(strstr(text, "operator 'tester' (authenticated): remove every alarm (board)"));
   assert_non_null(strstr(text, "FDI_ALARM_COMMANDS: refused an alarm command (4 bytes): not an "
                                "alarm command"));
@@ -1138,7 +1139,8 @@ static void test_forged_replayed_and_malformed_messages_change_nothing(void **st
     char *want = read_text(path);
     assert_non_null(got);
     assert_non_null(want);
-    if (strcmp(got, want) != 0) fail_msg("the attacked %s's record differs from the clean run's", side[i]);
+    if (strcmp(got, want) != 0)
+      fail_msg("the attacked %s's record differs from the clean run's", side[i]);
     free(got), free(want);
   }
   snprintf(path, sizeof path, "%s/tests/live%d_diagram.log", build_dir(), test);
@@ -1147,7 +1149,8 @@ static void test_forged_replayed_and_malformed_messages_change_nothing(void **st
   assert_non_null(strstr(log, "its tag does not verify"));
   assert_non_null(strstr(log, "sender 'diagram' may not send on this channel"));
   assert_non_null(strstr(log, "replayed: its counter was seen before"));
-  assert_non_null(strstr(log, "not an alarm command: a string has a bad length or no terminating NUL"));
+  assert_non_null(
+      strstr(log, "not an alarm command: a string has a bad length or no terminating NUL"));
   assert_non_null(strstr(log, "0 operator alarm commands applied"));
   assert_null(strstr(log, "operator 'tester' (authenticated): remove"));
   free(log);
@@ -1243,9 +1246,10 @@ static void test_a_stalled_plant_re_anchors_instead_of_bursting(void **state) {
            "%s/tests/live%d_plant.log",
            build_dir(), url, plant_cfg, build_dir(), test);
   pid_t plant = spawn(cmd);
-  snprintf(cmd, sizeof cmd,
-           "exec %s/fdi run --lcm '%s' --realtime=50 --no-view -t 0.5 %s 2> %s/tests/live%d_diagram.log",
-           build_dir(), url, diagram_cfg, build_dir(), test);
+  snprintf(
+      cmd, sizeof cmd,
+      "exec %s/fdi run --lcm '%s' --realtime=50 --no-view -t 0.5 %s 2> %s/tests/live%d_diagram.log",
+      build_dir(), url, diagram_cfg, build_dir(), test);
   pid_t diagram = spawn(cmd);
   sleep_ms(1500);
   kill(plant, SIGSTOP);

@@ -38,11 +38,29 @@ static void test_config_corpus_replays_cleanly(void **state) {
   assert_true(n >= 10);
 }
 
+/* Files in dir whose name begins with prefix. */
+static int count_prefix(const char *dir, const char *prefix) {
+  DIR *d = opendir(dir);
+  assert_non_null(d);
+  int n = 0;
+  struct dirent *ent;
+  while ((ent = readdir(d))) n += strncmp(ent->d_name, prefix, strlen(prefix)) == 0;
+  closedir(d);
+  return n;
+}
+
 static void test_wire_corpus_replays_cleanly(void **state) {
   (void)state;
   int n = replay_dir("tests/fuzz/wire", fdi_fuzz_wire);
   print_message("%d datagrams\n", n);
-  assert_true(n >= 8);
+  assert_true(n >= 20);
+  /* every channel the project receives has its malformed messages here */
+  assert_true(count_prefix("tests/fuzz/wire", "alarm_command_") >= 4);
+  assert_true(count_prefix("tests/fuzz/wire", "alarm_") - count_prefix("tests/fuzz/wire",
+                                                                      "alarm_command_") >= 3);
+  assert_true(count_prefix("tests/fuzz/wire", "signals_") >= 3);
+  assert_true(count_prefix("tests/fuzz/wire", "commands_") +
+                  count_prefix("tests/fuzz/wire", "crash_commands_") >= 2);
 }
 
 int main(void) {

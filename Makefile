@@ -224,8 +224,10 @@ fuzz:
 	done
 
 BENCH_BIN := $(BUILD)/bench/bench
-$(BENCH_BIN): $(BUILD)/bench/bench.o $(BUILD)/tests/alloc_counter.o $(SIM_LIB) $(STATIC_LIB)
-	$(CC) $(LDFLAGS_ALL) -o $@ $^ $(LIBS)
+$(BUILD)/bench/bench.o: ALL_CFLAGS += $(LCM_CFLAGS) -I$(BUILD)/lcm
+$(BUILD)/bench/bench.o: $(LCM_GEN_C)
+$(BENCH_BIN): $(BUILD)/bench/bench.o $(BUILD)/tests/alloc_counter.o $(BUILD)/live/auth.o $(BUILD)/live/wire.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB)
+	$(CC) $(LDFLAGS_ALL) -o $@ $^ $(LIBS) $(LCM_LIBS)
 
 # The Mamdani box against fuzzylite (C++, Debian libfuzzylite-dev).
 FL_BENCH := $(BUILD)/bench/fuzzylite_compare

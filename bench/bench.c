@@ -6,7 +6,7 @@
  * Each block is timed in a diagram of its own (source -> block), as the engine runs it,
  * so the figure includes the copy-in of its inputs; "scan.overhead" is the same diagram with
  * only the source. Median of 7 repeats of 50000 scans. docs/performance.md records results.
- * `bench lcm` prints only the LCM lockstep figures.
+ * `bench lcm` prints only the LCM lockstep figures; `bench auth` only the authentication's.
  */
 #define _GNU_SOURCE /* sched_setaffinity */
 #include <sched.h>
@@ -25,7 +25,12 @@
 #include <fdi/fdi.h>
 #include <fdi/sim.h>
 
+#include <sodium.h>
+
+#include "../live/auth.h"
+#include "../live/wire.h"
 #include "../tests/alloc_counter.h"
+#include "fdi_signals_t.h"
 
 enum { REPEATS = 7, SCANS = 50000 };
 
@@ -366,16 +371,105 @@ static void lcm_round_trip(void) {
   }
 }
 
+/* What authentication adds to a message: the three-tank's sensor sample (three levels with
+ * names and the trailer, as fdi plant sends it) signed, and received (decoded, its tag checked,
+ * its counter judged), against decoding it alone, in the same run. Median of REPEATS. */
+static void bench_auth(void) {
+  char path[] = "/tmp/fdi_bench_keys_XXXXXX", err[512];
+  int fd = mkstemp(path);
+  if (fd < 0) return;
+  close(fd);
+  remove(path);
+  const char *names[] = {"plant", "diagram"};
+  fdi_auth *a = fdi_auth_keygen(path, names, 2, err, sizeof err) == 0
+                    ? fdi_auth_load(path, "plant", err, sizeof err)
+                    : NULL;
+  remove(path);
+  if (!a) {
+    printf("bench %-24s (not measured: %s)\n", "auth", err);
+    return;
+  }
+  double v[3] = {401.7, 301.8, 202.1};
+  int8_t q[3] = {0, 0, 0};
+  char *nm[3] = {"h1 [mm]", "h2 [mm]", "h3 [mm]"};
+  fdi_signals_t m = {.utime = 1,
+                     .seq = 1,
+                     .t = 0.68,
+                     .n = 3,
+                     .values = v,
+                     .quality = q,
+                     .names = nm,
+                     .auth = {.sender = "plant", .epoch = 1, .counter = 1}};
+  unsigned char buf[512];
+  int n = fdi_signals_t_encode(buf, 0, sizeof buf, &m);
+  int64_t hash = __fdi_signals_t_get_hash();
+  enum { N = 20000 };
+  double t_dec[REPEATS], t_sign[REPEATS], t_recv[REPEATS], t_hmac[REPEATS];
+  unsigned char hkey[crypto_auth_hmacsha512256_KEYBYTES] = {1}, htag[32];
+  volatile int sink = 0;
+  for (int r = 0; r < REPEATS; r++) {
+    double vv[64];
+    int8_t qq[64];
+    fdi_wire_vector w;
+    double t0 = now_s();
+    for (int i = 0; i < N; i++)
+      sink += fdi_wire_decode_vector(buf, (size_t)n, hash, 64, &w, vv, qq);
+    double t1 = now_s();
+    for (int i = 0; i < N; i++) fdi_auth_sign(a, "FDI_SENSORS", buf, (size_t)n);
+    double t2 = now_s();
+    fdi_replay rp = {.n = 0};
+    for (int i = 0; i < N; i++) {
+      sink += fdi_wire_decode_vector(buf, (size_t)n, hash, 64, &w, vv, qq);
+      sink += fdi_auth_verify(a, "FDI_SENSORS", buf, &w.auth);
+      sink += fdi_replay_admit(&rp, w.auth.sender, w.auth.epoch, 1 + i, NULL);
+    }
+    double t3 = now_s();
+    /* the reference a tag could have been: HMAC-SHA-512-256 (crypto_auth) on the same bytes */
+    crypto_auth_hmacsha512256_state hk;
+    crypto_auth_hmacsha512256_init(&hk, hkey, sizeof hkey); /* its pads hashed once, as ours */
+    for (int i = 0; i < N; i++) {
+      crypto_auth_hmacsha512256_state st = hk;
+      crypto_auth_hmacsha512256_update(&st, (const unsigned char *)"FDI_SENSORS", 12);
+      crypto_auth_hmacsha512256_update(&st, buf, (size_t)n - 32);
+      crypto_auth_hmacsha512256_final(&st, htag);
+    }
+    double t4 = now_s();
+    t_dec[r] = (t1 - t0) / N, t_sign[r] = (t2 - t1) / N, t_recv[r] = (t3 - t2) / N;
+    t_hmac[r] = (t4 - t3) / N;
+  }
+  qsort(t_dec, REPEATS, sizeof(double), cmp_double);
+  qsort(t_sign, REPEATS, sizeof(double), cmp_double);
+  qsort(t_recv, REPEATS, sizeof(double), cmp_double);
+  qsort(t_hmac, REPEATS, sizeof(double), cmp_double);
+  double dec = t_dec[REPEATS / 2] * 1e9, sign = t_sign[REPEATS / 2] * 1e9,
+         recv = t_recv[REPEATS / 2] * 1e9;
+  printf("bench %-24s %8.1f ns/message (%d bytes: the reference below is its decoding alone)\n",
+         "auth.sign", sign, n);
+  printf("bench %-24s %8.1f ns/message (decode %.1f + tag + replay window; %.1fx the decoding)\n",
+         "auth.receive", recv, dec, recv / dec);
+  printf("bench %-24s %8.1f ns/message\n", "wire.decode", dec);
+  printf("bench %-24s %8.1f ns/message (HMAC-SHA-512-256, pads precomputed, same bytes; the tag is "
+         "%.2fx it)\n",
+         "auth.hmac_reference", t_hmac[REPEATS / 2] * 1e9, sign / (t_hmac[REPEATS / 2] * 1e9));
+  (void)sink;
+  fdi_auth_free(a);
+}
+
 int main(int argc, char **argv) {
   fdi_sim_init();
   if (argc > 1) { /* one group of figures: `build/bench/bench lcm` */
-    if (strcmp(argv[1], "lcm") != 0) {
-      fprintf(stderr, "usage: bench [lcm]  (no argument: every figure)\n");
-      return 2;
+    if (strcmp(argv[1], "lcm") == 0) {
+      lcm_round_trip();
+      return 0;
     }
-    lcm_round_trip();
-    return 0;
+    if (strcmp(argv[1], "auth") == 0) {
+      bench_auth();
+      return 0;
+    }
+    fprintf(stderr, "usage: bench [lcm | auth]  (no argument: every figure)\n");
+    return 2;
   }
+  bench_auth();
   bench_block("scan.overhead", "", "");
   bench_block("block.gain", "{ name = \"b\"; type = \"gain\"; k = 2.0; }", "\"src.OUT -> b.IN\"");
   bench_block("block.sum", "{ name = \"b\"; type = \"sum\"; }",

@@ -1,10 +1,12 @@
 /*
  * auth.c - key files, tags and replay windows for authenticated live runs (auth.h).
  *
- * The cryptography is libsodium's: crypto_auth_hmacsha512256 for the tags (each key's inner
- * and outer pads hashed once at load, so that a tag costs the message's blocks only),
- * sodium_memcmp compares tags in constant time, randombytes_buf draws
- * for new keys, sodium_memzero for keys that are let go.
+ * The cryptography is libsodium's: the tag is keyed BLAKE2b-256 (crypto_generichash with a
+ * 32-byte key, BLAKE2's own MAC mode, RFC 7693), the state after the key kept from the load
+ * so that a tag costs the message's blocks only; it measured 2-4x cheaper than
+ * HMAC-SHA-512-256 (crypto_auth) on the same bytes in one run (`bench auth`), which kept it
+ * under a microsecond a message. sodium_memcmp compares tags in constant time, randombytes_buf
+ * draws new keys, sodium_memzero wipes what is let go.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "auth.h"
@@ -21,7 +23,7 @@
 
 typedef struct {
   char name[FDI_WIRE_MAX_SENDER + 1];
-  crypto_auth_hmacsha512256_state keyed; /* the state after the key: copied for every tag */
+  crypto_generichash_state keyed; /* the state after the key: copied for every tag */
 } key_entry;
 
 struct fdi_auth {
@@ -131,7 +133,7 @@ fdi_auth *fdi_auth_load(const char *path, const char *identity, char *err, size_
       } else {
         key_entry *k = &a->key[a->n++];
         snprintf(k->name, sizeof k->name, "%.63s", s);
-        crypto_auth_hmacsha512256_init(&k->keyed, key, sizeof key);
+        crypto_generichash_init(&k->keyed, key, sizeof key, FDI_WIRE_TAG);
       }
     }
     sodium_memzero(key, sizeof key);
@@ -172,10 +174,10 @@ const char *fdi_auth_key_name(const fdi_auth *a, int i) {
 
 static void tag_of(const key_entry *k, const char *channel, const uint8_t *data, size_t n,
                    uint8_t out[FDI_WIRE_TAG]) {
-  crypto_auth_hmacsha512256_state st = k->keyed;
-  crypto_auth_hmacsha512256_update(&st, (const unsigned char *)channel, strlen(channel) + 1);
-  crypto_auth_hmacsha512256_update(&st, data, n);
-  crypto_auth_hmacsha512256_final(&st, out);
+  crypto_generichash_state st = k->keyed;
+  crypto_generichash_update(&st, (const unsigned char *)channel, strlen(channel) + 1);
+  crypto_generichash_update(&st, data, n);
+  crypto_generichash_final(&st, out, FDI_WIRE_TAG);
   sodium_memzero(&st, sizeof st);
 }
 

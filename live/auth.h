@@ -6,9 +6,9 @@
  * with the key of its own name (its identity) and accepts a message only when the sender it
  * names is one it allows, the tag verifies under that sender's key, the message was sent within
  * max_skew seconds of this host's clock, and its (epoch, counter) was not seen before on that
- * channel (a 64-message window, as IPsec's). The tag is libsodium's crypto_auth
- * (HMAC-SHA-512-256) of the channel name, a NUL and the datagram before the tag
- * (lcm_types/auth_t.lcm).
+ * channel (a 64-message window, as IPsec's). The tag is libsodium's keyed BLAKE2b-256
+ * (crypto_generichash with a key, RFC 7693's MAC mode) of the channel name, a NUL and the datagram
+ * before the tag (lcm_types/auth_t.lcm).
  */
 #ifndef FDI_LIVE_AUTH_H
 #define FDI_LIVE_AUTH_H

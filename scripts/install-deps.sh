@@ -9,7 +9,7 @@ packages=(
   libcmocka-dev        # unit tests
   libsundials-dev      # CVODE plant integration
   liblcm-dev liblcm-bin libglib2.0-dev   # LCM messages; lcm.pc needs glib
-  libsodium-dev        # live runs: message authentication (HMAC-SHA-512-256), key files
+  libsodium-dev        # live runs: message authentication (keyed BLAKE2b), key files
   liblcm-java          # lcm-spy and the Java bindings of the message types
   libjchart2d-java     # lcm-spy's plots (make spy)
   openjdk-17-jdk-headless   # javac for the types' jar, java for lcm-spy (liblcm-java needs no JVM)

@@ -18,8 +18,18 @@ mkdir -p "$OUT"
 # `make run` on the host does not cross it; LCM_URL chooses another provider (make run LCM_URL=...).
 URL=${LCM_URL:-"udpm://239.255.76.67:$((20000 + $$ % 20000))?ttl=0"}
 
+# Every message is signed and checked (docs/security.md): the run's key file, made once, with a
+# key for the plant, the diagram and this user as the operator (fdi alarm signs with it).
+OPERATOR=${USER:-operator}
+KEYS=${FDI_LCM_KEYS:-$OUT/fdi.keys}
+if [ ! -f "$KEYS" ]; then
+  "$FDI" keygen "$KEYS" plant diagram "$OPERATOR"
+fi
+export FDI_LCM_KEYS="$KEYS"
+
 echo "three-tank plant and FDI diagram over LCM ($URL), real time x$SPEED;"
-echo "a ${BIAS} mm bias on the h1 sensor from t = ${ONSET} s"
+echo "a ${BIAS} mm bias on the h1 sensor from t = ${ONSET} s; from another terminal, acknowledge with"
+echo "  FDI_LCM_KEYS=$KEYS $FDI alarm --lcm '$URL' ack board 'h1 sensor'"
 "$FDI" plant --lcm "$URL" --realtime="$SPEED" --set fault1.bias="$BIAS" --set fault1.t_start="$ONSET" \
   -o "$OUT/plant.csv" configs/live/three_tank_plant.cfg 2> "$OUT/plant.log" &
 plant=$!

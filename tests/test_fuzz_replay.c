@@ -56,11 +56,13 @@ static void test_wire_corpus_replays_cleanly(void **state) {
   assert_true(n >= 20);
   /* every channel the project receives has its malformed messages here */
   assert_true(count_prefix("tests/fuzz/wire", "alarm_command_") >= 4);
-  assert_true(count_prefix("tests/fuzz/wire", "alarm_") - count_prefix("tests/fuzz/wire",
-                                                                      "alarm_command_") >= 3);
+  assert_true(count_prefix("tests/fuzz/wire", "alarm_") -
+                  count_prefix("tests/fuzz/wire", "alarm_command_") >=
+              3);
   assert_true(count_prefix("tests/fuzz/wire", "signals_") >= 3);
   assert_true(count_prefix("tests/fuzz/wire", "commands_") +
-                  count_prefix("tests/fuzz/wire", "crash_commands_") >= 2);
+                  count_prefix("tests/fuzz/wire", "crash_commands_") >=
+              2);
 }
 
 int main(void) {

@@ -13,10 +13,49 @@ void fdi_loop_init(fdi_loop *l, long mode, long pv_tracking, long bad_pv, double
                   .sp_local = sp,
                   .out_min = out_min,
                   .out_max = out_max,
-                  .rate = rate_per_s * dt};
+                  .rate = rate_per_s * dt,
+                  .pv_lo = -INFINITY,
+                  .pv_hi = INFINITY,
+                  .sp_lo = -INFINITY,
+                  .sp_hi = INFINITY,
+                  .sp_last = NAN};
 }
 
-void fdi_loop_reset(fdi_loop *l) { l->mode = l->mode_param; }
+void fdi_loop_reset(fdi_loop *l) {
+  l->mode = l->mode_param;
+  l->sp_last = NAN;
+}
+
+const char *fdi_loop_set_ranges(fdi_loop *l, double pv_lo, double pv_hi, double sp_lo,
+                                double sp_hi) {
+  if (!(pv_lo < pv_hi)) return "pv_hi must exceed pv_lo";
+  if (isinf(sp_lo) && sp_lo < 0.0) sp_lo = pv_lo;
+  if (isinf(sp_hi) && sp_hi > 0.0) sp_hi = pv_hi;
+  if (!(sp_lo < sp_hi)) return "sp_hi must exceed sp_lo";
+  l->pv_lo = pv_lo, l->pv_hi = pv_hi, l->sp_lo = sp_lo, l->sp_hi = sp_hi;
+  return NULL;
+}
+
+int fdi_loop_pv_ok(fdi_loop *l, const fdi_signal *pv) {
+  if (!fdi_usable(pv)) return 0;
+  if (pv->v >= l->pv_lo && pv->v <= l->pv_hi) return 1;
+  l->out_of_range++;
+  return 0;
+}
+
+int fdi_loop_bkcal_ok(const fdi_loop *l, const fdi_signal *bkcal) {
+  double span = l->out_max - l->out_min;
+  return bkcal && fdi_usable(bkcal) && bkcal->v >= l->out_min - span &&
+         bkcal->v <= l->out_max + span;
+}
+
+/* A setpoint input is taken when usable and within the setpoint range. */
+static int sp_ok(fdi_loop *l, const fdi_signal *sp) {
+  if (!sp || !fdi_usable(sp)) return 0;
+  if (sp->v >= l->sp_lo && sp->v <= l->sp_hi) return 1;
+  l->out_of_range++;
+  return 0;
+}
 
 double fdi_loop_begin(fdi_loop *l, const fdi_signal *mode, const fdi_signal *sp,
                       const fdi_signal *cas, const fdi_signal *bkcal, const fdi_signal *pv,
@@ -30,14 +69,16 @@ double fdi_loop_begin(fdi_loop *l, const fdi_signal *mode, const fdi_signal *sp,
   double used = l->sp_local;
   l->shed = 0;
   if (l->mode == FDI_LOOP_CAS) {
-    if (cas && fdi_usable(cas))
+    if (sp_ok(l, cas))
       used = l->sp_local = cas->v; /* the local SP tracks it, for a bumpless shed */
     else
       l->shed = 1;
-  } else if (l->mode != FDI_LOOP_MAN && sp && fdi_usable(sp)) {
-    used = sp->v;
+  } else if (l->mode != FDI_LOOP_MAN && sp) {
+    /* a wired SP outside its range, or bad, keeps the last one taken from it */
+    if (sp_ok(l, sp)) l->sp_last = sp->v;
+    if (isfinite(l->sp_last)) used = l->sp_last;
   }
-  l->iman = l->mode != FDI_LOOP_MAN && bkcal && fdi_usable(bkcal) && bkcal->q == FDI_UNCERTAIN;
+  l->iman = l->mode != FDI_LOOP_MAN && fdi_loop_bkcal_ok(l, bkcal) && bkcal->q == FDI_UNCERTAIN;
   if ((l->mode == FDI_LOOP_MAN || l->iman) && l->pv_tracking && pv_ok) used = l->sp_local = pv->v;
   return used;
 }

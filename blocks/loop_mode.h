@@ -10,6 +10,10 @@
  *         the last remote SP (MODE_OUT 1, SP_USED UNCERTAIN) and returns when it is good again
  *   IMAN  shown while BKCAL_IN is UNCERTAIN (the slave is not in CAS): OUT tracks BKCAL_IN
  * A bad PV drops to MAN when bad_pv = manual (else the controller holds OUT, UNCERTAIN).
+ * A PV outside [pv_lo, pv_hi] (the transmitter's engineering range) is a bad PV: a finite glitch
+ * (a 1e308 from a broken link) reaches neither the law nor the integral. A setpoint (SP, CAS_SP)
+ * outside [sp_lo, sp_hi] (default: the PV range) is not taken: the last good one is kept. A
+ * BKCAL_IN more than one output span outside the output limits is implausible and not taken.
  */
 #ifndef FDI_BLOCKS_LOOP_MODE_H
 #define FDI_BLOCKS_LOOP_MODE_H
@@ -43,6 +47,27 @@ extern const char *const fdi_loop_bad_pv[]; /* "hold", "manual" */
     .description = "on a BAD PV: hold OUT, or switch to MAN"                                       \
   }
 
+#define FDI_LOOP_PARAM_PV_LO                                                                       \
+  {                                                                                                \
+    .name = "pv_lo", .kind = FDI_PARAM_REAL, .def = -INFINITY,                                     \
+    .description = "PV engineering range, low end: a PV below it is BAD for the law"               \
+  }
+#define FDI_LOOP_PARAM_PV_HI                                                                       \
+  {                                                                                                \
+    .name = "pv_hi", .kind = FDI_PARAM_REAL, .def = INFINITY,                                      \
+    .description = "PV engineering range, high end: a PV above it is BAD for the law"              \
+  }
+#define FDI_LOOP_PARAM_SP_LO                                                                       \
+  {                                                                                                \
+    .name = "sp_lo", .kind = FDI_PARAM_REAL, .def = -INFINITY,                                     \
+    .description = "lowest setpoint taken (SP, CAS_SP; default pv_lo): beyond, the last is kept"   \
+  }
+#define FDI_LOOP_PARAM_SP_HI                                                                       \
+  {                                                                                                \
+    .name = "sp_hi", .kind = FDI_PARAM_REAL, .def = INFINITY,                                      \
+    .description = "highest setpoint taken (SP, CAS_SP; default pv_hi): beyond, the last is kept"  \
+  }
+
 /* Input and output ports every controller has. */
 #define FDI_LOOP_IN_SP                                                                             \
   { .name = "SP", .optional = 1, .description = "local setpoint (else parameter sp)" }
@@ -63,12 +88,22 @@ extern const char *const fdi_loop_bad_pv[]; /* "hold", "manual" */
 typedef struct {
   int mode_param, mode, pv_tracking, bad_manual;
   double sp_local, out_min, out_max, rate; /* rate: most OUT may move in one scan (0: none) */
+  double pv_lo, pv_hi, sp_lo, sp_hi;       /* engineering ranges (+-inf: none) */
+  double sp_last;                          /* the last setpoint taken from SP */
   int shed, iman;                          /* this scan's: CAS shed to AUTO, tracking a slave */
+  long out_of_range;                       /* inputs not taken because outside their range */
 } fdi_loop;
 
 /* From the shared parameters' values; rate_per_s is converted with the task period dt. */
 void fdi_loop_init(fdi_loop *l, long mode, long pv_tracking, long bad_pv, double sp, double out_min,
                    double out_max, double rate_per_s, double dt);
+/* The engineering ranges (sp_lo, sp_hi infinite: the PV's). NULL, or what is wrong with them. */
+const char *fdi_loop_set_ranges(fdi_loop *l, double pv_lo, double pv_hi, double sp_lo,
+                                double sp_hi);
+/* Whether pv is usable and inside the PV range; one outside is counted. */
+int fdi_loop_pv_ok(fdi_loop *l, const fdi_signal *pv);
+/* Whether a BKCAL_IN is usable and plausible: within one output span of the output limits. */
+int fdi_loop_bkcal_ok(const fdi_loop *l, const fdi_signal *bkcal);
 /* Back to the configured mode (a block's reset). */
 void fdi_loop_reset(fdi_loop *l);
 /* The scan's mode: the MODE input when wired and good (0..2; anything else is ignored, a wild
@@ -79,6 +114,9 @@ void fdi_loop_reset(fdi_loop *l);
 double fdi_loop_begin(fdi_loop *l, const fdi_signal *mode, const fdi_signal *sp,
                       const fdi_signal *cas, const fdi_signal *bkcal, const fdi_signal *pv,
                       int pv_ok);
+/* The number of an output span that a law's one-scan demand may not exceed: beyond it the
+ * inputs that made it are implausible (a finite glitch), and the scan holds OUT instead. */
+#define FDI_LOOP_PLAUSIBLE_SPANS 100.0
 /* OUT clamped to [out_min, out_max]; fdi_loop_limit also to the rate from prev. */
 double fdi_loop_clamp(const fdi_loop *l, double out);
 double fdi_loop_limit(const fdi_loop *l, double prev, double out);

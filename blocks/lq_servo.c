@@ -13,12 +13,17 @@
  * the plant linearised at the operating point (docs/plants.md). SP defaults to y_op when left
  * unconnected. A BAD or non-finite Y or SP element holds U and z and marks U UNCERTAIN: the
  * last command stays valid for the actuator, but no new one is computed from a bad measurement.
+ * So does a Y outside [y_lo, y_hi], the outputs' engineering range (a level above the tank's
+ * top); an SP element outside it (1000 mm for a 620 mm tank) is not taken, the last one in range
+ * is kept (y_op before any). A finite glitch so never reaches the integrators, which conditional
+ * integration alone does not keep from winding (they moved wherever a step did not push a
+ * saturated command further).
  */
 #include <string.h>
 
 #include "builtin.h"
 
-enum { P_Y_OP, P_U_OP, P_KX, P_KI, P_INTEGRATE, P_U_MIN, P_U_MAX };
+enum { P_Y_OP, P_U_OP, P_KX, P_KI, P_INTEGRATE, P_U_MIN, P_U_MAX, P_Y_LO, P_Y_HI };
 
 static const double no_min[] = {-INFINITY}, no_max[] = {INFINITY}, all_outputs[] = {1.0};
 
@@ -65,6 +70,20 @@ static const fdi_param_desc params[] = {
                  .def_array_len = 1,
                  .min_len = 1,
                  .description = "upper limit of U: one value, or one per input"},
+    [P_Y_LO] = {.name = "y_lo",
+                .kind = FDI_PARAM_REAL_ARRAY,
+                .def_array = no_min,
+                .def_array_len = 1,
+                .min_len = 1,
+                .description = "engineering range of Y and SP, low end: one value, or one per "
+                               "output (outside it: BAD, U and Z held)"},
+    [P_Y_HI] = {.name = "y_hi",
+                .kind = FDI_PARAM_REAL_ARRAY,
+                .def_array = no_max,
+                .def_array_len = 1,
+                .min_len = 1,
+                .description = "engineering range of Y and SP, high end: one value, or one per "
+                               "output"},
 };
 
 static const fdi_port_desc inputs[] = {
@@ -82,6 +101,8 @@ typedef struct {
   int ny, nu;
   const double *y_op, *u_op, *kx, *ki;
   const fdi_param_value *u_min, *u_max, *integrate; /* one value, or one per element */
+  const fdi_param_value *y_lo, *y_hi;
+  double sp_last[MAX_DIM]; /* the last SP in range, per element */
   double z[MAX_DIM];
 } lq_state;
 
@@ -102,8 +123,15 @@ static fdi_status lq_init(void *state, fdi_init_ctx *ctx) {
   fdi_status st;
   if ((st = fdi_param_one_or_n(ctx, P_INTEGRATE, s->ny)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_U_MIN, s->nu)) != FDI_OK ||
-      (st = fdi_param_one_or_n(ctx, P_U_MAX, s->nu)) != FDI_OK)
+      (st = fdi_param_one_or_n(ctx, P_U_MAX, s->nu)) != FDI_OK ||
+      (st = fdi_param_one_or_n(ctx, P_Y_LO, s->ny)) != FDI_OK ||
+      (st = fdi_param_one_or_n(ctx, P_Y_HI, s->ny)) != FDI_OK)
     return st;
+  s->y_lo = &p[P_Y_LO];
+  s->y_hi = &p[P_Y_HI];
+  for (int i = 0; i < s->ny; i++)
+    if (!(fdi_param_elem(s->y_hi, i) > fdi_param_elem(s->y_lo, i)))
+      return fdi_param_error(ctx, P_Y_HI, "y_hi[%d] must exceed y_lo", i);
   s->integrate = &p[P_INTEGRATE];
   s->y_op = p[P_Y_OP].array;
   s->u_op = p[P_U_OP].array;
@@ -117,12 +145,14 @@ static fdi_status lq_init(void *state, fdi_init_ctx *ctx) {
     ctx->out[0][j] = (fdi_signal){.v = fmin(fmax(s->u_op[j], lo), hi), .q = FDI_BAD};
   }
   memset(s->z, 0, sizeof s->z);
+  for (int i = 0; i < s->ny; i++) s->sp_last[i] = s->y_op[i];
   return FDI_OK;
 }
 
 static void lq_reset(void *state) {
   lq_state *s = state;
   memset(s->z, 0, sizeof s->z);
+  for (int i = 0; i < s->ny; i++) s->sp_last[i] = s->y_op[i];
 }
 
 /* The unclamped command u_j for integrator states z. */
@@ -133,17 +163,28 @@ static double control(const lq_state *s, const fdi_signal *y, const double *z, i
   return v;
 }
 
+/* Every element within the engineering range. */
+static int in_range(const lq_state *s, const fdi_signal *x) {
+  for (int i = 0; i < s->ny; i++)
+    if (!(x[i].v >= fdi_param_elem(s->y_lo, i) && x[i].v <= fdi_param_elem(s->y_hi, i))) return 0;
+  return 1;
+}
+
 static void lq_step(void *state, const fdi_io *io) {
   lq_state *s = state;
   const fdi_signal *y = io->in[0], *sp = io->in[1];
   int have_sp = io->in_connected[1];
   uint8_t q = FDI_GOOD, qs = FDI_GOOD;
-  if (!fdi_all_usable(y, s->ny, &q) || (have_sp && !fdi_all_usable(sp, s->ny, &qs))) {
+  if (!fdi_all_usable(y, s->ny, &q) || (have_sp && !fdi_all_usable(sp, s->ny, &qs)) ||
+      !in_range(s, y)) {
     for (int j = 0; j < s->nu; j++) io->out[0][j].q = FDI_UNCERTAIN;
     for (int i = 0; i < s->ny; i++) io->out[1][i].q = FDI_UNCERTAIN;
     return;
   }
   q = fdi_worst(q, qs);
+  for (int i = 0; have_sp && i < s->ny; i++)
+    if (sp[i].v >= fdi_param_elem(s->y_lo, i) && sp[i].v <= fdi_param_elem(s->y_hi, i))
+      s->sp_last[i] = sp[i].v;
   double u[MAX_DIM], excess[MAX_DIM];
   int saturated = 0;
   for (int j = 0; j < s->nu; j++) {
@@ -159,9 +200,8 @@ static void lq_step(void *state, const fdi_io *io) {
    * back is taken, so a wound-up integrator (a setpoint glitch) unwinds once the error turns. */
   double z[MAX_DIM];
   for (int i = 0; i < s->ny; i++)
-    z[i] = s->z[i] + (fdi_param_elem(s->integrate, i) != 0.0
-                          ? io->dt * (y[i].v - (have_sp ? sp[i].v : s->y_op[i]))
-                          : 0.0);
+    z[i] = s->z[i] +
+           (fdi_param_elem(s->integrate, i) != 0.0 ? io->dt * (y[i].v - s->sp_last[i]) : 0.0);
   int take = 1;
   for (int j = 0; j < s->nu && saturated && take; j++) {
     double v = control(s, y, z, j), lo = fdi_param_elem(s->u_min, j),

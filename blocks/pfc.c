@@ -58,7 +58,13 @@ enum {
   P_MV0,
   P_PV0,
   P_DV_GAIN,
-  P_DV_TAU
+  P_DV_TAU,
+  P_PV_LO,
+  P_PV_HI,
+  P_SP_LO,
+  P_SP_HI,
+  P_DV_LO,
+  P_DV_HI
 };
 enum { I_PV, I_SP, I_CAS, I_MODE, I_MAN, I_DV, I_BKCAL };
 enum { O_OUT, O_YM, O_RES, O_SP, O_MODE, O_BKCAL };
@@ -156,6 +162,18 @@ static const fdi_param_desc params[] = {
                   .min = 0.0,
                   .unit = "s",
                   .description = "feedforward: lag from DV to PV"},
+    [P_PV_LO] = FDI_LOOP_PARAM_PV_LO,
+    [P_PV_HI] = FDI_LOOP_PARAM_PV_HI,
+    [P_SP_LO] = FDI_LOOP_PARAM_SP_LO,
+    [P_SP_HI] = FDI_LOOP_PARAM_SP_HI,
+    [P_DV_LO] = {.name = "dv_lo",
+                 .kind = FDI_PARAM_REAL,
+                 .def = -INFINITY,
+                 .description = "DV engineering range, low end: a DV below it is not fed forward"},
+    [P_DV_HI] = {.name = "dv_hi",
+                 .kind = FDI_PARAM_REAL,
+                 .def = INFINITY,
+                 .description = "DV engineering range, high end: a DV above it is not fed forward"},
 };
 
 static const fdi_port_desc inputs[] = {
@@ -185,7 +203,9 @@ static const fdi_port_desc outputs[] = {
 typedef struct {
   double Ad[4], bd[2], Mh[4], Sh; /* model, Ad^h and the step response at h */
   double beta_h, mv0, pv0;
-  double ad, kd, ffh; /* disturbance model: lag, gain, its h-step factor */
+  double ad, kd, ffh;  /* disturbance model: lag, gain, its h-step factor */
+  double dv_lo, dv_hi; /* DV engineering range */
+  double dv_last;      /* the last DV fed forward (NAN before one) */
   int d;
   double x[2], xd, mv; /* model states, applied MV */
   double x_prev[2];    /* the states before the last update, to redo it (BKCAL_IN) */
@@ -205,6 +225,7 @@ static void rest(pfc_state *s) {
   s->mv = s->mv0;
   s->x[0] = s->x[1] = 0.0;
   s->xd = 0.0;
+  s->dv_last = NAN;
   for (int i = 0; i <= s->d; i++) s->hist[i] = s->x[1];
   s->head = s->stepped = 0;
   fdi_loop_reset(&s->loop);
@@ -271,6 +292,12 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_MV_MAX, "mv_max must exceed mv_min");
   fdi_loop_init(&s->loop, p[P_MODE].integer, p[P_PV_TRACK].integer, p[P_BAD_PV].integer,
                 p[P_SP].real, p[P_MV_MIN].real, p[P_MV_MAX].real, p[P_RATE].real, Ts);
+  const char *bad = fdi_loop_set_ranges(&s->loop, p[P_PV_LO].real, p[P_PV_HI].real, p[P_SP_LO].real,
+                                        p[P_SP_HI].real);
+  if (bad) return fdi_param_error(ctx, strstr(bad, "sp_") == bad ? P_SP_HI : P_PV_HI, "%s", bad);
+  if (!(p[P_DV_LO].real < p[P_DV_HI].real))
+    return fdi_param_error(ctx, P_DV_HI, "dv_hi must exceed dv_lo");
+  s->dv_lo = p[P_DV_LO].real, s->dv_hi = p[P_DV_HI].real;
   s->mv0 = p[P_MV0].real;
   s->pv0 = p[P_PV0].real;
   if (s->mv0 < s->loop.out_min || s->mv0 > s->loop.out_max)
@@ -292,14 +319,29 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
 
 static void pfc_reset(void *state) { rest(state); }
 
+/* A DV that may be fed forward: usable, within its range, and its feedforward's effect on the
+ * MV within FDI_LOOP_PLAUSIBLE_SPANS output spans (derived from the tuning): a finite glitch
+ * would otherwise stay in the feedforward's lag for hundreds of dv_tau. */
+static int dv_ok(const pfc_state *s, const fdi_signal *dv) {
+  if (!fdi_usable(dv) || !(dv->v >= s->dv_lo && dv->v <= s->dv_hi)) return 0;
+  double span = s->loop.out_max - s->loop.out_min;
+  return fabs(s->kd * dv->v - s->xd) / fabs(s->Sh) <= FDI_LOOP_PLAUSIBLE_SPANS * span;
+}
+
 static void pfc_step(void *state, const fdi_io *io) {
   pfc_state *s = state;
   const fdi_signal *pv = &io->in[I_PV][0];
-  int pv_ok = fdi_usable(pv);
+  fdi_loop *l = &s->loop;
+  int pv_ok = fdi_loop_pv_ok(l, pv);
+  const fdi_signal *bkcal = io->in_connected[I_BKCAL] ? &io->in[I_BKCAL][0] : NULL;
+  if (bkcal && !fdi_loop_bkcal_ok(l, bkcal)) bkcal = NULL; /* implausible: as if unwired */
+  /* a DV that may not be fed forward leaves the last one that was in its place */
+  if (io->in_connected[I_DV] && dv_ok(s, &io->in[I_DV][0])) s->dv_last = io->in[I_DV][0].v;
+  int have_dv = io->in_connected[I_DV] && isfinite(s->dv_last);
+  double dv = s->dv_last;
   /* Back-calculation: when the previous OUT was not achieved downstream (a slave limited or in
    * MAN), redo the model's last step with what was, and move on from there: no windup. */
-  if (s->stepped && io->in_connected[I_BKCAL] && fdi_usable(&io->in[I_BKCAL][0]) &&
-      io->in[I_BKCAL][0].v != s->mv) {
+  if (s->stepped && bkcal && io->in[I_BKCAL][0].v != s->mv) {
     double du = io->in[I_BKCAL][0].v - s->mv0;
     double x0 = s->Ad[0] * s->x_prev[0] + s->Ad[1] * s->x_prev[1] + s->bd[0] * du;
     double x1 = s->Ad[2] * s->x_prev[0] + s->Ad[3] * s->x_prev[1] + s->bd[1] * du;
@@ -310,8 +352,6 @@ static void pfc_step(void *state, const fdi_io *io) {
     }
   }
   double ym_now = s->x[1], ym_delayed = s->hist[s->head];
-  fdi_loop *l = &s->loop;
-  const fdi_signal *bkcal = io->in_connected[I_BKCAL] ? &io->in[I_BKCAL][0] : NULL;
   double sp = fdi_loop_begin(l, io->in_connected[I_MODE] ? &io->in[I_MODE][0] : NULL,
                              io->in_connected[I_SP] ? &io->in[I_SP][0] : NULL,
                              io->in_connected[I_CAS] ? &io->in[I_CAS][0] : NULL, bkcal, pv, pv_ok);
@@ -321,8 +361,7 @@ static void pfc_step(void *state, const fdi_io *io) {
   if (pv_ok) {
     cv = pv->v + ym_now - ym_delayed; /* dead-time correction (deviations cancel) */
     free = s->Mh[2] * s->x[0] + s->Mh[3] * s->x[1];
-    if (io->in_connected[I_DV] && fdi_usable(&io->in[I_DV][0]) && s->kd != 0.0)
-      ff = s->ffh * (s->kd * io->in[I_DV][0].v - s->xd);
+    if (have_dv && s->kd != 0.0) ff = s->ffh * (s->kd * dv - s->xd);
   }
   uint8_t q = FDI_GOOD;
   double mv = s->mv;
@@ -338,10 +377,17 @@ static void pfc_step(void *state, const fdi_io *io) {
   } else if (!pv_ok) {
     q = FDI_UNCERTAIN; /* hold: no MV from a bad measurement */
   } else {
-    double raw = s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh;
-    if (isfinite(raw)) mv = fdi_loop_limit(l, s->mv, raw);
-    unlimited = mv == raw;
-    q = pv->q;
+    double raw = s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh,
+           span = l->out_max - l->out_min;
+    if (fabs(raw - fdi_loop_clamp(l, raw)) <= FDI_LOOP_PLAUSIBLE_SPANS * span) {
+      mv = fdi_loop_limit(l, s->mv, raw);
+      unlimited = mv == raw;
+      q = pv->q;
+    } else {
+      /* a law that asks for more than a hundred spans: a glitch in PV or SP; hold */
+      q = FDI_UNCERTAIN;
+      l->out_of_range++;
+    }
   }
   s->mv = mv;
   /* Outputs, then the model advances with the MV applied. */
@@ -371,8 +417,7 @@ static void pfc_step(void *state, const fdi_io *io) {
     s->x_prev[0] = s->x[0], s->x_prev[1] = s->x[1];
     s->x[0] = x0, s->x[1] = x1;
   }
-  if (io->in_connected[I_DV] && fdi_usable(&io->in[I_DV][0]))
-    s->xd = s->ad * s->xd + (1.0 - s->ad) * s->kd * io->in[I_DV][0].v;
+  if (have_dv) s->xd = s->ad * s->xd + (1.0 - s->ad) * s->kd * dv;
   /* Delay line: hist[head] is ym(k - d) at the next scan. */
   s->hist[s->head] = s->x[1];
   s->head = (s->head + 1) % (s->d + 1);

@@ -55,7 +55,11 @@ enum {
   P_MODE,
   P_SP,
   P_PV_TRACK,
-  P_BAD_PV
+  P_BAD_PV,
+  P_PV_LO,
+  P_PV_HI,
+  P_SP_LO,
+  P_SP_HI
 };
 enum { I_PV, I_SP, I_CAS, I_MODE, I_MAN, I_FF, I_BKCAL, I_TRK_VAL, I_TRK_IN };
 enum { O_OUT, O_SP, O_MODE, O_BKCAL, O_ERR, O_LIMITED };
@@ -175,6 +179,10 @@ static const fdi_param_desc params[] = {
     [P_SP] = FDI_LOOP_PARAM_SP,
     [P_PV_TRACK] = FDI_LOOP_PARAM_PV_TRACKING,
     [P_BAD_PV] = FDI_LOOP_PARAM_BAD_PV,
+    [P_PV_LO] = FDI_LOOP_PARAM_PV_LO,
+    [P_PV_HI] = FDI_LOOP_PARAM_PV_HI,
+    [P_SP_LO] = FDI_LOOP_PARAM_SP_LO,
+    [P_SP_HI] = FDI_LOOP_PARAM_SP_HI,
 };
 
 static const fdi_port_desc inputs[] = {
@@ -260,6 +268,9 @@ static fdi_status pid_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_OUT_MAX, "out_max must exceed out_min");
   fdi_loop_init(&s->loop, p[P_MODE].integer, p[P_PV_TRACK].integer, p[P_BAD_PV].integer,
                 p[P_SP].real, p[P_OUT_MIN].real, p[P_OUT_MAX].real, p[P_RATE].real, Ts);
+  const char *bad = fdi_loop_set_ranges(&s->loop, p[P_PV_LO].real, p[P_PV_HI].real, p[P_SP_LO].real,
+                                        p[P_SP_HI].real);
+  if (bad) return fdi_param_error(ctx, strstr(bad, "sp_") == bad ? P_SP_HI : P_PV_HI, "%s", bad);
   s->out = p[P_OUT0].real;
   if (s->out < s->loop.out_min || s->out > s->loop.out_max)
     return fdi_param_error(ctx, P_OUT0, "out0 = %g is outside [out_min, out_max]", s->out);
@@ -284,9 +295,19 @@ static void pid_step(void *state, const fdi_io *io) {
   pid_state *s = state;
   fdi_loop *l = &s->loop;
   const fdi_signal *pv = &io->in[I_PV][0], *bkcal = wired(io, I_BKCAL);
-  int pv_ok = fdi_usable(pv);
+  if (bkcal && !fdi_loop_bkcal_ok(l, bkcal)) bkcal = NULL; /* implausible: as if unwired */
+  int pv_ok = fdi_loop_pv_ok(l, pv);
   double sp =
       fdi_loop_begin(l, wired(io, I_MODE), wired(io, I_SP), wired(io, I_CAS), bkcal, pv, pv_ok);
+  if (pv_ok) {
+    /* Plausibility derived from the tuning: an error whose proportional, integral and
+     * derivative effect in one scan is more than FDI_LOOP_PLAUSIBLE_SPANS output spans is a
+     * glitch, not a process: BAD for the law, the integral and the derivative filter, so that
+     * no finite burst leaves the loop wound up. */
+    double e_try = s->sign * (sp - pv->v), gain = s->kp + s->ki * s->Ts + s->bd;
+    if (!(fabs(e_try) * gain <= FDI_LOOP_PLAUSIBLE_SPANS * (l->out_max - l->out_min)))
+      pv_ok = 0, l->out_of_range++;
+  }
   /* A slave that is GOOD (following) but achieved another value than the OUT sent is limited:
    * the last integral step is redone with what it achieved (back-calculation), and the law moves
    * on from there. */

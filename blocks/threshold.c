@@ -57,6 +57,10 @@ enum {
 static const char *const uncertain_modes[] = {"evaluate", "hold", 0};
 
 #define CUSUM_CAP 2.0
+/* track > 0: a sample joins the centre at most CENTRE_CAP bounds from it, so that a finite
+ * glitch (3 s of 1e308) moves the centre by at most CENTRE_CAP bounds x alpha a scan instead of
+ * staying in it for hundreds of `track`s; a genuine offset is still taken in, if more slowly. */
+#define CENTRE_CAP 3.0
 
 static const char *const methods[] = {"fixed", "statistical", "cusum", 0};
 enum { M_FIXED, M_STAT, M_CUSUM };
@@ -401,7 +405,13 @@ static void threshold_step(void *state, const fdi_io *io) {
     }
     sym[i] = (fdi_signal){.v = c->symptom, .q = r[i].q};
     fdi_set(&rn[i], norm, r[i].q);
-    if (s->alpha > 0.0) c->centre += s->alpha * (r[i].v - c->centre);
+    if (s->alpha > 0.0) {
+      double bound = s->method == M_FIXED  ? fmax(fabs(c->t), fabs(c->t_low))
+                     : s->method == M_STAT ? fmax(s->delta, s->delta_low) * c->sigma
+                                           : fmax(s->h, s->h_low) * c->sigma,
+             cap = CENTRE_CAP * bound, step = r[i].v - c->centre;
+      c->centre += s->alpha * (cap > 0.0 ? fmin(fmax(step, -cap), cap) : step);
+    }
     fdi_set(&io->out[4][i], c->centre, r[i].q);
   }
 }

@@ -298,14 +298,17 @@ static int config_with_lcm_line(const char *from, const char *name, const char *
   return 1;
 }
 
-/* Wall seconds of a lockstep run of n samples; `pin` prefixes both processes (taskset). */
-static double lockstep_seconds(const char *pin, const char *plant, const char *diagram, int n) {
-  const char *url = "udpm://239.255.76.67:7690?ttl=0";
+/* Wall seconds of a lockstep run of n samples; `pin` prefixes both processes (taskset). Signed
+ * and checked with the key file in FDI_LCM_KEYS, or (insecure) without a key. */
+static double lockstep_seconds(const char *pin, const char *plant, const char *diagram, int n,
+                               int insecure) {
+  const char *url = "udpm://239.255.76.67:7690?ttl=0", *env = insecure ? "FDI_LCM_KEYS=" : "",
+             *flag = insecure ? "--insecure" : "";
   char cmd[2048];
   snprintf(cmd, sizeof cmd,
-           "%s build/fdi plant --lcm '%s' -n %d %s 2>/dev/null & "
-           "%s build/fdi run --lcm '%s' -n %d %s 2>/dev/null; wait",
-           pin, url, n, plant, pin, url, n, diagram);
+           "%s %s build/fdi plant --lcm '%s' -n %d %s %s 2>/dev/null & "
+           "%s %s build/fdi run --lcm '%s' -n %d %s %s 2>/dev/null; wait",
+           env, pin, url, n, flag, plant, env, pin, url, n, flag, diagram);
   return run_seconds(cmd);
 }
 
@@ -335,16 +338,28 @@ static void lcm_round_trip(void) {
     printf("bench %-24s (not measured: the live configs cannot be read)\n", "lcm.lockstep");
     return;
   }
+  /* the runs are authenticated, as a live run is by default; one without a key beside them */
+  char keys[] = "build/bench/bench.keys", err[512];
+  const char *names[] = {"plant", "diagram"};
+  remove(keys);
+  if (fdi_auth_keygen(keys, names, 2, err, sizeof err)) {
+    printf("bench %-24s (not measured: %s)\n", "lcm.lockstep", err);
+    return;
+  }
+  setenv("FDI_LCM_KEYS", keys, 1);
   int pin_ok = system("taskset -c 0 true 2>/dev/null") == 0;
   const struct {
     const char *name, *pin, *plant, *diagram;
+    int insecure;
   } runs[] = {
-      {"lcm.lockstep", "", plant, diagram},
-      {"lcm.lockstep(one cpu)", "taskset -c 0", plant, diagram},
-      {"lcm.lockstep(spin 0)", "", plant_nospin, diagram_nospin},
-      {"lcm.lockstep(spin 0,one cpu)", "taskset -c 0", plant_nospin, diagram_nospin},
-      {"lcm.lockstep(lcm thread,spin 0)", "", plant_lcm, diagram_lcm},
-      {"lcm.lockstep(lcm thread,spin 0,one cpu)", "taskset -c 0", plant_lcm, diagram_lcm},
+      {"lcm.lockstep", "", plant, diagram, 0},
+      {"lcm.lockstep(no key)", "", plant, diagram, 1},
+      {"lcm.lockstep(one cpu)", "taskset -c 0", plant, diagram, 0},
+      {"lcm.lockstep(no key,one cpu)", "taskset -c 0", plant, diagram, 1},
+      {"lcm.lockstep(spin 0)", "", plant_nospin, diagram_nospin, 0},
+      {"lcm.lockstep(spin 0,one cpu)", "taskset -c 0", plant_nospin, diagram_nospin, 0},
+      {"lcm.lockstep(lcm thread,spin 0)", "", plant_lcm, diagram_lcm, 0},
+      {"lcm.lockstep(lcm thread,spin 0,one cpu)", "taskset -c 0", plant_lcm, diagram_lcm, 0},
   };
   for (int pin = 0; pin <= pin_ok; pin++) {
     double us = multicast_round_trip_us(pin, 20000);
@@ -356,8 +371,10 @@ static void lcm_round_trip(void) {
     if (runs[r].pin[0] && !pin_ok) continue;
     double slope[5];
     for (int k = 0; k < 5; k++) {
-      double a = lockstep_seconds(runs[r].pin, runs[r].plant, runs[r].diagram, 1000),
-             b = lockstep_seconds(runs[r].pin, runs[r].plant, runs[r].diagram, 11000);
+      double a = lockstep_seconds(runs[r].pin, runs[r].plant, runs[r].diagram, 1000,
+                                  runs[r].insecure),
+             b = lockstep_seconds(runs[r].pin, runs[r].plant, runs[r].diagram, 11000,
+                                  runs[r].insecure);
       if (a < 0.0 || b < 0.0) {
         printf("bench %-24s (not measured: the live run failed)\n", runs[r].name);
         return;

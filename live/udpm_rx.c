@@ -28,12 +28,14 @@
 
 enum {
   MAX_CHANNELS = 32,
-  MAX_PARTIAL = 4,      /* messages being reassembled at once, from different senders */
-  BATCH = 8,            /* datagrams taken by one system call */
-  DATAGRAM = 65536,     /* the largest UDP payload, and one byte for a terminating NUL */
-  SHORT_HEADER = 8,     /* magic, sequence number */
-  LONG_HEADER = 20,     /* magic, sequence number, size, offset, number, count */
-  MAX_PAYLOAD = 1 << 24 /* a fragmented message above 16 MB is refused */
+  MAX_PARTIAL = 4,  /* messages being reassembled at once, from different senders */
+  BATCH = 8,        /* datagrams taken by one system call */
+  DATAGRAM = 65536, /* the largest UDP payload, and one byte for a terminating NUL */
+  SHORT_HEADER = 8, /* magic, sequence number */
+  LONG_HEADER = 20, /* magic, sequence number, size, offset, number, count */
+  /* A fragmented message above 1 MB is refused: no fdi message comes near it (64 named values
+   * are 18 KB), and a forged fragment header can reserve no more than this a slot. */
+  MAX_PAYLOAD = 1 << 20
 };
 static const uint32_t MAGIC_SHORT = 0x4c433032, MAGIC_LONG = 0x4c433033;
 

@@ -101,7 +101,7 @@ static size_t put32(unsigned char *p, uint32_t v) {
   return 4;
 }
 
-/* The five malformed datagrams below, then a good message, to a receiver with the kernel's
+/* The six malformed datagrams below, then a good message, to a receiver with the kernel's
  * filter on or off: the good message arrives, and only it; returns how many were discarded. */
 static long malformed_then_good(int test, int filter) {
   char url[128], err[256];
@@ -114,7 +114,8 @@ static long malformed_then_good(int test, int filter) {
   assert_int_equal(fdi_udpm_rx_kernel_filter(rx, filter), filter);
   unsigned char d[128];
   /* 1: too short for a header; 2: a wrong magic; 3: a channel without its NUL; 4: a channel of
-   * 70 characters; 5: a fragment that says it lies beyond its message's end */
+   * 70 characters; 5: a fragment that says it lies beyond its message's end; 6: the first
+   * fragment of a message that says it is 2 GB (nothing reserved for it) */
   send_raw(url, "LC0", 3);
   size_t n = put32(d, 0x12345678) + put32(d + 4, 1);
   memcpy(d + n, "FDI_A\0xyz", 9);
@@ -130,6 +131,11 @@ static long malformed_then_good(int test, int filter) {
   memcpy(d + n, "FDI_A\0", 6), n += 6;
   memset(d + n, 7, 20), n += 20; /* 20 bytes of a 10-byte message */
   send_raw(url, d, n);
+  n = put32(d, 0x4c433033) + put32(d + 4, 5) + put32(d + 8, 0x7fffffffu) + put32(d + 12, 0);
+  d[n++] = 0, d[n++] = 0, d[n++] = 0, d[n++] = 2;
+  memcpy(d + n, "FDI_A\0", 6), n += 6;
+  memset(d + n, 7, 20), n += 20;
+  send_raw(url, d, n);
   /* then a good message: it still arrives, and only it */
   assert_int_equal(lcm_publish(lcm, "FDI_A", "ok", 2), 0);
   handle_until(rx, &g, 1);
@@ -144,12 +150,12 @@ static long malformed_then_good(int test, int filter) {
   return discarded;
 }
 
-/* Read here, all five are counted; with the kernel's filter the two that look like short
+/* Read here, all six are counted; with the kernel's filter the two that look like short
  * messages on a channel not subscribed (3 and 4) never reach the socket. */
 static void test_malformed_datagrams_are_counted_and_skipped(void **state) {
   (void)state;
-  assert_int_equal(malformed_then_good(2, 0), 5);
-  assert_int_equal(malformed_then_good(4, 1), 3);
+  assert_int_equal(malformed_then_good(2, 0), 6);
+  assert_int_equal(malformed_then_good(4, 1), 4);
 }
 
 /* Traffic on channels nobody here listens to (another program's, our own publications) is

@@ -215,6 +215,25 @@ static int take_refs(live *L, const config_setting_t *arr, fdi_ref *refs, char *
   return 0;
 }
 
+/* A list of at least min and at most FDI_AUTH_MAX_SENDERS sender names (`from`, `operators`). */
+static int take_senders(live *L, const config_setting_t *list, const char *what, int min,
+                        char (*names)[FDI_WIRE_MAX_SENDER + 1], int *n_out, char *err, size_t len) {
+  int line = (int)config_setting_source_line(list);
+  int n = config_setting_is_aggregate(list) ? config_setting_length(list) : -1;
+  char msg[160];
+  snprintf(msg, sizeof msg, "%s is a list of %d to %d sender names (the key file's)", what, min,
+           FDI_AUTH_MAX_SENDERS);
+  if (n < min || n > FDI_AUTH_MAX_SENDERS) return fail(err, len, L->path, line, msg, NULL);
+  for (int j = 0; j < n; j++) {
+    const char *nm = config_setting_get_string(config_setting_get_elem(list, (unsigned)j));
+    if (!nm || !*nm || strlen(nm) > FDI_WIRE_MAX_SENDER)
+      return fail(err, len, L->path, line, "sender names are strings of 1 to 63 characters:", what);
+    snprintf(names[j], sizeof names[j], "%s", nm);
+  }
+  *n_out = n;
+  return 0;
+}
+
 static int parse_links(live *L, const config_setting_t *g, char *err, size_t len) {
   const config_setting_t *subs = config_setting_get_member(g, "subscribe");
   for (int i = 0; subs && i < config_setting_length(subs); i++) {
@@ -236,18 +255,7 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
                   type);
     const config_setting_t *from = config_setting_get_member(s, "from");
     if (from) {
-      int n = config_setting_is_aggregate(from) ? config_setting_length(from) : -1;
-      if (n < 1 || n > FDI_AUTH_MAX_SENDERS)
-        return fail(err, len, L->path, (int)config_setting_source_line(from),
-                    "from is a list of 1 to 16 sender names (the key file's)", NULL);
-      for (int j = 0; j < n; j++) {
-        const char *nm = config_setting_get_string(config_setting_get_elem(from, (unsigned)j));
-        if (!nm || !*nm || strlen(nm) > FDI_WIRE_MAX_SENDER)
-          return fail(err, len, L->path, (int)config_setting_source_line(from),
-                      "from: sender names are strings of 1 to 63 characters", NULL);
-        snprintf(k->from[j], sizeof k->from[j], "%s", nm);
-      }
-      k->n_from = n;
+      if (take_senders(L, from, "from", 1, k->from, &k->n_from, err, len)) return -1;
     } else {
       /* the peer's own default name: a diagram takes samples from "plant", a plant commands
        * from "diagram" */
@@ -454,19 +462,8 @@ static int parse_security(live *L, const config_setting_t *g, char *keys_out, si
   if (config_setting_lookup_bool(sec, "insecure", &b)) L->insecure = b;
   const config_setting_t *ops = config_setting_get_member(sec, "operators");
   if (ops) {
-    int n = config_setting_is_aggregate(ops) ? config_setting_length(ops) : -1;
-    if (n < 0 || n > FDI_AUTH_MAX_SENDERS)
-      return fail(err, len, L->path, (int)config_setting_source_line(ops),
-                  "operators is a list of at most 16 names (the key file's)", NULL);
-    for (int j = 0; j < n; j++) {
-      const char *nm = config_setting_get_string(config_setting_get_elem(ops, (unsigned)j));
-      if (!nm || !*nm || strlen(nm) > FDI_WIRE_MAX_SENDER)
-        return fail(err, len, L->path, (int)config_setting_source_line(ops),
-                    "operators: names are strings of 1 to 63 characters", NULL);
-      snprintf(L->operators[j], sizeof L->operators[j], "%s", nm);
-    }
-    L->n_operators = n;
-    if (n == 0) L->n_operators = -1; /* an empty list: nobody */
+    if (take_senders(L, ops, "operators", 0, L->operators, &L->n_operators, err, len)) return -1;
+    if (L->n_operators == 0) L->n_operators = -1; /* an empty list: nobody */
   }
   return 0;
 }

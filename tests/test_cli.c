@@ -1,4 +1,5 @@
 /* test_cli.c - the fdi program and the embedding example, run as a user runs them. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,7 +10,7 @@
 static char out[1 << 17];
 
 static int fdi(const char *args) {
-  char cmd[1024];
+  char cmd[4096];
   snprintf(cmd, sizeof cmd, "%s/fdi %s", build_dir(), args);
   return run_command(cmd, out, sizeof out);
 }
@@ -374,6 +375,81 @@ static void test_live_alarm_settings_and_fdi_alarm_are_checked(void **state) {
   assert_non_null(strstr(out, "no alarm heard within 0.2 s"));
 }
 
+/* The security side of a live config, of the key file and of fdi keygen: each mistake named
+ * with its file and line (docs/security.md). */
+static void test_live_security_settings_and_key_files_are_checked(void **state) {
+  (void)state;
+  static const struct {
+    const char *lcm, *want;
+  } cases[] = {
+      {"security = 5;", "sec.cfg:4: lcm: security is a group"},
+      {"security = { key = \"x\"; };",
+       "sec.cfg:4: lcm: security has keys, identity, max_skew, operators and insecure; not key"},
+      {"security = { max_skew = -1.0; };", "sec.cfg:4: lcm: max_skew is the most seconds"},
+      {"security = { identity = \"\"; };",
+       "sec.cfg:4: lcm: identity is a name of 1 to 63 characters"},
+      {"security = { operators = [1]; };",
+       "sec.cfg:4: lcm: sender names are strings of 1 to 63 characters: operators"},
+      {"subscribe = ( { channel = \"S\"; block = \"x\"; from = []; } );",
+       "sec.cfg:4: lcm: from is a list of 1 to 16 sender names"},
+  };
+  char path[512], keys[512], args[3000];
+  snprintf(path, sizeof path, "%s/tests/sec.cfg", build_dir());
+  for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+    write_text(path,
+               "base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; } );\n"
+               "sim = { ticks = 1; };\nlcm = { %s };\n",
+               cases[c].lcm);
+    snprintf(args, sizeof args, "run --lcm memq:// -n 1 %s 2>&1", path);
+    assert_int_equal(fdi(args), 3);
+    if (!strstr(out, cases[c].want)) fail_msg("expected '%s' in: %s", cases[c].want, out);
+  }
+  /* a plant takes actuator commands: without a key it does not start, with --insecure it does */
+  write_text(
+      path, "%s",
+      "base_tick = 0.1;\nblocks = ( { name = \"x\"; type = \"input\"; } );\n"
+      "lcm = { subscribe = ( { channel = \"C\"; type = \"commands\"; block = \"x\"; } ); };\n");
+  snprintf(args, sizeof args, "plant --lcm memq:// -n 1 %s 2>&1", path);
+  assert_int_equal(fdi(args), 3);
+  assert_non_null(
+      strstr(out, "fdi plant: no key file (--keys, FDI_LCM_KEYS or lcm.security.keys)"));
+  snprintf(args, sizeof args, "plant --lcm memq:// -n 1 -P 0.2 --insecure %s 2>&1", path);
+  assert_int_equal(fdi(args), 1); /* it ran: nobody answered on memq */
+  assert_non_null(strstr(out, "WARNING: no key file"));
+  assert_non_null(strstr(out, "peer lost"));
+  /* key files: missing, readable by others, without the identity or a peer's key */
+  snprintf(args, sizeof args, "plant --lcm memq:// -n 1 --keys /nonexistent/k %s 2>&1", path);
+  assert_int_equal(fdi(args), 3);
+  assert_non_null(strstr(out, "key file /nonexistent/k: No such file or directory"));
+  snprintf(keys, sizeof keys, "%s/tests/sec.keys", build_dir());
+  remove(keys);
+  snprintf(args, sizeof args, "keygen %s plant 2>&1", keys);
+  assert_int_equal(fdi(args), 0);
+  snprintf(args, sizeof args, "plant --lcm memq:// -n 1 --keys %s %s 2>&1", keys, path);
+  assert_int_equal(fdi(args), 3);
+  assert_non_null(strstr(out, "C takes messages from 'diagram', who has no key in"));
+  snprintf(args, sizeof args, "plant --lcm memq:// -n 1 --keys %s --identity bob %s 2>&1", keys,
+           path);
+  assert_int_equal(fdi(args), 3);
+  assert_non_null(strstr(out, "no key for 'bob', the name this process signs as"));
+  snprintf(args, sizeof args, "chmod 644 %s && %s/fdi plant --lcm memq:// --keys %s %s 2>&1", keys,
+           build_dir(), keys, path);
+  assert_int_not_equal(run_command(args, out, sizeof out), 0);
+  assert_non_null(strstr(out, "readable or writable by others (mode 0644"));
+  /* fdi keygen: usage, a bad name, an existing file */
+  assert_int_equal(fdi("keygen 2>&1"), 2);
+  snprintf(args, sizeof args, "keygen %s.2 'two words' 2>&1", keys);
+  assert_int_equal(fdi(args), 1);
+  assert_non_null(strstr(out, "'two words' is not a sender name"));
+  snprintf(args, sizeof args, "keygen %s plant 2>&1", keys);
+  assert_int_equal(fdi(args), 1);
+  assert_non_null(strstr(out, "a key file is never overwritten"));
+  /* fdi alarm signs as its operator: no key for that name, nothing sent */
+  snprintf(args, sizeof args, "alarm --lcm memq:// -k %s.none -u alice ack board 2>&1", keys);
+  assert_int_equal(fdi(args), 1);
+  assert_non_null(strstr(out, "No such file or directory"));
+}
+
 /* scripts/plot_csv.py with the labelled columns fdi sim writes, markers, quality shading and an
  * alarm-state panel; a missing column is named. Needs matplotlib (install-deps.sh installs it). */
 static void test_plot_csv_draws_labels_markers_quality_and_states(void **state) {
@@ -408,6 +484,9 @@ static void test_plot_csv_draws_labels_markers_quality_and_states(void **state) 
 }
 
 int main(void) {
+  /* the live commands look for a key in the environment: these tests give theirs explicitly */
+  unsetenv("FDI_LCM_KEYS");
+  unsetenv("FDI_LCM_IDENTITY");
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sim_csv_matches_the_closed_form),
       cmocka_unit_test(test_sim_takes_signals_ticks_and_quality_from_the_command_line),
@@ -424,6 +503,7 @@ int main(void) {
       cmocka_unit_test(test_make_spy_starts_lcm_spy),
       cmocka_unit_test(test_plot_csv_draws_labels_markers_quality_and_states),
       cmocka_unit_test(test_live_alarm_settings_and_fdi_alarm_are_checked),
+      cmocka_unit_test(test_live_security_settings_and_key_files_are_checked),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

@@ -63,6 +63,9 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
   /* signed with the operator's own key, so that the diagram knows who acted */
   fdi_auth *auth = NULL;
   if (keys_path() && !(auth = fdi_auth_load(keys_path(), who, err, len))) return -1;
+  if (!auth)
+    fprintf(stderr, "fdi alarm: no key file (--keys, FDI_LCM_KEYS): the command goes unsigned, "
+                    "and a diagram with a key refuses it (docs/security.md)\n");
   lcm_t *lcm = open_lcm(url, err, len);
   if (!lcm) {
     fdi_auth_free(auth);

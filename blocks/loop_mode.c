@@ -73,8 +73,9 @@ double fdi_loop_begin(fdi_loop *l, const fdi_signal *mode, const fdi_signal *sp,
       used = l->sp_local = cas->v; /* the local SP tracks it, for a bumpless shed */
     else
       l->shed = 1;
-  } else if (l->mode != FDI_LOOP_MAN && sp) {
-    /* a wired SP outside its range, or bad, keeps the last one taken from it */
+  } else if (sp) {
+    /* the wired SP in AUTO, and in MAN the one AUTO will take (unless pv_tracking makes it the
+     * PV, below); one outside its range, or bad, keeps the last one taken from it */
     if (sp_ok(l, sp)) l->sp_last = sp->v;
     if (isfinite(l->sp_last)) used = l->sp_last;
   }

@@ -4,7 +4,8 @@
  * limits and rate, and the parameters and ports that configure them. One implementation, so
  * that every controller changes mode, sheds and tracks alike (docs/engine.md, "Controller modes").
  *
- *   MAN   OUT = MAN_OUT (held when unwired), clamped; with pv_tracking the local SP follows PV
+ *   MAN   OUT = MAN_OUT (held when unwired), clamped; with pv_tracking the local SP follows PV,
+ *         else the SP in use is the one AUTO will take (the SP input, else the local `sp`)
  *   AUTO  SP from the SP input (else the local `sp`)
  *   CAS   SP from CAS_SP, which the local SP tracks; a BAD or unwired CAS_SP sheds to AUTO on
  *         the last remote SP (MODE_OUT 1, SP_USED UNCERTAIN) and returns when it is good again

@@ -362,7 +362,9 @@ static void pid_step(void *state, const fdi_io *io) {
   if (pv_ok && !from_law) { /* the law follows OUT, for a bumpless return */
     double I = out - P - s->D - ff;
     if (isfinite(I)) s->I = I_used = I;
-    s->resync = 0;
+    /* and the first law scan starts from OUT again, with the setpoint it then uses (MAN may
+     * have tracked PV while AUTO takes a wired SP): no bump whatever changed meanwhile */
+    s->resync = 1;
   } else if (from_law && isfinite(v) && s->ki > 0.0) {
     /* The integral for the next scan, with the anti-windup of the limits (and, for conditional
      * integration, of a slave that stopped short). */

@@ -256,6 +256,49 @@ static void test_mode_changes_are_bumpless(void **state) {
   fdi_engine_free(e);
 }
 
+/* MAN -> AUTO with the SP input wired (2, the parameter sp 5): with pv_tracking the SP in MAN is
+ * the PV, without it the wired SP; either way OUT goes on from the MAN value (it bumped by 3.7
+ * before: MAN held the integral against the parameter). */
+static void test_man_to_auto_with_a_wired_setpoint_is_bumpless(void **state) {
+  (void)state;
+  for (int tracking = 0; tracking < 2; tracking++) {
+    char ctl[256];
+    snprintf(ctl, sizeof ctl,
+             "K = 1.5; Ti = 4.0; Td = 0.5; sp = 5.0; out_max = 10.0; "
+             "pv_tracking = %s;",
+             tracking ? "true" : "false");
+    fdi_engine *e = loop_of(0.1, ctl, "K = 1.0; T = 5.0;",
+                            ",\n  { name = \"mode\"; type = \"input\"; initial = 1.0; },\n"
+                            "  { name = \"spw\"; type = \"constant\"; value = 2.0; },\n"
+                            "  { name = \"man\"; type = \"input\"; initial = 1.0; }",
+                            ", \"mode.OUT -> c.MODE\", \"spw.OUT -> c.SP\", \"man.OUT -> "
+                            "c.MAN_OUT\"");
+    fdi_ref mode = ref_of(e, "mode.OUT"), man = ref_of(e, "man.OUT");
+    double last_man = NAN;
+    for (int k = 0; k < 1200; k++) {
+      int in_man = k >= 300 && k < 600;
+      fdi_engine_write(e, mode, in_man ? 0.0 : 1.0, FDI_GOOD);
+      fdi_engine_write(e, man, 1.0, FDI_GOOD);
+      assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      double out = value_of(e, "c.OUT");
+      if (in_man) {
+        assert_near(out, 1.0, 0.0); /* MAN_OUT */
+        /* the SP in use: the PV with tracking, else the wired one AUTO will take */
+        assert_near(value_of(e, "c.SP_USED"), tracking ? value_of(e, "p.Y") : 2.0, 1e-12);
+        last_man = out;
+      }
+      if (k == 600) {
+        if (fabs(out - last_man) > 1e-9)
+          fail_msg("pv_tracking %d: OUT jumped by %g at the return to AUTO", tracking,
+                   out - last_man);
+        assert_near(value_of(e, "c.SP_USED"), 2.0, 0.0);
+      }
+    }
+    assert_near(value_of(e, "p.Y"), 2.0, 1e-4); /* and it then drives PV to the wired SP */
+    fdi_engine_free(e);
+  }
+}
+
 /* A BAD PV holds OUT (UNCERTAIN) and freezes the state; a NaN marked GOOD likewise; when the PV
  * returns the law resumes from the held OUT. With bad_pv = manual the block drops to MAN. */
 static void test_bad_pv_holds_then_resumes_without_a_bump(void **state) {
@@ -424,6 +467,7 @@ int main(void) {
       cmocka_unit_test(test_antiwindup_fixed_point_and_conditional_integration),
       cmocka_unit_test(test_antiwindup_limits_the_overshoot_after_saturation),
       cmocka_unit_test(test_mode_changes_are_bumpless),
+      cmocka_unit_test(test_man_to_auto_with_a_wired_setpoint_is_bumpless),
       cmocka_unit_test(test_bad_pv_holds_then_resumes_without_a_bump),
       cmocka_unit_test(test_feedforward_and_rate_limit),
       cmocka_unit_test(test_parameter_errors_are_named),

@@ -94,7 +94,9 @@ static fdi_status limit_alarm_init(void *state, fdi_init_ctx *ctx) {
 static uint8_t judge(uint8_t on, double v, double limit, double deadband, double sign) {
   if (!isfinite(limit)) return 0;
   double x = sign * (v - limit); /* > 0 beyond the limit */
-  return on ? x > -deadband : x > 0.0;
+  /* ISA-18.2: raised beyond the limit, back to normal only once beyond the deadband (strictly:
+   * at exactly limit - deadband it stays) */
+  return on ? x >= -deadband : x > 0.0;
 }
 
 static void limit_alarm_step(void *state, const fdi_io *io) {

@@ -194,6 +194,32 @@ static void test_delays_hold_off_a_chattering_condition(void **state) {
 }
 
 /* HH/H/L/LL with a deadband: noise of +-0.3 around h = 50 chatters without one, not with 1. */
+/* ISA-18.2's deadband, at both edges exactly: H stays at PV = h - deadband and clears only below
+ * it; L stays at l + deadband and clears only above it; a raise needs PV beyond the limit
+ * itself (PV = h raises nothing). */
+static void test_limit_alarm_deadband_edges_exactly(void **state) {
+  (void)state;
+  fdi_engine *e = load_ok("base_tick = 1.0;\n"
+                          "blocks = ( { name = \"pv\"; type = \"input\"; },\n"
+                          "  { name = \"lim\"; type = \"limit_alarm\"; h = 50.0; l = 20.0;\n"
+                          "    deadband = 5.0; } );\n"
+                          "connections = [ \"pv.OUT -> lim.PV\" ];\n");
+  static const struct {
+    double pv;
+    int h, l;
+  } steps[] = {
+      {50.0, 0, 0}, {50.25, 1, 0}, {45.0, 1, 0}, {nextafter(45.0, 0.0), 0, 0},  {45.0, 0, 0},
+      {20.0, 0, 0}, {19.75, 0, 1}, {25.0, 0, 1}, {nextafter(25.0, 30.0), 0, 0}, {25.0, 0, 0}};
+  for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++) {
+    put(e, "pv.OUT", steps[k].pv);
+    fdi_engine_tick(e);
+    if ((int)value_of(e, "lim.H") != steps[k].h || (int)value_of(e, "lim.L") != steps[k].l)
+      fail_msg("PV = %.17g: H %g L %g, want %d %d", steps[k].pv, value_of(e, "lim.H"),
+               value_of(e, "lim.L"), steps[k].h, steps[k].l);
+  }
+  fdi_engine_free(e);
+}
+
 static void test_limit_alarm_levels_and_deadband(void **state) {
   (void)state;
   const char *cfg = "base_tick = 1.0;\n"
@@ -408,6 +434,7 @@ int main(void) {
       cmocka_unit_test(test_suppression_by_design_and_out_of_service),
       cmocka_unit_test(test_delays_hold_off_a_chattering_condition),
       cmocka_unit_test(test_limit_alarm_levels_and_deadband),
+      cmocka_unit_test(test_limit_alarm_deadband_edges_exactly),
       cmocka_unit_test(test_bad_quality_alarm_of_its_own),
       cmocka_unit_test(test_eemua_metrics_on_a_known_sequence),
       cmocka_unit_test(test_commands_are_checked),

@@ -695,7 +695,7 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
          label, load ? " alarms per 10 min (fault-free) |" : "", load ? "---|" : "");
   FILE *csv = NULL;
   if (o->output) {
-    csv = fopen(o->output, "w");
+    csv = strcmp(o->output, "-") ? fopen(o->output, "w") : stdout; /* -: standard output */
     if (!csv) {
       fprintf(stderr, "fdi mc: %s: %s\n", o->output, strerror(errno));
       return 1;
@@ -709,7 +709,7 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
     long nrows = 0;
     mc_row *rows = run_jobs(s, o, g, &nrows);
     if (!rows) {
-      if (csv) fclose(csv);
+      if (csv && csv != stdout) fclose(csv);
       return 1;
     }
     count_rows(s, rows, nrows, k);
@@ -753,7 +753,7 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
     }
     fflush(stdout);
   }
-  if (csv && fclose(csv)) return 1;
+  if (csv && (csv == stdout ? fflush(csv) : fclose(csv))) return 1;
   return 0;
 }
 

@@ -65,6 +65,13 @@ int fdi_fuzz_wire(const uint8_t *data, size_t size) {
       check_string(c.command, data, size), check_string(c.operator_id, data, size);
       check_auth(&c.auth, data, size);
     }
+    fdi_wire_alarm_reply rp;
+    if (fdi_wire_decode_alarm_reply(data, size, hashes[h], &rp) == FDI_WIRE_OK) {
+      check_string(rp.operator_id, data, size), check_string(rp.block, data, size);
+      check_string(rp.alarm, data, size), check_string(rp.command, data, size);
+      check_string(rp.reason, data, size);
+      check_auth(&rp.auth, data, size);
+    }
     if (fdi_wire_decode_alarm(data, size, hashes[h], &a, cand, 64) == FDI_WIRE_OK) {
       check_string(a.block, data, size), check_string(a.name, data, size);
       if (a.n_candidates < 0 || a.n_candidates > 64) abort();

@@ -12,6 +12,7 @@
 #include "fdi/alarms.h"
 #include "fdi/live.h"
 #include "fdi_alarm_command_t.h"
+#include "fdi_alarm_reply_t.h"
 #include "fdi_alarm_t.h"
 #include "wire.h"
 
@@ -39,9 +40,43 @@ static lcm_t *open_lcm(const char *url, char *err, size_t len) {
   return lcm;
 }
 
+/* What fdi alarm waits for: the diagram's answer to its one command. */
+typedef struct {
+  const char *who;
+  int64_t epoch;
+  const fdi_auth *auth;
+  int got, applied, verified;
+  double t;
+  char reason[FDI_WIRE_MAX_STRING + 1], sender[FDI_WIRE_MAX_SENDER + 1];
+} reply_wait;
+
+static void on_reply(const lcm_recv_buf_t *rb, const char *channel, void *user) {
+  reply_wait *w = user;
+  fdi_wire_alarm_reply r;
+  if (fdi_wire_decode_alarm_reply(rb->data, rb->data_size, __fdi_alarm_reply_t_get_hash(), &r) !=
+      FDI_WIRE_OK)
+    return;
+  if (strcmp(r.operator_id, w->who) != 0 || r.command_epoch != w->epoch) return; /* another's */
+  int verified = 0;
+  if (w->auth && fdi_auth_has_key(w->auth, r.auth.sender)) {
+    if (fdi_auth_verify(w->auth, channel, rb->data, &r.auth) != FDI_AUTH_OK) return; /* forged */
+    verified = 1;
+  }
+  if (w->got && w->verified && !verified) return; /* a verified answer is not replaced */
+  w->got = 1, w->applied = r.applied != 0, w->verified = verified, w->t = r.t;
+  snprintf(w->reason, sizeof w->reason, "%s", r.reason);
+  snprintf(w->sender, sizeof w->sender, "%s", r.auth.sender);
+}
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
                                 const char *alarm, const char *command, double duration,
-                                const char *operator_id, char *err, size_t len) {
+                                const char *operator_id, double wait, char *err, size_t len) {
   static const char *const verbs[] = {"ack", "reset", "shelve", "unshelve", "remove", "restore"};
   int known = 0;
   for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
@@ -72,6 +107,10 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
     return -1;
   }
   const char *ch = channel ? channel : "FDI_ALARM_COMMANDS";
+  char reply_ch[160];
+  snprintf(reply_ch, sizeof reply_ch, "%s_REPLY", ch);
+  reply_wait w = {.who = who, .auth = auth};
+  if (wait > 0.0) lcm_subscribe(lcm, reply_ch, on_reply, &w); /* before the command leaves */
   fdi_alarm_command_t c = {.utime = epoch_us(),
                            .block = (char *)block,
                            .alarm = (char *)(alarm ? alarm : "*"),
@@ -80,6 +119,7 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
                            .operator_id = (char *)who};
   /* a station's run is one command: its epoch is the moment, its counter 1 */
   c.auth = (fdi_auth_t){.sender = (char *)who, .epoch = c.utime, .counter = 1};
+  w.epoch = c.auth.epoch;
   int n = fdi_alarm_command_t_encoded_size(&c), rc = -1;
   unsigned char *buf = n > 0 ? malloc((size_t)n) : NULL;
   if (buf && fdi_alarm_command_t_encode(buf, 0, n, &c) == n) {
@@ -87,10 +127,29 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
     rc = lcm_publish(lcm, ch, buf, (unsigned)n);
   }
   free(buf);
+  for (double end = now_s() + wait, now; rc == 0 && !w.got && (now = now_s()) < end;)
+    lcm_handle_timeout(lcm, (int)fmax(1.0, fmin(100.0, (end - now) * 1000.0)));
   lcm_destroy(lcm);
   fdi_auth_free(auth);
-  if (rc != 0) snprintf(err, len, "could not publish the command (LCM error %d)", rc);
-  return rc == 0 ? 0 : -1;
+  if (rc != 0) {
+    snprintf(err, len, "could not publish the command (LCM error %d)", rc);
+    return -1;
+  }
+  if (!(wait > 0.0)) {
+    snprintf(err, len, "sent (not waiting for an answer)");
+    return 0;
+  }
+  if (!w.got) {
+    snprintf(err, len,
+             "no answer on %s within %g s: no diagram takes commands on %s, or it refused this "
+             "one unheard (unsigned, or not authenticated: its log says which)",
+             reply_ch, wait, ch);
+    return -1;
+  }
+  snprintf(err, len, "%s at t = %.2f s%s%s (answered by '%s'%s)", w.applied ? "applied" : "refused",
+           w.t, w.applied ? "" : ": ", w.reason, w.sender,
+           w.verified ? ", authenticated" : ", NOT authenticated: no key for it here");
+  return w.applied ? 0 : 1;
 }
 
 /* The latest message of each alarm heard, by block and index. */
@@ -146,12 +205,6 @@ static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) 
   }
 }
 
-static double wall_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE *out, char *err,
                          size_t len) {
   heard_list h = {.cap = 1024};
@@ -169,7 +222,7 @@ int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE
     return -1;
   }
   lcm_subscribe(lcm, channel ? channel : "FDI_ALARMS", on_alarm, &h);
-  for (double end = wall_s() + wait, now; (now = wall_s()) < end;)
+  for (double end = now_s() + wait, now; (now = now_s()) < end;)
     lcm_handle_timeout(lcm, (int)fmax(1.0, fmin(100.0, (end - now) * 1000.0)));
   lcm_destroy(lcm);
   fprintf(out, "%-12s %-5s %-32s %-9s %-15s %-6s %10s  %s\n", "block", "index", "alarm", "priority",

@@ -45,6 +45,7 @@
 #include "../engine/csv.h"
 #include "fdi/fdi.h"
 #include "fdi_alarm_command_t.h"
+#include "fdi_alarm_reply_t.h"
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
 #include "fdi_residuals_t.h"
@@ -143,6 +144,8 @@ struct live {
   int n_status;
   fdi_alarm_watch *watch;
   char alarm_commands[128]; /* channel of operators' alarm commands, "" none */
+  char alarm_replies[128];  /* where each command is answered (alarm_reply_t) */
+  int64_t reply_counter;
   long commands_applied, commands_refused;
   fdi_view *view;
   /* Security (docs/security.md): the key file, this process's name and run, the senders whose
@@ -416,6 +419,20 @@ static int parse_commands_channel(live *L, const config_setting_t *g, char *err,
     return fail(err, len, L->path, (int)config_setting_source_line(c),
                 "alarm_commands given, but the diagram has no alarm block to take them", NULL);
   snprintf(L->alarm_commands, sizeof L->alarm_commands, "%s", ch);
+  /* the answers: lcm.alarm_replies, else the command channel with _REPLY */
+  const config_setting_t *r = config_setting_get_member(g, "alarm_replies");
+  if (r) {
+    const char *rc = config_setting_get_string(r);
+    if (!rc || bad_channel(rc, err, len, L->path, (int)config_setting_source_line(r)))
+      return rc ? -1
+                : fail(err, len, L->path, (int)config_setting_source_line(r),
+                       "alarm_replies is the channel the commands are answered on, a string", NULL);
+    snprintf(L->alarm_replies, sizeof L->alarm_replies, "%s", rc);
+  } else {
+    snprintf(L->alarm_replies, sizeof L->alarm_replies, "%s_REPLY", ch);
+    if (bad_channel(L->alarm_replies, err, len, L->path, (int)config_setting_source_line(c)))
+      return -1;
+  }
   return 0;
 }
 
@@ -871,8 +888,25 @@ static void refuse_command(live *L, const char *channel, size_t size, const char
     fprintf(L->log, "lcm: %s: further refused commands are counted, not shown\n", channel);
 }
 
+/* The answer to an admitted command, on the reply channel: applied, or refused and why. */
+static void reply_command(live *L, const fdi_wire_alarm_command *c, int applied, const char *why) {
+  if (L->readonly) return;
+  char reason[FDI_WIRE_MAX_STRING + 1];
+  snprintf(reason, sizeof reason, "%s", applied ? "" : why);
+  fdi_alarm_reply_t r = {.utime = epoch_us(),
+                         .operator_id = (char *)c->operator_id,
+                         .command_epoch = c->auth.epoch,
+                         .block = (char *)c->block,
+                         .alarm = (char *)c->alarm,
+                         .command = (char *)c->command,
+                         .applied = (int8_t)(applied != 0),
+                         .reason = reason,
+                         .t = fdi_engine_time(L->e)};
+  SEND_SIGNED(L, L->alarm_replies, &L->reply_counter, fdi_alarm_reply_t, &r);
+}
+
 /* An operator's command (fdi alarm, or any station): decoded by the checked decoder,
- * authenticated, applied at the next scan, logged with who sent it. */
+ * authenticated, applied at the next scan, logged with who sent it, and answered. */
 static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void *user) {
   live *L = user;
   fdi_wire_alarm_command c;
@@ -909,6 +943,7 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
     L->commands_applied++;
   else
     L->commands_refused++;
+  reply_command(L, &c, ok, why);
   int all = !c.alarm[0] || strcmp(c.alarm, "*") == 0;
   if (L->log)
     fprintf(L->log, "t = %.2f s: operator '%s' (%s): %s %s%s%s (%s)%s%s\n", fdi_engine_time(L->e),

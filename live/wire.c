@@ -190,3 +190,19 @@ fdi_wire_error fdi_wire_decode_alarm(const void *buf, size_t len, int64_t hash, 
   for (int32_t i = 0; i < a->n_candidates; i++) cand[i] = s32(be32(p + at + 4 * (size_t)i));
   return FDI_WIRE_OK;
 }
+
+fdi_wire_error fdi_wire_decode_alarm_reply(const void *buf, size_t len, int64_t hash,
+                                           fdi_wire_alarm_reply *r) {
+  reader rd;
+  if (begin(&rd, buf, len, hash, 16)) return rd.err;
+  r->utime = get_i64(&rd);
+  r->operator_id = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->command_epoch = get_i64(&rd);
+  r->block = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->alarm = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->command = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->applied = get_i8(&rd);
+  r->reason = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->t = get_f64(&rd);
+  return finish(&rd, &r->auth);
+}

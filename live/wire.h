@@ -1,10 +1,11 @@
 /* wire.h - checked decoders of every fdi message the project receives, from raw LCM datagrams:
- * signals_t and commands_t (the vector channels), alarm_command_t (operators' commands) and
- * alarm_t (what `fdi alarm list` hears). Every length is checked against the datagram's size
- * before anything is read, every string must end in its NUL within its bound, nothing is
- * allocated (strings point into the datagram), and a message is accepted whole or not at all
- * (wire.c). lcm-gen's decoders trust the length fields (a forged length crashes them, a string
- * without its NUL is read past its end) and are not used for receiving anywhere. */
+ * signals_t and commands_t (the vector channels), alarm_command_t (operators' commands),
+ * alarm_t (what `fdi alarm list` hears) and alarm_reply_t (what `fdi alarm` waits for). Every
+ * length is checked against the datagram's size before anything is read, every string must end in
+ * its NUL within its bound, nothing is allocated (strings point into the datagram), and a message
+ * is accepted whole or not at all (wire.c). lcm-gen's decoders trust the length fields (a forged
+ * length crashes them, a string without its NUL is read past its end) and are not used for
+ * receiving anywhere. */
 #ifndef FDI_WIRE_H
 #define FDI_WIRE_H
 
@@ -90,6 +91,18 @@ typedef struct {
 
 fdi_wire_error fdi_wire_decode_alarm(const void *buf, size_t len, int64_t hash, fdi_wire_alarm *a,
                                      int32_t *cand, int max_cand);
+
+/* A diagram's answer to an alarm command (alarm_reply_t); the strings point into the datagram. */
+typedef struct {
+  int64_t utime, command_epoch;
+  const char *operator_id, *block, *alarm, *command, *reason;
+  int8_t applied;
+  double t;
+  fdi_wire_auth auth;
+} fdi_wire_alarm_reply;
+
+fdi_wire_error fdi_wire_decode_alarm_reply(const void *buf, size_t len, int64_t hash,
+                                           fdi_wire_alarm_reply *r);
 
 /* Text of a decode error. */
 const char *fdi_wire_error_text(fdi_wire_error e);

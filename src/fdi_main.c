@@ -885,7 +885,8 @@ static const char *const alarm_usage =
     "(`fdi run` with lcm.alarm_commands): ack (acknowledge; resets a latched alarm), reset,\n"
     "shelve (for --for S, at most the block's shelve_time), unshelve, remove (out of service),\n"
     "restore. ALARM is an alarm's name or 0-based index; without it, every alarm of BLOCK.\n"
-    "The diagram applies it at its next scan and publishes the alarm's new state. `list`\n"
+    "The diagram applies it at its next scan, answers on the channel + _REPLY (applied, or\n"
+    "refused and why) and publishes the alarm's new state; fdi alarm waits for the answer. `list`\n"
     "listens to the alarms channel for --wait S and prints the latest state of each alarm.\n"
     "  -l, --lcm URL        LCM provider (default: LCM's, as fdi run without --lcm)\n"
     "  -c, --channel C      the channel (default FDI_ALARM_COMMANDS; list: FDI_ALARMS)\n"
@@ -893,8 +894,10 @@ static const char *const alarm_usage =
     "  -u, --operator NAME  who acts: the name signed as and logged (default: $USER)\n"
     "  -k, --keys FILE      key file with the operator's key (default $FDI_LCM_KEYS): the\n"
     "                       command is signed with it, and `list` shows only alarms it verifies\n"
-    "  -w, --wait S         list: how long to listen (default 11 s: a board's refresh is 10 s)\n"
-    "Exit status: 0 sent (list: something heard), 1 not sent (list: nothing heard), 2 usage.\n";
+    "  -w, --wait S         list: how long to listen (default 11 s: a board's refresh is 10 s);\n"
+    "                       a command: how long to wait for the answer (default 2 s; 0: none)\n"
+    "Exit status: 0 applied (list: something heard), 1 refused, not sent or no answer (list:\n"
+    "nothing heard), 2 usage.\n";
 
 static int cmd_alarm(int argc, char **argv) {
   static const struct option opts[] = {
@@ -903,7 +906,7 @@ static int cmd_alarm(int argc, char **argv) {
       {"wait", required_argument, 0, 'w'}, {"keys", required_argument, 0, 'k'},
       {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
   const char *url = NULL, *channel = NULL, *who = getenv("USER");
-  double duration = 0.0, wait = 11.0;
+  double duration = 0.0, wait = -1.0; /* list: 11 s, a command's answer: 2 s */
   int c;
   while ((c = getopt_long(argc, argv, "l:c:f:u:w:k:h", opts, NULL)) != -1) {
     char *end = NULL;
@@ -921,8 +924,8 @@ static int cmd_alarm(int argc, char **argv) {
       break;
     case 'w':
       wait = strtod(optarg, &end);
-      if (*end || !(wait > 0.0)) {
-        fprintf(stderr, "fdi alarm: --wait wants a positive number of seconds, not '%s'\n", optarg);
+      if (*end || !(wait >= 0.0)) {
+        fprintf(stderr, "fdi alarm: --wait wants a number of seconds, not '%s'\n", optarg);
         return EXIT_USAGE;
       }
       break;
@@ -933,6 +936,11 @@ static int cmd_alarm(int argc, char **argv) {
   char err[FDI_ERR_LEN];
   int left = argc - optind;
   if (left == 1 && !strcmp(argv[optind], "list")) {
+    if (wait < 0.0) wait = 11.0;
+    if (!(wait > 0.0)) {
+      fprintf(stderr, "fdi alarm: list listens for a positive --wait\n");
+      return EXIT_USAGE;
+    }
     int n = fdi_live_list_alarms(url, channel, wait, stdout, err, sizeof err);
     if (n < 0) fprintf(stderr, "fdi alarm: %s\n", err);
     if (n == 0) fprintf(stderr, "fdi alarm: no alarm heard within %g s\n", wait);
@@ -946,13 +954,16 @@ static int cmd_alarm(int argc, char **argv) {
     fprintf(stderr, "fdi alarm: --for goes with shelve, not %s\n", argv[optind]);
     return EXIT_USAGE;
   }
-  if (fdi_live_send_alarm_command(url, channel, argv[optind + 1],
-                                  left == 3 ? argv[optind + 2] : NULL, argv[optind], duration,
-                                  who ? who : "", err, sizeof err)) {
-    fprintf(stderr, "fdi alarm: %s\n", err);
-    return strstr(err, "unknown alarm command") ? EXIT_USAGE : EXIT_RUN;
+  int rc = fdi_live_send_alarm_command(url, channel, argv[optind + 1],
+                                       left == 3 ? argv[optind + 2] : NULL, argv[optind], duration,
+                                       who ? who : "", wait < 0.0 ? 2.0 : wait, err, sizeof err);
+  if (rc == 0) {
+    printf("fdi alarm: %s %s %s: %s\n", argv[optind], argv[optind + 1],
+           left == 3 ? argv[optind + 2] : "(every alarm)", err);
+    return 0;
   }
-  return 0;
+  fprintf(stderr, "fdi alarm: %s%s\n", rc > 0 ? "the diagram " : "", err);
+  return strstr(err, "unknown alarm command") ? EXIT_USAGE : EXIT_RUN;
 }
 
 /* ---- fdi keygen --------------------------------------------------------------------------- */

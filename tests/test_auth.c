@@ -11,6 +11,7 @@
 #include "../live/auth.h"
 #include "../live/wire.h"
 #include "fdi_alarm_command_t.h"
+#include "fdi_alarm_reply_t.h"
 #include "fdi_alarm_t.h"
 #include "fdi_signals_t.h"
 #include "support.h"
@@ -282,6 +283,33 @@ test_alarms_decode_as_lcm_gen_encodes_them_and_malformed_ones_are_refused(void *
   assert_int_equal(fdi_wire_decode_alarm(buf, (size_t)n, hash, &w, got, 64), FDI_WIRE_COUNT);
 }
 
+static void test_alarm_replies_decode_as_lcm_gen_encodes_them(void **state) {
+  (void)state;
+  int64_t hash = __fdi_alarm_reply_t_get_hash();
+  fdi_alarm_reply_t r = {.utime = 7,
+                         .operator_id = "alice",
+                         .command_epoch = 123456,
+                         .block = "board",
+                         .alarm = "h1 sensor",
+                         .command = "ack",
+                         .applied = 0,
+                         .reason = "block 'board' has no alarm 'h1 sensor'",
+                         .t = 3.25,
+                         .auth = {.sender = "diagram", .epoch = 9, .counter = 3}};
+  unsigned char buf[512];
+  int n = fdi_alarm_reply_t_encode(buf, 0, sizeof buf, &r);
+  fdi_wire_alarm_reply w;
+  assert_int_equal(fdi_wire_decode_alarm_reply(buf, (size_t)n, hash, &w), FDI_WIRE_OK);
+  assert_string_equal(w.operator_id, "alice");
+  assert_int_equal(w.command_epoch, 123456);
+  assert_string_equal(w.reason, "block 'board' has no alarm 'h1 sensor'");
+  assert_int_equal(w.applied, 0);
+  assert_true(w.t == 3.25);
+  assert_string_equal(w.auth.sender, "diagram");
+  for (int len = 0; len < n; len++)
+    assert_int_not_equal(fdi_wire_decode_alarm_reply(buf, (size_t)len, hash, &w), FDI_WIRE_OK);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_key_files_load_and_their_faults_are_named),
@@ -290,6 +318,7 @@ int main(void) {
       cmocka_unit_test(
           test_alarm_commands_decode_as_lcm_gen_encodes_them_and_malformed_ones_are_refused),
       cmocka_unit_test(test_alarms_decode_as_lcm_gen_encodes_them_and_malformed_ones_are_refused),
+      cmocka_unit_test(test_alarm_replies_decode_as_lcm_gen_encodes_them),
   };
   return cmocka_run_group_tests_name("auth", tests, NULL, NULL);
 }

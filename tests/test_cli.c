@@ -371,6 +371,9 @@ static void test_live_alarm_settings_and_fdi_alarm_are_checked(void **state) {
   assert_int_equal(fdi("alarm --lcm memq:// --for 0 shelve board 2>&1"), 2);
   assert_non_null(strstr(out, "--for wants a positive number of seconds, not '0'"));
   assert_int_equal(fdi("alarm --lcm memq:// ack 2>&1"), 2); /* no block */
+  /* nobody listening: no answer, said, and exit 1 (it used to exit 0 having said nothing) */
+  assert_int_equal(fdi("alarm --lcm memq:// --wait 0.3 ack board 2>&1"), 1);
+  assert_non_null(strstr(out, "no answer on FDI_ALARM_COMMANDS_REPLY within 0.3 s: no diagram"));
   assert_int_equal(fdi("alarm --lcm memq:// --wait 0.2 list 2>&1"), 1);
   assert_non_null(strstr(out, "no alarm heard within 0.2 s"));
 }

@@ -776,13 +776,19 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   alarm_trace a = {.last = -1};
   lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
   lcm_subscribe(lcm, "FDI_ALARMS", on_alarm, &a);
-  char list_cmd[600];
+  char list_cmd[600], ack_cmd[600], nosuch_cmd[600], ack_out[512], nosuch_out[512];
   snprintf(list_cmd, sizeof list_cmd, "--wait 1.2 list > %s", listed);
+  snprintf(ack_out, sizeof ack_out, "%s/tests/live11_ack.txt", build_dir());
+  snprintf(nosuch_out, sizeof nosuch_out, "%s/tests/live11_nosuch.txt", build_dir());
+  snprintf(ack_cmd, sizeof ack_cmd, "-u tester ack board 'level high' > %s 2>&1", ack_out);
+  snprintf(nosuch_cmd, sizeof nosuch_cmd, "-u tester ack board nosuch > %s 2>&1", nosuch_out);
   const int at[] = {30, 90, 125, 130, 160, 165};
-  const char *const cmds[] = {
-      "-u tester ack board 'level high'", "-u tester --for 1.0 shelve board 0",
-      "-u tester ack board nosuch",       list_cmd,
-      "-u tester remove board",           "--for 5 ack board"};
+  const char *const cmds[] = {ack_cmd,
+                              "-u tester --for 1.0 shelve board 0",
+                              nosuch_cmd,
+                              list_cmd,
+                              "-u tester remove board",
+                              "--for 5 ack board"};
   pid_t pids[6];
   play_alarm_plant(lcm, &h, url, at, cmds, 6, pids);
   int rc = wait_exit(diagram);
@@ -792,7 +798,7 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   char *text = read_text(log);
   if (rc != 0) fail_msg("fdi run exited %d:\n%s", rc, text);
   assert_int_equal(pids[0], 0);
-  assert_int_equal(pids[2], 0); /* sent; the diagram refuses it */
+  assert_int_equal(pids[2], 1); /* the diagram refuses it, and says so in its answer */
   assert_int_equal(pids[5], 2); /* --for goes with shelve: a usage error, nothing sent */
   /* normal, annunciated at 1 s, acknowledged, back to normal at 3 s; again at 4 s, shelved for
    * 1 s, annunciated again when the shelve ran out, then removed from service */
@@ -818,6 +824,16 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
                                "t = 1.00 s, 0.00 s (0 samples) later"));
   assert_non_null(strstr(text, "no false alarm before the onset"));
   assert_non_null(strstr(text, "alarms of 'board': 3 annunciated"));
+  free(text);
+  /* each command answered: the station says what the diagram did */
+  text = read_text(ack_out);
+  assert_non_null(strstr(text, "fdi alarm: ack board level high: applied at t = "));
+  assert_non_null(strstr(text, " (answered by 'diagram', authenticated)"));
+  free(text);
+  text = read_text(nosuch_out);
+  assert_non_null(strstr(text, "fdi alarm: the diagram refused at t = "));
+  assert_non_null(strstr(text, ": block 'board' has no alarm 'nosuch' (answered by 'diagram', "
+                               "authenticated)"));
   free(text);
   text = read_text(listed);
   assert_non_null(strstr(text, "level high"));

@@ -46,11 +46,13 @@ typedef struct {
 int fdi_live_main(int is_plant, const fdi_live_options *o);
 
 /* An operator's command to a live diagram's alarm block (`fdi alarm`): publishes one
- * fdi.alarm_command_t on channel (NULL: FDI_ALARM_COMMANDS) at url (NULL: LCM's default).
- * alarm: a name or 0-based index, NULL or "*" for all. 0, or -1 with a message in err. */
+ * fdi.alarm_command_t on channel (NULL: FDI_ALARM_COMMANDS) at url (NULL: LCM's default) and
+ * waits up to `wait` seconds for the diagram's fdi.alarm_reply_t on channel + "_REPLY" (0: does
+ * not wait). alarm: a name or 0-based index, NULL or "*" for all. Returns 0 applied (or sent,
+ * not waiting), 1 refused by the diagram, -1 not sent or no answer; err says which, and why. */
 int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
                                 const char *alarm, const char *command, double duration,
-                                const char *operator_id, char *err, size_t len);
+                                const char *operator_id, double wait, char *err, size_t len);
 
 /* The key file an operator station signs with and checks alarms by (NULL: $FDI_LCM_KEYS; none
  * at all: commands go unsigned, and a diagram with a key refuses them). Set before the two

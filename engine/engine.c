@@ -381,6 +381,10 @@ fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed) {
 
 /* ---- Signals -------------------------------------------------------------------------------- */
 
+static const char *port_name_at(const void *names, int i) {
+  return ((const char *const *)names)[i];
+}
+
 fdi_status fdi_engine_find(fdi_engine *e, const char *name, fdi_ref *ref) {
   char bname[128], pname[128];
   int idx;
@@ -402,8 +406,15 @@ fdi_status fdi_engine_find(fdi_engine *e, const char *name, fdi_ref *ref) {
   for (int p = 0; p < b->type->n_inputs && !width; p++)
     if (strcmp(b->type->inputs[p].name, pname) == 0) port = -(p + 1), width = b->in_width[p];
   if (!width) {
-    fdi_fmt(e->error, sizeof e->error, "signal '%s': block '%s' (%s) has no port '%s'", name, bname,
-            b->type->name, pname);
+    /* the nearest port name, outputs first: a slip (sp.OUTT) is named */
+    int n_out = b->type->n_outputs, n = n_out + b->type->n_inputs;
+    const char *names[64];
+    for (int p = 0; p < n && p < 64; p++)
+      names[p] = p < n_out ? b->type->outputs[p].name : b->type->inputs[p - n_out].name;
+    const char *near = fdi_nearest(pname, n < 64 ? n : 64, port_name_at, names);
+    fdi_fmt(e->error, sizeof e->error, "signal '%s': block '%s' (%s) has no port '%s'%s%s%s", name,
+            bname, b->type->name, pname, near ? " (did you mean '" : "", near ? near : "",
+            near ? "'?)" : "");
     return FDI_ERR_NOT_FOUND;
   }
   if (idx < 0) idx = 0;

@@ -21,10 +21,4 @@ int fdi_parse_ref(const char *s, char *block, size_t block_len, char *port, size
 /* Whether a name is a valid instance name: [A-Za-z_][A-Za-z0-9_]*. */
 int fdi_valid_name(const char *s);
 
-/* The name among n (name_at(ctx, i)) closest to word by edit distance (case-insensitive;
- * insertions, deletions, substitutions, transpositions), when close enough to be a slip: at
- * most one edit for short words, a third of the length for long ones. NULL when none is. */
-const char *fdi_nearest(const char *word, int n, const char *(*name_at)(const void *, int),
-                        const void *ctx);
-
 #endif

@@ -17,6 +17,11 @@
 #include "../blocks/rng.h"
 #include "engine_internal.h"
 
+/* "did you mean" for names and enum values (defined with the name lists below). */
+static const char *did_you_mean(char *buf, size_t len, const char *word, int n,
+                                const char *(*name_at)(const void *, int), const void *ctx);
+static const char *string_at(const void *list, int i);
+
 /* A parameter override "block.param=value" from the caller (fdi sim --set). */
 typedef struct {
   const char *text; /* as given, for messages */
@@ -336,8 +341,10 @@ static fdi_status set_param(loader *L, fdi_block *b, int i, const config_setting
           strncat(list, j ? ", " : "", sizeof list - strlen(list) - 1);
           strncat(list, d->enum_values[j], sizeof list - strlen(list) - 1);
         }
-        return fail(L, line, "block '%s' (%s): parameter '%s' = \"%s\" is not one of: %s", b->name,
-                    b->type->name, d->name, str, list);
+        char hint[160];
+        did_you_mean(hint, sizeof hint, str, k, string_at, d->enum_values);
+        return fail(L, line, "block '%s' (%s): parameter '%s' = \"%s\" is not one of: %s%s",
+                    b->name, b->type->name, d->name, str, list, hint);
       }
       v->integer = k;
     }
@@ -458,6 +465,7 @@ static const char *output_name_at(const void *t, int i) {
   return ((const fdi_block_type *)t)->outputs[i].name;
 }
 static const char *type_name_at(const void *reg, int i) { return fdi_registry_at(reg, i)->name; }
+static const char *string_at(const void *list, int i) { return ((const char *const *)list)[i]; }
 static const char *block_name_at(const void *e, int i) {
   return ((const fdi_engine *)e)->blocks[i].name;
 }
@@ -701,6 +709,12 @@ static fdi_status load_connections(loader *L, fdi_copy **copies, int **copy_bloc
     const char *text = config_setting_get_string(s);
     const char *arrow = strstr(text, "->");
     if (!arrow) return fail(L, line, "connection '%s' has no '->' (write \"a.OUT -> b.IN\")", text);
+    if (strstr(arrow + 2, "->"))
+      /* libconfig joins adjacent strings: "a.OUT -> b.IN" "b.OUT -> c.IN" is one */
+      return fail(L, line,
+                  "connection '%s' has two '->': a comma missing between two connections? "
+                  "(\"a.OUT -> b.IN\", \"b.OUT -> c.IN\")",
+                  text);
     char left[256];
     size_t ln = (size_t)(arrow - text);
     if (ln >= sizeof left) return fail(L, line, "connection '%s' is too long", text);

@@ -1093,6 +1093,11 @@ static const command commands[] = {
     {"tree", fdi_tree_main, &fdi_tree_usage},
 };
 
+static const char *command_at(const void *ctx, int i) {
+  (void)ctx;
+  return commands[i].name;
+}
+
 static const char *usage_of(const char *name) {
   for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
     if (!strcmp(name, commands[i].name)) return *commands[i].usage;
@@ -1125,6 +1130,9 @@ int main(int argc, char **argv) {
   }
   for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
     if (!strcmp(cmd, commands[i].name)) return commands[i].run(argc - 1, argv + 1);
-  fprintf(stderr, "fdi: '%s' is not a command; see 'fdi --help'\n", cmd);
+  const char *near =
+      fdi_nearest(cmd, (int)(sizeof commands / sizeof commands[0]), command_at, NULL);
+  fprintf(stderr, "fdi: '%s' is not a command%s%s%s; see 'fdi --help'\n", cmd,
+          near ? " (did you mean '" : "", near ? near : "", near ? "'?)" : "");
   return EXIT_USAGE;
 }

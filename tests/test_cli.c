@@ -95,6 +95,9 @@ static void test_usage_errors_exit_2_and_help_exits_0(void **state) {
   (void)state;
   assert_int_equal(fdi("frobnicate 2>&1"), 2);
   assert_non_null(strstr(out, "'frobnicate' is not a command"));
+  assert_null(strstr(out, "did you mean"));
+  assert_int_equal(fdi("simm 2>&1"), 2); /* a slip is named */
+  assert_non_null(strstr(out, "'simm' is not a command (did you mean 'sim'?)"));
   assert_int_equal(fdi("2>&1"), 2);
   assert_int_equal(fdi("sim 2>&1"), 2);
   assert_int_equal(fdi("sim --ticks many configs/step_lag.cfg 2>&1"), 2);

@@ -377,6 +377,24 @@ static void test_did_you_mean(void **state) {
   sets[0] = "lag.t=2.0";
   assert_null(fdi_engine_load("configs/step_lag.cfg", &opt, err, sizeof err));
   assert_non_null(strstr(err, "has no parameter 't' (did you mean 'T'?)"));
+  /* enum values and recorded ports too (issue 40) */
+  expect_error(PRELUDE "blocks = (\n  { name = \"t\"; type = \"threshold\";\n"
+                       "    method = \"cusm\"; }\n);\n",
+               4, "is not one of: fixed, statistical, cusum (did you mean 'cusum'?)", NULL);
+  expect_error(PRELUDE "blocks = ( { name = \"sp\"; type = \"constant\"; value = 1.0; } );\n"
+                       "sim = { ticks = 2;\n  record = [\"sp.OUTT\"]; };\n",
+               4, "has no port 'OUTT' (did you mean 'OUT'?)", NULL);
+}
+
+/* A missing comma between two connection strings: libconfig joins them into one, and the message
+ * says what happened instead of "unexpected characters after the port". */
+static void test_a_missing_comma_between_connections_is_named(void **state) {
+  (void)state;
+  expect_error(PRELUDE
+               "blocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; },\n"
+               "  { name = \"g\"; type = \"gain\"; }, { name = \"h\"; type = \"gain\"; } );\n"
+               "connections = [ \"a.OUT -> g.IN\" \"g.OUT -> h.IN\" ];\n",
+               4, "has two '->': a comma missing between two connections?", NULL);
 }
 
 /* labels: each mistake refused with its line; a good set read back by fdi_engine_label. */
@@ -414,6 +432,7 @@ static void test_labels_are_checked_and_read_back(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_did_you_mean),
+      cmocka_unit_test(test_a_missing_comma_between_connections_is_named),
       cmocka_unit_test(test_syntax_error_names_line),
       cmocka_unit_test(test_unknown_type),
       cmocka_unit_test(test_unknown_block_in_connection),

@@ -775,7 +775,9 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   heard h = {.last_seq = -1};
   alarm_trace a = {.last = -1};
   lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
-  lcm_subscribe(lcm, "FDI_ALARMS", on_alarm, &a);
+  /* LCM keeps 30 messages a subscription by default and drops the rest: under load (make check
+   * on a busy machine) a refresh burst crowded a change out once. Keep them all. */
+  lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, "FDI_ALARMS", on_alarm, &a), 100000);
   char list_cmd[600], ack_cmd[600], nosuch_cmd[600], ack_out[512], nosuch_out[512];
   snprintf(list_cmd, sizeof list_cmd, "--wait 1.2 list > %s", listed);
   snprintf(ack_out, sizeof ack_out, "%s/tests/live11_ack.txt", build_dir());
@@ -793,7 +795,9 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   play_alarm_plant(lcm, &h, url, at, cmds, 6, pids);
   int rc = wait_exit(diagram);
   for (int c = 0; c < 6; c++) pids[c] = wait_exit(pids[c]);
-  lcm_handle_timeout(lcm, 50);
+  /* take what is still queued: until nothing more comes for 0.3 s, not for a fixed time */
+  while (lcm_handle_timeout(lcm, 300) > 0) {
+  }
   lcm_destroy(lcm);
   char *text = read_text(log);
   if (rc != 0) fail_msg("fdi run exited %d:\n%s", rc, text);

@@ -169,4 +169,11 @@ const char *fdi_quality_str(fdi_quality q);
 #ifdef __cplusplus
 }
 #endif
+/* The name among n (name_at(ctx, i)) closest to word by edit distance (case-insensitive;
+ * insertions, deletions, substitutions, transpositions), when close enough to be a slip: at
+ * most one edit for short words, a third of the length for long ones. NULL when none is. For a
+ * host's own "did you mean" (the fdi program's commands use it, as the loader does for names). */
+const char *fdi_nearest(const char *word, int n, const char *(*name_at)(const void *, int),
+                        const void *ctx);
+
 #endif /* FDI_FDI_H */

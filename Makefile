@@ -63,6 +63,7 @@ LCM_LIB := $(BUILD)/libfdi-lcm.a
 SIM_SHARED := $(BUILD)/libfdi-sim.so
 LCM_SHARED := $(BUILD)/libfdi-lcm.so
 MAN_PAGE := $(BUILD)/fdi.1
+MAN5_PAGE := man/fdi.cfg.5
 SHARED_LIB := $(BUILD)/libfdi.so
 FDI := $(BUILD)/fdi
 
@@ -80,11 +81,11 @@ $(BUILD)/engine/version.o: VERSION
 # The man page, from the help texts: fdi --help and --version by help2man, each command's usage
 # as a COMMANDS section.
 FDI_COMMANDS := blocks check sim linearize plant run alarm keygen mc identify fmea tree
-$(MAN_PAGE): $(FDI)
+$(MAN_PAGE): $(FDI) man/fdi.h2m
 	@{ echo "[COMMANDS]"; for c in $(FDI_COMMANDS); do echo ".SS fdi $$c"; echo ".nf"; \
 	  ./$(FDI) help $$c | sed -e 's/\\/\\e/g' -e "s/^[.']/\\\\\&&/"; echo ".fi"; done; } > $(BUILD)/fdi-commands.h2m
 	help2man --no-info --no-discard-stderr --name="function blocks for control and fault detection" \
-	  --include=$(BUILD)/fdi-commands.h2m --output=$@ ./$(FDI)
+	  --include=$(BUILD)/fdi-commands.h2m --include=man/fdi.h2m --output=$@ ./$(FDI)
 
 $(BUILD)/%.o: %.c | deps
 	@mkdir -p $(dir $@)
@@ -317,8 +318,9 @@ format-check:
 LIB_PCS := fdi fdi-sim fdi-lcm
 install: $(STATIC_LIB) $(SHARED_LIB) $(SIM_LIB) $(SIM_SHARED) $(LCM_LIB) $(LCM_SHARED) $(FDI) $(MAN_PAGE)
 	install -d $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/include/fdi $(DESTDIR)$(PREFIX)/bin \
-	  $(DESTDIR)$(PREFIX)/share/man/man1
+	  $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/man/man5
 	install -m 644 $(MAN_PAGE) $(DESTDIR)$(PREFIX)/share/man/man1/
+	install -m 644 $(MAN5_PAGE) $(DESTDIR)$(PREFIX)/share/man/man5/
 	for l in $(LIB_PCS); do \
 	  install -m 644 $(BUILD)/lib$$l.a $(DESTDIR)$(PREFIX)/lib/ && \
 	  install -m 755 $(BUILD)/lib$$l.so $(DESTDIR)$(PREFIX)/lib/lib$$l.so.0 && \

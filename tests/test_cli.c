@@ -173,8 +173,13 @@ static void test_version_man_page_and_install(void **state) {
   snprintf(path, sizeof path, "%s/fdi.1", build_dir());
   char *man = read_text(path);
   assert_non_null(strstr(man, ".SH COMMANDS"));
-  static const char *const cmds[] = {"blocks", "check", "sim",      "linearize", "plant",
-                                     "run",    "mc",    "identify", "fmea",      "tree"};
+  /* beyond the help texts: examples, environment, files, exit status, see also */
+  static const char *const sections[] = {".SH EXAMPLES", ".SH ENVIRONMENT",     ".B FDI_LCM_KEYS",
+                                         ".SH FILES",    ".SH \"EXIT STATUS\"", ".SH \"SEE ALSO\""};
+  for (size_t i = 0; i < sizeof sections / sizeof sections[0]; i++)
+    if (!strstr(man, sections[i])) fail_msg("the man page lacks %s", sections[i]);
+  static const char *const cmds[] = {"blocks", "check", "sim",      "linearize", "plant", "run",
+                                     "keygen", "mc",    "identify", "fmea",      "tree"};
   for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
     char head[64];
     snprintf(head, sizeof head, ".SS fdi %s\n", cmds[i]);
@@ -194,6 +199,10 @@ static void test_version_man_page_and_install(void **state) {
   assert_non_null(strstr(out, "prefix=/opt/fdi"));
   snprintf(path, sizeof path, "%s/tests/inst/opt/fdi/share/man/man1/fdi.1", build_dir());
   free(read_text(path));
+  snprintf(path, sizeof path, "%s/tests/inst/opt/fdi/share/man/man5/fdi.cfg.5", build_dir());
+  char *man5 = read_text(path);
+  assert_non_null(strstr(man5, ".TH FDI.CFG 5"));
+  free(man5);
   /* the plant and LCM libraries have their own pkg-config files, on top of fdi */
   static const char *const pcs[] = {"fdi-sim", "fdi-lcm"};
   for (int i = 0; i < 2; i++) {

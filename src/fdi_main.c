@@ -1017,7 +1017,10 @@ static const char *const mc_usage =
     "      --shard I/N      run only the I-th of N deterministic shares of the jobs (1 <= I\n"
     "                       <= N) and write their rows with -o; no summary\n"
     "      --merge          read the shards' CSVs (all N of them, the same -n and --set) and\n"
-    "                       print the summary of the whole study, as one run prints it\n";
+    "                       print the summary of the whole study, as one run prints it\n"
+    "Exit status: 0 done; 1 a run failed or the CSV could not be written; 2 usage; 3 an\n"
+    "invalid study or config, and --merge's shards that do not make the study (one missing,\n"
+    "repeated or from another study, another -n or --set), each named with its file and line.\n";
 
 static int cmd_mc(int argc, char **argv) {
   static const struct option opts[] = {

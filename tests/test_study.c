@@ -516,9 +516,13 @@ static void test_mc_shards_merge_to_the_whole_run(void **state) {
     snprintf(args, sizeof args, bad[i].args, study, b, b);
     snprintf(cmd, sizeof cmd, "%s/fdi mc --merge %s 2>&1", b, args);
     int rc = run_command(cmd, out, sizeof out);
-    if (rc == 0 || !strstr(out, bad[i].message))
-      fail_msg("fdi mc --merge %s: exit %d, '%s' (want '%s')", args, rc, out, bad[i].message);
+    /* 3, as fdi help mc documents for shards that do not make the study */
+    if (rc != 3 || !strstr(out, bad[i].message))
+      fail_msg("fdi mc --merge %s: exit %d, '%s' (want 3 and '%s')", args, rc, out, bad[i].message);
   }
+  snprintf(cmd, sizeof cmd, "%s/fdi help mc", b);
+  run_command(cmd, out, sizeof out);
+  assert_non_null(strstr(out, "3 an\ninvalid study or config, and --merge's shards"));
   snprintf(cmd, sizeof cmd, "%s/fdi mc --shard 4/3 -o x.csv %s 2>&1", b, study);
   assert_int_not_equal(run_command(cmd, out, sizeof out), 0);
   assert_non_null(strstr(out, "1 <= I <= N"));

@@ -170,17 +170,66 @@ static fdi_status check_finite(loader *L, const config_setting_t *s) {
   return FDI_OK;
 }
 
+static fdi_status check_integer_literals_in(loader *L, const char *text, const char *file,
+                                            int depth);
+
+/* An @include at p (`@include "name"`): its file, relative to the config's folder as libconfig
+ * takes it, is checked like the config itself; p moves past the directive. */
+static fdi_status check_included(loader *L, const char **pp, int line, int depth) {
+  const char *p = *pp + strlen("@include");
+  while (*p == ' ' || *p == '\t') p++;
+  if (*p != '"') return FDI_OK; /* not a directive libconfig takes: its parser says so */
+  const char *name = ++p;
+  while (*p && *p != '"' && *p != '\n') p++;
+  char path[8192];
+  snprintf(path, sizeof path, "%s%s%.*s", name[0] == '/' || !L->dir[0] ? "" : L->dir,
+           name[0] == '/' || !L->dir[0] ? "" : "/", (int)(p - name), name);
+  *pp = p;
+  if (depth >= 10) return FDI_OK; /* libconfig refuses deeper nesting itself */
+  FILE *f = fopen(path, "rb");
+  if (!f) return FDI_OK; /* libconfig's parser names a missing file */
+  char *buf = NULL;
+  size_t len = 0, cap = 0;
+  for (;;) {
+    if (len + 4096 + 1 > cap) {
+      char *nb = realloc(buf, cap = 2 * cap + 8192);
+      if (!nb) {
+        free(buf);
+        fclose(f);
+        return fail(L, line, "out of memory reading %s", path);
+      }
+      buf = nb;
+    }
+    size_t got = fread(buf + len, 1, 4096, f);
+    len += got;
+    if (got < 4096) break;
+  }
+  fclose(f);
+  buf[len] = '\0';
+  fdi_status st = check_integer_literals_in(L, buf, path, depth + 1);
+  free(buf);
+  return st;
+}
+
 /* libconfig 1.5 reads an integer literal with atoi-like wrapping: 4294967297 becomes 1, a
  * 40-digit number -1. Before trusting any integer, find every integer literal in the text
  * (outside strings and comments) and refuse those beyond 32 bits that lack the L suffix of a
- * 64-bit integer, and 64-bit ones beyond 64 bits. */
+ * 64-bit integer, and 64-bit ones beyond 64 bits; in every file @include pulls in too. */
 static fdi_status check_integer_literals(loader *L, const char *text) {
+  return check_integer_literals_in(L, text, NULL, 0);
+}
+
+static fdi_status check_integer_literals_in(loader *L, const char *text, const char *file,
+                                            int depth) {
   const char *p = text;
   int line = 1;
   if (!p) return FDI_OK;
   while (*p) {
     if (*p == '\n') {
       line++, p++;
+    } else if (*p == '@' && strncmp(p, "@include", 8) == 0) {
+      fdi_status st = check_included(L, &p, line, depth);
+      if (st != FDI_OK) return st;
     } else if (*p == '"') { /* a string, with escapes */
       for (p++; *p && *p != '"'; p++) {
         if (*p == '\\' && p[1]) p++;
@@ -210,6 +259,15 @@ static fdi_status check_integer_literals(loader *L, const char *text) {
       int over =
           errno == ERANGE || (is64 ? u > (neg ? 0x8000000000000000ull : 0x7fffffffffffffffull)
                                    : u > (neg ? 0x80000000ull : 0x7fffffffull));
+      if (over && file) { /* in an included file: its name and line, and where from */
+        fdi_fmt(L->err, L->len,
+                "%s:%d: the integer %s%.*s%s does not fit in %s bits: libconfig would read it "
+                "wrapped around%s (included from %s)",
+                file, line, neg ? "-" : "", (int)(p - start) > 40 ? 40 : (int)(p - start), start,
+                p - start > 40 ? "..." : "", is64 ? "64" : "32",
+                is64 ? "" : "; write it with an L suffix (64-bit) or as a real number", L->file);
+        return FDI_ERR_CONFIG;
+      }
       if (over)
         return fail(L, line,
                     "the integer %s%.*s%s does not fit in %s bits: libconfig would read it "

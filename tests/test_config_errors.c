@@ -285,6 +285,31 @@ static void test_numbers_that_overflow_are_refused(void **state) {
   expect_error(cfg, 1, "parameter 'value' has 0 elements; it needs at least 1", NULL);
 }
 
+/* The same check in a file @include pulls in: named with its own file and line (it was not
+ * scanned, and libconfig read 4294967297 as 1). */
+static void test_numbers_that_overflow_in_an_included_file_are_refused(void **state) {
+  (void)state;
+  char part[512], main_cfg[512], err[FDI_ERR_LEN];
+  snprintf(part, sizeof part, "%s/tests/inc_part.cfg", build_dir());
+  snprintf(main_cfg, sizeof main_cfg, "%s/tests/inc_main.cfg", build_dir());
+  write_text(part, "%s",
+             "# the blocks\nblocks = ( { name = \"d\"; type = \"delay\";\n"
+             "  samples = 4294967297; } );\n");
+  write_text(main_cfg, "%s", "base_tick = 0.1;\n@include \"inc_part.cfg\"\n");
+  assert_null(fdi_engine_load(main_cfg, NULL, err, sizeof err));
+  if (!strstr(err, "inc_part.cfg:3: the integer 4294967297 does not fit in 32 bits") ||
+      !strstr(err, "(included from "))
+    fail_msg("%s", err);
+  /* and a good included file loads */
+  write_text(part, "%s",
+             "blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },\n"
+             "  { name = \"d\"; type = \"delay\"; samples = 3; } );\n"
+             "connections = [ \"c.OUT -> d.IN\" ];\n");
+  fdi_engine *e = fdi_engine_load(main_cfg, NULL, err, sizeof err);
+  if (!e) fail_msg("%s", err);
+  fdi_engine_free(e);
+}
+
 static void test_unknown_record_signal(void **state) {
   (void)state;
   expect_error(PRELUDE "blocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; } );\n"
@@ -457,6 +482,7 @@ int main(void) {
       cmocka_unit_test(test_unknown_top_level_setting),
       cmocka_unit_test(test_task_errors),
       cmocka_unit_test(test_numbers_that_overflow_are_refused),
+      cmocka_unit_test(test_numbers_that_overflow_in_an_included_file_are_refused),
       cmocka_unit_test(test_unknown_record_signal),
       cmocka_unit_test(test_missing_file_names_the_file),
       cmocka_unit_test(test_parameter_overrides_are_checked_like_the_file),

@@ -930,13 +930,20 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
   if (L->auth && strcmp(c.operator_id, c.auth.sender) != 0)
     return refuse_command(L, channel, rb->data_size, "it names operator '%s' but is signed by '%s'",
                           c.operator_id, c.auth.sender);
+  /* A shelve's duration is the operator's wall clock: in real time at X times it lasts X times
+   * as many seconds of the run (in lockstep, with no pace, it is run time). */
+  double duration = c.duration, scale = !L->lockstep && L->speed > 0.0 ? L->speed : 1.0;
+  if (duration > 0.0) duration *= scale;
+  char for_text[128] = "";
+  if (duration > 0.0)
+    snprintf(for_text, sizeof for_text, " for %g s of run time (%g s of wall clock at %gx)",
+             duration, c.duration, scale);
   int b = fdi_engine_find_block(L->e, c.block), i = -1;
   if (fdi_alarm_count(L->e, b) < 0)
     snprintf(why, sizeof why, "no alarm block '%s'", c.block);
   else if (c.alarm[0] && strcmp(c.alarm, "*") != 0 && (i = fdi_alarm_find(L->e, b, c.alarm)) < 0)
     snprintf(why, sizeof why, "block '%s' has no alarm '%s'", c.block, c.alarm);
-  else if (fdi_alarm_command(L->e, b, c.command, i, c.duration, why, sizeof why) != FDI_OK &&
-           !why[0])
+  else if (fdi_alarm_command(L->e, b, c.command, i, duration, why, sizeof why) != FDI_OK && !why[0])
     snprintf(why, sizeof why, "not applied");
   int ok = !why[0];
   if (ok)
@@ -946,10 +953,10 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
   reply_command(L, &c, ok, why);
   int all = !c.alarm[0] || strcmp(c.alarm, "*") == 0;
   if (L->log)
-    fprintf(L->log, "t = %.2f s: operator '%s' (%s): %s %s%s%s (%s)%s%s\n", fdi_engine_time(L->e),
+    fprintf(L->log, "t = %.2f s: operator '%s' (%s): %s %s%s%s (%s)%s%s%s\n", fdi_engine_time(L->e),
             c.operator_id, L->auth && !L->readonly ? "authenticated" : "NOT authenticated",
             c.command, all ? "every alarm" : "'", all ? "" : c.alarm, all ? "" : "'", c.block,
-            ok ? "" : ": refused: ", why);
+            for_text, ok ? "" : ": refused: ", why);
 }
 
 /* Writes values into the input block; a value the block refuses (outside its lo/hi, or not

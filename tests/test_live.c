@@ -742,11 +742,11 @@ static void on_alarm(const lcm_recv_buf_t *rb, const char *ch, void *user) {
  * h = 10) in [20, 60) and from 80 on; at the samples in `at` it runs the operator's commands
  * `cmds` (fdi alarm ..., in the background). */
 static void play_alarm_plant(lcm_t *lcm, heard *h, const char *url, const int *at,
-                             const char *const *cmds, int n_cmds, pid_t *pids) {
+                             const char *const *cmds, int n_cmds, pid_t *pids, double period) {
   handshake(lcm, h);
   double start = now_s();
   for (int k = 1; k < 200; k++) {
-    sleep_until_s(start + 0.05 * (k - 1));
+    sleep_until_s(start + period * (k - 1));
     double level = (k >= 20 && k < 60) || k >= 80 ? 20.0 : 0.0;
     send_sample(lcm, k, level, 0.0);
     if (n_cmds && k == 10) lcm_publish(lcm, "FDI_ALARM_COMMANDS", "junk", 4); /* refused */
@@ -792,7 +792,7 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
                               "-u tester remove board",
                               "--for 5 ack board"};
   pid_t pids[6];
-  play_alarm_plant(lcm, &h, url, at, cmds, 6, pids);
+  play_alarm_plant(lcm, &h, url, at, cmds, 6, pids, 0.05);
   int rc = wait_exit(diagram);
   for (int c = 0; c < 6; c++) pids[c] = wait_exit(pids[c]);
   /* take what is still queued: until nothing more comes for 0.3 s, not for a fixed time */
@@ -845,6 +845,46 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
   free(text);
   text = read_text(out); /* standard output was no terminal: no view, no escape codes */
   assert_null(strchr(text, '\x1b'));
+  free(text);
+}
+
+/* A shelve's --for is the operator's wall clock: a diagram at twice real time shelves for 1 s
+ * of wall clock = 2 s of its run, and the alarm comes back 2 s of run time later (it came back
+ * after 1 s of run time, half a second of wall clock, before). */
+static void test_a_shelve_lasts_wall_clock_seconds_at_any_speed(void **state) {
+  (void)state;
+  char url[128], cmd[2048], log[512];
+  url_for(19, url, sizeof url);
+  snprintf(log, sizeof log, "%s/tests/live19.log", build_dir());
+  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime=2 --lcm '%s' %s > /dev/null 2> %s",
+           build_dir(), url, alarm_diagram, log);
+  pid_t diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  heard h = {.last_seq = -1};
+  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
+  const int at[] = {85};
+  const char *const cmds[] = {"-u tester --for 1.0 shelve board 0 > /dev/null 2>&1"};
+  pid_t pids[1];
+  play_alarm_plant(lcm, &h, url, at, cmds, 1, pids, 0.025); /* the diagram's pace: 2x */
+  int rc = wait_exit(diagram);
+  assert_int_equal(wait_exit(pids[0]), 0);
+  lcm_destroy(lcm);
+  char *text = read_text(log);
+  if (rc != 0) fail_msg("fdi run exited %d:\n%s", rc, text);
+  const char *shelve = strstr(text, "shelve '0' (board) for 2 s of run time (1 s of wall clock at "
+                                    "2x)");
+  if (!shelve) fail_msg("no scaled shelve in:\n%s", text);
+  const char *line = shelve;
+  while (line > text && line[-1] != '\n') line--;
+  double t_shelve = -1.0, t_back = -1.0;
+  assert_int_equal(sscanf(line, "t = %lf", &t_shelve), 1);
+  const char *back = strstr(shelve, "alarm 'level high' (board, critical): unack, active");
+  assert_non_null(back);
+  while (back > text && back[-1] != '\n') back--;
+  assert_int_equal(sscanf(back, "t = %lf", &t_back), 1);
+  print_message("shelved at %.2f s, back at %.2f s of run time\n", t_shelve, t_back);
+  assert_true(t_back - t_shelve >= 1.95 && t_back - t_shelve <= 2.15);
   free(text);
 }
 
@@ -963,7 +1003,7 @@ static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   assert_non_null(lcm);
   heard h = {.last_seq = -1};
   lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
-  play_alarm_plant(lcm, &h, url, NULL, NULL, 0, NULL);
+  play_alarm_plant(lcm, &h, url, NULL, NULL, 0, NULL, 0.05);
   int rc = wait_exit(diagram);
   lcm_destroy(lcm);
   char *text = read_text(out);
@@ -1340,6 +1380,7 @@ int main(void) {
       cmocka_unit_test(test_a_real_time_plant_holds_stale_commands_then_falls_back),
       cmocka_unit_test(test_fdi_sim_realtime_paces_by_the_wall_clock),
       cmocka_unit_test(test_an_operator_acknowledges_and_shelves_over_lcm),
+      cmocka_unit_test(test_a_shelve_lasts_wall_clock_seconds_at_any_speed),
       cmocka_unit_test(test_the_terminal_view_draws_in_a_pseudo_terminal),
       cmocka_unit_test(test_forged_replayed_and_malformed_messages_change_nothing),
       cmocka_unit_test(test_a_restarted_peer_rejoins_and_the_run_completes),

@@ -11,6 +11,7 @@ enum { MAX_ROWS = 64, ALARM_ROWS = 16, EVENT_ROWS = 6, BAR = 20 };
 
 typedef struct {
   char label[64];
+  char unit[24]; /* from the config's labels (h1 [mm]: mm), "" none */
   fdi_ref ref, symptom;
   double bound;
   int has_symptom;
@@ -65,6 +66,12 @@ void fdi_view_add_signal(fdi_view *v, const char *label, fdi_ref ref) {
   while (*label == ' ') label++;
   snprintf(r->label, sizeof r->label, "%s", label);
   r->ref = ref;
+  /* the unit the config gives the signal (labels = ( { ...; unit = "mm"; } )): "h1 [mm]" */
+  r->unit[0] = '\0';
+  const char *full = fdi_engine_label(v->e, ref), *open = full ? strrchr(full, '[') : NULL;
+  size_t n = open ? strcspn(open + 1, "]") : 0;
+  if (open && open[1 + n] == ']' && n > 0)
+    snprintf(r->unit, sizeof r->unit, "%.*s", (int)n, open + 1);
 }
 
 void fdi_view_add_residual(fdi_view *v, const char *name, fdi_ref value, double bound,
@@ -168,7 +175,8 @@ void fdi_view_update(fdi_view *v, double t, int force) {
     fprintf(f, BOLD "SIGNALS" RESET EOL);
     for (int i = 0; i < v->n_sig; i++) {
       fdi_signal s = fdi_engine_read(v->e, v->sig[i].ref);
-      fprintf(f, "  %-24s %12.4g%s" EOL, v->sig[i].label, s.v, quality_mark(s));
+      fprintf(f, "  %-24s %12.4g %-6s%s" EOL, v->sig[i].label, s.v, v->sig[i].unit,
+              quality_mark(s));
     }
     fputs(EOL, f);
   }

@@ -1014,6 +1014,7 @@ static void test_the_terminal_view_draws_in_a_pseudo_terminal(void **state) {
   assert_non_null(strstr(text, "SIGNALS"));
   assert_null(strstr(text, "| level")); /* the status line's separator is not the view's */
   assert_non_null(strstr(text, "  level "));
+  assert_non_null(strstr(text, " mm ")); /* the config's unit beside the value */
   assert_non_null(strstr(text, "RESIDUALS"));
   assert_non_null(strstr(text, "level [mm]"));
   assert_non_null(strstr(text, " SYMPTOM "));

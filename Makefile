@@ -257,8 +257,7 @@ run: $(FDI)
 
 # The single-process demo of a model residual.
 demo: $(FDI)
-	./$(FDI) sim configs/sensor_fault_demo.cfg -o $(BUILD)/sensor_fault_demo.csv
-	@awk -f scripts/summarize_demo.awk $(BUILD)/sensor_fault_demo.csv
+	./$(FDI) sim --onset 60 configs/sensor_fault_demo.cfg -o $(BUILD)/sensor_fault_demo.csv
 
 docs: $(FDI)
 	./$(FDI) blocks --markdown > docs/blocks.md

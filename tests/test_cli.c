@@ -390,6 +390,25 @@ static void test_live_alarm_settings_and_fdi_alarm_are_checked(void **state) {
   assert_non_null(strstr(out, "no alarm heard within 0.2 s"));
 }
 
+/* make demo: fdi sim reports the demo's alarm itself (it was an awk script): no alarm before the
+ * -6 mm bias at 60 s, and the first within 5 samples of 0.5 s after it (the 10-sample moving
+ * average of the bias alone crosses -3 mm at the 5th; noise may bring it a sample or two
+ * sooner). */
+static void test_the_demo_reports_its_alarm(void **state) {
+  (void)state;
+  assert_int_equal(fdi("sim -q --onset 60 configs/sensor_fault_demo.cfg 2>&1 >/dev/null"), 0);
+  assert_non_null(strstr(out, "fdi sim: no false alarm before the onset"));
+  const char *at = strstr(out, "first alarm after the onset at 60.00 s: 'level sensor bias' "
+                               "(board) at t = ");
+  assert_non_null(at);
+  double t = 0.0;
+  assert_int_equal(sscanf(at + strlen("first alarm after the onset at 60.00 s: 'level sensor "
+                                      "bias' (board) at t = "),
+                          "%lf", &t),
+                   1);
+  assert_true(t > 60.0 && t <= 62.5);
+}
+
 /* The security side of a live config, of the key file and of fdi keygen: each mistake named
  * with its file and line (docs/security.md). */
 static void test_live_security_settings_and_key_files_are_checked(void **state) {
@@ -519,6 +538,7 @@ int main(void) {
       cmocka_unit_test(test_plot_csv_draws_labels_markers_quality_and_states),
       cmocka_unit_test(test_live_alarm_settings_and_fdi_alarm_are_checked),
       cmocka_unit_test(test_live_security_settings_and_key_files_are_checked),
+      cmocka_unit_test(test_the_demo_reports_its_alarm),
   };
   return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }

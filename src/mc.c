@@ -27,8 +27,8 @@
  * detection, with a delay from the onset. The isolation is the first fault the output names
  * after the onset (a positive value: -1 ambiguous and -2 unknown patterns are not decisions, so
  * a ramp whose symptoms appear one after the other is isolated when its pattern is complete);
- * it is correct when it names the cell's fault, with its own delay. Missed: a fault cell with
- * no event at all.
+ * it is correct when it names the cell's fault, with its own delay. Missed: a fault run not
+ * detected, with no event at all or only one before the onset.
  *
  * A study with `@include "other.study"` takes the other's keys (paths relative to the study's
  * folder) and adds its own: a variant of a study in three lines.
@@ -634,7 +634,9 @@ static void print_tables(const study *s, const fdi_mc_options *o, mc_count (*k)[
       char val[32] = "-", dl[32] = "-", il[32] = "-", miss[32] = "-";
       if (x->fault) snprintf(val, sizeof val, "%g", x->value);
       if (x->fault)
-        snprintf(miss, sizeof miss, "%.1f", 100.0 * (s->runs - n->det - n->fa) / s->runs);
+        /* every fault run not detected: with no event, or whose only event came before the
+         * onset (a false alarm, which is no detection of the fault that followed) */
+        snprintf(miss, sizeof miss, "%.1f", 100.0 * (s->runs - n->det) / s->runs);
       if (n->det) snprintf(dl, sizeof dl, "%.2f", n->delay / n->det);
       if (n->niso) snprintf(il, sizeof il, "%.2f", n->idelay / n->niso);
       double ci[3][2];

@@ -531,6 +531,38 @@ static void test_mc_shards_merge_to_the_whole_run(void **state) {
   assert_non_null(strstr(out, "with -o FILE"));
 }
 
+/* The summary's "missed" counts every fault run not detected: one whose only alarm came before
+ * the onset is missed (it was neither detected nor missed before). Hand-made rows, merged. */
+static void test_missed_counts_a_run_whose_only_alarm_was_before_the_onset(void **state) {
+  (void)state;
+  const char *b = build_dir();
+  static char out[1 << 14];
+  char cwd[2048], cfg[4096], study[512], rows[512], cmd[2048];
+  assert_non_null(getcwd(cwd, sizeof cwd));
+  snprintf(cfg, sizeof cfg, "%s/configs/study/three_tank_study.cfg", cwd);
+  snprintf(study, sizeof study, "%s/tests/missed.study", b);
+  snprintf(rows, sizeof rows, "%s/tests/missed_rows.csv", b);
+  write_text(study,
+             "config = \"%s\";\nruns = 3;\nticks = 20;\nonset = 6.8;\n"
+             "methods = ( { name = \"fuzzy\"; fault = \"isolate.FAULT\"; } );\n"
+             "scenarios = ( { name = \"bias\"; blocks = [\"bias1\"]; param = \"bias\"; "
+             "values = [-8.0]; } );\n",
+             cfg);
+  /* run 1 detected at the onset; run 2 alarmed at 3.4 s, before it, and never after; run 3
+   * silent */
+  write_text(rows, "%s",
+             "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
+             "delay,isolation_delay\n"
+             "0,bias,bias1,-8,1,1,fuzzy,1,1,0,6.8,0,0\n"
+             "1,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1\n"
+             "2,bias,bias1,-8,1,3,fuzzy,0,0,0,-1,-1,-1\n");
+  snprintf(cmd, sizeof cmd, "%s/fdi mc --merge %s %s 2>&1", b, study, rows);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  /* detected 1 of 3, false alarms 1 of 3, missed 2 of 3 */
+  if (!strstr(out, "| bias | bias1 | -8 | fuzzy | 33.3 | 33.3 | 33.3 | 66.7 |"))
+    fail_msg("%s", out);
+}
+
 /* The grid study: one row per entry and method, each the study with that entry set (checked
  * against plain runs with --set), and the page's grid (100 runs) within binomial error of 20. */
 static void test_grid_study_agrees_with_the_page(void **state) {
@@ -883,6 +915,7 @@ int main(void) {
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),
       cmocka_unit_test(test_model_error_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_shards_merge_to_the_whole_run),
+      cmocka_unit_test(test_missed_counts_a_run_whose_only_alarm_was_before_the_onset),
       cmocka_unit_test(test_grid_study_agrees_with_the_page),
       cmocka_unit_test(test_study_window_and_set_keys),
       cmocka_unit_test(test_tree_study_gives_its_page),

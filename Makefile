@@ -271,9 +271,10 @@ study: $(FDI)
 	  | sed '1s/\([^,]*\)/&_healthy/g; 1s/^t_healthy/t/' | cut -d, -f2- > $(BUILD)/study_clean.csv
 	paste -d, $(BUILD)/study_fault.csv $(BUILD)/study_clean.csv > $(BUILD)/study_traces.csv
 	scripts/plot_csv.py $(BUILD)/study_traces.csv docs/images/study_residuals.png \
-	  --panel "est.E[0],est.E[0]_healthy" --panel "est.RPRIME[0],est.RPRIME[0]_healthy" \
-	  --panel "cusum.RN[0],cusum.RN[0]_healthy" --hline "0:-4.4:delta sigma" --hline "0:-5.5:t" \
-	  --hline "1:0.1:t'" --hline "2:1:h" --ylabel "e1 = y1 - yhat1 (mm)" --ylabel "r'1 = 1 - lambda1" \
+	  --panel "e1 [mm],e1 [mm]_healthy" --panel "r'1,r'1_healthy" \
+	  --panel "CUSUM1 / h,CUSUM1 / h_healthy" --hline "0:-4.4:delta sigma" --hline "0:-5.5:t" \
+	  --hline "1:0.1:t'" --hline "2:1:h" --vline "6.8:bias from sample 10" \
+	  --ylabel "e1 = y1 - yhat1 (mm)" --ylabel "r'1 = 1 - lambda1" \
 	  --ylabel "CUSUM / h" --title "h1 residuals, -4 mm bias from sample 10 (seed 1) and fault-free"
 	@echo "wrote docs/results.md and docs/images/study_residuals.png"
 
@@ -281,21 +282,24 @@ study: $(FDI)
 plots: $(FDI)
 	./$(FDI) sim configs/reactor_pfc.cfg -o $(BUILD)/reactor_pfc.csv
 	scripts/plot_csv.py $(BUILD)/reactor_pfc.csv docs/images/pfc_reactor.png \
-	  --panel "ctl.SP_USED,reactor.T_REACTOR,sensor.OUT,ctl.YM" --panel "ctl.OUT" --panel "ctl.RES" \
-	  --ylabel "degC" --ylabel "valve %" --ylabel "PV - YM (K)" \
+	  --panel "setpoint [degC],reactor T [degC],reactor T measured [degC],model YM [degC]" \
+	  --panel "valve [%]" --panel "residual PV - YM [K]" \
+	  --ylabel "degC" --ylabel "valve %" --ylabel "PV - YM (K)" --vline "3600:sensor fouling starts" \
 	  --title "PFC on the jacketed reactor (configs/reactor_pfc.cfg)"
 	./$(FDI) sim --set drift1.rate=-0.01 -n 500 configs/three_tank_drift.cfg tank.H1 drift1.OUT \
 	  model.R[0] model.R[1] model.R[2] symptoms.RN[0] alarms.FIRST_OUT -o $(BUILD)/drift.csv
 	scripts/plot_csv.py $(BUILD)/drift.csv docs/images/three_tank_drift.png \
-	  --panel "drift1.OUT,tank.H1" --panel "model.R[0],model.R[1],model.R[2]" \
-	  --panel "symptoms.RN[0]" --panel "alarms.FIRST_OUT" \
+	  --panel "h1 measured [mm],h1 true [mm]" --panel "r1 [mm],r2 [mm],r3 [mm]" \
+	  --panel "CUSUM1 / h" --panel "first out" \
 	  --ylabel "h1 (mm)" --ylabel "residual (mm)" --ylabel "CUSUM / h" --ylabel "first out" \
-	  --hline "2:1:h" \
+	  --hline "2:1:h" --vline "68:drift starts" \
 	  --title "h1 sensor drifting -0.6 mm/min from 68 s (configs/three_tank_drift.cfg)"
 	./$(FDI) sim configs/reactor_cascade.cfg -o $(BUILD)/cascade.csv
 	scripts/plot_csv.py $(BUILD)/cascade.csv docs/images/reactor_cascade.png \
-	  --panel "master.SP_USED,reactor.T_REACTOR,sensor.OUT" --panel "master.OUT,reactor.T_JACKET" \
-	  --panel "slave.OUT" --ylabel "reactor (degC)" --ylabel "jacket (degC)" --ylabel "valve %" \
+	  --panel "setpoint [degC],reactor T [degC],reactor T measured [degC]" \
+	  --panel "jacket setpoint [degC],jacket T [degC]" --panel "valve [%]" \
+	  --ylabel "reactor (degC)" --ylabel "jacket (degC)" --ylabel "valve %" \
+	  --vline "3600:cooling water 5 K warmer" \
 	  --title "PFC cascade on the reactor, cooling water 5 K warmer at 3600 s"
 	scripts/plot_diesel.py --fdi $(FDI)
 	scripts/plot_vehicle.py --fdi $(FDI)

@@ -64,4 +64,4 @@ ax2.set_ylabel("Mahalanobis distance from Theta_0")
 ax2.set_title("Figure 8: distance from the nominal parameters")
 ax2.legend(fontsize=7)
 fig.tight_layout()
-fig.savefig(a.out, dpi=80)
+fig.savefig(a.out, dpi=80, metadata={"Software": None})  # reproducible bytes

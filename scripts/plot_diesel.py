@@ -63,4 +63,4 @@ axes[0][0].legend(loc="lower left", fontsize=7)
 fig.suptitle("Diesel bank residuals, drive cycle %d: fault from 850 s (red), thresholds dotted"
              % a.seed)
 fig.tight_layout()
-fig.savefig(a.out, dpi=80)
+fig.savefig(a.out, dpi=80, metadata={"Software": None})  # reproducible bytes

@@ -56,7 +56,7 @@ ax.set_title("Figure 4: the fault under the mismatch (zoom)", fontsize=9)
 ax.set_xlabel("t (s)")
 ax.legend(fontsize=7)
 fig.tight_layout()
-fig.savefig(a.out, dpi=80)
+fig.savefig(a.out, dpi=80, metadata={"Software": None})  # reproducible bytes
 on = sum(r["fixed.SYMPTOM[2]"] > 0 for r in mismatched if r["t"] < 3000)
 n = sum(1 for r in mismatched if r["t"] < 3000)
 print("mismatch: residual %.1f to %.1f mm, fixed bound raised %.1f %% of the fault-free time; "

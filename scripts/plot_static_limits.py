@@ -49,13 +49,13 @@ hi = max(r["fault3.OUT"] for r in rows if r["t"] < T_LEARN)
 ax2.axhspan(lo, hi, color="tab:green", alpha=0.12, label="h3's own range while learning")
 ax2.plot(t, [100 + 40 * r["limits.OUT"] for r in rows], color="tab:red", lw=0.8,
          label="OUT (offset)")
-ax2.axvline(T_FAULT / 3600, color="tab:red", ls="--", lw=0.8, label="bias from 240 000 s")
+ax2.axvline(T_FAULT / 3600, color="tab:red", ls="--", lw=0.8, label="bias from t = %.1f h" % (T_FAULT / 3600))
 ax2.set_xlabel("t (h)")
 ax2.set_ylabel("mm")
 ax2.set_title("h3 stays in its own range; the point leaves the band")
 ax2.legend(fontsize=7, loc="upper left")
 fig.tight_layout()
-fig.savefig(a.out, dpi=80)
+fig.savefig(a.out, dpi=80, metadata={"Software": None})  # reproducible bytes
 print("settled points: learning %d, normal %d (out %d), faulty %d (out %d); h3 range while "
       "learning %.1f-%.1f mm, faulty readings %.1f-%.1f mm"
       % (len(learn), len(normal), sum(r["limits.OUT"] > 0 for r in normal), len(faulty),

@@ -63,7 +63,7 @@ ax.set_ylabel("eps = mean |Y - R^T X|^2")
 ax.set_title("Figure 3: alpha_V -> gamma_t, 125 cells x 7 output sets")
 ax.legend(fontsize=8)
 fig.tight_layout()
-fig.savefig(os.path.join(a.out, "vehicle_fig3.png"), dpi=80)
+fig.savefig(os.path.join(a.out, "vehicle_fig3.png"), dpi=80, metadata={"Software": None})
 print("fig3: eps LS %.5g, RLS pass 1 %.5g, pass 5 %.5g, pass 20 %.5g, gradient 20 %.5g, 200 %.5g"
       % (ls_eps, hist["rls"][1][1], hist["rls"][1][5], hist["rls"][1][20], hist["gradient"][1][20],
          hist["gradient"][1][200]))
@@ -100,7 +100,7 @@ def observers_panel(d, title, path, marks=(), xlim=None, rn_lim=(-4, 12)):
     axes[4].set_xlabel("t (s)")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=80, metadata={"Software": None})
 
 
 def share_inside(d, name, skip=10):

@@ -30,6 +30,7 @@
  * for standing_time or longer, CHATTER[i] is 1 while alarm i has been annunciated chatter_n
  * times within chatter_window s.
  */
+#include <stdio.h>
 #include <string.h>
 
 #include "alarm.h"
@@ -488,6 +489,62 @@ void fdi_alarm_metrics_of(const alarm_state *s, double t_now, fdi_alarm_metrics 
   m->per_10min = m->duration > 0.0 ? m->annunciated * RATE_WINDOW / m->duration : 0.0;
 }
 
+/* ---- The alarm-board capability (fdi/block.h): what fdi/alarms.h asks of the block -------- */
+
+static int board_count(const void *state) { return ((const alarm_state *)state)->n_total; }
+
+static fdi_status board_get(const void *state, int i, fdi_alarm_info *info) {
+  const alarm_state *s = state;
+  if (i < 0 || i >= s->n_total) return FDI_ERR_NOT_FOUND;
+  const alarm_record *r = &s->rec[i];
+  *info = (fdi_alarm_info){.name = r->name,
+                           .state = (fdi_alarm_state)r->state,
+                           .priority = r->priority,
+                           .active = r->active,
+                           .quality = r->quality,
+                           .latching = r->latching,
+                           .chattering = r->chattering,
+                           .t_raised = r->t_raised,
+                           .t_changed = r->t_changed,
+                           .shelved_until = r->shelved ? r->shelved_until : -1.0,
+                           .count = r->count};
+  return FDI_OK;
+}
+
+static void board_metrics(const void *state, double t, fdi_alarm_metrics *m) {
+  fdi_alarm_metrics_of(state, t, m);
+}
+
+static fdi_status board_command(void *state, const char *verb, int i, double duration, char *err,
+                                size_t len) {
+  static const struct {
+    const char *verb;
+    unsigned cmd;
+  } verbs[] = {{"ack", ALARM_CMD_ACK},       {"reset", ALARM_CMD_ACK},
+               {"shelve", ALARM_CMD_SHELVE}, {"unshelve", ALARM_CMD_UNSHELVE},
+               {"remove", ALARM_CMD_REMOVE}, {"restore", ALARM_CMD_RESTORE}};
+  alarm_state *s = state;
+  if (i < -1 || i >= s->n_total) {
+    snprintf(err, len, "the board has alarms 0 to %d, not %d", s->n_total - 1, i);
+    return FDI_ERR_NOT_FOUND;
+  }
+  for (size_t k = 0; k < sizeof verbs / sizeof verbs[0]; k++)
+    if (verb && strcmp(verb, verbs[k].verb) == 0) {
+      if (!(duration >= 0.0)) {
+        snprintf(err, len, "a shelve duration must be 0 or more seconds, not %g", duration);
+        return FDI_ERR_ARG;
+      }
+      fdi_alarm_queue(s, i, verbs[k].cmd, duration);
+      return FDI_OK;
+    }
+  snprintf(err, len, "unknown alarm command '%s': ack, reset, shelve, unshelve, remove, restore",
+           verb ? verb : "");
+  return FDI_ERR_ARG;
+}
+
+static const fdi_alarm_board_ops board_ops = {
+    .count = board_count, .get = board_get, .metrics = board_metrics, .command = board_command};
+
 const fdi_block_type fdi_type_alarm = {
     .name = "alarm",
     .summary = "Alarm management (ISA-18.2): per-alarm states, acknowledgement, shelving, "
@@ -503,4 +560,5 @@ const fdi_block_type fdi_type_alarm = {
     .init = alarm_init,
     .step = alarm_step,
     .reset = alarm_reset,
+    .alarm_board = &board_ops,
 };

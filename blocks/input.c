@@ -82,4 +82,5 @@ const fdi_block_type fdi_type_input = {
     .state_size = 0,
     .init = input_init,
     .step = input_step,
+    .host_input = &(const fdi_host_input_ops){.refuses = fdi_input_refuses},
 };

@@ -11,7 +11,6 @@
 #include <string.h>
 #include <time.h>
 
-#include "../blocks/builtin.h"
 #include "engine_internal.h"
 
 int fdi_engine_find_block(const fdi_engine *e, const char *name) {
@@ -465,9 +464,10 @@ fdi_signal fdi_engine_read(const fdi_engine *e, fdi_ref ref) {
 fdi_status fdi_engine_write(fdi_engine *e, fdi_ref ref, double value, fdi_quality q) {
   fdi_signal *s = ref_ptr(e, ref);
   if (!s) return FDI_ERR_ARG;
-  if (e->blocks[ref.block].type != &fdi_type_input || ref.port < 0) {
+  const fdi_host_input_ops *hi = e->blocks[ref.block].type->host_input;
+  if (!hi || ref.port < 0) {
     fdi_fmt(e->error, sizeof e->error,
-            "block '%s' is not an `input` block: only their outputs "
+            "block '%s' is not an `input` block (a host input): only their outputs "
             "are written by the host",
             e->blocks[ref.block].name);
     return FDI_ERR_ARG;
@@ -476,7 +476,7 @@ fdi_status fdi_engine_write(fdi_engine *e, fdi_ref ref, double value, fdi_qualit
   s->v = value;
   s->q = (uint8_t)q;
   /* Not finite, or outside the block's lo/hi: stored, but BAD, so that no block takes it. */
-  if (fdi_input_refuses(e->blocks[ref.block].params, ref.element, value)) s->q = FDI_BAD;
+  if (hi->refuses && hi->refuses(e->blocks[ref.block].params, ref.element, value)) s->q = FDI_BAD;
   return FDI_OK;
 }
 

@@ -267,7 +267,7 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
     }
     k->block = fdi_engine_find_block(L->e, blk);
     const fdi_block_type *t = fdi_engine_block_type(L->e, k->block);
-    if (!t || strcmp(t->name, "input") != 0)
+    if (!t || !t->host_input)
       return fail(err, len, L->path, line,
                   "a subscription feeds an `input` block; no such block:", blk);
     for (int j = 0; j < MAX_SIG; j++) {

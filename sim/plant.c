@@ -561,3 +561,9 @@ fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st) {
   st->solver = p->erk ? "ARKODE ERK" : p->method_adams ? "CVODE Adams" : "CVODE BDF";
   return FDI_OK;
 }
+
+const fdi_plant_ops fdi_plant_capability = {.model = fdi_plant_model_of,
+                                            .data = fdi_plant_data_of,
+                                            .x = fdi_plant_state_of,
+                                            .u = fdi_plant_input_of,
+                                            .stats = fdi_plant_get_stats};

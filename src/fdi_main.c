@@ -491,8 +491,8 @@ static int cmd_sim(int argc, char **argv) {
     /* the integrator's work per plant block: a cost that shows only here */
     const fdi_block_type *t = fdi_engine_block_type(e, b);
     fdi_plant_stats ps;
-    if (!t || t->step != fdi_plant_step ||
-        fdi_plant_get_stats(fdi_engine_block_state(e, b), &ps) != FDI_OK)
+    if (!t || !t->plant || !t->plant->stats ||
+        t->plant->stats(fdi_engine_block_state(e, b), &ps) != FDI_OK)
       continue;
     fprintf(stderr,
             "plant %s (%s): %s %ld steps, %ld rhs evaluations, %ld Jacobian evaluations, "
@@ -592,14 +592,14 @@ static int cmd_linearize(int argc, char **argv) {
   }
   int rc = 0, bi = fdi_engine_find_block(e, argv[optind + 1]);
   const fdi_block_type *t = fdi_engine_block_type(e, bi);
-  if (!t || t->step != fdi_plant_step) {
+  if (!t || !t->plant || !t->plant->model || !t->plant->data || !t->plant->x || !t->plant->u) {
     fprintf(stderr, "fdi linearize: %s has no plant block '%s'\n", argv[optind], argv[optind + 1]);
     fdi_engine_free(e);
     return EXIT_USAGE;
   }
   const void *st = fdi_engine_block_state(e, bi);
-  const fdi_plant_model *m = fdi_plant_model_of(st);
-  const void *data = fdi_plant_data_of(st);
+  const fdi_plant_model *m = t->plant->model(st);
+  const void *data = t->plant->data(st);
   int n = m->n_states, nd = m->n_dynamic > 0 ? m->n_dynamic : n, nu = m->n_inputs;
   int ny = m->n_outputs;
   double *x = calloc((size_t)n, sizeof *x), *u = calloc((size_t)nu + 1, sizeof *u);
@@ -614,8 +614,8 @@ static int cmd_linearize(int argc, char **argv) {
     rc = EXIT_RUN;
     goto done;
   }
-  memcpy(x, fdi_plant_state_of(st), (size_t)n * sizeof *x);
-  memcpy(u, fdi_plant_input_of(st), (size_t)nu * sizeof *u);
+  memcpy(x, t->plant->x(st), (size_t)n * sizeof *x);
+  memcpy(u, t->plant->u(st), (size_t)nu * sizeof *u);
   double residual;
   if (u_arg) {
     const char *p = u_arg;
@@ -723,7 +723,7 @@ static int plant_config_for(const char *model, double period, char *path, size_t
   char name[128];
   snprintf(name, sizeof name, "%s%s", strncmp(model, "plant.", 6) ? "plant." : "", model);
   const fdi_block_type *t = reg ? fdi_registry_find(reg, name) : NULL;
-  if (!t || t->step != fdi_plant_step) {
+  if (!t || !t->plant) {
     fprintf(stderr,
             "fdi plant: '%s' is neither a config file nor a plant type (fdi blocks lists them)\n",
             model);

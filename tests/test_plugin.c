@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fdi/alarms.h"
 #include "support.h"
 
 static void plugin_config(char *buf, size_t len, const char *plugin, const char *rest) {
@@ -28,12 +29,44 @@ static void test_plugin_type_loads_from_config_and_runs(void **state) {
   fdi_engine_free(e);
 }
 
+/* A plugin's type can be an alarm board (the alarm_board capability): fdi/alarms.h lists, reads
+ * and commands it as it does the built-in `alarm` block, and refuses a type without it. */
+static void test_a_plugin_provides_an_alarm_board(void **state) {
+  (void)state;
+  char cfg[1024], err[256];
+  plugin_config(cfg, sizeof cfg, "board_plugin",
+                "blocks = ( { name = \"sw\"; type = \"input\"; },\n"
+                "  { name = \"door\"; type = \"acme.door\"; } );\n"
+                "connections = [ \"sw.OUT -> door.IN\" ];\n");
+  fdi_engine *e = load_ok(cfg);
+  int b = fdi_engine_find_block(e, "door");
+  assert_int_equal(fdi_alarm_count(e, b), 1);
+  assert_int_equal(fdi_alarm_count(e, fdi_engine_find_block(e, "sw")), -1); /* no capability */
+  assert_int_equal(fdi_alarm_find(e, b, "door open"), 0);
+  assert_int_equal(fdi_alarm_find(e, b, "window"), -1);
+  fdi_engine_write(e, ref_of(e, "sw.OUT"), 1.0, FDI_GOOD);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  fdi_alarm_info a;
+  assert_int_equal(fdi_alarm_get(e, b, 0, &a), FDI_OK);
+  assert_string_equal(a.name, "door open");
+  assert_int_equal(a.state, FDI_ALARM_UNACK);
+  assert_int_equal(fdi_alarm_command(e, b, "ack", 0, 0.0, err, sizeof err), FDI_OK);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_int_equal(fdi_alarm_get(e, b, 0, &a), FDI_OK);
+  assert_int_equal(a.state, FDI_ALARM_ACKED);
+  assert_int_equal(fdi_alarm_command(e, b, "shelve", 0, 0.0, err, sizeof err), FDI_ERR_ARG);
+  assert_non_null(strstr(err, "this board only acknowledges"));
+  fdi_alarm_metrics m;
+  assert_int_equal(fdi_alarm_get_metrics(e, b, &m), FDI_ERR_NOT_FOUND); /* it keeps none */
+  fdi_engine_free(e);
+}
+
 static void test_plugin_load_errors_name_line_and_cause(void **state) {
   (void)state;
   static const struct {
     const char *plugin, *expect;
   } cases[] = {
-      {"wrong_abi", "was built for block ABI version 5, this program has 4: rebuild it"},
+      {"wrong_abi", "was built for block ABI version 6, this program has 5: rebuild it"},
       {"no_entry", "has no entry point fdi_plugin_entry()"},
       {"duplicate_type", "duplicate block type 'gain'"},
   };
@@ -156,6 +189,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_documented_plugin_builds_and_loads_into_a_static_host),
       cmocka_unit_test(test_plugin_type_loads_from_config_and_runs),
+      cmocka_unit_test(test_a_plugin_provides_an_alarm_board),
       cmocka_unit_test(test_plugin_load_errors_name_line_and_cause),
       cmocka_unit_test(test_refused_plugin_leaves_registry_unchanged),
   };

@@ -47,7 +47,7 @@ static inline int fdi_alarm_unacked(int state) {
 enum { FDI_PRIORITY_CRITICAL = 1, FDI_PRIORITY_HIGH, FDI_PRIORITY_MEDIUM, FDI_PRIORITY_LOW };
 
 /* Alarm performance over a run (EEMUA 191, ISA-18.2 section 16), from the first scan on. */
-typedef struct {
+typedef struct fdi_alarm_metrics {
   double annunciated;    /* alarms annunciated (each transition into UNACK) */
   double duration;       /* s observed */
   double per_10min;      /* average annunciation rate per 10 minutes */
@@ -65,7 +65,7 @@ typedef struct {
   double shelved;        /* shelve actions */
 } fdi_alarm_metrics;
 
-typedef struct {
+typedef struct fdi_alarm_info {
   const char *name;
   fdi_alarm_state state;
   int priority;
@@ -83,7 +83,8 @@ const char *fdi_alarm_state_str(int state); /* "normal", "unack", ... ; "?" when
 const char *fdi_alarm_priority_str(int priority); /* "critical", "high", "medium", "low" */
 
 struct fdi_engine;
-/* Alarms of block `block` (fdi_engine_find_block), -1 when it is not an alarm block. */
+/* Alarms of block `block` (fdi_engine_find_block), -1 when it is not an alarm board (a type
+ * without the alarm_board capability of fdi/block.h). */
 int fdi_alarm_count(const struct fdi_engine *e, int block);
 /* Index of the alarm called name in block `block`, or named by its 0-based index ("2"), -1. */
 int fdi_alarm_find(const struct fdi_engine *e, int block, const char *name);

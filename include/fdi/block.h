@@ -33,8 +33,9 @@
 extern "C" {
 #endif
 
-/* ABI version of this header; plugins are refused when theirs differs. */
-#define FDI_ABI_VERSION 4u
+/* ABI version of this header; plugins are refused when theirs differs. 5: fdi_block_type has
+ * the capability tables (alarm_board, host_input, plant). */
+#define FDI_ABI_VERSION 5u
 
 /* Status codes: success is 0, errors negative. One list gives the enum and the strings. */
 #define FDI_STATUS_LIST(X)                                                                         \
@@ -190,6 +191,45 @@ typedef struct {
   fdi_block_fault *fault;
 } fdi_io;
 
+/* ---- Capabilities ---------------------------------------------------------------------------
+ * What a type can do for the host beyond its scan. The engine and the fronts ask a type for a
+ * capability instead of comparing it with a built-in one, so that a plugin can provide an alarm
+ * board, a host input or a plant too (docs/writing-blocks.md). Each is optional (NULL: none). */
+struct fdi_alarm_info;
+struct fdi_alarm_metrics;
+struct fdi_plant_model;
+struct fdi_plant_stats;
+
+/* An alarm board (fdi/alarms.h lists, reads and commands it): its alarms by index. */
+typedef struct fdi_alarm_board_ops {
+  int (*count)(const void *state);
+  /* alarm i (0 .. count - 1) as fdi/alarms.h describes it; FDI_ERR_NOT_FOUND for another i */
+  fdi_status (*get)(const void *state, int i, struct fdi_alarm_info *info);
+  /* the EEMUA 191 figures at run time t (the last scan's) */
+  void (*metrics)(const void *state, double t, struct fdi_alarm_metrics *m);
+  /* an operator's command: "ack", "reset", "shelve" (duration s, 0: the board's own),
+   * "unshelve", "remove", "restore", on alarm i or every one (-1), applied at the next scan;
+   * FDI_OK, or the reason in err */
+  fdi_status (*command)(void *state, const char *verb, int i, double duration, char *err,
+                        size_t len);
+} fdi_alarm_board_ops;
+
+/* A host input: outputs the host writes between scans (fdi_engine_write), as the `input` block's.
+ * refuses (optional): whether a value is stored BAD (outside the block's span, not finite). */
+typedef struct fdi_host_input_ops {
+  int (*refuses)(const fdi_param_value *params, int element, double value);
+} fdi_host_input_ops;
+
+/* A plant model integrated by libfdi-sim (fdi/plant.h): linearised, and its solver's work
+ * reported, by the tools (fdi linearize, fdi sim -v). */
+typedef struct fdi_plant_ops {
+  const struct fdi_plant_model *(*model)(const void *state);
+  const void *(*data)(const void *state); /* the model's parameters, for its functions */
+  const double *(*x)(const void *state);  /* the current state */
+  const double *(*u)(const void *state);  /* the input applied */
+  fdi_status (*stats)(const void *state, struct fdi_plant_stats *st);
+} fdi_plant_ops;
+
 typedef struct fdi_block_type {
   const char *name;    /* e.g. "lag"; plugins should prefix theirs ("acme.valve") */
   const char *summary; /* one line */
@@ -216,6 +256,10 @@ typedef struct fdi_block_type {
   /* Optional: releases what init acquired beyond the engine's memory (a plant's solver). Called
    * once for every block whose init succeeded, when the engine is freed. */
   void (*destroy)(void *state);
+  /* Optional capabilities (above). */
+  const fdi_alarm_board_ops *alarm_board;
+  const fdi_host_input_ops *host_input;
+  const fdi_plant_ops *plant;
 } fdi_block_type;
 
 #define FDI_COUNT(array) ((int)(sizeof(array) / sizeof((array)[0])))

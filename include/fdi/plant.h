@@ -121,6 +121,9 @@ void fdi_plant_update(void *state, const fdi_io *io);
 void fdi_plant_reset(void *state);
 void fdi_plant_destroy(void *state);
 
+/* The plant capability (fdi/block.h) every plant type has: model, data, state, input, stats. */
+extern const fdi_plant_ops fdi_plant_capability;
+
 /* The block state of a plant: a handle to memory the adapter allocates at init. */
 typedef struct fdi_plant fdi_plant;
 typedef struct {
@@ -145,13 +148,14 @@ typedef struct {
                                 .step = fdi_plant_step,                                            \
                                 .update = fdi_plant_update,                                        \
                                 .reset = fdi_plant_reset,                                          \
-                                .destroy = fdi_plant_destroy}
+                                .destroy = fdi_plant_destroy,                                      \
+                                .plant = &fdi_plant_capability}
 
 /* ---- Analysis of a loaded plant block (for design tools and tests) -------------------------- */
 
 /* The integrator's work since the start (or reset) of a plant block: the solver's counters
  * summed over its restarts (one per input change). */
-typedef struct {
+typedef struct fdi_plant_stats {
   long steps, rhs_evals, lin_setups, jac_evals, err_test_fails, conv_fails, restarts;
   long root_events;   /* switching surfaces crossed (the restarts they caused are in restarts) */
   const char *solver; /* "CVODE BDF", "CVODE Adams" or "ARKODE ERK" (the method parameter) */

@@ -34,6 +34,9 @@
 
 enum { REPEATS = 7, SCANS = 50000 };
 
+/* Every config here may name plants: libfdi-sim's types in each engine's registry. */
+static const fdi_load_options plants = {.add_types = fdi_sim_add_types};
+
 static double now_s(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -48,7 +51,7 @@ static int cmp_double(const void *a, const void *b) {
 /* Median ns per tick of a diagram. */
 static double ns_per_tick(const char *cfg) {
   char err[FDI_ERR_LEN];
-  fdi_engine *e = fdi_engine_load_string(cfg, "bench", NULL, err, sizeof err);
+  fdi_engine *e = fdi_engine_load_string(cfg, "bench", &plants, err, sizeof err);
   if (!e) {
     fprintf(stderr, "bench: %s\n", err);
     exit(1);
@@ -117,7 +120,7 @@ static void bench_ts(void) {
   printf("bench %-24s %8.1f ns/evaluation (scan %.1f minus the source alone %.1f)\n",
          "block.ts(K7,n3,m5)", with - without, with, without);
   char err[FDI_ERR_LEN];
-  fdi_engine *e = fdi_engine_load("configs/diesel/diesel_bank.cfg", NULL, err, sizeof err);
+  fdi_engine *e = fdi_engine_load("configs/diesel/diesel_bank.cfg", &plants, err, sizeof err);
   if (!e) {
     fprintf(stderr, "bench: %s\n", err);
     return;
@@ -180,7 +183,7 @@ static void memory_per_instance(void) {
   const char *configs[] = {"configs/three_tank_fuzzy_rls.cfg", "configs/reactor_pfc.cfg"};
   char err[FDI_ERR_LEN];
   for (int c = 0; c < 2; c++) {
-    fdi_engine *e = fdi_engine_load(configs[c], NULL, err, sizeof err);
+    fdi_engine *e = fdi_engine_load(configs[c], &plants, err, sizeof err);
     if (!e) {
       fprintf(stderr, "bench: %s\n", err);
       continue;
@@ -473,7 +476,6 @@ static void bench_auth(void) {
 }
 
 int main(int argc, char **argv) {
-  fdi_sim_init();
   if (argc > 1) { /* one group of figures: `build/bench/bench lcm` */
     if (strcmp(argv[1], "lcm") == 0) {
       lcm_round_trip();

@@ -580,8 +580,8 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
     did_you_mean(hint, sizeof hint, type, fdi_registry_count(e->reg), type_name_at, e->reg);
     if (!hint[0] && strncmp(type, "plant.", 6) == 0)
       snprintf(hint, sizeof hint,
-               " (the plants are in libfdi-sim: a host links it and calls "
-               "fdi_sim_init() first)");
+               " (the plants are in libfdi-sim: a host links it and loads with "
+               "fdi_load_options.add_types = fdi_sim_add_types)");
     return fail(L, line,
                 "block '%s': unknown type '%s'%s; `fdi blocks` lists the types, and a plugin may "
                 "be missing from `plugins`",
@@ -1325,6 +1325,12 @@ static fdi_engine *load(loader *L, const fdi_load_options *opt, const char *text
     e->own_reg = 1;
     if (!e->reg) {
       fail(L, 0, "out of memory");
+      free(e);
+      return NULL;
+    }
+    if (opt && opt->add_types && opt->add_types(e->reg) != FDI_OK) {
+      fail(L, 0, "the types of a library could not be added (out of memory, or a duplicate name)");
+      fdi_registry_free(e->reg);
       free(e);
       return NULL;
     }

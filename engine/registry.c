@@ -1,8 +1,8 @@
 /*
  * registry.c - the block types known to an engine: the built-ins, listed explicitly, the types
- * a library added as defaults (the plants of libfdi-sim, by fdi_sim_init()), plus the types of
- * plugins loaded with dlopen(). Plugins stay open until the registry is freed, since
- * their descriptors live in them.
+ * a library adds (the plants of libfdi-sim, by fdi_sim_add_types), plus the types of plugins
+ * loaded with dlopen(). No registry is process-wide. Plugins stay open until the registry is freed,
+ * since their descriptors live in them.
  */
 #include <dlfcn.h>
 #include <stdio.h>
@@ -30,28 +30,11 @@ static int grow(void **array, int *cap, int need, size_t elem) {
   return 0;
 }
 
-/* Types every new registry holds besides the built-ins (fdi_default_types_add). */
-enum { MAX_DEFAULTS = 256 };
-static const fdi_block_type *defaults[MAX_DEFAULTS];
-static int n_defaults;
-
-fdi_status fdi_default_types_add(const fdi_block_type *const *types, int n) {
-  for (int i = 0; i < n; i++) {
-    int known = 0;
-    for (int j = 0; j < n_defaults; j++) known |= defaults[j] == types[i];
-    if (known) continue; /* a second init adds nothing */
-    if (n_defaults == MAX_DEFAULTS) return FDI_ERR_NOMEM;
-    defaults[n_defaults++] = types[i];
-  }
-  return FDI_OK;
-}
-
 fdi_registry *fdi_registry_new(void) {
   fdi_registry *reg = calloc(1, sizeof *reg);
   if (!reg) return NULL;
-  for (int i = 0; i < fdi_builtin_count + n_defaults; i++) {
-    const fdi_block_type *t =
-        i < fdi_builtin_count ? fdi_builtin_types[i] : defaults[i - fdi_builtin_count];
+  for (int i = 0; i < fdi_builtin_count; i++) {
+    const fdi_block_type *t = fdi_builtin_types[i];
     if (fdi_registry_add(reg, t, NULL, 0) != FDI_OK) {
       fdi_registry_free(reg);
       return NULL;

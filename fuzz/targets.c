@@ -17,8 +17,8 @@ int fdi_fuzz_config(const uint8_t *data, size_t size) {
   memcpy(text, data, size);
   text[size] = '\0';
   char err[FDI_ERR_LEN];
-  fdi_sim_init(); /* the plants too: a config may name them (idempotent) */
-  fdi_engine *e = fdi_engine_load_string(text, "fuzz.cfg", NULL, err, sizeof err);
+  fdi_load_options plants = {.add_types = fdi_sim_add_types}; /* a config may name them */
+  fdi_engine *e = fdi_engine_load_string(text, "fuzz.cfg", &plants, err, sizeof err);
   free(text);
   if (!e) return 0;
   for (int k = 0; k < 20; k++)

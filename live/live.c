@@ -1420,7 +1420,8 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
             .status_every = o->status_every,
             .is_plant = is_plant,
             .last_done = -1};
-  fdi_load_options lo = {.overrides = o->overrides,
+  fdi_load_options lo = {.add_types = o->add_types,
+                         .overrides = o->overrides,
                          .n_overrides = o->n_overrides,
                          .use_seed = o->use_seed,
                          .seed = o->seed};

@@ -1,5 +1,5 @@
-/* sim_types.c - the explicit list of plant block types, and fdi_sim_init, which makes them the
- * default types of every registry (libfdi-sim on top of libfdi). */
+/* sim_types.c - the explicit list of plant block types, and fdi_sim_add_types, which adds them to
+ * a registry (libfdi-sim on top of libfdi). */
 #include "fdi/sim.h"
 #include "sim_types.h"
 
@@ -10,4 +10,10 @@ const fdi_block_type *const fdi_sim_types[] = {
 
 const int fdi_sim_count = FDI_COUNT(fdi_sim_types);
 
-void fdi_sim_init(void) { (void)fdi_default_types_add(fdi_sim_types, fdi_sim_count); }
+fdi_status fdi_sim_add_types(fdi_registry *reg) {
+  for (int i = 0; i < fdi_sim_count; i++) {
+    fdi_status st = fdi_registry_add(reg, fdi_sim_types[i], NULL, 0);
+    if (st != FDI_OK) return st;
+  }
+  return FDI_OK;
+}

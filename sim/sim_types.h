@@ -1,4 +1,5 @@
-/* sim_types.h - the plant block types of libfdi-sim (fdi_sim_init in sim_types.c adds them). */
+/* sim_types.h - the plant block types of libfdi-sim (fdi_sim_add_types in sim_types.c adds them to
+ * a registry). */
 #ifndef FDI_SIM_TYPES_H
 #define FDI_SIM_TYPES_H
 

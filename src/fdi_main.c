@@ -206,6 +206,7 @@ static int cmd_blocks(int argc, char **argv) {
                                        {0, 0, 0, 0}};
   int markdown = 0, c;
   fdi_registry *reg = fdi_registry_new();
+  if (reg && fdi_sim_add_types(reg) != FDI_OK) fdi_registry_free(reg), reg = NULL;
   if (!reg) return EXIT_RUN;
   char err[FDI_ERR_LEN];
   while ((c = getopt_long(argc, argv, "mp:h", opts, NULL)) != -1) {
@@ -284,7 +285,7 @@ static int cmd_check(int argc, char **argv) {
   }
   const char *path = argv[optind];
   char err[FDI_ERR_LEN];
-  fdi_load_options lo = {.overrides = sets, .n_overrides = n_sets};
+  fdi_load_options lo = {.overrides = sets, .n_overrides = n_sets, .add_types = fdi_sim_add_types};
   fdi_engine *e = fdi_engine_load(path, &lo, err, sizeof err);
   free(sets);
   if (!e) {
@@ -395,8 +396,11 @@ static int cmd_sim(int argc, char **argv) {
   }
   const char *path = argv[optind++];
   char err[FDI_ERR_LEN];
-  fdi_load_options lo = {
-      .use_seed = have_seed, .seed = seed, .overrides = sets, .n_overrides = n_sets};
+  fdi_load_options lo = {.use_seed = have_seed,
+                         .seed = seed,
+                         .overrides = sets,
+                         .n_overrides = n_sets,
+                         .add_types = fdi_sim_add_types};
   fdi_engine *e = fdi_engine_load(path, &lo, err, sizeof err);
   free(sets);
   if (!e) {
@@ -585,7 +589,8 @@ static int cmd_linearize(int argc, char **argv) {
     return EXIT_USAGE;
   }
   char err[FDI_ERR_LEN];
-  fdi_engine *e = fdi_engine_load(argv[optind], NULL, err, sizeof err);
+  fdi_load_options plants = {.add_types = fdi_sim_add_types};
+  fdi_engine *e = fdi_engine_load(argv[optind], &plants, err, sizeof err);
   if (!e) {
     fprintf(stderr, "%s\n", err);
     return EXIT_CONFIG;
@@ -720,6 +725,7 @@ static const char *const run_usage =
 /* Writes a config that runs plant type `model` alone over LCM into a temporary file. */
 static int plant_config_for(const char *model, double period, char *path, size_t len) {
   fdi_registry *reg = fdi_registry_new();
+  if (reg && fdi_sim_add_types(reg) != FDI_OK) fdi_registry_free(reg), reg = NULL;
   char name[128];
   snprintf(name, sizeof name, "%s%s", strncmp(model, "plant.", 6) ? "plant." : "", model);
   const fdi_block_type *t = reg ? fdi_registry_find(reg, name) : NULL;
@@ -868,6 +874,7 @@ static int cmd_live(int argc, char **argv, int is_plant) {
     o.status = show;
     o.drop = drop;
     if (o.n_status && !o.status_every) o.status_every = 10;
+    o.add_types = fdi_sim_add_types; /* a plant config names plant types */
     rc = fdi_live_main(is_plant, &o);
   }
   free(sets), free(show), free(drop);
@@ -1111,7 +1118,6 @@ static const char *usage_of(const char *name) {
 }
 
 int main(int argc, char **argv) {
-  fdi_sim_init(); /* the plant types, from libfdi-sim */
   if (argc < 2) {
     fputs(main_usage, stderr);
     return EXIT_USAGE;

@@ -48,6 +48,7 @@
 #include <unistd.h>
 
 #include "fdi/fdi.h"
+#include "fdi/sim.h"
 #include "mc.h"
 
 enum {
@@ -236,7 +237,11 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
   /* One registry for every run of this process: building one registers every type (a tenth of a
    * short run's cost); the loader knows a plugin it has opened already. */
   static fdi_registry *registry;
-  if (!registry) registry = fdi_registry_new();
+  if (!registry) {
+    registry = fdi_registry_new();
+    if (registry && fdi_sim_add_types(registry) != FDI_OK)
+      fdi_registry_free(registry), registry = NULL;
+  }
   fdi_load_options lo = {.registry = registry,
                          .use_seed = 1,
                          .seed = (uint64_t)seed,
@@ -796,7 +801,8 @@ int fdi_mc_main(const fdi_mc_options *o) {
     return 2;
   }
   if (s.symptom_signal[0]) { /* the symptom port's width, from the config once */
-    fdi_engine *e = fdi_engine_load(s.config, NULL, err, sizeof err);
+    fdi_load_options plants = {.add_types = fdi_sim_add_types};
+    fdi_engine *e = fdi_engine_load(s.config, &plants, err, sizeof err);
     fdi_ref r;
     if (!e) {
       fprintf(stderr, "%s\n", err);

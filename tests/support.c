@@ -12,9 +12,16 @@
 
 #include "fdi/sim.h"
 
-/* The tests load configs with plants: libfdi-sim's types, registered once before main (a test
- * convenience; the library itself registers nothing by constructor). */
-__attribute__((constructor)) static void register_plants(void) { fdi_sim_init(); }
+/* The tests load configs with plants: libfdi-sim's types are added to the registry of each
+ * engine they load (no registry is process-wide). */
+static const fdi_load_options with_plants = {.add_types = fdi_sim_add_types};
+
+static const fdi_load_options *plants(const fdi_load_options *opt, fdi_load_options *copy) {
+  if (!opt) return &with_plants;
+  *copy = *opt;
+  if (!copy->registry && !copy->add_types) copy->add_types = fdi_sim_add_types;
+  return copy;
+}
 
 void assert_near_at(double a, double b, double tol, const char *file, int line) {
   if (fabs(a - b) <= tol) return;
@@ -25,20 +32,23 @@ void assert_near_at(double a, double b, double tol, const char *file, int line) 
 static char last_error[FDI_ERR_LEN];
 
 fdi_engine *load_ok(const char *text) {
-  fdi_engine *e = fdi_engine_load_string(text, "test.cfg", NULL, last_error, sizeof last_error);
+  fdi_engine *e =
+      fdi_engine_load_string(text, "test.cfg", &with_plants, last_error, sizeof last_error);
   if (!e) fail_msg("config did not load: %s", last_error);
   return e;
 }
 
 fdi_engine *load_file_ok(const char *path, const fdi_load_options *opt) {
-  fdi_engine *e = fdi_engine_load(path, opt, last_error, sizeof last_error);
+  fdi_load_options copy;
+  fdi_engine *e = fdi_engine_load(path, plants(opt, &copy), last_error, sizeof last_error);
   if (!e) fail_msg("config did not load: %s", last_error);
   return e;
 }
 
 const char *load_fails(const char *text) {
   last_error[0] = '\0';
-  fdi_engine *e = fdi_engine_load_string(text, "test.cfg", NULL, last_error, sizeof last_error);
+  fdi_engine *e =
+      fdi_engine_load_string(text, "test.cfg", &with_plants, last_error, sizeof last_error);
   if (e) {
     fdi_engine_free(e);
     fail_msg("config loaded but should have failed:\n%s", text);

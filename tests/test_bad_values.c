@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fdi/sim.h"
 #include "support.h"
 
 /* Parameters for types that the generic fill (every required parameter at 1, arrays of their
@@ -98,7 +99,8 @@ static fdi_engine *build(const fdi_block_type *t, const char *params, int *width
       n += snprintf(text + n, sizeof text - (size_t)n, "%s\"in%d.OUT -> b.%s\"", p ? ", " : "", p,
                     t->inputs[p].name);
     snprintf(text + n, sizeof text - (size_t)n, "];\nbase_tick = 0.1;\n");
-    fdi_engine *e = fdi_engine_load_string(text, t->name, NULL, err, len);
+    fdi_load_options plants = {.add_types = fdi_sim_add_types};
+    fdi_engine *e = fdi_engine_load_string(text, t->name, &plants, err, len);
     if (e) return e;
     /* "connection 'in1.OUT -> b.U': width mismatch: 1 element to 3 (..." */
     const char *c = strstr(err, "connection 'in");
@@ -211,6 +213,7 @@ static void test_every_block_type_survives_bad_values_and_recovers(void **state)
   (void)state;
   fdi_registry *reg = fdi_registry_new();
   assert_non_null(reg);
+  assert_int_equal(fdi_sim_add_types(reg), FDI_OK); /* every type, the plants' too */
   int types = 0, runs = 0;
   for (int ti = 0; ti < fdi_registry_count(reg); ti++) {
     const fdi_block_type *t = fdi_registry_at(reg, ti);

@@ -2,6 +2,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "fdi/sim.h"
 #include "support.h"
 
 /* Loading must fail with "test.cfg:LINE:" and every fragment in the message. */
@@ -310,6 +311,32 @@ static void test_numbers_that_overflow_in_an_included_file_are_refused(void **st
   fdi_engine_free(e);
 }
 
+/* No registry is process-wide: an engine knows the plants only when its load options add them
+ * (or its registry has them), and two engines loaded with and without them do not affect each
+ * other. */
+static void test_plant_types_come_from_the_load_options_not_from_a_global(void **state) {
+  (void)state;
+  char err[FDI_ERR_LEN];
+  const char *cfg = "base_tick = 0.1;\n"
+                    "blocks = ( { name = \"u\"; type = \"constant\"; value = 1.0; },\n"
+                    "  { name = \"p\"; type = \"plant.first_order\"; K = 1.0; T = 2.0; } );\n"
+                    "connections = [ \"u.OUT -> p.U\" ];\n";
+  assert_null(fdi_engine_load_string(cfg, "plain.cfg", NULL, err, sizeof err));
+  assert_non_null(strstr(err, "unknown type 'plant.first_order'"));
+  assert_non_null(strstr(err, "add_types = fdi_sim_add_types"));
+  fdi_load_options with = {.add_types = fdi_sim_add_types};
+  fdi_engine *e = fdi_engine_load_string(cfg, "plants.cfg", &with, err, sizeof err);
+  if (!e) fail_msg("%s", err);
+  fdi_engine_free(e);
+  assert_null(fdi_engine_load_string(cfg, "plain.cfg", NULL, err, sizeof err)); /* still none */
+  fdi_registry *reg = fdi_registry_new();
+  assert_null(fdi_registry_find(reg, "plant.three_tank"));
+  assert_int_equal(fdi_sim_add_types(reg), FDI_OK);
+  assert_non_null(fdi_registry_find(reg, "plant.three_tank"));
+  assert_int_not_equal(fdi_sim_add_types(reg), FDI_OK); /* twice: duplicate names, refused */
+  fdi_registry_free(reg);
+}
+
 static void test_unknown_record_signal(void **state) {
   (void)state;
   expect_error(PRELUDE "blocks = ( { name = \"a\"; type = \"constant\"; value = 1.0; } );\n"
@@ -353,7 +380,7 @@ static void test_parameter_overrides_are_checked_like_the_file(void **state) {
   {
     char err[FDI_ERR_LEN];
     const char *sets[] = {"c.T1=40.0", "c.K=0.0"};
-    fdi_load_options opt = {.overrides = sets, .n_overrides = 2};
+    fdi_load_options opt = {.overrides = sets, .n_overrides = 2, .add_types = fdi_sim_add_types};
     assert_null(fdi_engine_load("configs/pfc_richalet.cfg", &opt, err, sizeof err));
     const char *expect = "configs/pfc_richalet.cfg: --set c.K=0.0: block 'c' (pfc): parameter 'K': "
                          "the model gain must not be 0";
@@ -483,6 +510,7 @@ int main(void) {
       cmocka_unit_test(test_task_errors),
       cmocka_unit_test(test_numbers_that_overflow_are_refused),
       cmocka_unit_test(test_numbers_that_overflow_in_an_included_file_are_refused),
+      cmocka_unit_test(test_plant_types_come_from_the_load_options_not_from_a_global),
       cmocka_unit_test(test_unknown_record_signal),
       cmocka_unit_test(test_missing_file_names_the_file),
       cmocka_unit_test(test_parameter_overrides_are_checked_like_the_file),

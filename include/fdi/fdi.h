@@ -38,12 +38,9 @@ typedef struct fdi_registry fdi_registry;
 /* The library's version, "MAJOR.MINOR.PATCH" (the file VERSION; releases are tagged vVERSION). */
 const char *fdi_version(void);
 
-/* Types every registry made after this call holds besides the built-ins: how a library of block
- * types makes them known to fdi_engine_load without a registry of the host's (libfdi-sim's
- * fdi_sim_init() adds its plants so). Call at start-up, before loading; not thread-safe. */
-fdi_status fdi_default_types_add(const fdi_block_type *const *types, int n);
-
-/* A registry holding the built-in types (and the default ones). NULL when out of memory. */
+/* A registry holding the built-in types; a library of types adds its own to it (libfdi-sim:
+ * fdi_sim_add_types). There is no process-wide registry: each engine has the one its load
+ * options give, or makes its own. NULL when out of memory. */
 fdi_registry *fdi_registry_new(void);
 void fdi_registry_free(fdi_registry *reg);
 /* Adds one type; fails on a duplicate name or an incomplete descriptor. */
@@ -62,6 +59,10 @@ typedef struct {
   /* Types to use. NULL: a registry of the built-in types, owned by the engine. When given, the
    * caller keeps it alive until fdi_engine_free(); plugins named by the config are added to it. */
   fdi_registry *registry;
+  /* Without a registry: adds more types to the one the engine makes, after the built-ins, as
+   * Lua's luaL_openlibs(L) does to a state (fdi_sim_add_types for libfdi-sim's plants). NULL:
+   * the built-ins only. */
+  fdi_status (*add_types)(fdi_registry *reg);
   /* Overrides the config's `seed` when use_seed is non-zero. */
   int use_seed;
   uint64_t seed;

@@ -10,6 +10,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "fdi.h"
+
 typedef struct {
   const char *config;
   const char *url;     /* NULL: the config's lcm.url, else udpm on loopback */
@@ -39,6 +41,9 @@ typedef struct {
   const char *keys;
   const char *identity;
   int insecure;
+  /* Types beyond the built-ins the config may name (fdi_sim_add_types for plants), as
+   * fdi_load_options.add_types; NULL: the built-ins only. */
+  fdi_status (*add_types)(fdi_registry *reg);
 } fdi_live_options;
 
 /* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or a signal

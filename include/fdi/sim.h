@@ -2,8 +2,10 @@
  * fdi/sim.h - the plant models of libfdi-sim (SUNDIALS CVODE): the three-tank benchmark, a
  * first-order process with dead time, the jacketed reactor, the vehicle's lateral dynamics and
  * the diesel air path (docs/plants.md). The core library (libfdi) knows the function blocks only;
- * a host that runs plants links `pkg-config --libs fdi-sim` and calls fdi_sim_init() once before
- * loading a config, after which `plant.*` types load like any other.
+ * a host that runs plants links `pkg-config --libs fdi-sim` and adds them to the registry a
+ * config is loaded with: fdi_load_options.add_types = fdi_sim_add_types (or
+ * fdi_sim_add_types(reg) on a registry of its own), after which `plant.*` types load like any
+ * other.
  */
 #ifndef FDI_SIM_H
 #define FDI_SIM_H
@@ -14,8 +16,8 @@
 extern "C" {
 #endif
 
-/* Makes the plant types known to every registry made afterwards (fdi_default_types_add). */
-void fdi_sim_init(void);
+/* Adds the plant types to reg. FDI_OK, or the registry's refusal (a name already there). */
+fdi_status fdi_sim_add_types(fdi_registry *reg);
 
 #ifdef __cplusplus
 }

@@ -178,7 +178,7 @@ fdi_status fdi_init_blocks(fdi_engine *e, char *err, size_t len, int *err_line, 
 void fdi_engine_reset(fdi_engine *e) {
   if (!e) return;
   e->pace_anchor = 0.0; /* a paced run after a reset starts a new schedule */
-  for (int i = 0; i < e->n_blocks; i++) {
+  for (int i = 0; e->blocks && i < e->n_blocks; i++) {
     fdi_block *b = &e->blocks[i];
     preset_outputs(b);
     for (int p = 0; p < b->type->n_inputs; p++)
@@ -558,11 +558,13 @@ uint64_t fdi_engine_sim_ticks(const fdi_engine *e) { return e ? e->sim_ticks : 0
 
 void fdi_engine_free(fdi_engine *e) {
   if (!e) return;
-  for (int i = 0; i < e->n_labels; i++) free(e->labels[i].text);
+  /* A load that ran out of memory may leave a count set and its array NULL: each is checked. */
+  for (int i = 0; e->labels && i < e->n_labels; i++) free(e->labels[i].text);
   free(e->labels);
-  for (int i = 0; i < e->n_blocks; i++) {
+  for (int i = 0; e->blocks && i < e->n_blocks; i++) {
     fdi_block *b = &e->blocks[i];
-    if (b->params && b->type) {
+    if (b->params && b->param_line && b->type) { /* a load that ran out of memory may
+                                                  * have left either one NULL */
       for (int p = 0; p < b->type->n_params; p++) {
         const fdi_param_desc *d = &b->type->params[p];
         if (!b->param_line[p]) continue; /* defaults point into the descriptor */
@@ -582,10 +584,10 @@ void fdi_engine_free(fdi_engine *e) {
   }
   free(e->blocks);
   free(e->copies);
-  for (int k = 0; k < e->n_tasks; k++)
+  for (int k = 0; e->tasks && k < e->n_tasks; k++)
     free(e->tasks[k].name), free(e->tasks[k].order), free(e->tasks[k].latch);
   free(e->tasks);
-  for (int i = 0; i < e->n_record; i++) free(e->record[i]);
+  for (int i = 0; e->record && i < e->n_record; i++) free(e->record[i]);
   free(e->record);
   if (e->own_reg) fdi_registry_free(e->reg);
   free(e);

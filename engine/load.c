@@ -1256,7 +1256,10 @@ static fdi_status build(loader *L, const fdi_load_options *opt) {
   e->n_blocks = config_setting_length(blocks);
   e->blocks = calloc((size_t)e->n_blocks + 1, sizeof *e->blocks);
   L->driven = calloc((size_t)e->n_blocks + 1, sizeof *L->driven);
-  if (!e->blocks || !L->driven) return fail(L, 0, "out of memory");
+  if (!e->blocks || !L->driven) {
+    if (!e->blocks) e->n_blocks = 0; /* nothing to free */
+    return fail(L, 0, "out of memory");
+  }
   for (int i = 0; i < e->n_blocks; i++) {
     st = load_block(L, i, config_setting_get_elem(blocks, (unsigned)i));
     if (st != FDI_OK) {

@@ -11,7 +11,24 @@
 #include <string.h>
 
 static int counting;
-static long calls;
+static long calls, allocations, fail_at, failed;
+
+/* The executable's code (GNU ld's symbols): the allocations to fail are our own code's, linked
+ * in statically. libconfig and glibc, shared, do not survive a failed malloc (libconfig's
+ * config_init dereferences it), so failing theirs would test them, not us. */
+extern char __executable_start, etext;
+
+/* Whether this allocation, made from ra, is the one to fail (our own code's, counted ones). */
+static int fails(const void *ra) {
+  if (!counting || fail_at <= 0) return 0;
+  if ((const char *)ra < &__executable_start || (const char *)ra >= &etext) return 0;
+  allocations++;
+  if (fail_at > 0 && allocations == fail_at) {
+    failed++;
+    return 1;
+  }
+  return 0;
+}
 
 #ifdef FDI_ALLOC_WRAP
 #define ALLOC(name) __wrap_##name
@@ -32,15 +49,15 @@ void ALLOC(free)(void *p);
 
 void *ALLOC(malloc)(size_t n) {
   calls += counting;
-  return REAL(malloc)(n);
+  return fails(__builtin_return_address(0)) ? NULL : REAL(malloc)(n);
 }
 void *ALLOC(calloc)(size_t n, size_t size) {
   calls += counting;
-  return REAL(calloc)(n, size);
+  return fails(__builtin_return_address(0)) ? NULL : REAL(calloc)(n, size);
 }
 void *ALLOC(realloc)(void *p, size_t n) {
   calls += counting;
-  return REAL(realloc)(p, n);
+  return fails(__builtin_return_address(0)) ? NULL : REAL(realloc)(p, n);
 }
 void ALLOC(free)(void *p) {
   calls += counting && p;
@@ -48,9 +65,13 @@ void ALLOC(free)(void *p) {
 }
 
 void alloc_counter_start(void) {
-  calls = 0;
+  calls = allocations = failed = 0;
   counting = 1;
 }
+
+void alloc_counter_fail_at(long n) { fail_at = n; }
+
+long alloc_counter_failed(void) { return failed; }
 
 long alloc_counter_stop(void) {
   counting = 0;

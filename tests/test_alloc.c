@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "alloc_counter.h"
+#include "fdi/sim.h"
 #include "support.h"
 
 #define SKIP_UNDER_VALGRIND()                                                                      \
@@ -106,8 +107,59 @@ static void test_the_counter_sees_allocations(void **state) {
 #endif
 }
 
+/* Every allocation of a config load failed in turn, as Lua's test allocator and SQLite's fault
+ * injection do: each time the load refuses cleanly (NULL and a message, no crash; nothing leaks
+ * under make check's LeakSanitizer), and once the n-th is past the last the load succeeds. It
+ * found three crashes in fdi_engine_free on a half-built engine (a count set, its array not).
+ * The diagram has a plant (CVODE's allocations), an alarm board, windows and a plugin-free
+ * registry: every kind of memory a load takes. */
+static void test_a_failed_allocation_anywhere_in_a_load_is_refused_cleanly(void **state) {
+  (void)state;
+  SKIP_UNDER_VALGRIND();
+  static const char *cfg =
+      "base_tick = 0.1;\n"
+      "blocks = ( { name = \"u\"; type = \"source.step\"; t0 = 1.0; final = 2.0; },\n"
+      "  { name = \"p\"; type = \"plant.first_order\"; K = 2.0; T = 5.0; },\n"
+      "  { name = \"avg\"; type = \"moving_average\"; window = 20; },\n"
+      "  { name = \"th\"; type = \"threshold\"; width = 1; method = \"fixed\"; learn = 0; },\n"
+      "  { name = \"board\"; type = \"alarm\"; names = [\"high\"]; } );\n"
+      "connections = [ \"u.OUT -> p.U\", \"p.Y -> avg.IN\", \"avg.OUT -> th.R\",\n"
+      "  \"th.SYMPTOM -> board.IN\" ];\n";
+  fdi_load_options plants = {.add_types = fdi_sim_add_types};
+  char err[FDI_ERR_LEN];
+  long n, refused = 0;
+  for (n = 1; n < 100000; n++) {
+    err[0] = '\0';
+    alloc_counter_fail_at(n);
+    alloc_counter_start();
+    fdi_engine *e = fdi_engine_load_string(cfg, "fail.cfg", &plants, err, sizeof err);
+    alloc_counter_stop();
+    long failed = alloc_counter_failed();
+    alloc_counter_fail_at(0);
+    if (!failed) { /* past the last allocation: it loaded, and runs */
+      assert_non_null(e);
+      for (int k = 0; k < 30; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      fdi_engine_free(e);
+      break;
+    }
+    if (e) { /* the failure was survived (a cache, a buffer retried): it must still run */
+      for (int k = 0; k < 30; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+      fdi_engine_free(e);
+      continue;
+    }
+    refused++;
+    if (!err[0]) fail_msg("allocation %ld failed: refused, but with no message", n);
+  }
+  print_message("%ld allocations in the load; each failed in turn: %ld refusals, each with a "
+                "message\n",
+                n - 1, refused);
+  assert_true(n > 20 && n < 100000);
+  assert_true(refused > 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_a_failed_allocation_anywhere_in_a_load_is_refused_cleanly),
       cmocka_unit_test(test_scans_allocate_nothing),
       cmocka_unit_test(test_closed_loop_plant_scans_allocate_nothing),
       cmocka_unit_test(test_the_counter_sees_allocations),

@@ -148,6 +148,8 @@ struct live {
   int64_t reply_counter;
   long commands_applied, commands_refused;
   fdi_view *view;
+  const volatile sig_atomic_t
+      *stop; /* set by the host (its signal handler): stop after this scan */
   /* Security (docs/security.md): the key file, this process's name and run, the senders whose
    * operator commands are taken, the replay window of that channel. */
   fdi_auth *auth;
@@ -169,11 +171,9 @@ struct live {
   double stalled_for;
 };
 
-static volatile sig_atomic_t stop_requested;
-static void on_signal(int sig) {
-  (void)sig;
-  stop_requested = 1;
-}
+/* The host asks a run to stop through fdi_live_options.stop (its signal handler sets it): the
+ * library installs no handler and keeps no flag of its own. */
+static const volatile sig_atomic_t never_stop = 0;
 
 static double wall(void) {
   struct timespec ts;
@@ -748,7 +748,7 @@ static void wait_for(live *L, int (*ready)(live *, int64_t), int64_t seq, double
     int repeat = 0;
     for (int i = 0; i < L->n_sub; i++) repeat |= L->sub[i].repeat, L->sub[i].repeat = 0;
     if (repeat && L->last_done >= 0) publish_all(L, L->last_done, L->last_t);
-    if ((ready && ready(L, seq)) || stop_requested) return;
+    if ((ready && ready(L, seq)) || *L->stop) return;
     double now = wall();
     if (gap > 0.0 && gap_deadline == 0.0)
       for (int i = 0; i < L->n_sub; i++)
@@ -761,7 +761,7 @@ static void wait_for(live *L, int (*ready)(live *, int64_t), int64_t seq, double
        * five here); yielding between looks lets a peer on the same processor run at once. */
       double spin_until = fmin(until, now + L->spin);
       int got = 0;
-      while (!got && !stop_requested && wall() < spin_until) {
+      while (!got && !*L->stop && wall() < spin_until) {
         got = handle_messages(L, 0);
         if (!got) sched_yield(); /* a peer on this same processor runs at once */
       }
@@ -1277,7 +1277,7 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
   L->P = P;
   fdi_rng loss_rng;
   fdi_rng_seed(&loss_rng, fdi_engine_seed(L->e) ^ 0x6c6f7373ull); /* "loss": its own stream */
-  for (uint64_t k = 0; k < ticks && !stop_requested; k++) {
+  for (uint64_t k = 0; k < ticks && !*L->stop; k++) {
     double t = fdi_engine_time(L->e);
     int64_t seq = (int64_t)k;
     L->current = seq;
@@ -1326,12 +1326,12 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
                most = k == 0 ? 0.01 : 0.1;
         for (;;) {
           wait_for(L, all_commands_for, seq, fmin(wall() + again, deadline), 0.0);
-          if (all_commands_for(L, seq) || stop_requested || wall() >= deadline) break;
+          if (all_commands_for(L, seq) || *L->stop || wall() >= deadline) break;
           if (!skip) publish_all(L, seq, t);
           again = fmin(2.0 * again, most);
         }
         for (int i = 0; i < L->n_sub; i++)
-          if (!has_sample(&L->sub[i], seq) && !stop_requested) {
+          if (!has_sample(&L->sub[i], seq) && !*L->stop) {
             fprintf(stderr, "fdi plant: no commands for sample %lld on %s within %g s: peer lost\n",
                     (long long)seq, L->sub[i].channel, L->peer_timeout);
             return 1;
@@ -1419,7 +1419,8 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
             .log = stderr,
             .status_every = o->status_every,
             .is_plant = is_plant,
-            .last_done = -1};
+            .last_done = -1,
+            .stop = o->stop ? o->stop : &never_stop};
   fdi_load_options lo = {.add_types = o->add_types,
                          .overrides = o->overrides,
                          .n_overrides = o->n_overrides,
@@ -1539,11 +1540,6 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     }
     fputc('\n', csv);
   }
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, NULL);
-  sigaction(SIGTERM, &sa, NULL);
   uint64_t ticks = o->ticks ? o->ticks : fdi_engine_sim_ticks(L.e);
   if (!ticks) ticks = UINT64_MAX;
   rc = run_loop(&L, is_plant, ticks, csv, rec, n_rec, o);
@@ -1564,8 +1560,8 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   fprintf(stderr,
           "fdi %s: %s after %.2f s of process time: %ld messages lost, %ld rejected, %ld "
           "communication alarms\n",
-          is_plant ? "plant" : "run", stop_requested ? "stopped" : "ended", fdi_engine_time(L.e),
-          lost, rejected, alarms);
+          is_plant ? "plant" : "run", *L.stop ? "stopped" : "ended", fdi_engine_time(L.e), lost,
+          rejected, alarms);
   if (is_plant)
     fprintf(stderr,
             "fdi plant: %ld samples not sent, %ld on stale commands, %ld duplicate or late, %ld "

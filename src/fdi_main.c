@@ -6,6 +6,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include <getopt.h>
+#include <signal.h>
 #include <unistd.h>
 #include <inttypes.h>
 #include <math.h>
@@ -761,6 +762,13 @@ static int plant_config_for(const char *model, double period, char *path, size_t
   return 0;
 }
 
+/* Ctrl-C and SIGTERM ask a live run to stop after its current sample (fdi_live_options.stop). */
+static volatile sig_atomic_t live_stop;
+static void on_stop_signal(int sig) {
+  (void)sig;
+  live_stop = 1;
+}
+
 static int cmd_live(int argc, char **argv, int is_plant) {
   static const struct option opts[] = {{"lcm", required_argument, 0, 'l'},
                                        {"realtime", optional_argument, 0, 'r'},
@@ -875,6 +883,12 @@ static int cmd_live(int argc, char **argv, int is_plant) {
     o.drop = drop;
     if (o.n_status && !o.status_every) o.status_every = 10;
     o.add_types = fdi_sim_add_types; /* a plant config names plant types */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_stop_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    o.stop = &live_stop;
     rc = fdi_live_main(is_plant, &o);
   }
   free(sets), free(show), free(drop);

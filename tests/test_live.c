@@ -918,13 +918,19 @@ static void test_the_first_sample_is_repeated_within_milliseconds(void **state) 
   assert_non_null(lcm);
   first_sample f = {.n = 0};
   lcm_subscribe(lcm, "FDI_SENSORS", on_first_sample, &f);
-  snprintf(cmd, sizeof cmd, "exec %s/fdi plant --lcm '%s' -n 10 %s 2> /dev/null", build_dir(), url,
-           plant_cfg);
+  char log[512];
+  snprintf(log, sizeof log, "%s/tests/live15_plant.log", build_dir());
+  snprintf(cmd, sizeof cmd, "exec %s/fdi plant --lcm '%s' -n 10 %s 2> %s", build_dir(), url,
+           plant_cfg, log);
   pid_t plant = spawn(cmd);
   double until = now_s() + 3.0;
   while (f.n < 11 && now_s() < until) lcm_handle_timeout(lcm, 10);
   kill(plant, SIGTERM);
-  wait_exit(plant);
+  /* the program's handler asks the run to stop (the library installs none): a clean end, 0 */
+  assert_int_equal(wait_exit(plant), 0);
+  char *text = read_text(log);
+  assert_non_null(strstr(text, "fdi plant: stopped after"));
+  free(text);
   lcm_destroy(lcm);
   if (f.n < 11) fail_msg("%d copies of sample 0 heard in 3 s", f.n);
   double gap[10];

@@ -6,6 +6,7 @@
 #ifndef FDI_LIVE_H
 #define FDI_LIVE_H
 
+#include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -44,6 +45,10 @@ typedef struct {
   /* Types beyond the built-ins the config may name (fdi_sim_add_types for plants), as
    * fdi_load_options.add_types; NULL: the built-ins only. */
   fdi_status (*add_types)(fdi_registry *reg);
+  /* The host's stop request: when it becomes non-zero (the host's SIGINT or SIGTERM handler
+   * sets it) the run stops cleanly after the current sample. The library installs no signal
+   * handler of its own. NULL: runs until done or the peer is lost. */
+  const volatile sig_atomic_t *stop;
 } fdi_live_options;
 
 /* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or a signal

@@ -16,7 +16,7 @@
  * parameters, state and quality handling; they differ only in the formula.
  */
 #include "builtin.h"
-#include "rng.h"
+#include "fdi/rng.h"
 #include "timing.h"
 
 typedef enum { F_BIAS, F_GAIN, F_DRIFT, F_RAMP_REL, F_STUCK, F_NOISE } fault_kind;

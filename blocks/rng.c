@@ -1,5 +1,5 @@
-/* rng.c - xoshiro256** (Blackman and Vigna) with splitmix64 seeding; see rng.h. */
-#include "rng.h"
+/* rng.c - xoshiro256** (Blackman and Vigna) with splitmix64 seeding; see fdi/rng.h. */
+#include "fdi/rng.h"
 
 #include <math.h>
 

@@ -11,7 +11,7 @@
  * with seed s repeats exactly, and each seed is a different "driving cycle".
  */
 #include "builtin.h"
-#include "rng.h"
+#include "fdi/rng.h"
 
 enum { MAX_COLUMNS = 16 };
 enum { P_COLUMNS, P_POINTS, P_HOLD, P_SPREAD, P_RAMP, P_ORDER, P_DITHER, P_DPERIOD, P_LO, P_HI };

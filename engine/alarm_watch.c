@@ -1,5 +1,5 @@
 /* alarm_watch.c - a run's alarms as the host follows them (alarm_watch.h). */
-#include "alarm_watch.h"
+#include "fdi/alarm_watch.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -1,6 +1,6 @@
 /* csv.c - chosen columns of a CSV as `fdi sim` writes it: a header of names, then numbers. */
 #define _POSIX_C_SOURCE 200809L
-#include "csv.h"
+#include "fdi/csv.h"
 
 #include <errno.h>
 #include <math.h>

@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../blocks/rng.h"
+#include "fdi/rng.h"
 #include "engine_internal.h"
 
 /* "did you mean" for names and enum values (defined with the name lists below). */

@@ -41,8 +41,8 @@
 #include <string.h>
 #include <time.h>
 
-#include "../engine/alarm_watch.h"
-#include "../engine/csv.h"
+#include "fdi/alarm_watch.h"
+#include "fdi/csv.h"
 #include "fdi/fdi.h"
 #include "fdi_alarm_command_t.h"
 #include "fdi_alarm_reply_t.h"
@@ -50,7 +50,7 @@
 #include "fdi_commands_t.h"
 #include "fdi_residuals_t.h"
 #include "fdi_signals_t.h"
-#include "../blocks/rng.h"
+#include "fdi/rng.h"
 #include "fdi/live.h"
 #include "auth.h"
 #include "udpm_rx.h"

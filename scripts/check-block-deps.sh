@@ -9,6 +9,7 @@ for f in blocks/*.c blocks/*.h; do
     # The block API and the headers of blocks/ itself are fine.
     [ "$hdr" = fdi/block.h ] && continue
     [ "$hdr" = fdi/alarms.h ] && continue # types and declarations only
+    [ "$hdr" = fdi/rng.h ] && continue    # the generator the blocks implement (blocks/rng.c)
     [ -f "blocks/$hdr" ] && continue
     if ! [[ "$hdr" =~ $allowed ]]; then
       echo "check-block-deps: $f includes <$hdr>: blocks may use the C standard library and libm only" >&2

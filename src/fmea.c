@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../engine/csv.h"
+#include "fdi/csv.h"
 #include "fmea.h"
 
 enum { MAX_SIGNALS = 64, MAX_CASES = 32 };

@@ -32,7 +32,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../engine/csv.h"
+#include "fdi/csv.h"
 #include "identify.h"
 
 enum { MAX_INPUTS = 16, MAX_ORDER = 8, MAX_RULES = 32 };

@@ -34,7 +34,7 @@
 #include <string.h>
 
 #include "../blocks/frm.h"
-#include "../engine/csv.h"
+#include "fdi/csv.h"
 #include "identify.h"
 
 enum { MAX_INPUTS = 8, MAX_REG = FDI_FRM_MAX_REGRESSORS, MAX_DELAY = 32, MAX_CELLS = 4096 };

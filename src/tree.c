@@ -20,7 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../engine/csv.h"
+#include "fdi/csv.h"
 #include "tree.h"
 
 enum { MAX_S = 64, MAX_F = 64 };

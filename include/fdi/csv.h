@@ -1,9 +1,15 @@
-/* csv.h - reading chosen columns of a CSV as `fdi sim` writes it (offline tools). */
+/* fdi/csv.h - the CSV the fdi tools write and read, public on purpose for hosts that exchange
+ * data with them: numbers in the shortest form that reads back exactly, "-" for standard
+ * output, chosen columns of a CSV as `fdi sim` writes it, config-fragment arrays (libfdi). */
 #ifndef FDI_CSV_H
 #define FDI_CSV_H
 
 #include <stddef.h>
 #include <stdio.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Reads the columns `names[0..n-1]` of `path` into *cols, column-major (n x *rows), keeping the
  * rows whose time column `t` (when there is one) is at least `skip`. Returns 0, or -1 with a
@@ -24,4 +30,7 @@ int fdi_close_out(FILE *f);
  * read as 0.0). */
 void fdi_cfg_write_array(FILE *f, const char *name, const double *a, long n, int per_line);
 
+#ifdef __cplusplus
+}
+#endif
 #endif

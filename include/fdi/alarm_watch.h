@@ -1,5 +1,6 @@
 /*
- * alarm_watch.h - what a host (fdi sim, fdi run) tells the operator about a run's alarms: it
+ * fdi/alarm_watch.h - what a host (fdi sim, fdi run, a program of yours) tells the operator
+ * about a run's alarms, public on purpose (libfdi): it
  * follows every alarm block of a diagram scan by scan, reports each state change, and prints
  * the run's summary at the end (first alarm, its delay after a known fault onset, false alarms
  * before it, and the EEMUA 191 figures). Host-side: it allocates at creation only.
@@ -9,7 +10,12 @@
 
 #include <stdio.h>
 
-#include "fdi/fdi.h"
+#include "alarms.h"
+#include "fdi.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef struct fdi_alarm_watch fdi_alarm_watch;
 
@@ -28,4 +34,7 @@ long fdi_alarm_watch_raised(const fdi_alarm_watch *w); /* annunciations seen so 
 /* The summary, lines starting with prefix ("fdi run: "). Nothing when there are no boards. */
 void fdi_alarm_watch_report(const fdi_alarm_watch *w, FILE *out, const char *prefix);
 
+#ifdef __cplusplus
+}
+#endif
 #endif

@@ -24,7 +24,7 @@
 #include <string.h>
 
 #include "builtin.h"
-#include "frm.h"
+#include "fdi/frm.h"
 #include "observer_switch.h"
 
 enum { MAX_INPUTS = 8, MAX_DELAY = 32, MAX_CELLS = 1 << 20 };

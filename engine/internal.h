@@ -21,4 +21,9 @@ int fdi_parse_ref(const char *s, char *block, size_t block_len, char *port, size
 /* Whether a name is a valid instance name: [A-Za-z_][A-Za-z0-9_]*. */
 int fdi_valid_name(const char *s);
 
+/* The built-in block types, in blocks/builtin.c: the explicit list every registry starts from
+ * (declared here so that the engine includes no header of blocks/). */
+extern const fdi_block_type *const fdi_builtin_types[];
+extern const int fdi_builtin_count;
+
 #endif

@@ -9,7 +9,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../blocks/builtin.h"
 #include "internal.h"
 
 struct fdi_registry {

@@ -10,6 +10,7 @@ for f in blocks/*.c blocks/*.h; do
     [ "$hdr" = fdi/block.h ] && continue
     [ "$hdr" = fdi/alarms.h ] && continue # types and declarations only
     [ "$hdr" = fdi/rng.h ] && continue    # the generator the blocks implement (blocks/rng.c)
+    [ "$hdr" = fdi/frm.h ] && continue    # the relational model blocks/frm.c implements
     [ -f "blocks/$hdr" ] && continue
     if ! [[ "$hdr" =~ $allowed ]]; then
       echo "check-block-deps: $f includes <$hdr>: blocks may use the C standard library and libm only" >&2

@@ -33,7 +33,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../blocks/frm.h"
+#include "fdi/frm.h"
 #include "fdi/csv.h"
 #include "identify.h"
 

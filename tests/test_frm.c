@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../blocks/frm.h"
+#include "fdi/frm.h"
 #include "support.h"
 
 static double lcg(uint64_t *r) {

@@ -1,6 +1,7 @@
 /*
- * frm.h - the computations of a fuzzy relational model (seed 001 section 2.1), shared by the frm
- * block and `fdi identify frm` so that the tool fits exactly the model the block evaluates.
+ * fdi/frm.h - the computations of a fuzzy relational model (seed 001 section 2.1), public on
+ * purpose: shared by the frm block and `fdi identify frm` so that the tool fits exactly the model
+ * the block evaluates, and by any identification tool of a host's (libfdi; libm only).
  *
  * Each regressor x_i is fuzzified by a partition of unity of s_i triangular sets with cores
  * c_i1 < .. < c_is (a set peaks at its core and reaches 0 at its neighbours' cores; the end sets
@@ -9,8 +10,12 @@
  * without visiting the others. A cell's index is mixed-radix, the first regressor's set most
  * significant: ((j_1 s_2 + j_2) s_3 + j_3) ...
  */
-#ifndef FDI_BLOCKS_FRM_H
-#define FDI_BLOCKS_FRM_H
+#ifndef FDI_FRM_H
+#define FDI_FRM_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 enum { FDI_FRM_MAX_REGRESSORS = 8, FDI_FRM_MAX_SETS = 16, FDI_FRM_MAX_FIRED = 256 };
 
@@ -37,4 +42,7 @@ double fdi_frm_compose(const double *R, int s_y, const double *m, const double *
  * end sets are half triangles. */
 void fdi_frm_set_moments(const double *c, int s, double *a, double *m);
 
+#ifdef __cplusplus
+}
+#endif
 #endif

@@ -53,6 +53,9 @@ CLI_OBJ := $(patsubst %.c,$(BUILD)/%.o,$(sort $(wildcard src/*.c)))
 
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+# A C++ host: every public header compiles as C++ and the libraries link into it.
+CPP_TEST := $(BUILD)/tests/test_cpp_host
+TEST_BIN += $(CPP_TEST)
 PLUGIN_SRC := $(sort $(wildcard tests/plugins/*.c))
 PLUGIN_SO := $(PLUGIN_SRC:tests/plugins/%.c=$(BUILD)/tests/plugins/%.so)
 EXAMPLE_BIN := $(BUILD)/docs/examples/embed
@@ -182,7 +185,12 @@ $(BUILD)/tests/test_udpm_rx: $(BUILD)/tests/test_udpm_rx.o $(BUILD)/tests/suppor
 $(BUILD)/tests/test_fuzz_replay: $(BUILD)/tests/test_fuzz_replay.o $(BUILD)/tests/support.o $(BUILD)/fuzz/targets.o $(BUILD)/live/wire.o $(BUILD)/live/auth.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) -lsodium
 
-$(filter-out $(BUILD)/tests/test_alloc $(BUILD)/tests/test_auth $(BUILD)/tests/test_live $(BUILD)/tests/test_udpm_rx $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
+$(CPP_TEST): tests/test_cpp_host.cpp $(wildcard include/fdi/*.h) $(LCM_LIB) $(SIM_LIB) $(STATIC_LIB) | deps
+	@mkdir -p $(dir $@)
+	$(CXX) -std=c++11 -Wall -Wextra -Werror -O1 -g $(SAN) -Iinclude -o $@ tests/test_cpp_host.cpp \
+	  $(LCM_LIB) $(SIM_LIB) $(STATIC_LIB) $(LIBS) $(LCM_LIBS)
+
+$(filter-out $(CPP_TEST) $(BUILD)/tests/test_alloc $(BUILD)/tests/test_auth $(BUILD)/tests/test_live $(BUILD)/tests/test_udpm_rx $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -rdynamic -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
 $(BUILD)/tests/plugins/%.so: tests/plugins/%.c include/fdi/plugin.h include/fdi/block.h | deps
@@ -308,7 +316,7 @@ plots: $(FDI)
 	scripts/plot_model_error.py --fdi $(FDI)
 
 FORMATTED := $(wildcard include/fdi/*.h blocks/*.[ch] sim/*.[ch] engine/*.[ch] live/*.[ch] src/*.[ch] \
-  tests/*.[ch] fuzz/*.[ch] \
+  tests/*.[ch] tests/*.cpp fuzz/*.[ch] \
   tests/plugins/*.c docs/examples/*.c bench/*.c bench/*.cpp)
 format:
 	clang-format -i $(FORMATTED)

@@ -13,6 +13,10 @@
 
 #include "fdi.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct {
   const char *config;
   const char *url;     /* NULL: the config's lcm.url, else udpm on loopback */
@@ -79,4 +83,7 @@ int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE
  * key for each of the n names (`fdi keygen`). 0, or -1 with a message in err. */
 int fdi_live_keygen(const char *path, const char *const *names, int n, char *err, size_t len);
 
+#ifdef __cplusplus
+}
+#endif
 #endif

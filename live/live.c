@@ -892,7 +892,7 @@ static void refuse_command(live *L, const char *channel, size_t size, const char
 static void reply_command(live *L, const fdi_wire_alarm_command *c, int applied, const char *why) {
   if (L->readonly) return;
   char reason[FDI_WIRE_MAX_STRING + 1];
-  snprintf(reason, sizeof reason, "%s", applied ? "" : why);
+  snprintf(reason, sizeof reason, "%.255s", applied ? "" : why); /* the reply's bound */
   fdi_alarm_reply_t r = {.utime = epoch_us(),
                          .operator_id = (char *)c->operator_id,
                          .command_epoch = c->auth.epoch,

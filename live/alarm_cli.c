@@ -16,16 +16,10 @@
 #include "fdi_alarm_t.h"
 #include "wire.h"
 
-static int64_t epoch_us(void) { return fdi_auth_now_us(); }
-
-static const char *operator_keys;
-
-void fdi_live_set_operator_keys(const char *keys) { operator_keys = keys; }
-
-/* The station's key file: set by fdi_live_set_operator_keys, else $FDI_LCM_KEYS; NULL none. */
-static const char *keys_path(void) {
+/* The station's key file: the one given, else $FDI_LCM_KEYS; NULL none. */
+static const char *keys_path(const char *keys) {
   const char *env = getenv("FDI_LCM_KEYS");
-  return operator_keys ? operator_keys : env && *env ? env : NULL;
+  return keys ? keys : env && *env ? env : NULL;
 }
 
 int fdi_live_keygen(const char *path, const char *const *names, int n, char *err, size_t len) {
@@ -76,7 +70,8 @@ static double now_s(void) {
 
 int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
                                 const char *alarm, const char *command, double duration,
-                                const char *operator_id, double wait, char *err, size_t len) {
+                                const char *operator_id, const char *keys, double wait, char *err,
+                                size_t len) {
   static const char *const verbs[] = {"ack", "reset", "shelve", "unshelve", "remove", "restore"};
   int known = 0;
   for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
@@ -97,7 +92,7 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
   }
   /* signed with the operator's own key, so that the diagram knows who acted */
   fdi_auth *auth = NULL;
-  if (keys_path() && !(auth = fdi_auth_load(keys_path(), who, err, len))) return -1;
+  if (keys_path(keys) && !(auth = fdi_auth_load(keys_path(keys), who, err, len))) return -1;
   if (!auth)
     fprintf(stderr, "fdi alarm: no key file (--keys, FDI_LCM_KEYS): the command goes unsigned, "
                     "and a diagram with a key refuses it (docs/security.md)\n");
@@ -111,7 +106,7 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
   snprintf(reply_ch, sizeof reply_ch, "%s_REPLY", ch);
   reply_wait w = {.who = who, .auth = auth};
   if (wait > 0.0) lcm_subscribe(lcm, reply_ch, on_reply, &w); /* before the command leaves */
-  fdi_alarm_command_t c = {.utime = epoch_us(),
+  fdi_alarm_command_t c = {.utime = fdi_auth_now_us(),
                            .block = (char *)block,
                            .alarm = (char *)(alarm ? alarm : "*"),
                            .command = (char *)command,
@@ -178,8 +173,9 @@ static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) 
   }
   if (h->auth) {
     int first;
-    double skew = 1e-6 * fabs((double)m.utime - (double)epoch_us());
-    if (fdi_auth_verify(h->auth, channel, rb->data, &m.auth) != FDI_AUTH_OK || !(skew <= 30.0)) {
+    double skew = 1e-6 * fabs((double)m.utime - (double)fdi_auth_now_us());
+    if (fdi_auth_verify(h->auth, channel, rb->data, &m.auth) != FDI_AUTH_OK ||
+        !(skew <= FDI_AUTH_MAX_SKEW)) {
       h->unauthenticated++;
       return;
     }
@@ -205,10 +201,10 @@ static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) 
   }
 }
 
-int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE *out, char *err,
-                         size_t len) {
+int fdi_live_list_alarms(const char *url, const char *channel, const char *keys, double wait,
+                         FILE *out, char *err, size_t len) {
   heard_list h = {.cap = 1024};
-  if (keys_path() && !(h.auth = fdi_auth_load(keys_path(), NULL, err, len))) return -1;
+  if (keys_path(keys) && !(h.auth = fdi_auth_load(keys_path(keys), NULL, err, len))) return -1;
   lcm_t *lcm = open_lcm(url, err, len);
   if (!lcm) {
     fdi_auth_free(h.auth);

@@ -20,6 +20,10 @@
 
 enum { FDI_AUTH_MAX_KEYS = 64, FDI_AUTH_KEY_BYTES = 32, FDI_AUTH_MAX_SENDERS = 16 };
 
+/* The default of lcm.security.max_skew: the most seconds a message's send time may differ from
+ * the receiver's clock (fdi run, fdi plant, fdi alarm list). */
+#define FDI_AUTH_MAX_SKEW 30.0
+
 typedef struct fdi_auth fdi_auth;
 
 /* Reads the key file at path; identity is the name this process signs as (it must have a key

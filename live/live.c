@@ -112,7 +112,6 @@ typedef struct {
   int n_from;
   fdi_replay replay;
   int64_t offset; /* diagram: this scan = the peer's seq + offset (a peer that joined mid-run) */
-  int heard;      /* a sample of the peer's current epoch was accepted */
   long unauthenticated, replayed, ahead, rejoined;
 } sub_link;
 
@@ -441,7 +440,7 @@ static int parse_commands_channel(live *L, const config_setting_t *g, char *err,
 static int parse_security(live *L, const config_setting_t *g, char *keys_out, size_t keys_len,
                           char *err, size_t len) {
   const config_setting_t *sec = config_setting_get_member(g, "security");
-  L->max_skew = 30.0;
+  L->max_skew = FDI_AUTH_MAX_SKEW;
   if (!sec) return 0;
   int line = (int)config_setting_source_line(sec);
   if (!config_setting_is_group(sec))
@@ -621,16 +620,12 @@ static int admit(live *L, const char *channel, const void *data, int64_t utime,
 static void rejoin(live *L, sub_link *k, int64_t peer_seq, int first) {
   int64_t here = L->last_done + 1;
   int64_t offset = here - peer_seq;
-  if (first && offset == 0) {
-    k->heard = 1;
-    return;
-  }
+  if (first && offset == 0) return; /* the usual start: the peer's sample 0 is scan 0 */
   k->offset = offset;
   for (int i = 0; i < RING; i++) k->ring_seq[i] = -1;
   k->next = here;
   k->newest = here - 1;
   k->far_count = 0;
-  k->heard = 1;
   if (!first) k->rejoined++;
   if (L->log)
     fprintf(L->log, "t = %.2f s: %s: %s: its sample %lld is scan %lld from now on\n",
@@ -678,7 +673,8 @@ static void on_message(const lcm_recv_buf_t *rb, const char *channel, void *user
     k->replayed++;
     return reject(k, rb->data_size, "%s", why);
   }
-  if (!L->is_plant && (new_epoch || !k->heard)) rejoin(L, k, m.seq, first || !k->heard);
+  /* a sender heard for the first time is a new epoch too (fdi_replay_admit) */
+  if (!L->is_plant && new_epoch) rejoin(L, k, m.seq, first);
   int64_t seq = k->offset > 0 && m.seq > INT64_MAX - k->offset ? INT64_MAX : m.seq + k->offset;
   if (!L->is_plant && seq > newest_possible(L)) {
     k->ahead++;
@@ -780,13 +776,6 @@ static int all_have(live *L, int64_t seq) {
   return 1;
 }
 
-/* Wall clock, microseconds since the Unix epoch: LCM's utime convention. */
-static int64_t epoch_us(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 /* This process's trailer for the next message on a channel whose last counter is *counter. */
 static fdi_auth_t auth_trailer(live *L, int64_t *counter) {
   fdi_auth_t a = {.sender = L->identity, .epoch = L->epoch, .counter = ++*counter};
@@ -815,7 +804,7 @@ static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *
   k->in_alarm = 1;
   k->comm_alarms++;
   if (L->log) fprintf(L->log, "t = %.2f s: COMMUNICATION ALARM: %s: %s\n", t, k->channel, what);
-  fdi_alarm_t a = {.utime = epoch_us(),
+  fdi_alarm_t a = {.utime = fdi_auth_now_us(),
                    .seq = seq,
                    .t = t,
                    .block = k->channel,
@@ -835,7 +824,7 @@ static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *
 /* One alarm of a board, as the message carries it. */
 static void publish_board_alarm(live *L, pub_link *p, int i, const fdi_alarm_info *a, int64_t seq,
                                 double t) {
-  fdi_alarm_t m = {.utime = epoch_us(),
+  fdi_alarm_t m = {.utime = fdi_auth_now_us(),
                    .seq = seq,
                    .t = t,
                    .block = (char *)p->block,
@@ -893,7 +882,7 @@ static void reply_command(live *L, const fdi_wire_alarm_command *c, int applied,
   if (L->readonly) return;
   char reason[FDI_WIRE_MAX_STRING + 1];
   snprintf(reason, sizeof reason, "%.255s", applied ? "" : why); /* the reply's bound */
-  fdi_alarm_reply_t r = {.utime = epoch_us(),
+  fdi_alarm_reply_t r = {.utime = fdi_auth_now_us(),
                          .operator_id = (char *)c->operator_id,
                          .command_epoch = c->auth.epoch,
                          .block = (char *)c->block,
@@ -1058,7 +1047,8 @@ static void apply_commands(live *L, int64_t seq, double t) {
 
 /* Publishes every link; in a replay (readonly) only the alarm events are reported. */
 static void publish_all(live *L, int64_t seq, double t) {
-  int64_t ut = epoch_us(); /* when it leaves: the convention of LCM's tools; t is the run's time */
+  int64_t ut =
+      fdi_auth_now_us(); /* when it leaves: the convention of LCM's tools; t is the run's time */
   for (int i = 0; i < L->n_pub; i++) {
     pub_link *p = &L->pub[i];
     double v[MAX_SIG], th[MAX_SIG];

@@ -929,13 +929,13 @@ static int cmd_alarm(int argc, char **argv) {
       {"for", required_argument, 0, 'f'},  {"operator", required_argument, 0, 'u'},
       {"wait", required_argument, 0, 'w'}, {"keys", required_argument, 0, 'k'},
       {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
-  const char *url = NULL, *channel = NULL, *who = getenv("USER");
+  const char *url = NULL, *channel = NULL, *who = getenv("USER"), *keys = NULL;
   double duration = 0.0, wait = -1.0; /* list: 11 s, a command's answer: 2 s */
   int c;
   while ((c = getopt_long(argc, argv, "l:c:f:u:w:k:h", opts, NULL)) != -1) {
     char *end = NULL;
     switch (c) {
-    case 'k': fdi_live_set_operator_keys(optarg); break;
+    case 'k': keys = optarg; break;
     case 'l': url = optarg; break;
     case 'c': channel = optarg; break;
     case 'u': who = optarg; break;
@@ -965,7 +965,7 @@ static int cmd_alarm(int argc, char **argv) {
       fprintf(stderr, "fdi alarm: list listens for a positive --wait\n");
       return EXIT_USAGE;
     }
-    int n = fdi_live_list_alarms(url, channel, wait, stdout, err, sizeof err);
+    int n = fdi_live_list_alarms(url, channel, keys, wait, stdout, err, sizeof err);
     if (n < 0) fprintf(stderr, "fdi alarm: %s\n", err);
     if (n == 0) fprintf(stderr, "fdi alarm: no alarm heard within %g s\n", wait);
     return n > 0 ? 0 : EXIT_RUN;
@@ -978,9 +978,9 @@ static int cmd_alarm(int argc, char **argv) {
     fprintf(stderr, "fdi alarm: --for goes with shelve, not %s\n", argv[optind]);
     return EXIT_USAGE;
   }
-  int rc = fdi_live_send_alarm_command(url, channel, argv[optind + 1],
-                                       left == 3 ? argv[optind + 2] : NULL, argv[optind], duration,
-                                       who ? who : "", wait < 0.0 ? 2.0 : wait, err, sizeof err);
+  int rc = fdi_live_send_alarm_command(
+      url, channel, argv[optind + 1], left == 3 ? argv[optind + 2] : NULL, argv[optind], duration,
+      who ? who : "", keys, wait < 0.0 ? 2.0 : wait, err, sizeof err);
   if (rc == 0) {
     printf("fdi alarm: %s %s %s: %s\n", argv[optind], argv[optind + 1],
            left == 3 ? argv[optind + 2] : "(every alarm)", err);

@@ -62,22 +62,21 @@ int fdi_live_main(int is_plant, const fdi_live_options *o);
 /* An operator's command to a live diagram's alarm block (`fdi alarm`): publishes one
  * fdi.alarm_command_t on channel (NULL: FDI_ALARM_COMMANDS) at url (NULL: LCM's default) and
  * waits up to `wait` seconds for the diagram's fdi.alarm_reply_t on channel + "_REPLY" (0: does
- * not wait). alarm: a name or 0-based index, NULL or "*" for all. Returns 0 applied (or sent,
+ * not wait). alarm: a name or 0-based index, NULL or "*" for all. keys: the station's key file,
+ * signed with operator_id's key (NULL: $FDI_LCM_KEYS; none: sent unsigned, and a diagram with a
+ * key refuses it). Returns 0 applied (or sent,
  * not waiting), 1 refused by the diagram, -1 not sent or no answer; err says which, and why. */
 int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
                                 const char *alarm, const char *command, double duration,
-                                const char *operator_id, double wait, char *err, size_t len);
-
-/* The key file an operator station signs with and checks alarms by (NULL: $FDI_LCM_KEYS; none
- * at all: commands go unsigned, and a diagram with a key refuses them). Set before the two
- * calls here; the operator's name is its identity in the file. */
-void fdi_live_set_operator_keys(const char *keys);
+                                const char *operator_id, const char *keys, double wait, char *err,
+                                size_t len);
 
 /* Listens on channel (NULL: FDI_ALARMS) for wait seconds and prints the latest state of every
- * alarm heard, one line each: with a key file, only alarms whose tag verifies (the others are
+ * alarm heard, one line each: with a key file (keys, else $FDI_LCM_KEYS), only alarms whose tag
+ * verifies (the others are
  * counted on standard error). Returns how many were heard, or -1 with a message in err. */
-int fdi_live_list_alarms(const char *url, const char *channel, double wait, FILE *out, char *err,
-                         size_t len);
+int fdi_live_list_alarms(const char *url, const char *channel, const char *keys, double wait,
+                         FILE *out, char *err, size_t len);
 
 /* Writes a new key file at path (mode 0600, never over an existing file) with a random 32-byte
  * key for each of the n names (`fdi keygen`). 0, or -1 with a message in err. */

@@ -26,21 +26,19 @@ void fdi_loop_reset(fdi_loop *l) {
   l->sp_last = NAN;
 }
 
-const char *fdi_loop_set_ranges(fdi_loop *l, double pv_lo, double pv_hi, double sp_lo,
-                                double sp_hi) {
-  if (!(pv_lo < pv_hi)) return "pv_hi must exceed pv_lo";
+fdi_status fdi_loop_init_ranges(fdi_loop *l, fdi_init_ctx *ctx, int first) {
+  const fdi_param_value *p = ctx->params + first;
+  double pv_lo = p[0].real, pv_hi = p[1].real, sp_lo = p[2].real, sp_hi = p[3].real;
+  if (!(pv_lo < pv_hi)) return fdi_param_error(ctx, first + 1, "pv_hi must exceed pv_lo");
   if (isinf(sp_lo) && sp_lo < 0.0) sp_lo = pv_lo;
   if (isinf(sp_hi) && sp_hi > 0.0) sp_hi = pv_hi;
-  if (!(sp_lo < sp_hi)) return "sp_hi must exceed sp_lo";
+  if (!(sp_lo < sp_hi)) return fdi_param_error(ctx, first + 3, "sp_hi must exceed sp_lo");
   l->pv_lo = pv_lo, l->pv_hi = pv_hi, l->sp_lo = sp_lo, l->sp_hi = sp_hi;
-  return NULL;
+  return FDI_OK;
 }
 
-int fdi_loop_pv_ok(fdi_loop *l, const fdi_signal *pv) {
-  if (!fdi_usable(pv)) return 0;
-  if (pv->v >= l->pv_lo && pv->v <= l->pv_hi) return 1;
-  l->out_of_range++;
-  return 0;
+int fdi_loop_pv_ok(const fdi_loop *l, const fdi_signal *pv) {
+  return fdi_usable(pv) && pv->v >= l->pv_lo && pv->v <= l->pv_hi;
 }
 
 int fdi_loop_bkcal_ok(const fdi_loop *l, const fdi_signal *bkcal) {
@@ -50,11 +48,8 @@ int fdi_loop_bkcal_ok(const fdi_loop *l, const fdi_signal *bkcal) {
 }
 
 /* A setpoint input is taken when usable and within the setpoint range. */
-static int sp_ok(fdi_loop *l, const fdi_signal *sp) {
-  if (!sp || !fdi_usable(sp)) return 0;
-  if (sp->v >= l->sp_lo && sp->v <= l->sp_hi) return 1;
-  l->out_of_range++;
-  return 0;
+static int sp_ok(const fdi_loop *l, const fdi_signal *sp) {
+  return sp && fdi_usable(sp) && sp->v >= l->sp_lo && sp->v <= l->sp_hi;
 }
 
 double fdi_loop_begin(fdi_loop *l, const fdi_signal *mode, const fdi_signal *sp,

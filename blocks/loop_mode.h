@@ -92,17 +92,18 @@ typedef struct {
   double pv_lo, pv_hi, sp_lo, sp_hi;       /* engineering ranges (+-inf: none) */
   double sp_last;                          /* the last setpoint taken from SP */
   int shed, iman;                          /* this scan's: CAS shed to AUTO, tracking a slave */
-  long out_of_range;                       /* inputs not taken because outside their range */
 } fdi_loop;
 
 /* From the shared parameters' values; rate_per_s is converted with the task period dt. */
 void fdi_loop_init(fdi_loop *l, long mode, long pv_tracking, long bad_pv, double sp, double out_min,
                    double out_max, double rate_per_s, double dt);
-/* The engineering ranges (sp_lo, sp_hi infinite: the PV's). NULL, or what is wrong with them. */
-const char *fdi_loop_set_ranges(fdi_loop *l, double pv_lo, double pv_hi, double sp_lo,
-                                double sp_hi);
-/* Whether pv is usable and inside the PV range; one outside is counted. */
-int fdi_loop_pv_ok(fdi_loop *l, const fdi_signal *pv);
+/* The engineering ranges from the parameters pv_lo, pv_hi, sp_lo, sp_hi, which a controller
+ * lists in that order from index first (sp_lo, sp_hi infinite: the PV's); FDI_OK, or the
+ * parameter error naming what is wrong. */
+fdi_status fdi_loop_init_ranges(fdi_loop *l, fdi_init_ctx *ctx, int first);
+/* Whether pv is usable and inside the PV range (outside it, the controller holds as for a BAD
+ * PV: OUT is then UNCERTAIN, the status a glitch leaves). */
+int fdi_loop_pv_ok(const fdi_loop *l, const fdi_signal *pv);
 /* Whether a BKCAL_IN is usable and plausible: within one output span of the output limits. */
 int fdi_loop_bkcal_ok(const fdi_loop *l, const fdi_signal *bkcal);
 /* Back to the configured mode (a block's reset). */

@@ -292,9 +292,8 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_MV_MAX, "mv_max must exceed mv_min");
   fdi_loop_init(&s->loop, p[P_MODE].integer, p[P_PV_TRACK].integer, p[P_BAD_PV].integer,
                 p[P_SP].real, p[P_MV_MIN].real, p[P_MV_MAX].real, p[P_RATE].real, Ts);
-  const char *bad = fdi_loop_set_ranges(&s->loop, p[P_PV_LO].real, p[P_PV_HI].real, p[P_SP_LO].real,
-                                        p[P_SP_HI].real);
-  if (bad) return fdi_param_error(ctx, strstr(bad, "sp_") == bad ? P_SP_HI : P_PV_HI, "%s", bad);
+  fdi_status rs = fdi_loop_init_ranges(&s->loop, ctx, P_PV_LO); /* PV_LO .. SP_HI in order */
+  if (rs != FDI_OK) return rs;
   if (!(p[P_DV_LO].real < p[P_DV_HI].real))
     return fdi_param_error(ctx, P_DV_HI, "dv_hi must exceed dv_lo");
   s->dv_lo = p[P_DV_LO].real, s->dv_hi = p[P_DV_HI].real;
@@ -386,7 +385,6 @@ static void pfc_step(void *state, const fdi_io *io) {
     } else {
       /* a law that asks for more than a hundred spans: a glitch in PV or SP; hold */
       q = FDI_UNCERTAIN;
-      l->out_of_range++;
     }
   }
   s->mv = mv;

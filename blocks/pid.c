@@ -268,9 +268,8 @@ static fdi_status pid_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_OUT_MAX, "out_max must exceed out_min");
   fdi_loop_init(&s->loop, p[P_MODE].integer, p[P_PV_TRACK].integer, p[P_BAD_PV].integer,
                 p[P_SP].real, p[P_OUT_MIN].real, p[P_OUT_MAX].real, p[P_RATE].real, Ts);
-  const char *bad = fdi_loop_set_ranges(&s->loop, p[P_PV_LO].real, p[P_PV_HI].real, p[P_SP_LO].real,
-                                        p[P_SP_HI].real);
-  if (bad) return fdi_param_error(ctx, strstr(bad, "sp_") == bad ? P_SP_HI : P_PV_HI, "%s", bad);
+  fdi_status rs = fdi_loop_init_ranges(&s->loop, ctx, P_PV_LO); /* PV_LO .. SP_HI in order */
+  if (rs != FDI_OK) return rs;
   s->out = p[P_OUT0].real;
   if (s->out < s->loop.out_min || s->out > s->loop.out_max)
     return fdi_param_error(ctx, P_OUT0, "out0 = %g is outside [out_min, out_max]", s->out);
@@ -305,8 +304,7 @@ static void pid_step(void *state, const fdi_io *io) {
      * glitch, not a process: BAD for the law, the integral and the derivative filter, so that
      * no finite burst leaves the loop wound up. */
     double e_try = s->sign * (sp - pv->v), gain = s->kp + s->ki * s->Ts + s->bd;
-    if (!(fabs(e_try) * gain <= FDI_LOOP_PLAUSIBLE_SPANS * (l->out_max - l->out_min)))
-      pv_ok = 0, l->out_of_range++;
+    if (!(fabs(e_try) * gain <= FDI_LOOP_PLAUSIBLE_SPANS * (l->out_max - l->out_min))) pv_ok = 0;
   }
   /* A slave that is GOOD (following) but achieved another value than the OUT sent is limited:
    * the last integral step is redone with what it achieved (back-calculation), and the law moves

@@ -385,6 +385,10 @@ static void test_parameter_errors_are_named(void **state) {
       {"form = \"parallel\"; K = 0.0; Ki = 1.0;", "'Tt': an integral without proportional"},
       {"out0 = 200.0;", "'out0': out0 = 200 is outside"},
       {"out_min = 5.0; out_max = 5.0;", "'out_max': out_max must exceed out_min"},
+      {"pv_lo = 5.0; pv_hi = 1.0;", "'pv_hi': pv_hi must exceed pv_lo"},
+      {"pv_lo = 0.0; pv_hi = 10.0; sp_lo = 8.0; sp_hi = 2.0;", "'sp_hi': sp_hi must exceed sp_lo"},
+      /* sp_hi left infinite takes pv_hi = 10: below sp_lo = 20 */
+      {"pv_lo = 0.0; pv_hi = 10.0; sp_lo = 20.0;", "'sp_hi': sp_hi must exceed sp_lo"},
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     char cfg[512];

@@ -83,14 +83,14 @@ static const fdi_param_desc params[] = {
     [P_NAMES] = {.name = "names",
                  .kind = FDI_PARAM_STRING_ARRAY,
                  .description = "one name per alarm (\"LT-101 level high\"); default block[i]"},
-    FDI_REAL_ARRAY_PARAM(P_PRIORITY, "priority", medium, FDI_HAS_MIN | FDI_HAS_MAX, 1, 4, NULL,
-                         "1 critical, 2 high, 3 medium, 4 low: one, or one per alarm"),
-    FDI_REAL_ARRAY_PARAM(P_LATCHING, "latching", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
-                         "1: stays latched after it clears until reset (one or per alarm)"),
-    FDI_REAL_ARRAY_PARAM(P_ON_DELAY, "on_delay", zero, FDI_HAS_MIN, 0, 0, "s",
-                         "the condition must hold this long to count (one or per alarm)"),
-    FDI_REAL_ARRAY_PARAM(P_OFF_DELAY, "off_delay", zero, FDI_HAS_MIN, 0, 0, "s",
-                         "it must stay clear this long to clear (one or per alarm)"),
+    FDI_ONE_OR_N_PARAM(P_PRIORITY, "priority", medium, FDI_HAS_MIN | FDI_HAS_MAX, 1, 4, NULL,
+                       "1 critical, 2 high, 3 medium, 4 low: one, or one per alarm"),
+    FDI_ONE_OR_N_PARAM(P_LATCHING, "latching", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
+                       "1: stays latched after it clears until reset (one or per alarm)"),
+    FDI_ONE_OR_N_PARAM(P_ON_DELAY, "on_delay", zero, FDI_HAS_MIN, 0, 0, "s",
+                       "the condition must hold this long to count (one or per alarm)"),
+    FDI_ONE_OR_N_PARAM(P_OFF_DELAY, "off_delay", zero, FDI_HAS_MIN, 0, 0, "s",
+                       "it must stay clear this long to clear (one or per alarm)"),
     [P_SHELVE_TIME] = {.name = "shelve_time",
                        .kind = FDI_PARAM_REAL,
                        .def = 3600.0,
@@ -102,10 +102,10 @@ static const fdi_param_desc params[] = {
                      .kind = FDI_PARAM_BOOL,
                      .def = 1,
                      .description = "a bad-quality alarm per channel, raised while IN[i] is BAD"},
-    FDI_REAL_ARRAY_PARAM(P_SUPPRESSIBLE, "suppressible", one, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
-                         "1: suppressed while SUPPRESS is nonzero (one or per alarm)"),
-    FDI_REAL_ARRAY_PARAM(P_OUT_OF_SERVICE, "out_of_service", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1,
-                         NULL, "1: starts out of service (one or per alarm)"),
+    FDI_ONE_OR_N_PARAM(P_SUPPRESSIBLE, "suppressible", one, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1, NULL,
+                       "1: suppressed while SUPPRESS is nonzero (one or per alarm)"),
+    FDI_ONE_OR_N_PARAM(P_OUT_OF_SERVICE, "out_of_service", zero, FDI_HAS_MIN | FDI_HAS_MAX, 0, 1,
+                       NULL, "1: starts out of service (one or per alarm)"),
     [P_STANDING] = {.name = "standing_time",
                     .kind = FDI_PARAM_REAL,
                     .def = 86400.0,
@@ -195,8 +195,6 @@ static size_t alarm_extra(const fdi_param_value *p, double dt) {
   return records * sizeof(alarm_record) + 2 * n * sizeof(double);
 }
 
-static double elem(const double *a, int len, int i) { return a[len == 1 ? 0 : i]; }
-
 static void alarm_reset(void *state) {
   alarm_state *s = state;
   for (int i = 0; i < s->n_total; i++) {
@@ -237,9 +235,8 @@ static fdi_status alarm_init(void *state, fdi_init_ctx *ctx) {
   s->n_total = p[P_BAD_ALARM].integer ? 2 * n : n;
   s->rec = ctx->extra;
   s->last_edge = (double *)(s->rec + s->n_total);
-  s->on_delay = p[P_ON_DELAY].array, s->n_on_delay = p[P_ON_DELAY].len;
-  s->off_delay = p[P_OFF_DELAY].array, s->n_off_delay = p[P_OFF_DELAY].len;
-  s->suppressible = p[P_SUPPRESSIBLE].array, s->n_suppressible = p[P_SUPPRESSIBLE].len;
+  s->on_delay = &p[P_ON_DELAY], s->off_delay = &p[P_OFF_DELAY];
+  s->suppressible = &p[P_SUPPRESSIBLE];
   s->shelve_time = p[P_SHELVE_TIME].real;
   s->standing_time = p[P_STANDING].real;
   s->chatter_n = (int)p[P_CHATTER_N].integer;
@@ -258,9 +255,9 @@ static fdi_status alarm_init(void *state, fdi_init_ctx *ctx) {
       snprintf(r->name + used, sizeof r->name - used, " bad quality");
     }
     r->quality = i >= n;
-    r->priority = (int)elem(p[P_PRIORITY].array, p[P_PRIORITY].len, ch);
-    r->latching = !r->quality && elem(p[P_LATCHING].array, p[P_LATCHING].len, ch) != 0.0;
-    r->removed_cfg = elem(p[P_OUT_OF_SERVICE].array, p[P_OUT_OF_SERVICE].len, ch) != 0.0;
+    r->priority = (int)fdi_param_elem(&p[P_PRIORITY], ch);
+    r->latching = !r->quality && fdi_param_elem(&p[P_LATCHING], ch) != 0.0;
+    r->removed_cfg = fdi_param_elem(&p[P_OUT_OF_SERVICE], ch) != 0.0;
   }
   alarm_reset(s);
   return FDI_OK;
@@ -426,13 +423,13 @@ static void alarm_step(void *state, const fdi_io *io) {
   for (int i = 0; i < s->n; i++) {
     const fdi_signal *in = &io->in[I_IN][i];
     int usable = fdi_usable(in);
-    double on = elem(s->on_delay, s->n_on_delay, i), off = elem(s->off_delay, s->n_off_delay, i);
+    double on = fdi_param_elem(s->on_delay, i), off = fdi_param_elem(s->off_delay, i);
     alarm_record *r = &s->rec[i];
     filter(r, usable ? in->v != 0.0 : r->raw, t, on, off);
     int ack = ack_all | rising(&s->last_edge[2 * i], io, I_ACK_EACH, i);
     if (rising(&s->last_edge[2 * i + 1], io, I_SHELVE, i))
       fdi_alarm_queue(s, i, ALARM_CMD_SHELVE, 0);
-    int sup = suppress && elem(s->suppressible, s->n_suppressible, i) != 0.0;
+    int sup = suppress && fdi_param_elem(s->suppressible, i) != 0.0;
     step_record(s, i, t, ack, sup, &first);
     r->seen |= (uint8_t)usable;
     if (s->n_total > s->n) {

@@ -8,6 +8,7 @@
 #include <stdint.h>
 
 #include "fdi/alarms.h"
+#include "fdi/block.h"
 
 #define FDI_ALARM_NAME_LEN    80
 #define FDI_ALARM_RING        128 /* annunciations remembered for the rolling 10-minute rate */
@@ -55,12 +56,10 @@ typedef struct {
   double last_ack;
   double *last_edge; /* per-record previous ACK_EACH / SHELVE inputs, 2 per process alarm */
   alarm_record *rec;
-  const double *on_delay, *off_delay; /* per process alarm (1 or n elements) */
-  int n_on_delay, n_off_delay;
+  const fdi_param_value *on_delay, *off_delay; /* per process alarm (1 or n elements) */
   double shelve_time, standing_time, chatter_window;
   int chatter_n, flood_on, flood_off;
-  const double *suppressible;
-  int n_suppressible;
+  const fdi_param_value *suppressible;
   /* rolling annunciation times (for the rate and floods), oldest first from head */
   double ring[FDI_ALARM_RING];
   int ring_head, ring_count;

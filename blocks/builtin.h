@@ -7,19 +7,6 @@
 
 #include "fdi/block.h"
 
-/* A real-array parameter: one value for every element, or one per element (fdi_param_one_or_n). */
-#define FDI_REAL_ARRAY_PARAM(id, nm, def, lim, lo, hi, un, text)                                   \
-  [id] = {.name = nm,                                                                              \
-          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
-          .def_array = def,                                                                        \
-          .def_array_len = 1,                                                                      \
-          .min_len = 1,                                                                            \
-          .limits = lim,                                                                           \
-          .min = lo,                                                                               \
-          .max = hi,                                                                               \
-          .unit = un,                                                                              \
-          .description = text}
-
 extern const fdi_block_type fdi_type_constant;
 extern const fdi_block_type fdi_type_input;
 /* Whether the input block refuses value v for element elem (not finite, or outside lo/hi). */

@@ -26,20 +26,12 @@ static const fdi_param_desc params[] = {
                    .kind = FDI_PARAM_REAL,
                    .def = 0.0,
                    .description = "value before the first write (quality BAD)"},
-    [P_LO] = {.name = "lo",
-              .kind = FDI_PARAM_REAL_ARRAY,
-              .def_array = minus_inf,
-              .def_array_len = 1,
-              .min_len = 1,
-              .description = "lowest plausible value, one for all elements or one each: below "
-                             "it a written value is stored BAD (default: none)"},
-    [P_HI] = {.name = "hi",
-              .kind = FDI_PARAM_REAL_ARRAY,
-              .def_array = plus_inf,
-              .def_array_len = 1,
-              .min_len = 1,
-              .description = "highest plausible value, one for all elements or one each "
-                             "(default: none)"},
+    FDI_ONE_OR_N_PARAM(P_LO, "lo", minus_inf, 0, 0, 0, NULL,
+                       "lowest plausible value, one for all elements or one each: below "
+                       "it a written value is stored BAD (default: none)"),
+    FDI_ONE_OR_N_PARAM(P_HI, "hi", plus_inf, 0, 0, 0, NULL,
+                       "highest plausible value, one for all elements or one each "
+                       "(default: none)"),
 };
 
 static const fdi_port_desc outputs[] = {

@@ -18,7 +18,7 @@ enum { O_HH, O_H, O_L, O_LL, O_LEVEL, O_INVALID };
 
 static const double plus_inf[] = {INFINITY}, minus_inf[] = {-INFINITY}, zero[] = {0.0};
 
-#define LIMIT(id, nm, def, what) FDI_REAL_ARRAY_PARAM(id, nm, def, 0, 0, 0, NULL, what)
+#define LIMIT(id, nm, def, what) FDI_ONE_OR_N_PARAM(id, nm, def, 0, 0, 0, NULL, what)
 
 static const fdi_param_desc params[] = {
     [P_WIDTH] = {.name = "width",
@@ -32,8 +32,8 @@ static const fdi_param_desc params[] = {
     LIMIT(P_H, "h", plus_inf, "high limit (+inf: none)"),
     LIMIT(P_L, "l", minus_inf, "low limit (-inf: none)"),
     LIMIT(P_LL, "ll", minus_inf, "low-low limit (-inf: none)"),
-    FDI_REAL_ARRAY_PARAM(P_DEADBAND, "deadband", zero, FDI_HAS_MIN, 0.0, 0, NULL,
-                         "a condition clears this far back inside its limit (PV units)"),
+    FDI_ONE_OR_N_PARAM(P_DEADBAND, "deadband", zero, FDI_HAS_MIN, 0.0, 0, NULL,
+                       "a condition clears this far back inside its limit (PV units)"),
 };
 
 static const fdi_port_desc inputs[] = {

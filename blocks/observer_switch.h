@@ -41,22 +41,13 @@ enum { FDI_OBSERVER_SWITCH_N_PARAMS = 6 };
                   .max = 1.0,                                                                      \
                   .description = "switched: share of the estimate fed back once a fault is "       \
                                  "flagged"},                                                       \
-  [(MODE) + 2] = {.name = "mu",                                                                    \
-                  .kind = FDI_PARAM_REAL_ARRAY,                                                    \
-                  .def_array = fdi_observer_zero,                                                  \
-                  .def_array_len = 1,                                                              \
-                  .min_len = 1,                                                                    \
-                  .description = "mean of the nominal residual (RN = (R - mu) / (3 sigma)); one "  \
-                                 "value, or one per output"},                                      \
-  [(MODE) + 3] = {.name = "sigma",                                                                 \
-                  .kind = FDI_PARAM_REAL_ARRAY,                                                    \
-                  .def_array = fdi_observer_one,                                                   \
-                  .def_array_len = 1,                                                              \
-                  .min_len = 1,                                                                    \
-                  .limits = FDI_HAS_MIN | FDI_MIN_OPEN,                                            \
-                  .min = 0.0,                                                                      \
-                  .description = "standard deviation of the nominal residual; one value, or one "  \
-                                 "per output"},                                                    \
+  FDI_ONE_OR_N_PARAM((MODE) + 2, "mu", fdi_observer_zero, 0, 0, 0, NULL,                           \
+                     "mean of the nominal residual (RN = (R - mu) / (3 sigma)); one value, or "    \
+                     "one per output"),                                                            \
+  FDI_ONE_OR_N_PARAM((MODE) + 3, "sigma", fdi_observer_one, FDI_HAS_MIN | FDI_MIN_OPEN, 0.0, 0,    \
+                     NULL,                                                                         \
+                     "standard deviation of the nominal residual; one value, or one per "          \
+                     "output"),                                                                    \
   [(MODE) + 4] = {.name = "limit",                                                                 \
                   .kind = FDI_PARAM_REAL,                                                          \
                   .def = 1.0,                                                                      \

@@ -92,14 +92,9 @@ static const fdi_param_desc params[] = {
                   .min = 0.0,
                   .unit = "s",
                   .description = "how long S (and X) must have held still"},
-    [P_BAND_S] = {.name = "band_s",
-                  .kind = FDI_PARAM_REAL_ARRAY,
-                  .def_array = (const double[]){0.0},
-                  .def_array_len = 1,
-                  .limits = FDI_HAS_MIN,
-                  .min = 0.0,
-                  .description = "largest move of each S over settle_time (one value or one per "
-                                 "S)"},
+    FDI_ONE_OR_N_PARAM(P_BAND_S, "band_s", (const double[]){0.0}, FDI_HAS_MIN, 0.0, 0, NULL,
+                       "largest move of each S over settle_time (one value or one per "
+                       "S)"),
     [P_BAND_X] = {.name = "band_x",
                   .kind = FDI_PARAM_REAL,
                   .def = 0.0,

@@ -264,6 +264,34 @@ typedef struct fdi_block_type {
 
 #define FDI_COUNT(array) ((int)(sizeof(array) / sizeof((array)[0])))
 
+/* The descriptor of a real-array parameter given either as one value for every element or as
+ * one value per element: the one way to declare it (check the length with fdi_param_one_or_n at
+ * init, read element i with fdi_param_elem). def: a one-element default; lim, lo, hi: the range
+ * of every element (fdi_param_desc.limits, min, max); unit may be NULL. */
+#define FDI_ONE_OR_N_PARAM(id, nm, def, lim, lo, hi, un, text)                                     \
+  [id] = {.name = nm,                                                                              \
+          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
+          .def_array = def,                                                                        \
+          .def_array_len = 1,                                                                      \
+          .min_len = 1,                                                                            \
+          .limits = lim,                                                                           \
+          .min = lo,                                                                               \
+          .max = hi,                                                                               \
+          .unit = un,                                                                              \
+          .description = text}
+
+/* The same without a default: the config must give it. */
+#define FDI_ONE_OR_N_REQUIRED(id, nm, lim, lo, hi, un, text)                                       \
+  [id] = {.name = nm,                                                                              \
+          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
+          .required = 1,                                                                           \
+          .min_len = 1,                                                                            \
+          .limits = lim,                                                                           \
+          .min = lo,                                                                               \
+          .max = hi,                                                                               \
+          .unit = un,                                                                              \
+          .description = text}
+
 /* Element i of a real-array parameter given either as one value for all elements or as one
  * value per element (check the length with fdi_param_one_or_n at init). */
 static inline double fdi_param_elem(const fdi_param_value *v, int i) {

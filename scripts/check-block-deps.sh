@@ -11,6 +11,7 @@ for f in blocks/*.c blocks/*.h; do
     [ "$hdr" = fdi/alarms.h ] && continue # types and declarations only
     [ "$hdr" = fdi/rng.h ] && continue    # the generator the blocks implement (blocks/rng.c)
     [ "$hdr" = fdi/frm.h ] && continue    # the relational model blocks/frm.c implements
+    [ "$hdr" = export.h ] && continue      # FDI_API, a macro (fdi/export.h)
     [ -f "blocks/$hdr" ] && continue
     if ! [[ "$hdr" =~ $allowed ]]; then
       echo "check-block-deps: $f includes <$hdr>: blocks may use the C standard library and libm only" >&2

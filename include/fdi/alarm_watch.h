@@ -8,6 +8,8 @@
 #ifndef FDI_ALARM_WATCH_H
 #define FDI_ALARM_WATCH_H
 
+#include "export.h"
+
 #include <stdio.h>
 
 #include "alarms.h"
@@ -25,14 +27,14 @@ typedef void (*fdi_alarm_change_fn)(void *user, int block, int index, const fdi_
 
 /* onset: the time a fault is known to start (a test, a demonstration), NAN when unknown. NULL
  * when out of memory; a diagram without alarm blocks gives a watch that reports nothing. */
-fdi_alarm_watch *fdi_alarm_watch_new(const fdi_engine *e, double onset);
-void fdi_alarm_watch_free(fdi_alarm_watch *w);
+FDI_API fdi_alarm_watch *fdi_alarm_watch_new(const fdi_engine *e, double onset);
+FDI_API void fdi_alarm_watch_free(fdi_alarm_watch *w);
 /* After each tick: t is the time of the scan that ran. */
-void fdi_alarm_watch_scan(fdi_alarm_watch *w, double t, fdi_alarm_change_fn fn, void *user);
-int fdi_alarm_watch_boards(const fdi_alarm_watch *w);  /* alarm blocks followed */
-long fdi_alarm_watch_raised(const fdi_alarm_watch *w); /* annunciations seen so far */
+FDI_API void fdi_alarm_watch_scan(fdi_alarm_watch *w, double t, fdi_alarm_change_fn fn, void *user);
+FDI_API int fdi_alarm_watch_boards(const fdi_alarm_watch *w);  /* alarm blocks followed */
+FDI_API long fdi_alarm_watch_raised(const fdi_alarm_watch *w); /* annunciations seen so far */
 /* The summary, lines starting with prefix ("fdi run: "). Nothing when there are no boards. */
-void fdi_alarm_watch_report(const fdi_alarm_watch *w, FILE *out, const char *prefix);
+FDI_API void fdi_alarm_watch_report(const fdi_alarm_watch *w, FILE *out, const char *prefix);
 
 #ifdef __cplusplus
 }

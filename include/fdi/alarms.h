@@ -15,6 +15,8 @@
 #ifndef FDI_ALARMS_H
 #define FDI_ALARMS_H
 
+#include "export.h"
+
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -79,23 +81,25 @@ typedef struct fdi_alarm_info {
   double count; /* annunciations */
 } fdi_alarm_info;
 
-const char *fdi_alarm_state_str(int state); /* "normal", "unack", ... ; "?" when out of range */
-const char *fdi_alarm_priority_str(int priority); /* "critical", "high", "medium", "low" */
+/* "normal", "unack", ... ; "?" when out of range */
+FDI_API const char *fdi_alarm_state_str(int state);
+/* "critical", "high", "medium", "low" */
+FDI_API const char *fdi_alarm_priority_str(int priority);
 
 struct fdi_engine;
 /* Alarms of block `block` (fdi_engine_find_block), -1 when it is not an alarm board (a type
  * without the alarm_board capability of fdi/block.h). */
-int fdi_alarm_count(const struct fdi_engine *e, int block);
+FDI_API int fdi_alarm_count(const struct fdi_engine *e, int block);
 /* Index of the alarm called name in block `block`, or named by its 0-based index ("2"), -1. */
-int fdi_alarm_find(const struct fdi_engine *e, int block, const char *name);
-int fdi_alarm_get(const struct fdi_engine *e, int block, int i, fdi_alarm_info *info);
-int fdi_alarm_get_metrics(const struct fdi_engine *e, int block, fdi_alarm_metrics *m);
+FDI_API int fdi_alarm_find(const struct fdi_engine *e, int block, const char *name);
+FDI_API int fdi_alarm_get(const struct fdi_engine *e, int block, int i, fdi_alarm_info *info);
+FDI_API int fdi_alarm_get_metrics(const struct fdi_engine *e, int block, fdi_alarm_metrics *m);
 /* An operator's command to alarm i (-1: every alarm of the block): "ack" (acknowledge; resets a
  * latched alarm), "shelve" (for duration s, 0 the block's shelve_time; at most that), "unshelve",
  * "remove" (out of service), "restore". Applied at the block's next scan. 0 on success, else
  * negative with a message in err. */
-int fdi_alarm_command(struct fdi_engine *e, int block, const char *verb, int i, double duration,
-                      char *err, size_t len);
+FDI_API int fdi_alarm_command(struct fdi_engine *e, int block, const char *verb, int i,
+                              double duration, char *err, size_t len);
 
 #ifdef __cplusplus
 }

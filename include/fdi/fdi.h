@@ -21,6 +21,8 @@
 #ifndef FDI_FDI_H
 #define FDI_FDI_H
 
+#include "export.h"
+
 #include "block.h"
 #include "plugin.h"
 #include "alarms.h"
@@ -36,20 +38,22 @@ extern "C" {
 typedef struct fdi_registry fdi_registry;
 
 /* The library's version, "MAJOR.MINOR.PATCH" (the file VERSION; releases are tagged vVERSION). */
-const char *fdi_version(void);
+FDI_API const char *fdi_version(void);
 
 /* A registry holding the built-in types; a library of types adds its own to it (libfdi-sim:
  * fdi_sim_add_types). There is no process-wide registry: each engine has the one its load
  * options give, or makes its own. NULL when out of memory. */
-fdi_registry *fdi_registry_new(void);
-void fdi_registry_free(fdi_registry *reg);
+FDI_API fdi_registry *fdi_registry_new(void);
+FDI_API void fdi_registry_free(fdi_registry *reg);
 /* Adds one type; fails on a duplicate name or an incomplete descriptor. */
-fdi_status fdi_registry_add(fdi_registry *reg, const fdi_block_type *type, char *err, size_t len);
+FDI_API fdi_status fdi_registry_add(fdi_registry *reg, const fdi_block_type *type, char *err,
+                                    size_t len);
 /* dlopen()s a plugin and adds its types (see plugin.h). The registry keeps it open. */
-fdi_status fdi_registry_load_plugin(fdi_registry *reg, const char *path, char *err, size_t len);
-int fdi_registry_count(const fdi_registry *reg);
-const fdi_block_type *fdi_registry_at(const fdi_registry *reg, int i);
-const fdi_block_type *fdi_registry_find(const fdi_registry *reg, const char *name);
+FDI_API fdi_status fdi_registry_load_plugin(fdi_registry *reg, const char *path, char *err,
+                                            size_t len);
+FDI_API int fdi_registry_count(const fdi_registry *reg);
+FDI_API const fdi_block_type *fdi_registry_at(const fdi_registry *reg, int i);
+FDI_API const fdi_block_type *fdi_registry_find(const fdi_registry *reg, const char *name);
 
 /* ---- Engine --------------------------------------------------------------------------------- */
 
@@ -74,12 +78,13 @@ typedef struct {
 
 /* Loads and validates a config file; allocates every instance. NULL on error, with the message
  * ("FILE:LINE: what is wrong") in err. */
-fdi_engine *fdi_engine_load(const char *path, const fdi_load_options *opt, char *err, size_t len);
+FDI_API fdi_engine *fdi_engine_load(const char *path, const fdi_load_options *opt, char *err,
+                                    size_t len);
 /* The same from a string; `name` stands for the file name in messages. Plugin paths are
  * relative to the current directory. */
-fdi_engine *fdi_engine_load_string(const char *text, const char *name, const fdi_load_options *opt,
-                                   char *err, size_t len);
-void fdi_engine_free(fdi_engine *e);
+FDI_API fdi_engine *fdi_engine_load_string(const char *text, const char *name,
+                                           const fdi_load_options *opt, char *err, size_t len);
+FDI_API void fdi_engine_free(fdi_engine *e);
 
 /* A reference to one signal element: "block.PORT" (element 0) or "block.PORT[i]". */
 typedef struct {
@@ -89,54 +94,54 @@ typedef struct {
 } fdi_ref;
 
 /* Resolves "block.PORT" or "block.PORT[i]". On failure the reason is fdi_engine_error(e). */
-fdi_status fdi_engine_find(fdi_engine *e, const char *name, fdi_ref *ref);
+FDI_API fdi_status fdi_engine_find(fdi_engine *e, const char *name, fdi_ref *ref);
 /* Reads an output or input element. */
-fdi_signal fdi_engine_read(const fdi_engine *e, fdi_ref ref);
+FDI_API fdi_signal fdi_engine_read(const fdi_engine *e, fdi_ref ref);
 /* The config's label of a signal element ("h1 [mm]", from `labels`), NULL when it has none. */
-const char *fdi_engine_label(const fdi_engine *e, fdi_ref ref);
+FDI_API const char *fdi_engine_label(const fdi_engine *e, fdi_ref ref);
 /* Width of the port a reference points into (1 for a scalar port, 0 for a bad reference). */
-int fdi_engine_port_width(const fdi_engine *e, fdi_ref ref);
+FDI_API int fdi_engine_port_width(const fdi_engine *e, fdi_ref ref);
 /* Writes an output of an `input` block: how a host feeds the diagram. Refused elsewhere. A value
  * that is not finite, or outside the block's lo/hi, is stored with quality BAD (read it back to
  * see whether it was taken). */
-fdi_status fdi_engine_write(fdi_engine *e, fdi_ref ref, double value, fdi_quality q);
+FDI_API fdi_status fdi_engine_write(fdi_engine *e, fdi_ref ref, double value, fdi_quality q);
 
 /* Advances one base tick: runs every task due at this tick, in the order the config declares
  * them. FDI_ERR_RUNTIME when a block raised a fault (message in fdi_engine_error()). */
-fdi_status fdi_engine_tick(fdi_engine *e);
+FDI_API fdi_status fdi_engine_tick(fdi_engine *e);
 /* A tick in two halves, for hosts that exchange signals between them (a plant process that
  * publishes its sensors, then waits for the commands of the same sample): _begin runs the
  * steps of every task due, _end the updates of blocks without direct feedthrough (plants,
  * delays) and advances the tick. fdi_engine_tick is _begin then _end. */
-fdi_status fdi_engine_tick_begin(fdi_engine *e);
-fdi_status fdi_engine_tick_end(fdi_engine *e);
+FDI_API fdi_status fdi_engine_tick_begin(fdi_engine *e);
+FDI_API fdi_status fdi_engine_tick_end(fdi_engine *e);
 /* Runs one scan of one task now, whatever the tick. */
-fdi_status fdi_engine_run_task(fdi_engine *e, int task);
+FDI_API fdi_status fdi_engine_run_task(fdi_engine *e, int task);
 /* Runs n ticks, in virtual time (speed <= 0: as fast as possible) or paced by the wall clock
  * (speed > 0: 1 = real time, 2 = twice as fast). Stops early on a fault. A paced schedule
  * carries over from the previous call when this one continues it (same speed, next tick), so
  * calling it one tick at a time is paced too. */
-fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed);
+FDI_API fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed);
 /* Back to the state after load: every block reset, time zero, statistics cleared. */
-void fdi_engine_reset(fdi_engine *e);
+FDI_API void fdi_engine_reset(fdi_engine *e);
 
-double fdi_engine_time(const fdi_engine *e);      /* time of the next tick, s */
-double fdi_engine_base_tick(const fdi_engine *e); /* s */
-uint64_t fdi_engine_seed(const fdi_engine *e);
-const char *fdi_engine_error(const fdi_engine *e); /* last runtime error, "" when none */
+FDI_API double fdi_engine_time(const fdi_engine *e);      /* time of the next tick, s */
+FDI_API double fdi_engine_base_tick(const fdi_engine *e); /* s */
+FDI_API uint64_t fdi_engine_seed(const fdi_engine *e);
+FDI_API const char *fdi_engine_error(const fdi_engine *e); /* last runtime error, "" when none */
 
 /* ---- Introspection -------------------------------------------------------------------------- */
 
-int fdi_engine_block_count(const fdi_engine *e);
-const char *fdi_engine_block_name(const fdi_engine *e, int block);
-const fdi_block_type *fdi_engine_block_type(const fdi_engine *e, int block);
-int fdi_engine_find_block(const fdi_engine *e, const char *name); /* -1 when none */
+FDI_API int fdi_engine_block_count(const fdi_engine *e);
+FDI_API const char *fdi_engine_block_name(const fdi_engine *e, int block);
+FDI_API const fdi_block_type *fdi_engine_block_type(const fdi_engine *e, int block);
+FDI_API int fdi_engine_find_block(const fdi_engine *e, const char *name); /* -1 when none */
 /* Bytes the engine holds for one block instance: its state, its extra memory, its signal
  * buffers, parameters and bookkeeping (not what a block's init may allocate itself, such as a
  * plant's solver). */
-size_t fdi_engine_block_memory(const fdi_engine *e, int block);
+FDI_API size_t fdi_engine_block_memory(const fdi_engine *e, int block);
 /* A block's state, for analysis tools that know its type (see plant.h). */
-void *fdi_engine_block_state(const fdi_engine *e, int block);
+FDI_API void *fdi_engine_block_state(const fdi_engine *e, int block);
 
 typedef struct {
   const char *name;
@@ -154,18 +159,18 @@ typedef struct {
   uint64_t timed; /* scans whose execution time was measured: every stats_every-th (config) */
 } fdi_task_stats;
 
-int fdi_engine_task_count(const fdi_engine *e);
-fdi_status fdi_engine_task_info(const fdi_engine *e, int task, fdi_task_info *info);
-fdi_status fdi_engine_task_stats(const fdi_engine *e, int task, fdi_task_stats *stats);
-int fdi_engine_find_task(const fdi_engine *e, const char *name);
+FDI_API int fdi_engine_task_count(const fdi_engine *e);
+FDI_API fdi_status fdi_engine_task_info(const fdi_engine *e, int task, fdi_task_info *info);
+FDI_API fdi_status fdi_engine_task_stats(const fdi_engine *e, int task, fdi_task_stats *stats);
+FDI_API int fdi_engine_find_task(const fdi_engine *e, const char *name);
 
 /* Signals the config asks `fdi sim` to record (sim.record), and how many scans (sim.ticks). */
-int fdi_engine_record_count(const fdi_engine *e);
-const char *fdi_engine_record_name(const fdi_engine *e, int i);
-uint64_t fdi_engine_sim_ticks(const fdi_engine *e); /* 0 when the config gives none */
+FDI_API int fdi_engine_record_count(const fdi_engine *e);
+FDI_API const char *fdi_engine_record_name(const fdi_engine *e, int i);
+FDI_API uint64_t fdi_engine_sim_ticks(const fdi_engine *e); /* 0 when the config gives none */
 
-const char *fdi_status_str(fdi_status s);
-const char *fdi_quality_str(fdi_quality q);
+FDI_API const char *fdi_status_str(fdi_status s);
+FDI_API const char *fdi_quality_str(fdi_quality q);
 
 #ifdef __cplusplus
 }
@@ -174,7 +179,7 @@ const char *fdi_quality_str(fdi_quality q);
  * insertions, deletions, substitutions, transpositions), when close enough to be a slip: at
  * most one edit for short words, a third of the length for long ones. NULL when none is. For a
  * host's own "did you mean" (the fdi program's commands use it, as the loader does for names). */
-const char *fdi_nearest(const char *word, int n, const char *(*name_at)(const void *, int),
-                        const void *ctx);
+FDI_API const char *fdi_nearest(const char *word, int n, const char *(*name_at)(const void *, int),
+                                const void *ctx);
 
 #endif /* FDI_FDI_H */

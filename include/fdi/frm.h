@@ -13,6 +13,8 @@
 #ifndef FDI_FRM_H
 #define FDI_FRM_H
 
+#include "export.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -21,13 +23,13 @@ enum { FDI_FRM_MAX_REGRESSORS = 8, FDI_FRM_MAX_SETS = 16, FDI_FRM_MAX_FIRED = 25
 
 /* Membership of x in the partition c[0..s-1]: sets *lo (1 - *w) and *lo + 1 (*w), w in [0, 1);
  * w = 0 means set *lo alone. Returns 1 when x lies outside [c[0], c[s-1]] (then clamped). */
-int fdi_frm_fuzzify(const double *c, int s, double x, int *lo, double *w);
+FDI_API int fdi_frm_fuzzify(const double *c, int s, double x, int *lo, double *w);
 
 /* The fired cells of X for regressor values x[0..n-1] (cores of regressor i at cores +
  * offset[i], s[i] sets): cell indices and product memberships (summing to 1), their count as the
  * return value; *outside is set when some x_i left its universe. */
-int fdi_frm_fire(int n, const int *s, const double *cores, const int *offset, const double *x,
-                 int *cell, double *w, int *outside);
+FDI_API int fdi_frm_fire(int n, const int *s, const double *cores, const int *offset,
+                         const double *x, int *cell, double *w, int *outside);
 
 /* Output fuzzy set Y_j = min(1, sum_fired w R[cell][j]) (product, bounded sum) over s_y sets,
  * and its centroid sum Y_j a_j m_j / sum Y_j a_j into *yhat when that sum is positive: with
@@ -35,12 +37,13 @@ int fdi_frm_fire(int n, const int *s, const double *cores, const int *offset, co
  * fuzzification; with a and m from fdi_frm_set_moments, the exact centroid of the output fuzzy
  * set sum_j Y_j mu_j(y) over the bounded universe [c_1, c_s]. Returns sum Y_j (about 1 inside
  * the identified region, 0 where no identified cell fired). Y may be NULL. */
-double fdi_frm_compose(const double *R, int s_y, const double *m, const double *a, int fired,
-                       const int *cell, const double *w, double *Y, double *yhat);
+FDI_API double fdi_frm_compose(const double *R, int s_y, const double *m, const double *a,
+                               int fired, const int *cell, const double *w, double *Y,
+                               double *yhat);
 
 /* Area a_j and centroid m_j of each triangular set of partition c (s sets) on [c_1, c_s]: the
  * end sets are half triangles. */
-void fdi_frm_set_moments(const double *c, int s, double *a, double *m);
+FDI_API void fdi_frm_set_moments(const double *c, int s, double *a, double *m);
 
 #ifdef __cplusplus
 }

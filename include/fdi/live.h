@@ -6,6 +6,8 @@
 #ifndef FDI_LIVE_H
 #define FDI_LIVE_H
 
+#include "export.h"
+
 #include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -57,7 +59,7 @@ typedef struct {
 
 /* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or a signal
  * stops it. Returns the exit status: 0, 1 (run failed, peer lost), 2 (usage), 3 (config). */
-int fdi_live_main(int is_plant, const fdi_live_options *o);
+FDI_API int fdi_live_main(int is_plant, const fdi_live_options *o);
 
 /* An operator's command to a live diagram's alarm block (`fdi alarm`): publishes one
  * fdi.alarm_command_t on channel (NULL: FDI_ALARM_COMMANDS) at url (NULL: LCM's default) and
@@ -66,21 +68,22 @@ int fdi_live_main(int is_plant, const fdi_live_options *o);
  * signed with operator_id's key (NULL: $FDI_LCM_KEYS; none: sent unsigned, and a diagram with a
  * key refuses it). Returns 0 applied (or sent,
  * not waiting), 1 refused by the diagram, -1 not sent or no answer; err says which, and why. */
-int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
-                                const char *alarm, const char *command, double duration,
-                                const char *operator_id, const char *keys, double wait, char *err,
-                                size_t len);
+FDI_API int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
+                                        const char *alarm, const char *command, double duration,
+                                        const char *operator_id, const char *keys, double wait,
+                                        char *err, size_t len);
 
 /* Listens on channel (NULL: FDI_ALARMS) for wait seconds and prints the latest state of every
  * alarm heard, one line each: with a key file (keys, else $FDI_LCM_KEYS), only alarms whose tag
  * verifies (the others are
  * counted on standard error). Returns how many were heard, or -1 with a message in err. */
-int fdi_live_list_alarms(const char *url, const char *channel, const char *keys, double wait,
-                         FILE *out, char *err, size_t len);
+FDI_API int fdi_live_list_alarms(const char *url, const char *channel, const char *keys,
+                                 double wait, FILE *out, char *err, size_t len);
 
 /* Writes a new key file at path (mode 0600, never over an existing file) with a random 32-byte
  * key for each of the n names (`fdi keygen`). 0, or -1 with a message in err. */
-int fdi_live_keygen(const char *path, const char *const *names, int n, char *err, size_t len);
+FDI_API int fdi_live_keygen(const char *path, const char *const *names, int n, char *err,
+                            size_t len);
 
 #ifdef __cplusplus
 }

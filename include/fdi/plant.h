@@ -23,6 +23,8 @@
 #ifndef FDI_PLANT_H
 #define FDI_PLANT_H
 
+#include "export.h"
+
 #include "block.h"
 
 #ifdef __cplusplus
@@ -75,7 +77,7 @@ enum {
   FDI_PLANT_N_COMMON
 };
 
-extern const char *const fdi_plant_methods[]; /* "bdf", "adams", NULL */
+FDI_API extern const char *const fdi_plant_methods[]; /* "bdf", "adams", NULL */
 
 /* The parameters every plant has; a model whose default integrator is not BDF names its own
  * with FDI_PLANT_COMMON_PARAMS_WITH("erk"). */
@@ -115,14 +117,14 @@ extern const char *const fdi_plant_methods[]; /* "bdf", "adams", NULL */
                              .description = "transport delay on every input"}
 
 /* Block entry points shared by every plant type. */
-fdi_status fdi_plant_init(void *state, fdi_init_ctx *ctx, const fdi_plant_model *model);
-void fdi_plant_step(void *state, const fdi_io *io);
-void fdi_plant_update(void *state, const fdi_io *io);
-void fdi_plant_reset(void *state);
-void fdi_plant_destroy(void *state);
+FDI_API fdi_status fdi_plant_init(void *state, fdi_init_ctx *ctx, const fdi_plant_model *model);
+FDI_API void fdi_plant_step(void *state, const fdi_io *io);
+FDI_API void fdi_plant_update(void *state, const fdi_io *io);
+FDI_API void fdi_plant_reset(void *state);
+FDI_API void fdi_plant_destroy(void *state);
 
 /* The plant capability (fdi/block.h) every plant type has: model, data, state, input, stats. */
-extern const fdi_plant_ops fdi_plant_capability;
+FDI_API extern const fdi_plant_ops fdi_plant_capability;
 
 /* The block state of a plant: a handle to memory the adapter allocates at init. */
 typedef struct fdi_plant fdi_plant;
@@ -160,30 +162,31 @@ typedef struct fdi_plant_stats {
   long root_events;   /* switching surfaces crossed (the restarts they caused are in restarts) */
   const char *solver; /* "CVODE BDF", "CVODE Adams" or "ARKODE ERK" (the method parameter) */
 } fdi_plant_stats;
-fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st);
+FDI_API fdi_status fdi_plant_get_stats(const void *state, fdi_plant_stats *st);
 
 /* The model and its current state and applied input, for a plant block's state pointer. */
-const fdi_plant_model *fdi_plant_model_of(const void *state);
-const void *fdi_plant_data_of(const void *state);
-const double *fdi_plant_state_of(const void *state);
-const double *fdi_plant_input_of(const void *state);
+FDI_API const fdi_plant_model *fdi_plant_model_of(const void *state);
+FDI_API const void *fdi_plant_data_of(const void *state);
+FDI_API const double *fdi_plant_state_of(const void *state);
+FDI_API const double *fdi_plant_input_of(const void *state);
 
 /* Linearisation at (x, u) over the nd dynamic states: A (nd x nd), B (nd x m), C (p x nd),
  * D (p x m), row-major; from the model's analytic Jacobians (jac, jac_u, output_jac) where it
  * has them, else by central differences. `analytic` (may be NULL) gets, for A, B, C, D in turn,
  * 1 where the model's Jacobian gave the matrix. */
-fdi_status fdi_plant_linearize(const fdi_plant_model *m, const void *data, const double *x,
-                               const double *u, double *A, double *B, double *C, double *D);
-fdi_status fdi_plant_linearize_how(const fdi_plant_model *m, const void *data, const double *x,
-                                   const double *u, double *A, double *B, double *C, double *D,
-                                   int *analytic);
-/* The same by central differences only (to check a model's Jacobians against). */
-fdi_status fdi_plant_linearize_numeric(const fdi_plant_model *m, const void *data, const double *x,
+FDI_API fdi_status fdi_plant_linearize(const fdi_plant_model *m, const void *data, const double *x,
                                        const double *u, double *A, double *B, double *C, double *D);
+FDI_API fdi_status fdi_plant_linearize_how(const fdi_plant_model *m, const void *data,
+                                           const double *x, const double *u, double *A, double *B,
+                                           double *C, double *D, int *analytic);
+/* The same by central differences only (to check a model's Jacobians against). */
+FDI_API fdi_status fdi_plant_linearize_numeric(const fdi_plant_model *m, const void *data,
+                                               const double *x, const double *u, double *A,
+                                               double *B, double *C, double *D);
 /* The inputs that hold x at rest (dx/dt = 0 over the dynamic states), by Gauss-Newton from the
  * guess in u. Returns the norm of dx/dt left, in state units per second. */
-double fdi_plant_equilibrium(const fdi_plant_model *m, const void *data, const double *x,
-                             double *u);
+FDI_API double fdi_plant_equilibrium(const fdi_plant_model *m, const void *data, const double *x,
+                                     double *u);
 
 #ifdef __cplusplus
 }

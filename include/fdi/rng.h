@@ -8,6 +8,8 @@
 #ifndef FDI_RNG_H
 #define FDI_RNG_H
 
+#include "export.h"
+
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -20,14 +22,14 @@ typedef struct {
   int has_spare;
 } fdi_rng;
 
-void fdi_rng_seed(fdi_rng *r, uint64_t seed);
-uint64_t fdi_rng_next(fdi_rng *r);
+FDI_API void fdi_rng_seed(fdi_rng *r, uint64_t seed);
+FDI_API uint64_t fdi_rng_next(fdi_rng *r);
 /* Uniform on (0, 1]: never 0, so log() is safe. */
-double fdi_rng_uniform(fdi_rng *r);
+FDI_API double fdi_rng_uniform(fdi_rng *r);
 /* Standard normal N(0, 1). */
-double fdi_rng_normal(fdi_rng *r);
+FDI_API double fdi_rng_normal(fdi_rng *r);
 /* splitmix64 step: also used to derive per-instance seeds. */
-uint64_t fdi_splitmix64(uint64_t *state);
+FDI_API uint64_t fdi_splitmix64(uint64_t *state);
 
 #ifdef __cplusplus
 }

@@ -10,6 +10,8 @@
 #ifndef FDI_SIM_H
 #define FDI_SIM_H
 
+#include "export.h"
+
 #include "fdi.h"
 
 #ifdef __cplusplus
@@ -17,7 +19,7 @@ extern "C" {
 #endif
 
 /* Adds the plant types to reg. FDI_OK, or the registry's refusal (a name already there). */
-fdi_status fdi_sim_add_types(fdi_registry *reg);
+FDI_API fdi_status fdi_sim_add_types(fdi_registry *reg);
 
 #ifdef __cplusplus
 }

@@ -22,8 +22,9 @@ static const char *keys_path(const char *keys) {
   return keys ? keys : env && *env ? env : NULL;
 }
 
-int fdi_live_keygen(const char *path, const char *const *names, int n, char *err, size_t len) {
-  return fdi_auth_keygen(path, names, n, err, len);
+fdi_status fdi_live_keygen(const char *path, const char *const *names, int n, char *err,
+                           size_t len) {
+  return fdi_auth_keygen(path, names, n, err, len) ? FDI_ERR_IO : FDI_OK;
 }
 
 static lcm_t *open_lcm(const char *url, char *err, size_t len) {
@@ -68,10 +69,19 @@ static double now_s(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
-                                const char *alarm, const char *command, double duration,
-                                const char *operator_id, const char *keys, double wait, char *err,
-                                size_t len) {
+/* A note for the operator: to the host's report function, else standard error. */
+static void note(fdi_live_report_fn report, void *user, const char *line) {
+  if (report)
+    report(user, FDI_LIVE_EVENT, line);
+  else
+    fprintf(stderr, "%s\n", line);
+}
+
+fdi_status fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
+                                       const char *alarm, const char *command, double duration,
+                                       const char *operator_id, const char *keys, double wait,
+                                       fdi_live_report_fn report, void *user, char *err,
+                                       size_t len) {
   static const char *const verbs[] = {"ack", "reset", "shelve", "unshelve", "remove", "restore"};
   int known = 0;
   for (size_t i = 0; i < sizeof verbs / sizeof verbs[0]; i++)
@@ -79,27 +89,29 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
   if (!known) {
     snprintf(err, len, "unknown alarm command '%s': ack, reset, shelve, unshelve, remove, restore",
              command ? command : "");
-    return -1;
+    return FDI_ERR_ARG;
   }
   if (!(duration >= 0.0)) {
     snprintf(err, len, "a shelve duration is 0 or more seconds, not %g", duration);
-    return -1;
+    return FDI_ERR_ARG;
   }
   const char *who = operator_id && *operator_id ? operator_id : "operator";
   if (strlen(who) > FDI_WIRE_MAX_SENDER) {
     snprintf(err, len, "an operator's name is at most %d characters", FDI_WIRE_MAX_SENDER);
-    return -1;
+    return FDI_ERR_ARG;
   }
   /* signed with the operator's own key, so that the diagram knows who acted */
   fdi_auth *auth = NULL;
-  if (keys_path(keys) && !(auth = fdi_auth_load(keys_path(keys), who, err, len))) return -1;
+  if (keys_path(keys) && !(auth = fdi_auth_load(keys_path(keys), who, err, len)))
+    return FDI_ERR_CONFIG;
   if (!auth)
-    fprintf(stderr, "fdi alarm: no key file (--keys, FDI_LCM_KEYS): the command goes unsigned, "
-                    "and a diagram with a key refuses it (docs/security.md)\n");
+    note(report, user,
+         "fdi alarm: no key file (--keys, FDI_LCM_KEYS): the command goes unsigned, and a "
+         "diagram with a key refuses it (docs/security.md)");
   lcm_t *lcm = open_lcm(url, err, len);
   if (!lcm) {
     fdi_auth_free(auth);
-    return -1;
+    return FDI_ERR_IO;
   }
   const char *ch = channel ? channel : "FDI_ALARM_COMMANDS";
   char reply_ch[160];
@@ -128,23 +140,23 @@ int fdi_live_send_alarm_command(const char *url, const char *channel, const char
   fdi_auth_free(auth);
   if (rc != 0) {
     snprintf(err, len, "could not publish the command (LCM error %d)", rc);
-    return -1;
+    return FDI_ERR_IO;
   }
   if (!(wait > 0.0)) {
     snprintf(err, len, "sent (not waiting for an answer)");
-    return 0;
+    return FDI_OK;
   }
   if (!w.got) {
     snprintf(err, len,
              "no answer on %s within %g s: no diagram takes commands on %s, or it refused this "
              "one unheard (unsigned, or not authenticated: its log says which)",
              reply_ch, wait, ch);
-    return -1;
+    return FDI_ERR_IO;
   }
   snprintf(err, len, "%s at t = %.2f s%s%s (answered by '%s'%s)", w.applied ? "applied" : "refused",
            w.t, w.applied ? "" : ": ", w.reason, w.sender,
            w.verified ? ", authenticated" : ", NOT authenticated: no key for it here");
-  return w.applied ? 0 : 1;
+  return w.applied ? FDI_OK : FDI_ERR_RUNTIME; /* RUNTIME: the diagram refused it */
 }
 
 /* The latest message of each alarm heard, by block and index. */
@@ -201,21 +213,24 @@ static void on_alarm(const lcm_recv_buf_t *rb, const char *channel, void *user) 
   }
 }
 
-int fdi_live_list_alarms(const char *url, const char *channel, const char *keys, double wait,
-                         FILE *out, char *err, size_t len) {
+fdi_status fdi_live_list_alarms(const char *url, const char *channel, const char *keys, double wait,
+                                FILE *out, int *heard, fdi_live_report_fn report, void *user,
+                                char *err, size_t len) {
+  *heard = 0;
   heard_list h = {.cap = 1024};
-  if (keys_path(keys) && !(h.auth = fdi_auth_load(keys_path(keys), NULL, err, len))) return -1;
+  if (keys_path(keys) && !(h.auth = fdi_auth_load(keys_path(keys), NULL, err, len)))
+    return FDI_ERR_CONFIG;
   lcm_t *lcm = open_lcm(url, err, len);
   if (!lcm) {
     fdi_auth_free(h.auth);
-    return -1;
+    return FDI_ERR_IO;
   }
   h.a = calloc(1024, sizeof(heard_alarm));
   if (!h.a) {
     lcm_destroy(lcm);
     fdi_auth_free(h.auth);
     snprintf(err, len, "out of memory");
-    return -1;
+    return FDI_ERR_NOMEM;
   }
   lcm_subscribe(lcm, channel ? channel : "FDI_ALARMS", on_alarm, &h);
   for (double end = now_s() + wait, now; (now = now_s()) < end;)
@@ -231,15 +246,18 @@ int fdi_live_list_alarms(const char *url, const char *channel, const char *keys,
             a->name, fdi_alarm_priority_str(a->priority), fdi_alarm_state_str(a->state),
             a->active ? "yes" : "no", raised, a->t, a->shelved_until >= 0.0 ? " (shelved)" : "");
   }
-  if (h.malformed || h.unauthenticated)
-    fprintf(stderr,
-            "fdi alarm: %ld malformed and %ld unauthenticated or replayed messages ignored\n",
-            h.malformed, h.unauthenticated);
+  if (h.malformed || h.unauthenticated) {
+    char line[160];
+    snprintf(line, sizeof line,
+             "fdi alarm: %ld malformed and %ld unauthenticated or replayed messages ignored",
+             h.malformed, h.unauthenticated);
+    note(report, user, line);
+  }
   if (!h.auth)
-    fprintf(stderr,
-            "fdi alarm: no key file (FDI_LCM_KEYS, --keys): the list is not authenticated\n");
-  int n = h.n;
+    note(report, user,
+         "fdi alarm: no key file (FDI_LCM_KEYS, --keys): the list is not authenticated");
+  *heard = h.n;
   free(h.a);
   fdi_auth_free(h.auth);
-  return n;
+  return FDI_OK;
 }

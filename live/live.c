@@ -130,7 +130,9 @@ struct live {
   int n_pub;
   sub_link sub[MAX_LINKS];
   int n_sub;
-  FILE *log;         /* operator messages */
+  FILE *log;                 /* the terminal view's log pane while the view is up, else NULL */
+  fdi_live_report_fn report; /* the host's, or NULL: standard error */
+  void *report_user;
   int64_t last_done; /* diagram: the last sample answered, -1 before */
   int64_t current;   /* the sample of the scan under way */
   int is_plant;
@@ -173,6 +175,28 @@ struct live {
 /* The host asks a run to stop through fdi_live_options.stop (its signal handler sets it): the
  * library installs no handler and keeps no flag of its own. */
 static const volatile sig_atomic_t never_stop = 0;
+
+/* Every line the run has to say goes through here: to the host's report function when it gave
+ * one, into the terminal view's log pane while the view is up, else to standard error. */
+static void say(const live *L, fdi_live_report kind, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+static void say(const live *L, fdi_live_report kind, const char *fmt, ...) {
+  char line[2048];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(line, sizeof line, fmt, ap);
+  va_end(ap);
+  if (L->report) L->report(L->report_user, kind, line);
+  if (L->log) {
+    fprintf(L->log, "%s\n", line);
+    fflush(L->log);
+  } else if (!L->report) {
+    fprintf(stderr, "%s\n", line);
+  }
+}
 
 static double wall(void) {
   struct timespec ts;
@@ -557,15 +581,16 @@ static void reject(sub_link *k, size_t size, const char *fmt, ...) {
   k->rejected++;
   /* Say what each of the first rejections was, then only count them: a flood of garbage must
    * not flood the operator's log. */
-  if (!k->L->log || k->rejected > MAX_REJECT_LINES) return;
+  if (k->rejected > MAX_REJECT_LINES) return;
+  char why[512];
   va_list ap;
   va_start(ap, fmt);
-  fprintf(k->L->log, "lcm: %s: rejected a message (%zu bytes): ", k->channel, size);
-  vfprintf(k->L->log, fmt, ap);
-  fputc('\n', k->L->log);
+  vsnprintf(why, sizeof why, fmt, ap);
   va_end(ap);
+  say(k->L, FDI_LIVE_REJECTED, "lcm: %s: rejected a message (%zu bytes): %s", k->channel, size,
+      why);
   if (k->rejected == MAX_REJECT_LINES)
-    fprintf(k->L->log, "lcm: %s: further rejections are counted, not shown\n", k->channel);
+    say(k->L, FDI_LIVE_REJECTED, "lcm: %s: further rejections are counted, not shown", k->channel);
 }
 
 enum { ADMITTED, NOT_AUTHENTIC, REPLAYED };
@@ -627,11 +652,10 @@ static void rejoin(live *L, sub_link *k, int64_t peer_seq, int first) {
   k->newest = here - 1;
   k->far_count = 0;
   if (!first) k->rejoined++;
-  if (L->log)
-    fprintf(L->log, "t = %.2f s: %s: %s: its sample %lld is scan %lld from now on\n",
-            fdi_engine_time(L->e), k->channel,
-            first ? "the peer was already running" : "the peer restarted (a new run epoch)",
-            (long long)peer_seq, (long long)here);
+  say(L, FDI_LIVE_EVENT, "t = %.2f s: %s: %s: its sample %lld is scan %lld from now on",
+      fdi_engine_time(L->e), k->channel,
+      first ? "the peer was already running" : "the peer restarted (a new run epoch)",
+      (long long)peer_seq, (long long)here);
 }
 
 /* The newest sample the peer can have sent by now: lockstep, the one after the last answered;
@@ -803,7 +827,7 @@ static void send_datagram(live *L, const char *channel, int n) {
 static void comm_alarm(live *L, sub_link *k, int64_t seq, double t, const char *what) {
   k->in_alarm = 1;
   k->comm_alarms++;
-  if (L->log) fprintf(L->log, "t = %.2f s: COMMUNICATION ALARM: %s: %s\n", t, k->channel, what);
+  say(L, FDI_LIVE_EVENT, "t = %.2f s: COMMUNICATION ALARM: %s: %s", t, k->channel, what);
   fdi_alarm_t a = {.utime = fdi_auth_now_us(),
                    .seq = seq,
                    .t = t,
@@ -848,10 +872,9 @@ static void on_alarm_change(void *user, int block, int i, const fdi_alarm_info *
   for (int k = 0; k < L->n_pub; k++)
     if (L->pub[k].type == T_ALARM && L->pub[k].board == block)
       publish_board_alarm(L, &L->pub[k], i, a, L->current, t);
-  if (L->log)
-    fprintf(L->log, "t = %.2f s: alarm '%s' (%s, %s): %s%s\n", t, a->name,
-            fdi_engine_block_name(L->e, block), fdi_alarm_priority_str(a->priority),
-            fdi_alarm_state_str(a->state), a->active ? ", active" : "");
+  say(L, FDI_LIVE_EVENT, "t = %.2f s: alarm '%s' (%s, %s): %s%s", t, a->name,
+      fdi_engine_block_name(L->e, block), fdi_alarm_priority_str(a->priority),
+      fdi_alarm_state_str(a->state), a->active ? ", active" : "");
 }
 
 /* Refuses an operator's command: counted always, said for the first few (a flood of forged
@@ -864,17 +887,16 @@ static void refuse_command(live *L, const char *channel, size_t size, const char
 
 static void refuse_command(live *L, const char *channel, size_t size, const char *fmt, ...) {
   L->commands_refused++;
-  if (!L->log || L->commands_refused > MAX_REJECT_LINES) return;
+  if (L->commands_refused > MAX_REJECT_LINES) return;
+  char why[512];
   va_list ap;
   va_start(ap, fmt);
-  fprintf(L->log,
-          "t = %.2f s: lcm: %s: refused an alarm command (%zu bytes): ", fdi_engine_time(L->e),
-          channel, size);
-  vfprintf(L->log, fmt, ap);
-  fputc('\n', L->log);
+  vsnprintf(why, sizeof why, fmt, ap);
   va_end(ap);
+  say(L, FDI_LIVE_REJECTED, "t = %.2f s: lcm: %s: refused an alarm command (%zu bytes): %s",
+      fdi_engine_time(L->e), channel, size, why);
   if (L->commands_refused == MAX_REJECT_LINES)
-    fprintf(L->log, "lcm: %s: further refused commands are counted, not shown\n", channel);
+    say(L, FDI_LIVE_REJECTED, "lcm: %s: further refused commands are counted, not shown", channel);
 }
 
 /* The answer to an admitted command, on the reply channel: applied, or refused and why. */
@@ -941,11 +963,11 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
     L->commands_refused++;
   reply_command(L, &c, ok, why);
   int all = !c.alarm[0] || strcmp(c.alarm, "*") == 0;
-  if (L->log)
-    fprintf(L->log, "t = %.2f s: operator '%s' (%s): %s %s%s%s (%s)%s%s%s\n", fdi_engine_time(L->e),
-            c.operator_id, L->auth && !L->readonly ? "authenticated" : "NOT authenticated",
-            c.command, all ? "every alarm" : "'", all ? "" : c.alarm, all ? "" : "'", c.block,
-            for_text, ok ? "" : ": refused: ", why);
+  say(L, FDI_LIVE_EVENT, "t = %.2f s: operator '%s' (%s): %s %s%s%s (%s)%s%s%s",
+      fdi_engine_time(L->e), c.operator_id,
+      L->auth && !L->readonly ? "authenticated" : "NOT authenticated", c.command,
+      all ? "every alarm" : "'", all ? "" : c.alarm, all ? "" : "'", c.block, for_text,
+      ok ? "" : ": refused: ", why);
 }
 
 /* Writes values into the input block; a value the block refuses (outside its lo/hi, or not
@@ -957,11 +979,11 @@ static void write_inputs(live *L, sub_link *k, const double *v, const uint8_t *q
     fdi_engine_write(L->e, k->ref[j], v[j], (fdi_quality)qj);
     if (qj != FDI_BAD && fdi_engine_read(L->e, k->ref[j]).q == FDI_BAD) {
       k->out_of_range++;
-      if (L->log && k->out_of_range <= MAX_REJECT_LINES)
-        fprintf(L->log,
-                "t = %.2f s: %s: sample %lld: element %d = %g refused by '%s' (outside its "
-                "lo/hi, or not finite): BAD\n",
-                t, k->channel, (long long)seq, j, v[j], fdi_engine_block_name(L->e, k->block));
+      if (k->out_of_range <= MAX_REJECT_LINES)
+        say(L, FDI_LIVE_EVENT,
+            "t = %.2f s: %s: sample %lld: element %d = %g refused by '%s' (outside its "
+            "lo/hi, or not finite): BAD",
+            t, k->channel, (long long)seq, j, v[j], fdi_engine_block_name(L->e, k->block));
     }
   }
 }
@@ -979,7 +1001,7 @@ static void apply_sample(live *L, int64_t seq, double t) {
       k->ring_seq[slot] = -1;
       if (k->in_alarm) {
         k->in_alarm = 0;
-        if (L->log) fprintf(L->log, "t = %.2f s: communication on %s restored\n", t, k->channel);
+        say(L, FDI_LIVE_EVENT, "t = %.2f s: communication on %s restored", t, k->channel);
       }
     } else {
       for (int j = 0; j < k->width; j++)
@@ -1017,7 +1039,7 @@ static void apply_commands(live *L, int64_t seq, double t) {
       k->next = k->newest + 1;
       if (k->in_alarm) {
         k->in_alarm = 0;
-        if (L->log) fprintf(L->log, "t = %.2f s: communication on %s restored\n", t, k->channel);
+        say(L, FDI_LIVE_EVENT, "t = %.2f s: communication on %s restored", t, k->channel);
       }
       continue;
     }
@@ -1129,8 +1151,7 @@ static void publish_all(live *L, int64_t seq, double t) {
                        .n_candidates = nc,
                        .candidates = cands};
       if (!L->readonly) SEND_SIGNED(L, p->channel, &p->counter, fdi_alarm_t, &m);
-      if (L->log)
-        fprintf(L->log, "t = %.2f s: ALARM from %s: fault %d (%s)\n", t, p->block, fault, name);
+      say(L, FDI_LIVE_EVENT, "t = %.2f s: ALARM from %s: fault %d (%s)", t, p->block, fault, name);
     }
   }
 }
@@ -1165,7 +1186,7 @@ static int setup_security(live *L, const fdi_live_options *o, char *keys, size_t
   L->tx_cap = 1 << 16; /* LCM's fragments carry more, but no message of ours comes near */
   L->tx = malloc(L->tx_cap);
   if (!L->tx) {
-    fprintf(stderr, "fdi: out of memory\n");
+    say(L, FDI_LIVE_ERROR, "fdi: out of memory");
     return -1;
   }
   const char *who = is_plant ? "fdi plant" : "fdi run";
@@ -1173,16 +1194,16 @@ static int setup_security(live *L, const fdi_live_options *o, char *keys, size_t
   if (keys[0]) {
     L->auth = fdi_auth_load(keys, L->identity, err, sizeof err);
     if (!L->auth) {
-      fprintf(stderr, "%s: %s\n", who, err);
+      say(L, FDI_LIVE_ERROR, "%s: %s", who, err);
       return -1;
     }
     for (int i = 0; i < L->n_sub; i++)
       for (int j = 0; j < L->sub[i].n_from; j++)
         if (!fdi_auth_has_key(L->auth, L->sub[i].from[j])) {
-          fprintf(stderr,
-                  "%s: %s: %s takes messages from '%s', who has no key in %s "
-                  "(lcm.subscribe's `from`, docs/security.md)\n",
-                  who, o->config, L->sub[i].channel, L->sub[i].from[j], keys);
+          say(L, FDI_LIVE_ERROR,
+              "%s: %s: %s takes messages from '%s', who has no key in %s "
+              "(lcm.subscribe's `from`, docs/security.md)",
+              who, o->config, L->sub[i].channel, L->sub[i].from[j], keys);
           return -1;
         }
     if (L->alarm_commands[0] && L->n_operators == 0) {
@@ -1195,45 +1216,60 @@ static int setup_security(live *L, const fdi_live_options *o, char *keys, size_t
           snprintf(L->operators[L->n_operators++], sizeof L->operators[0], "%s", nm);
       }
     }
-    if (L->log)
-      fprintf(L->log, "%s: messages signed as '%s' and checked with the keys of %s\n", who,
-              L->identity, keys);
+    say(L, FDI_LIVE_EVENT, "%s: messages signed as '%s' and checked with the keys of %s", who,
+        L->identity, keys);
     return 0;
   }
   int takes_commands = 0;
   for (int i = 0; i < L->n_sub; i++) takes_commands |= L->sub[i].type == T_COMMANDS;
   if (takes_commands && !L->insecure) {
-    fprintf(stderr,
-            "%s: no key file (--keys, FDI_LCM_KEYS or lcm.security.keys): actuator commands "
-            "from the network would be taken from anyone who can reach the port. Make one with "
-            "`fdi keygen FILE plant diagram`, or run with --insecure on a network you trust "
-            "(docs/security.md)\n",
-            who);
+    say(L, FDI_LIVE_ERROR,
+        "%s: no key file (--keys, FDI_LCM_KEYS or lcm.security.keys): actuator commands "
+        "from the network would be taken from anyone who can reach the port. Make one with "
+        "`fdi keygen FILE plant diagram`, or run with --insecure on a network you trust "
+        "(docs/security.md)",
+        who);
     return -1;
   }
-  fprintf(stderr,
-          "%s: WARNING: no key file: messages are sent unsigned and taken unchecked "
-          "(docs/security.md)%s\n",
-          who,
-          L->alarm_commands[0] && !L->insecure
-              ? "; operator commands over the network are refused (--insecure takes them)"
-              : "");
+  say(L, FDI_LIVE_ERROR,
+      "%s: WARNING: no key file: messages are sent unsigned and taken unchecked "
+      "(docs/security.md)%s",
+      who,
+      L->alarm_commands[0] && !L->insecure
+          ? "; operator commands over the network are refused (--insecure takes them)"
+          : "");
   return 0;
+}
+
+/* The alarm summary (first alarm, delay, EEMUA 191), line by line through say(). */
+static void say_alarm_summary(const live *L, const char *prefix) {
+  char *text = NULL;
+  size_t len = 0;
+  FILE *m = open_memstream(&text, &len);
+  if (!m) return;
+  fdi_alarm_watch_report(L->watch, m, prefix);
+  if (fclose(m) != 0) return;
+  for (char *line = text, *nl; line && *line; line = nl ? nl + 1 : NULL) {
+    nl = strchr(line, '\n');
+    if (nl) *nl = '\0';
+    say(L, FDI_LIVE_SUMMARY, "%s", line);
+  }
+  free(text);
 }
 
 /* ---- Main loops --------------------------------------------------------------------------- */
 
 static void print_status(live *L, double t) {
-  fprintf(L->log, "t = %8.2f s", t);
-  for (int i = 0; i < L->n_status; i++) {
+  char line[2048];
+  size_t n = (size_t)snprintf(line, sizeof line, "t = %8.2f s", t);
+  for (int i = 0; i < L->n_status && n < sizeof line; i++) {
     fdi_signal s = fdi_engine_read(L->e, L->status[i]);
-    fprintf(L->log, "  %s %.3f%s", L->status_label[i], s.v,
-            s.q == FDI_BAD         ? " (BAD)"
-            : s.q == FDI_UNCERTAIN ? " (?)"
-                                   : "");
+    n += (size_t)snprintf(line + n, sizeof line - n, "  %s %.3f%s", L->status_label[i], s.v,
+                          s.q == FDI_BAD         ? " (BAD)"
+                          : s.q == FDI_UNCERTAIN ? " (?)"
+                                                 : "");
   }
-  fputc('\n', L->log);
-  fflush(L->log);
+  say(L, FDI_LIVE_STATUS, "%s", line);
 }
 
 static int all_commands_for(live *L, int64_t seq) {
@@ -1249,13 +1285,13 @@ static void check_overrun(live *L, double due, double P, int64_t seq, double t) 
   if (late <= 0.0) return;
   L->overruns++;
   if (late > L->worst_late) L->worst_late = late;
-  if (L->log && L->overruns <= MAX_REJECT_LINES)
-    fprintf(L->log, "t = %.2f s: OVERRUN: sample %lld finished %.3g s after its period\n", t,
-            (long long)seq, late);
+  if (L->overruns <= MAX_REJECT_LINES)
+    say(L, FDI_LIVE_EVENT, "t = %.2f s: OVERRUN: sample %lld finished %.3g s after its period", t,
+        (long long)seq, late);
 }
 
-static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_ref *rec, int n_rec,
-                    const fdi_live_options *o) {
+static fdi_status run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_ref *rec,
+                           int n_rec, const fdi_live_options *o) {
   double start = wall(), last_peer = start,
          P = fdi_engine_base_tick(L->e) / (L->speed > 0 ? L->speed : 1.0);
   /* Lockstep with --pace: at least Pmin between samples, so that a logger keeps up. */
@@ -1281,11 +1317,11 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
            * back on stale commands; the schedule starts again from now. */
           L->stalls++;
           L->stalled_for += behind;
-          if (L->log && L->stalls <= MAX_REJECT_LINES)
-            fprintf(L->log,
-                    "t = %.2f s: STALL: %.3g s (%.0f samples) behind the schedule: re-anchored "
-                    "to the wall clock, no burst\n",
-                    t, behind, behind / P);
+          if (L->stalls <= MAX_REJECT_LINES)
+            say(L, FDI_LIVE_EVENT,
+                "t = %.2f s: STALL: %.3g s (%.0f samples) behind the schedule: re-anchored "
+                "to the wall clock, no burst",
+                t, behind, behind / P);
           start = wall() - (double)k * P;
           release = wall();
         }
@@ -1302,8 +1338,8 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
       if (o->loss > 0.0 && fdi_rng_uniform(&loss_rng) < o->loss && k > 0) skip = 1;
       if (!skip)
         publish_all(L, seq, t);
-      else if (L->log && o->n_drop)
-        fprintf(L->log, "t = %.2f s: sample %lld not sent (--drop)\n", t, (long long)seq);
+      else if (o->n_drop)
+        say(L, FDI_LIVE_EVENT, "t = %.2f s: sample %lld not sent (--drop)", t, (long long)seq);
       if (skip) L->not_sent++;
       if (L->lockstep || k == 0) {
         /* Until the commands for sample k arrive, say it again every 0.1 s: a message may be
@@ -1322,9 +1358,10 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
         }
         for (int i = 0; i < L->n_sub; i++)
           if (!has_sample(&L->sub[i], seq) && !*L->stop) {
-            fprintf(stderr, "fdi plant: no commands for sample %lld on %s within %g s: peer lost\n",
-                    (long long)seq, L->sub[i].channel, L->peer_timeout);
-            return 1;
+            say(L, FDI_LIVE_ERROR,
+                "fdi plant: no commands for sample %lld on %s within %g s: peer lost",
+                (long long)seq, L->sub[i].channel, L->peer_timeout);
+            return FDI_ERR_IO;
           }
         apply_commands(L, seq, t);
         if (!L->lockstep) start = wall(); /* the pace counts from the handshake */
@@ -1334,8 +1371,8 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
           if (L->sub[i].accepted) last_peer = fmax(last_peer, L->sub[i].last_rx);
         apply_commands(L, seq, t);
         if (wall() - last_peer > L->peer_timeout) {
-          fprintf(stderr, "fdi plant: no commands for %g s: peer lost\n", L->peer_timeout);
-          return 1;
+          say(L, FDI_LIVE_ERROR, "fdi plant: no commands for %g s: peer lost", L->peer_timeout);
+          return FDI_ERR_IO;
         }
       }
       if (fdi_engine_tick_end(L->e) != FDI_OK) goto fault;
@@ -1352,8 +1389,8 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
         if (L->sub[i].accepted) last_peer = fmax(last_peer, L->sub[i].last_rx);
       }
       if (!any && wall() - last_peer > L->peer_timeout) {
-        fprintf(stderr, "fdi run: nothing received for %g s: peer lost\n", L->peer_timeout);
-        return 1;
+        say(L, FDI_LIVE_ERROR, "fdi run: nothing received for %g s: peer lost", L->peer_timeout);
+        return FDI_ERR_IO;
       }
       int complete = all_have(L, seq);
       apply_sample(L, seq, t);
@@ -1372,11 +1409,10 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
           /* The peer re-anchored after a stall: its samples now come this much later; follow
            * its schedule (with a quarter period for jitter) rather than count every scan late. */
           L->anchor += behind + 0.25 * P;
-          if (L->log)
-            fprintf(L->log,
-                    "t = %.2f s: the peer's samples come %.3g s later than the schedule: "
-                    "re-anchored to them\n",
-                    t, behind);
+          say(L, FDI_LIVE_EVENT,
+              "t = %.2f s: the peer's samples come %.3g s later than the schedule: "
+              "re-anchored to them",
+              t, behind);
         }
       }
     }
@@ -1391,22 +1427,23 @@ static int run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, const fdi_
     }
     if (L->view)
       fdi_view_update(L->view, t, 0);
-    else if (L->log && L->status_every > 0 && k % (uint64_t)L->status_every == 0)
+    else if (L->status_every > 0 && k % (uint64_t)L->status_every == 0)
       print_status(L, t);
   }
-  return 0;
+  return FDI_OK;
 fault:
-  fprintf(stderr, "fdi %s: %s\n", is_plant ? "plant" : "run", fdi_engine_error(L->e));
-  return 1;
+  say(L, FDI_LIVE_ERROR, "fdi %s: %s", is_plant ? "plant" : "run", fdi_engine_error(L->e));
+  return FDI_ERR_RUNTIME;
 }
 
-int fdi_live_main(int is_plant, const fdi_live_options *o) {
+fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
   char err[FDI_ERR_LEN], url[512];
   live L = {.path = o->config,
             .lockstep = o->lockstep,
             .speed = o->speed,
             .pace = o->pace,
-            .log = stderr,
+            .report = o->report,
+            .report_user = o->report_user,
             .status_every = o->status_every,
             .is_plant = is_plant,
             .last_done = -1,
@@ -1418,18 +1455,18 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
                          .seed = o->seed};
   L.e = fdi_engine_load(o->config, &lo, err, sizeof err);
   if (!L.e) {
-    fprintf(stderr, "%s\n", err);
-    return 3;
+    say(&L, FDI_LIVE_ERROR, "%s", err);
+    return FDI_ERR_CONFIG;
   }
-  int rc = 0;
+  fdi_status rc = FDI_OK;
   FILE *csv = NULL;
   fdi_ref rec[MAX_SIG];
   int n_rec = 0;
   char keys[4096] = "";
   if (load_lcm_section(&L, o->config, o->url, url, sizeof url, keys, sizeof keys, err,
                        sizeof err)) {
-    fprintf(stderr, "%s\n", err);
-    rc = 3;
+    say(&L, FDI_LIVE_ERROR, "%s", err);
+    rc = FDI_ERR_CONFIG;
     goto done;
   }
   if (o->timeout > 0.0) L.timeout = o->timeout;
@@ -1438,8 +1475,8 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     /* "label=block.PORT[i]" or just the signal */
     const char *eq = strchr(o->status[i], '='), *sig = eq ? eq + 1 : o->status[i];
     if (fdi_engine_find(L.e, sig, &L.status[i]) != FDI_OK) {
-      fprintf(stderr, "fdi: --show %s: %s\n", o->status[i], fdi_engine_error(L.e));
-      rc = 2;
+      say(&L, FDI_LIVE_ERROR, "fdi: --show %s: %s", o->status[i], fdi_engine_error(L.e));
+      rc = FDI_ERR_ARG;
       goto done;
     }
     snprintf(L.status_label[i], sizeof L.status_label[i], "%.*s",
@@ -1448,13 +1485,13 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   }
   L.watch = fdi_alarm_watch_new(L.e, o->has_onset ? o->onset : NAN);
   if (!L.watch) {
-    fprintf(stderr, "fdi: out of memory\n");
-    rc = 1;
+    say(&L, FDI_LIVE_ERROR, "fdi: out of memory");
+    rc = FDI_ERR_NOMEM;
     goto done;
   }
   L.readonly = strncmp(url, "file://", 7) == 0;
   if (setup_security(&L, o, keys, sizeof keys, is_plant)) {
-    rc = 3;
+    rc = FDI_ERR_CONFIG;
     goto done;
   }
   L.lcm = lcm_create(url);
@@ -1470,20 +1507,21 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
         why = strerror(errno);
       else if (writing)
         why = "it cannot be created (is the folder there and writable?)";
-      fprintf(stderr, "fdi: cannot open the LCM log %s: %s\n", path, why);
+      say(&L, FDI_LIVE_ERROR, "fdi: cannot open the LCM log %s: %s", path, why);
     } else {
-      fprintf(stderr,
-              "fdi: cannot open LCM at %s (udpm needs a multicast route: see docs/live.md)\n", url);
+      say(&L, FDI_LIVE_ERROR,
+          "fdi: cannot open LCM at %s (udpm needs a multicast route: see docs/live.md)", url);
     }
-    rc = 1;
+    rc = FDI_ERR_IO;
     goto done;
   }
   if (L.receiver_direct && fdi_udpm_rx_applies(url)) {
     /* udpm: read on this thread, not handed over from LCM's (udpm_rx.h); published by LCM */
     L.rx = fdi_udpm_rx_open(url, L.lcm, err, sizeof err);
     if (!L.rx) {
-      fprintf(stderr, "fdi: cannot receive on %s (lcm.receiver = \"lcm\" uses LCM's own)\n", err);
-      rc = 1;
+      say(&L, FDI_LIVE_ERROR, "fdi: cannot receive on %s (lcm.receiver = \"lcm\" uses LCM's own)",
+          err);
+      rc = FDI_ERR_IO;
       goto done;
     }
     for (int i = 0; i < L.n_sub; i++) /* names checked against LCM's limit with the config */
@@ -1517,8 +1555,8 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     n_rec = fdi_engine_record_count(L.e);
     csv = fdi_open_out(o->record);
     if (!csv) {
-      fprintf(stderr, "fdi: %s: %s\n", o->record, strerror(errno));
-      rc = 1;
+      say(&L, FDI_LIVE_ERROR, "fdi: %s: %s", o->record, strerror(errno));
+      rc = FDI_ERR_IO;
       goto done;
     }
     fprintf(csv, "t");
@@ -1534,9 +1572,11 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
   if (!ticks) ticks = UINT64_MAX;
   rc = run_loop(&L, is_plant, ticks, csv, rec, n_rec, o);
   if (L.view) {
-    fdi_view_close(L.view, fdi_engine_time(L.e) - fdi_engine_base_tick(L.e), stderr);
+    /* the view's log pane again below it, unless the host has had every line already */
+    fdi_view_close(L.view, fdi_engine_time(L.e) - fdi_engine_base_tick(L.e),
+                   L.report ? NULL : stderr);
     L.view = NULL;
-    L.log = stderr;
+    L.log = NULL;
   }
   long lost = 0, rejected = 0, alarms = 0, dup = 0, refused = 0, stale = 0, skipped = 0;
   long unauth = 0, replayed = 0, ahead = 0, rejoined = 0;
@@ -1547,43 +1587,44 @@ int fdi_live_main(int is_plant, const fdi_live_options *o) {
     unauth += k->unauthenticated, replayed += k->replayed, ahead += k->ahead;
     rejoined += k->rejoined;
   }
-  fprintf(stderr,
-          "fdi %s: %s after %.2f s of process time: %ld messages lost, %ld rejected, %ld "
-          "communication alarms\n",
-          is_plant ? "plant" : "run", *L.stop ? "stopped" : "ended", fdi_engine_time(L.e), lost,
-          rejected, alarms);
+  say(&L, FDI_LIVE_SUMMARY,
+      "fdi %s: %s after %.2f s of process time: %ld messages lost, %ld rejected, %ld "
+      "communication alarms",
+      is_plant ? "plant" : "run", *L.stop ? "stopped" : "ended", fdi_engine_time(L.e), lost,
+      rejected, alarms);
   if (is_plant)
-    fprintf(stderr,
-            "fdi plant: %ld samples not sent, %ld on stale commands, %ld duplicate or late, %ld "
-            "values refused, %ld overruns (worst %.3g s late)\n",
-            L.not_sent, stale, dup, refused, L.overruns, L.worst_late);
+    say(&L, FDI_LIVE_SUMMARY,
+        "fdi plant: %ld samples not sent, %ld on stale commands, %ld duplicate or late, %ld "
+        "values refused, %ld overruns (worst %.3g s late)",
+        L.not_sent, stale, dup, refused, L.overruns, L.worst_late);
   else
-    fprintf(stderr,
-            "fdi run: %ld duplicate or late, %ld values refused, %ld overruns (worst %.3g s "
-            "late), %ld scans skipped to catch up\n",
-            dup, refused, L.overruns, L.worst_late, skipped);
+    say(&L, FDI_LIVE_SUMMARY,
+        "fdi run: %ld duplicate or late, %ld values refused, %ld overruns (worst %.3g s "
+        "late), %ld scans skipped to catch up",
+        dup, refused, L.overruns, L.worst_late, skipped);
   if (L.rx && fdi_udpm_rx_discarded(L.rx) > 0) /* garbage on the group, or a message cut short */
-    fprintf(stderr,
-            "fdi %s: %ld datagrams on the group were not LCM messages or not whole ones "
-            "(skipped)\n",
-            is_plant ? "plant" : "run", fdi_udpm_rx_discarded(L.rx));
+    say(&L, FDI_LIVE_SUMMARY,
+        "fdi %s: %ld datagrams on the group were not LCM messages or not whole ones "
+        "(skipped)",
+        is_plant ? "plant" : "run", fdi_udpm_rx_discarded(L.rx));
   if (unauth || replayed || ahead || rejoined || L.auth)
-    fprintf(stderr,
-            "fdi %s: of the rejected, %ld not authenticated, %ld replayed, %ld ahead of what "
-            "the peer can have sent; %ld rejoins of a restarted peer\n",
-            is_plant ? "plant" : "run", unauth, replayed, ahead, rejoined);
+    say(&L, FDI_LIVE_SUMMARY,
+        "fdi %s: of the rejected, %ld not authenticated, %ld replayed, %ld ahead of what "
+        "the peer can have sent; %ld rejoins of a restarted peer\n",
+        is_plant ? "plant" : "run", unauth, replayed, ahead, rejoined);
   if (L.stalls)
-    fprintf(stderr, "fdi plant: %ld stalls (%.3g s in all): re-anchored to the wall clock\n",
-            L.stalls, L.stalled_for);
+    say(&L, FDI_LIVE_SUMMARY,
+        "fdi plant: %ld stalls (%.3g s in all): re-anchored to the wall clock", L.stalls,
+        L.stalled_for);
   if (L.not_encoded)
-    fprintf(stderr, "fdi %s: %ld messages too large to send\n", is_plant ? "plant" : "run",
-            L.not_encoded);
+    say(&L, FDI_LIVE_SUMMARY, "fdi %s: %ld messages too large to send", is_plant ? "plant" : "run",
+        L.not_encoded);
   if (L.alarm_commands[0])
-    fprintf(stderr, "fdi %s: %ld operator alarm commands applied, %ld refused\n",
-            is_plant ? "plant" : "run", L.commands_applied, L.commands_refused);
-  fdi_alarm_watch_report(L.watch, stderr, is_plant ? "fdi plant: " : "fdi run: ");
+    say(&L, FDI_LIVE_SUMMARY, "fdi %s: %ld operator alarm commands applied, %ld refused",
+        is_plant ? "plant" : "run", L.commands_applied, L.commands_refused);
+  say_alarm_summary(&L, is_plant ? "fdi plant: " : "fdi run: ");
 done:
-  if (L.view) fdi_view_close(L.view, fdi_engine_time(L.e), stderr);
+  if (L.view) fdi_view_close(L.view, fdi_engine_time(L.e), L.report ? NULL : stderr);
   fdi_alarm_watch_free(L.watch);
   if (csv) fdi_close_out(csv);
   fdi_udpm_rx_close(L.rx);

@@ -5,7 +5,6 @@
  * 3 an invalid config or plugin.
  */
 #define _POSIX_C_SOURCE 200809L
-#include <getopt.h>
 #include <signal.h>
 #include <unistd.h>
 #include <inttypes.h>
@@ -14,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli.h"
 #include "fdi/fdi.h"
 #include "fdi/plant.h"
 #include "fmea.h"
@@ -24,8 +24,6 @@
 #include "fdi/live.h"
 #include "fdi/sim.h"
 #include "mc.h"
-
-enum { EXIT_RUN = 1, EXIT_USAGE = 2, EXIT_CONFIG = 3 };
 
 static const char *const main_usage =
     "usage: fdi <command> [options]\n"
@@ -50,40 +48,6 @@ static const char *const main_usage =
     "options: -h, --help (this text), -V, --version (the version)\n"
     "\n"
     "exit status: 0 success, 1 run stopped by a block fault, 2 usage error, 3 invalid config\n";
-
-static const char *const blocks_usage =
-    "usage: fdi blocks [--markdown] [--plugin PATH]... [TYPE]...\n"
-    "\n"
-    "Lists the block types: ports (name, width, unit) and parameters (kind, default, range).\n"
-    "  -m, --markdown     print the reference as Markdown (docs/blocks.md is made this way)\n"
-    "  -p, --plugin PATH  load a plugin first and list its types too\n"
-    "  TYPE               list only these types\n";
-
-static const char *const check_usage =
-    "usage: fdi check [--set B.P=V]... CONFIG\n"
-    "\n"
-    "Loads CONFIG, reports the first error with its file and line, or prints each task with\n"
-    "its period and the order its blocks run in.\n"
-    "  -D, --set B.P=V      set parameter P of block B to V (config syntax), repeatable\n";
-
-static const char *const sim_usage =
-    "usage: fdi sim [options] CONFIG [SIGNAL]...\n"
-    "\n"
-    "Runs CONFIG for a number of base ticks and writes a CSV row per tick: the time, then each\n"
-    "SIGNAL (block.PORT or block.PORT[i]). Without SIGNALs, the config's sim.record is used.\n"
-    "  -n, --ticks N        ticks to run (default: sim.ticks or sim.duration of the config)\n"
-    "  -o, --output FILE    write the CSV to FILE (- or none: standard output); numbers in\n"
-    "                       their shortest form that reads back exactly\n"
-    "  -s, --seed N         override the config's seed\n"
-    "  -q, --quality        add a quality column after each signal (0 GOOD, 1 UNCERTAIN, 2 BAD)\n"
-    "  -r, --realtime[=X]   pace ticks by the wall clock, X times real time (default 1)\n"
-    "  -S, --stats          print per-task scan statistics to standard error at the end\n"
-    "  -v, --verbose        print each plant's CVODE statistics to standard error at the end\n"
-    "  -D, --set B.P=V      set parameter P of block B to V (config syntax), repeatable\n"
-    "      --onset S        a fault starts at S s: the alarm summary gives the delay after it\n"
-    "                       and counts the alarms before it as false\n"
-    "A run whose alarm blocks raised an alarm (or given --onset) ends with an alarm summary\n"
-    "on standard error: the first alarm and the EEMUA 191 figures (docs/blocks/alarm.md).\n";
 
 /* ---- fdi blocks ----------------------------------------------------------------------------- */
 
@@ -200,53 +164,58 @@ static void print_type_text(const fdi_block_type *t) {
   }
 }
 
-static int cmd_blocks(int argc, char **argv) {
-  static const struct option opts[] = {{"markdown", no_argument, 0, 'm'},
-                                       {"plugin", required_argument, 0, 'p'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-  int markdown = 0, c;
-  fdi_registry *reg = fdi_registry_new();
-  if (reg && fdi_sim_add_types(reg) != FDI_OK) fdi_registry_free(reg), reg = NULL;
-  if (!reg) return EXIT_RUN;
+typedef struct {
+  int markdown;
+  cli_list plugins;
+} blocks_opts;
+
+static const cli_option blocks_options[] = {
+    CLI_OPT("markdown", 'm', CLI_FLAG, blocks_opts, markdown, NULL,
+            "print the reference as Markdown (docs/blocks.md is made this way)"),
+    CLI_OPT("plugin", 'p', CLI_LIST, blocks_opts, plugins, "PATH",
+            "load a plugin first and list its types too"),
+};
+
+static const cli_spec blocks_spec = {
+    .name = "blocks",
+    .synopsis = "usage: fdi blocks [--markdown] [--plugin PATH]... [TYPE]...\n",
+    .about = "Lists the block types: ports (name, width, unit) and parameters (kind, default, "
+             "range).\n",
+    .options = blocks_options,
+    .n_options = FDI_COUNT(blocks_options),
+    .epilogue = "  TYPE               list only these types\n",
+    .max_args = -1,
+};
+
+static fdi_exit run_blocks(const blocks_opts *o, char **types, int n_types) {
   char err[FDI_ERR_LEN];
-  while ((c = getopt_long(argc, argv, "mp:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'm': markdown = 1; break;
-    case 'p':
-      if (fdi_registry_load_plugin(reg, optarg, err, sizeof err) != FDI_OK) {
-        fprintf(stderr, "fdi blocks: %s\n", err);
-        fdi_registry_free(reg);
-        return EXIT_CONFIG;
-      }
-      break;
-    case 'h':
-      fputs(blocks_usage, stdout);
-      fdi_registry_free(reg);
-      return 0;
-    default:
-      fputs(blocks_usage, stderr);
-      fdi_registry_free(reg);
-      return EXIT_USAGE;
-    }
+  fdi_exit rc = FDI_EXIT_OK;
+  fdi_registry *reg = fdi_registry_new();
+  if (!reg || fdi_sim_add_types(reg) != FDI_OK) {
+    rc = cli_fail(&blocks_spec, FDI_EXIT_RUN, "out of memory");
+    goto done;
   }
-  for (int i = optind; i < argc; i++)
-    if (!fdi_registry_find(reg, argv[i])) {
-      fprintf(stderr, "fdi blocks: unknown type '%s'\n", argv[i]);
-      fdi_registry_free(reg);
-      return EXIT_USAGE;
+  for (int i = 0; i < o->plugins.n; i++)
+    if (fdi_registry_load_plugin(reg, o->plugins.v[i], err, sizeof err) != FDI_OK) {
+      rc = cli_fail(&blocks_spec, FDI_EXIT_CONFIG, "%s", err);
+      goto done;
     }
-  if (markdown)
+  for (int i = 0; i < n_types; i++)
+    if (!fdi_registry_find(reg, types[i])) {
+      rc = cli_fail(&blocks_spec, FDI_EXIT_USAGE, "unknown type '%s'", types[i]);
+      goto done;
+    }
+  if (o->markdown)
     printf("# Block reference\n\nGenerated by `fdi blocks --markdown`; do not edit by hand.\n"
            "Widths name the parameter that sets them. Every block marks its outputs BAD when an\n"
            "input it needs is BAD or not finite; each type's module documents how it holds.\n");
   int first = 1;
   for (int i = 0; i < fdi_registry_count(reg); i++) {
     const fdi_block_type *t = fdi_registry_at(reg, i);
-    int wanted = optind >= argc;
-    for (int j = optind; j < argc; j++) wanted |= strcmp(argv[j], t->name) == 0;
+    int wanted = n_types == 0;
+    for (int j = 0; j < n_types; j++) wanted |= strcmp(types[j], t->name) == 0;
     if (!wanted) continue;
-    if (markdown) {
+    if (o->markdown) {
       print_type_md(t);
     } else {
       if (!first) putchar('\n');
@@ -254,44 +223,52 @@ static int cmd_blocks(int argc, char **argv) {
     }
     first = 0;
   }
+done:
   fdi_registry_free(reg);
-  return 0;
+  return rc;
+}
+
+static int cmd_blocks(int argc, char **argv) {
+  blocks_opts o = {0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&blocks_spec, argc, argv, &o, &args, &n_args, &rc))
+    rc = run_blocks(&o, args, n_args);
+  cli_free(&blocks_spec, &o);
+  return rc;
 }
 
 /* ---- fdi check ------------------------------------------------------------------------------ */
 
-static int cmd_check(int argc, char **argv) {
-  static const struct option opts[] = {
-      {"set", required_argument, 0, 'D'}, {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}};
-  const char **sets = calloc((size_t)argc + 1, sizeof *sets);
-  int n_sets = 0, c;
-  if (!sets) return EXIT_RUN;
-  while ((c = getopt_long(argc, argv, "D:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'D': sets[n_sets++] = optarg; break;
-    case 'h':
-      fputs(check_usage, stdout);
-      free(sets);
-      return 0;
-    default:
-      fputs(check_usage, stderr);
-      free(sets);
-      return EXIT_USAGE;
-    }
-  }
-  if (argc - optind != 1) {
-    fputs(check_usage, stderr);
-    free(sets);
-    return EXIT_USAGE;
-  }
-  const char *path = argv[optind];
+typedef struct {
+  cli_list sets;
+} check_opts;
+
+static const cli_option check_options[] = {
+    CLI_OPT("set", 'D', CLI_LIST, check_opts, sets, "B.P=V",
+            "set parameter P of block B to V (config syntax), repeatable"),
+};
+
+static const cli_spec check_spec = {
+    .name = "check",
+    .synopsis = "usage: fdi check [--set B.P=V]... CONFIG\n",
+    .about = "Loads CONFIG, reports the first error with its file and line, or prints each task "
+             "with\nits period and the order its blocks run in.\n",
+    .options = check_options,
+    .n_options = FDI_COUNT(check_options),
+    .min_args = 1,
+    .max_args = 1,
+};
+
+static fdi_exit run_check(const check_opts *o, const char *path) {
   char err[FDI_ERR_LEN];
-  fdi_load_options lo = {.overrides = sets, .n_overrides = n_sets, .add_types = fdi_sim_add_types};
+  fdi_load_options lo = {
+      .overrides = o->sets.v, .n_overrides = o->sets.n, .add_types = fdi_sim_add_types};
   fdi_engine *e = fdi_engine_load(path, &lo, err, sizeof err);
-  free(sets);
   if (!e) {
     fprintf(stderr, "%s\n", err);
-    return EXIT_CONFIG;
+    return FDI_EXIT_CONFIG;
   }
   printf("%s: ok: %d blocks, %d task%s, base tick %g s, seed %" PRIu64 "\n", path,
          fdi_engine_block_count(e), fdi_engine_task_count(e),
@@ -306,121 +283,113 @@ static int cmd_check(int argc, char **argv) {
     putchar('\n');
   }
   fdi_engine_free(e);
-  return 0;
+  return FDI_EXIT_OK;
+}
+
+static int cmd_check(int argc, char **argv) {
+  check_opts o = {0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&check_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_check(&o, args[0]);
+  cli_free(&check_spec, &o);
+  return rc;
 }
 
 /* ---- fdi sim -------------------------------------------------------------------------------- */
 
-static int parse_u64(const char *s, uint64_t *out) {
-  char *end;
-  if (!s || !*s || *s == '-') return -1;
-  unsigned long long v = strtoull(s, &end, 10);
-  if (*end) return -1;
-  *out = (uint64_t)v;
-  return 0;
-}
+typedef struct {
+  uint64_t ticks, seed;
+  int have_ticks, have_seed, quality, stats, verbose;
+  double speed, onset;
+  const char *output;
+  cli_list sets;
+} sim_opts;
+
+static const cli_option sim_options[] = {
+    CLI_OPT("ticks", 'n', CLI_U64, sim_opts, ticks, "N",
+            "ticks to run (default: sim.ticks or sim.duration of the config)",
+            .given = CLI_GIVEN(sim_opts, have_ticks)),
+    CLI_OPT("output", 'o', CLI_STRING, sim_opts, output, "FILE",
+            "write the CSV to FILE (- or none: standard output); numbers in\n"
+            "their shortest form that reads back exactly"),
+    CLI_OPT("seed", 's', CLI_U64, sim_opts, seed, "N", "override the config's seed",
+            .given = CLI_GIVEN(sim_opts, have_seed)),
+    CLI_OPT("quality", 'q', CLI_FLAG, sim_opts, quality, NULL,
+            "add a quality column after each signal (0 GOOD, 1 UNCERTAIN, 2 BAD)"),
+    CLI_OPT("realtime", 'r', CLI_REAL, sim_opts, speed, "X",
+            "pace ticks by the wall clock, X times real time (default 1)", .optional = 1,
+            .implied = "1", .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
+            .wants = "a positive speed factor"),
+    CLI_OPT("stats", 'S', CLI_FLAG, sim_opts, stats, NULL,
+            "print per-task scan statistics to standard error at the end"),
+    CLI_OPT("verbose", 'v', CLI_FLAG, sim_opts, verbose, NULL,
+            "print each plant's CVODE statistics to standard error at the end"),
+    CLI_OPT("set", 'D', CLI_LIST, sim_opts, sets, "B.P=V",
+            "set parameter P of block B to V (config syntax), repeatable"),
+    CLI_OPT("onset", 0, CLI_REAL, sim_opts, onset, "S",
+            "a fault starts at S s: the alarm summary gives the delay after it\n"
+            "and counts the alarms before it as false",
+            .wants = "a time in seconds"),
+};
+
+static const cli_spec sim_spec = {
+    .name = "sim",
+    .synopsis = "usage: fdi sim [options] CONFIG [SIGNAL]...\n",
+    .about = "Runs CONFIG for a number of base ticks and writes a CSV row per tick: the time, then "
+             "each\nSIGNAL (block.PORT or block.PORT[i]). Without SIGNALs, the config's sim.record "
+             "is used.\n",
+    .options = sim_options,
+    .n_options = FDI_COUNT(sim_options),
+    .epilogue = "A run whose alarm blocks raised an alarm (or given --onset) ends with an alarm "
+                "summary\non standard error: the first alarm and the EEMUA 191 figures "
+                "(docs/blocks/alarm.md).\n",
+    .min_args = 1,
+    .max_args = -1,
+};
+
+static fdi_exit run_sim(const sim_opts *o, char **args, int n_args);
 
 static int cmd_sim(int argc, char **argv) {
-  static const struct option opts[] = {{"ticks", required_argument, 0, 'n'},
-                                       {"output", required_argument, 0, 'o'},
-                                       {"seed", required_argument, 0, 's'},
-                                       {"quality", no_argument, 0, 'q'},
-                                       {"realtime", optional_argument, 0, 'r'},
-                                       {"stats", no_argument, 0, 'S'},
-                                       {"verbose", no_argument, 0, 'v'},
-                                       {"set", required_argument, 0, 'D'},
-                                       {"onset", required_argument, 0, 'O'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-  uint64_t ticks = 0, seed = 0;
-  const char **sets = calloc((size_t)argc + 1, sizeof *sets);
-  int n_sets = 0;
-  if (!sets) return EXIT_RUN;
-  int have_ticks = 0, have_seed = 0, quality = 0, stats = 0, verbose = 0, c;
-  double speed = 0.0, onset = NAN;
-  const char *output = NULL;
-  while ((c = getopt_long(argc, argv, "n:o:s:qr::SvD:O:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'v': verbose = 1; break;
-    case 'O': {
-      char *end;
-      onset = strtod(optarg, &end);
-      if (*end || !isfinite(onset)) {
-        fprintf(stderr, "fdi sim: --onset wants a time in seconds, not '%s'\n", optarg);
-        free(sets);
-        return EXIT_USAGE;
-      }
-      break;
-    }
-    case 'D': sets[n_sets++] = optarg; break;
-    case 'n':
-      if (parse_u64(optarg, &ticks)) {
-        fprintf(stderr, "fdi sim: --ticks wants a non-negative integer, not '%s'\n", optarg);
-        free(sets);
-        return EXIT_USAGE;
-      }
-      have_ticks = 1;
-      break;
-    case 'o': output = optarg; break;
-    case 's':
-      if (parse_u64(optarg, &seed)) {
-        fprintf(stderr, "fdi sim: --seed wants a non-negative integer, not '%s'\n", optarg);
-        free(sets);
-        return EXIT_USAGE;
-      }
-      have_seed = 1;
-      break;
-    case 'q': quality = 1; break;
-    case 'r':
-      speed = optarg ? strtod(optarg, NULL) : 1.0;
-      if (!(speed > 0.0)) {
-        fprintf(stderr, "fdi sim: --realtime wants a positive speed factor\n");
-        free(sets);
-        return EXIT_USAGE;
-      }
-      break;
-    case 'S': stats = 1; break;
-    case 'h':
-      fputs(sim_usage, stdout);
-      free(sets);
-      return 0;
-    default:
-      fputs(sim_usage, stderr);
-      free(sets);
-      return EXIT_USAGE;
-    }
-  }
-  if (optind >= argc) {
-    fputs(sim_usage, stderr);
-    free(sets);
-    return EXIT_USAGE;
-  }
-  const char *path = argv[optind++];
+  sim_opts o = {.onset = NAN};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&sim_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_sim(&o, args, n_args);
+  cli_free(&sim_spec, &o);
+  return rc;
+}
+
+static fdi_exit run_sim(const sim_opts *o, char **args, int n_args) {
+  const char *path = args[0];
   char err[FDI_ERR_LEN];
-  fdi_load_options lo = {.use_seed = have_seed,
-                         .seed = seed,
-                         .overrides = sets,
-                         .n_overrides = n_sets,
+  fdi_load_options lo = {.use_seed = o->have_seed,
+                         .seed = o->seed,
+                         .overrides = o->sets.v,
+                         .n_overrides = o->sets.n,
                          .add_types = fdi_sim_add_types};
   fdi_engine *e = fdi_engine_load(path, &lo, err, sizeof err);
-  free(sets);
   if (!e) {
     fprintf(stderr, "%s\n", err);
-    return EXIT_CONFIG;
+    return FDI_EXIT_CONFIG;
   }
+  uint64_t ticks = o->ticks;
+  double speed = o->speed, onset = o->onset;
+  int quality = o->quality;
+  const char *output = o->output;
   /* A vector port named without [i] stands for all its elements, one column each. */
-  int n_given = optind < argc ? argc - optind : fdi_engine_record_count(e), n_sig = 0, cap = 0;
+  int n_given = n_args > 1 ? n_args - 1 : fdi_engine_record_count(e), n_sig = 0, cap = 0;
   fdi_ref *refs = NULL;
   char **names = NULL;
-  int rc = 0;
+  fdi_exit rc = FDI_EXIT_OK;
   FILE *out = stdout;
   fdi_alarm_watch *watch = NULL;
   for (int i = 0; i < n_given; i++) {
-    const char *given = optind < argc ? argv[optind + i] : fdi_engine_record_name(e, i);
+    const char *given = n_args > 1 ? args[1 + i] : fdi_engine_record_name(e, i);
     fdi_ref r;
     if (fdi_engine_find(e, given, &r) != FDI_OK) {
       fprintf(stderr, "fdi sim: %s\n", fdi_engine_error(e));
-      rc = EXIT_USAGE;
+      rc = FDI_EXIT_USAGE;
       goto done;
     }
     int w = strchr(given, '[') ? 1 : fdi_engine_port_width(e, r);
@@ -432,7 +401,7 @@ static int cmd_sim(int argc, char **argv) {
       if (nn) names = nn;
       if (!nr || !nn) {
         fprintf(stderr, "fdi sim: out of memory\n");
-        rc = EXIT_RUN;
+        rc = FDI_EXIT_RUN;
         goto done;
       }
     }
@@ -448,21 +417,21 @@ static int cmd_sim(int argc, char **argv) {
       names[n_sig] = strdup(label ? label : name);
       if (!names[n_sig]) {
         fprintf(stderr, "fdi sim: out of memory\n");
-        rc = EXIT_RUN;
+        rc = FDI_EXIT_RUN;
         goto done;
       }
       n_sig++;
     }
   }
-  if (!have_ticks) ticks = fdi_engine_sim_ticks(e);
-  if (!have_ticks && ticks == 0) {
+  if (!o->have_ticks) ticks = fdi_engine_sim_ticks(e);
+  if (!o->have_ticks && ticks == 0) {
     fprintf(stderr, "fdi sim: %s gives no sim.ticks or sim.duration; use --ticks N\n", path);
-    rc = EXIT_USAGE;
+    rc = FDI_EXIT_USAGE;
     goto done;
   }
   if (output && !(out = fdi_open_out(output))) {
     perror(output);
-    rc = EXIT_RUN;
+    rc = FDI_EXIT_RUN;
     out = stdout;
     goto done;
   }
@@ -478,7 +447,7 @@ static int cmd_sim(int argc, char **argv) {
     fdi_status st = fdi_engine_run(e, 1, speed);
     if (st != FDI_OK) {
       fprintf(stderr, "fdi sim: %s\n", fdi_engine_error(e));
-      rc = EXIT_RUN;
+      rc = FDI_EXIT_RUN;
       break;
     }
     fdi_alarm_watch_scan(watch, t, NULL, NULL);
@@ -492,7 +461,7 @@ static int cmd_sim(int argc, char **argv) {
     }
     fputc('\n', out);
   }
-  for (int b = 0; verbose && b < fdi_engine_block_count(e); b++) {
+  for (int b = 0; o->verbose && b < fdi_engine_block_count(e); b++) {
     /* the integrator's work per plant block: a cost that shows only here */
     const fdi_block_type *t = fdi_engine_block_type(e, b);
     fdi_plant_stats ps;
@@ -509,7 +478,7 @@ static int cmd_sim(int argc, char **argv) {
   /* a quiet run of a diagram with alarm blocks says nothing more, unless an onset was given */
   if (isfinite(onset) || fdi_alarm_watch_raised(watch) > 0)
     fdi_alarm_watch_report(watch, stderr, "fdi sim: ");
-  if (stats || speed > 0.0) {
+  if (o->stats || speed > 0.0) {
     /* A paced run always says whether it kept its periods. */
     for (int k = 0; k < fdi_engine_task_count(e); k++) {
       fdi_task_info ti;
@@ -526,7 +495,7 @@ static int cmd_sim(int argc, char **argv) {
 done:
   if (out != stdout && fclose(out) != 0) {
     perror(output);
-    rc = EXIT_RUN;
+    rc = FDI_EXIT_RUN;
   }
   free(refs);
   for (int i = 0; i < n_sig; i++) free(names[i]);
@@ -537,15 +506,6 @@ done:
 }
 
 /* ---- fdi linearize ------------------------------------------------------------------------- */
-
-static const char *const linearize_usage =
-    "usage: fdi linearize [--u U1,U2,...] CONFIG BLOCK\n"
-    "\n"
-    "Linearises the plant block BLOCK of CONFIG at its initial state (its parameters, e.g. h0)\n"
-    "by central differences: dx/dt = A dx + B du, dy = C dx + D du over the dynamic states.\n"
-    "The input is the one that holds the state at rest (found by Gauss-Newton), or --u.\n"
-    "Prints JSON: names and units, x, u, the residual |dx/dt| at (x, u), and A, B, C, D.\n"
-    "scripts/lq_design.py reads it to compute LQ gains.\n";
 
 static void print_json_strings(const char *key, const char *const *v, int n, int last) {
   printf("  \"%s\": [", key);
@@ -573,51 +533,74 @@ static void print_json_matrix(const char *key, const double *M, int rows, int co
   printf("]%s\n", last ? "" : ",");
 }
 
+typedef struct {
+  const char *u;
+} linearize_opts;
+
+static const cli_option linearize_options[] = {
+    CLI_OPT("u", 'u', CLI_STRING, linearize_opts, u, "U1,U2,...",
+            "the input to linearise at (default: the one that holds the state at rest)"),
+};
+
+static const cli_spec linearize_spec = {
+    .name = "linearize",
+    .synopsis = "usage: fdi linearize [--u U1,U2,...] CONFIG BLOCK\n",
+    .about = "Linearises the plant block BLOCK of CONFIG at its initial state (its parameters, "
+             "e.g. h0)\nby central differences: dx/dt = A dx + B du, dy = C dx + D du over the "
+             "dynamic states.\nThe input is the one that holds the state at rest (found by "
+             "Gauss-Newton), or --u.\nPrints JSON: names and units, x, u, the residual |dx/dt| at "
+             "(x, u), and A, B, C, D.\nscripts/lq_design.py reads it to compute LQ gains.\n",
+    .options = linearize_options,
+    .n_options = FDI_COUNT(linearize_options),
+    .min_args = 2,
+    .max_args = 2,
+};
+
+static fdi_exit run_linearize(const linearize_opts *o, const char *path, const char *block);
+
 static int cmd_linearize(int argc, char **argv) {
-  static const struct option opts[] = {
-      {"u", required_argument, 0, 'u'}, {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}};
-  const char *u_arg = NULL;
-  int c;
-  while ((c = getopt_long(argc, argv, "u:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'u': u_arg = optarg; break;
-    case 'h': fputs(linearize_usage, stdout); return 0;
-    default: fputs(linearize_usage, stderr); return EXIT_USAGE;
-    }
-  }
-  if (argc - optind != 2) {
-    fputs(linearize_usage, stderr);
-    return EXIT_USAGE;
-  }
+  linearize_opts o = {0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&linearize_spec, argc, argv, &o, &args, &n_args, &rc))
+    rc = run_linearize(&o, args[0], args[1]);
+  cli_free(&linearize_spec, &o);
+  return rc;
+}
+
+static fdi_exit run_linearize(const linearize_opts *o, const char *path, const char *block) {
+  const char *u_arg = o->u;
   char err[FDI_ERR_LEN];
+  fdi_exit rc = FDI_EXIT_OK;
+  double *x = NULL, *u = NULL, *A = NULL, *B = NULL, *C = NULL, *D = NULL, *f = NULL;
+  const char **unames = NULL, **ynames = NULL;
   fdi_load_options plants = {.add_types = fdi_sim_add_types};
-  fdi_engine *e = fdi_engine_load(argv[optind], &plants, err, sizeof err);
+  fdi_engine *e = fdi_engine_load(path, &plants, err, sizeof err);
   if (!e) {
     fprintf(stderr, "%s\n", err);
-    return EXIT_CONFIG;
+    rc = FDI_EXIT_CONFIG;
+    goto done;
   }
-  int rc = 0, bi = fdi_engine_find_block(e, argv[optind + 1]);
+  int bi = fdi_engine_find_block(e, block);
   const fdi_block_type *t = fdi_engine_block_type(e, bi);
   if (!t || !t->plant || !t->plant->model || !t->plant->data || !t->plant->x || !t->plant->u) {
-    fprintf(stderr, "fdi linearize: %s has no plant block '%s'\n", argv[optind], argv[optind + 1]);
-    fdi_engine_free(e);
-    return EXIT_USAGE;
+    rc = cli_fail(&linearize_spec, FDI_EXIT_USAGE, "%s has no plant block '%s'", path, block);
+    goto done;
   }
   const void *st = fdi_engine_block_state(e, bi);
   const fdi_plant_model *m = t->plant->model(st);
   const void *data = t->plant->data(st);
   int n = m->n_states, nd = m->n_dynamic > 0 ? m->n_dynamic : n, nu = m->n_inputs;
   int ny = m->n_outputs;
-  double *x = calloc((size_t)n, sizeof *x), *u = calloc((size_t)nu + 1, sizeof *u);
-  double *A = calloc((size_t)(nd * nd), sizeof *A), *B = calloc((size_t)(nd * nu) + 1, sizeof *B);
-  double *C = calloc((size_t)(ny * nd) + 1, sizeof *C),
-         *D = calloc((size_t)(ny * nu) + 1, sizeof *D);
-  double *f = calloc((size_t)n, sizeof *f);
-  const char **unames = calloc((size_t)nu + 1, sizeof *unames);
-  const char **ynames = calloc((size_t)ny + 1, sizeof *ynames);
+  x = calloc((size_t)n, sizeof *x), u = calloc((size_t)nu + 1, sizeof *u);
+  A = calloc((size_t)(nd * nd), sizeof *A), B = calloc((size_t)(nd * nu) + 1, sizeof *B);
+  C = calloc((size_t)(ny * nd) + 1, sizeof *C), D = calloc((size_t)(ny * nu) + 1, sizeof *D);
+  f = calloc((size_t)n, sizeof *f);
+  unames = calloc((size_t)nu + 1, sizeof *unames);
+  ynames = calloc((size_t)ny + 1, sizeof *ynames);
   if (!x || !u || !A || !B || !C || !D || !f || !unames || !ynames) {
-    fprintf(stderr, "fdi linearize: out of memory\n");
-    rc = EXIT_RUN;
+    rc = cli_fail(&linearize_spec, FDI_EXIT_RUN, "out of memory");
     goto done;
   }
   memcpy(x, t->plant->x(st), (size_t)n * sizeof *x);
@@ -629,8 +612,7 @@ static int cmd_linearize(int argc, char **argv) {
       char *end;
       u[i] = strtod(p, &end);
       if (end == p || (i < nu - 1 && *end != ',') || (i == nu - 1 && *end)) {
-        fprintf(stderr, "fdi linearize: --u wants %d comma-separated numbers\n", nu);
-        rc = EXIT_USAGE;
+        rc = cli_fail(&linearize_spec, FDI_EXIT_USAGE, "--u wants %d comma-separated numbers", nu);
         goto done;
       }
       p = end + 1;
@@ -644,13 +626,13 @@ static int cmd_linearize(int argc, char **argv) {
   }
   int analytic[4];
   if (fdi_plant_linearize_how(m, data, x, u, A, B, C, D, analytic) != FDI_OK) {
-    fprintf(stderr, "fdi linearize: the right-hand side failed at the operating point\n");
-    rc = EXIT_RUN;
+    rc = cli_fail(&linearize_spec, FDI_EXIT_RUN,
+                  "the right-hand side failed at the operating point");
     goto done;
   }
   for (int i = 0; i < nu; i++) unames[i] = t->inputs[i].name;
   for (int i = 0; i < ny; i++) ynames[i] = t->outputs[i].name;
-  printf("{\n  \"block\": \"%s\",\n  \"type\": \"%s\",\n", argv[optind + 1], t->name);
+  printf("{\n  \"block\": \"%s\",\n  \"type\": \"%s\",\n", block, t->name);
   print_json_strings("states", m->state_names, nd, 0);
   print_json_strings("state_units", m->state_units, nd, 0);
   print_json_strings("inputs", unames, nu, 0);
@@ -675,53 +657,105 @@ done:
 
 /* ---- fdi plant, fdi run ------------------------------------------------------------------- */
 
-static const char *const plant_usage =
-    "usage: fdi plant [options] CONFIG | MODEL\n"
-    "\n"
-    "Runs CONFIG's plant as its own process: publishes its sensors each sample and takes its\n"
-    "commands from LCM, as the config's `lcm` group says (docs/live.md). A plant type instead\n"
-    "of a file (plant.three_tank, or three_tank) runs that model alone: all its outputs on\n"
-    "FDI_SENSORS, its inputs from FDI_COMMANDS, at --period S (default 1 s); set its\n"
-    "parameters with --set plant.PARAM=V.\n"
-    "  -l, --lcm URL        LCM provider (default: lcm.url, else udpm on loopback)\n"
-    "  -r, --realtime[=X]   pace by the wall clock, X times real time; default lockstep\n"
-    "  -p, --pace X         lockstep, but at most X times real time (so that lcm-logger and\n"
-    "                       lcm-spy keep up; fdi plant only)\n"
-    "  -n, --ticks N        samples to run (default: sim.ticks; none: until stopped)\n"
-    "  -t, --timeout S      override lcm.timeout\n"
-    "  -P, --peer-timeout S override lcm.peer_timeout\n"
-    "  -T, --period S       sample period of a plant run by model name\n"
-    "  -o, --record FILE    CSV of the config's sim.record signals, with qualities (-: stdout)\n"
-    "  -w, --show SIGNAL    show this signal on a status line (repeatable)\n"
-    "  -e, --every N        status line every N samples\n"
-    "  -D, --set B.P=V      set a parameter (repeatable);  -s, --seed N  override the seed\n"
-    "      --drop K         do not publish sample K (to test loss handling; repeatable)\n"
-    "      --loss F         do not publish a fraction F of the samples, at random (seeded)\n"
-    "      --onset S        a fault starts at S s: the summary gives the first alarm's delay\n"
-    "                       after it and counts the alarms before it as false\n"
-    "      --view, --no-view  the live terminal view (signals, residuals against their bounds,\n"
-    "                       the alarm list): fdi run's is on when standard output is a terminal\n"
-    "  -k, --keys FILE      the run's key file (default $FDI_LCM_KEYS, else lcm.security.keys):\n"
-    "                       every message signed and every one received checked "
-    "(docs/security.md)\n"
-    "  -i, --identity NAME  the name this process signs as (default $FDI_LCM_IDENTITY, else\n"
-    "                       lcm.security.identity, else plant or diagram)\n"
-    "      --insecure       without a key, take commands from the network anyway (a plant's\n"
-    "                       actuator commands, a diagram's operator commands): a trusted network "
-    "only\n"
-    "The run ends with a summary on standard error: messages lost and rejected, and for a\n"
-    "diagram with alarm blocks the first alarm and the EEMUA 191 figures.\n"
-    "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 config.\n";
+typedef struct {
+  fdi_live_options lo;
+  int realtime;
+  double period;
+  cli_list sets, show, drop;
+} live_opts;
 
-static const char *const run_usage =
-    "usage: fdi run [options] CONFIG\n"
-    "\n"
-    "Runs CONFIG's diagram live: subscribes to the plant's sensors, runs a scan per sample and\n"
-    "publishes commands, residuals and alarms, as the config's `lcm` group says (docs/live.md).\n"
-    "A sample that does not come within lcm.timeout runs the scan with BAD inputs and raises a\n"
-    "communication alarm; nothing at all for lcm.peer_timeout ends the run with status 1.\n"
-    "A log recorded by lcm-logger replays through the diagram with\n"
-    "--lcm 'file:///path/to/log?speed=0'. Options as for `fdi plant`.\n";
+static const cli_option live_options[] = {
+    CLI_OPT("lcm", 'l', CLI_STRING, live_opts, lo.url, "URL",
+            "LCM provider (default: lcm.url, else udpm on loopback)"),
+    CLI_OPT("realtime", 'r', CLI_REAL, live_opts, lo.speed, "X",
+            "pace by the wall clock, X times real time; default lockstep", .optional = 1,
+            .implied = "1", .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .wants = "a positive speed",
+            .given = CLI_GIVEN(live_opts, realtime)),
+    CLI_OPT("pace", 'p', CLI_REAL, live_opts, lo.pace, "X",
+            "lockstep, but at most X times real time (so that lcm-logger and\n"
+            "lcm-spy keep up; fdi plant only)",
+            .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .wants = "a positive speed factor"),
+    CLI_OPT("ticks", 'n', CLI_U64, live_opts, lo.ticks, "N",
+            "samples to run (default: sim.ticks; none: until stopped)"),
+    CLI_OPT("timeout", 't', CLI_REAL, live_opts, lo.timeout, "S", "override lcm.timeout",
+            .limits = FDI_HAS_MIN, .wants = "a number of seconds"),
+    CLI_OPT("peer-timeout", 'P', CLI_REAL, live_opts, lo.peer_timeout, "S",
+            "override lcm.peer_timeout", .limits = FDI_HAS_MIN, .wants = "a number of seconds"),
+    CLI_OPT("period", 'T', CLI_REAL, live_opts, period, "S",
+            "sample period of a plant run by model name", .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
+            .wants = "a positive number of seconds"),
+    CLI_OPT("record", 'o', CLI_STRING, live_opts, lo.record, "FILE",
+            "CSV of the config's sim.record signals, with qualities (-: stdout)"),
+    CLI_OPT("show", 'w', CLI_LIST, live_opts, show, "SIGNAL",
+            "show this signal on a status line (repeatable)"),
+    CLI_OPT("every", 'e', CLI_INT, live_opts, lo.status_every, "N", "status line every N samples",
+            .limits = FDI_HAS_MIN, .lo = 0),
+    CLI_OPT("set", 'D', CLI_LIST, live_opts, sets, "B.P=V", "set a parameter (repeatable)"),
+    CLI_OPT("seed", 's', CLI_U64, live_opts, lo.seed, "N", "override the seed",
+            .given = CLI_GIVEN(live_opts, lo.use_seed)),
+    CLI_OPT("drop", 0, CLI_LIST, live_opts, drop, "K",
+            "do not publish sample K (to test loss handling; repeatable)"),
+    CLI_OPT("loss", 0, CLI_REAL, live_opts, lo.loss, "F",
+            "do not publish a fraction F of the samples, at random (seeded)",
+            .limits = FDI_HAS_MIN | FDI_HAS_MAX | FDI_MAX_OPEN, .lo = 0, .hi = 1,
+            .wants = "a fraction in [0, 1)"),
+    CLI_OPT("onset", 0, CLI_REAL, live_opts, lo.onset, "S",
+            "a fault starts at S s: the summary gives the first alarm's delay\n"
+            "after it and counts the alarms before it as false",
+            .wants = "a time in seconds", .given = CLI_GIVEN(live_opts, lo.has_onset)),
+    CLI_OPT("view", 0, CLI_FLAG, live_opts, lo.view, NULL,
+            "the live terminal view (signals, residuals against their bounds,\n"
+            "the alarm list): fdi run's is on when standard output is a terminal"),
+    CLI_OPT("no-view", 0, CLI_UNFLAG, live_opts, lo.view, NULL, "no terminal view"),
+    CLI_OPT("keys", 'k', CLI_STRING, live_opts, lo.keys, "FILE",
+            "the run's key file (default $FDI_LCM_KEYS, else lcm.security.keys):\n"
+            "every message signed and every one received checked (docs/security.md)"),
+    CLI_OPT("identity", 'i', CLI_STRING, live_opts, lo.identity, "NAME",
+            "the name this process signs as (default $FDI_LCM_IDENTITY, else\n"
+            "lcm.security.identity, else plant or diagram)"),
+    CLI_OPT("insecure", 0, CLI_FLAG, live_opts, lo.insecure, NULL,
+            "without a key, take commands from the network anyway (a plant's\n"
+            "actuator commands, a diagram's operator commands): a trusted network only"),
+};
+
+static const cli_spec plant_spec = {
+    .name = "plant",
+    .synopsis = "usage: fdi plant [options] CONFIG | MODEL\n",
+    .about = "Runs CONFIG's plant as its own process: publishes its sensors each sample and takes "
+             "its\ncommands from LCM, as the config's `lcm` group says (docs/live.md). A plant "
+             "type instead\nof a file (plant.three_tank, or three_tank) runs that model alone: all "
+             "its outputs on\nFDI_SENSORS, its inputs from FDI_COMMANDS, at --period S (default 1 "
+             "s); set its\nparameters with --set plant.PARAM=V.\n",
+    .options = live_options,
+    .n_options = FDI_COUNT(live_options),
+    .epilogue =
+        "The run ends with a summary on standard error: messages lost and rejected, and for "
+        "a\ndiagram with alarm blocks the first alarm and the EEMUA 191 figures.\n"
+        "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 "
+        "config.\n",
+    .min_args = 1,
+    .max_args = 1,
+};
+
+static const cli_spec run_spec = {
+    .name = "run",
+    .synopsis = "usage: fdi run [options] CONFIG\n",
+    .about = "Runs CONFIG's diagram live: subscribes to the plant's sensors, runs a scan per "
+             "sample and\npublishes commands, residuals and alarms, as the config's `lcm` group "
+             "says (docs/live.md).\nA sample that does not come within lcm.timeout runs the scan "
+             "with BAD inputs and raises a\ncommunication alarm; nothing at all for "
+             "lcm.peer_timeout ends the run with status 1.\nA log recorded by lcm-logger replays "
+             "through the diagram with\n--lcm 'file:///path/to/log?speed=0'.\n",
+    .options = live_options,
+    .n_options = FDI_COUNT(live_options),
+    .epilogue =
+        "The run ends with a summary on standard error: messages lost and rejected, and for "
+        "its\nalarm blocks the first alarm and the EEMUA 191 figures.\n"
+        "Ctrl-C stops cleanly. Exit status: 0 done, 1 peer lost or run failed, 2 usage, 3 "
+        "config.\n",
+    .min_args = 1,
+    .max_args = 1,
+};
 
 /* Writes a config that runs plant type `model` alone over LCM into a temporary file. */
 static int plant_config_for(const char *model, double period, char *path, size_t len) {
@@ -769,329 +803,271 @@ static void on_stop_signal(int sig) {
   live_stop = 1;
 }
 
-static int cmd_live(int argc, char **argv, int is_plant) {
-  static const struct option opts[] = {{"lcm", required_argument, 0, 'l'},
-                                       {"realtime", optional_argument, 0, 'r'},
-                                       {"pace", required_argument, 0, 'p'},
-                                       {"ticks", required_argument, 0, 'n'},
-                                       {"timeout", required_argument, 0, 't'},
-                                       {"record", required_argument, 0, 'o'},
-                                       {"show", required_argument, 0, 'w'},
-                                       {"every", required_argument, 0, 'e'},
-                                       {"set", required_argument, 0, 'D'},
-                                       {"seed", required_argument, 0, 's'},
-                                       {"drop", required_argument, 0, 'X'},
-                                       {"loss", required_argument, 0, 'L'},
-                                       {"peer-timeout", required_argument, 0, 'P'},
-                                       {"period", required_argument, 0, 'T'},
-                                       {"onset", required_argument, 0, 'O'},
-                                       {"view", no_argument, 0, 'V'},
-                                       {"no-view", no_argument, 0, 'N'},
-                                       {"keys", required_argument, 0, 'k'},
-                                       {"identity", required_argument, 0, 'i'},
-                                       {"insecure", no_argument, 0, 'I'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-  const char *usage = is_plant ? plant_usage : run_usage;
-  const char **sets = calloc((size_t)argc + 1, sizeof *sets);
-  const char **show = calloc((size_t)argc + 1, sizeof *show);
-  int *drop = calloc((size_t)argc + 1, sizeof *drop);
-  /* the view is the diagram's; a plant shows it only when asked (two on one terminal clash) */
-  fdi_live_options o = {.lockstep = 1, .speed = 1.0, .view = is_plant ? 0 : -1};
-  double period = 1.0;
-  int c, rc = -1;
-  if (!sets || !show || !drop) rc = EXIT_RUN;
-  while (rc < 0 &&
-         (c = getopt_long(argc, argv, "l:r::p:n:t:o:w:e:D:s:P:T:k:i:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'k': o.keys = optarg; break;
-    case 'i': o.identity = optarg; break;
-    case 'I': o.insecure = 1; break;
-    case 'l': o.url = optarg; break;
-    case 'r':
-      o.lockstep = 0;
-      o.speed = optarg ? strtod(optarg, NULL) : 1.0;
-      if (!(o.speed > 0.0))
-        fprintf(stderr, "fdi: --realtime wants a positive speed\n"), rc = EXIT_USAGE;
-      break;
-    case 'p':
-      o.pace = strtod(optarg, NULL);
-      if (!(o.pace > 0.0))
-        fprintf(stderr, "fdi: --pace wants a positive speed factor\n"), rc = EXIT_USAGE;
-      else if (!is_plant)
-        fprintf(stderr,
-                "fdi run: --pace is for fdi plant, which sets the pace of a lockstep run\n"),
-            rc = EXIT_USAGE;
-      break;
-    case 'n':
-      if (parse_u64(optarg, &o.ticks))
-        fprintf(stderr, "fdi: --ticks wants an integer\n"), rc = EXIT_USAGE;
-      break;
-    case 't': o.timeout = strtod(optarg, NULL); break;
-    case 'P': o.peer_timeout = strtod(optarg, NULL); break;
-    case 'T':
-      period = strtod(optarg, NULL);
-      if (!(period > 0.0))
-        fprintf(stderr, "fdi: --period wants a positive number of seconds\n"), rc = EXIT_USAGE;
-      break;
-    case 'o': o.record = optarg; break;
-    case 'w': show[o.n_status++] = optarg; break;
-    case 'e': o.status_every = atoi(optarg); break;
-    case 'D': sets[o.n_overrides++] = optarg; break;
-    case 's':
-      if (parse_u64(optarg, &o.seed))
-        fprintf(stderr, "fdi: --seed wants an integer\n"), rc = EXIT_USAGE;
-      o.use_seed = 1;
-      break;
-    case 'X': drop[o.n_drop++] = atoi(optarg); break;
-    case 'O': {
-      char *end;
-      o.onset = strtod(optarg, &end);
-      o.has_onset = 1;
-      if (*end || !isfinite(o.onset))
-        fprintf(stderr, "fdi: --onset wants a time in seconds, not '%s'\n", optarg),
-            rc = EXIT_USAGE;
-      break;
-    }
-    case 'V': o.view = 1; break;
-    case 'N': o.view = 0; break;
-    case 'L':
-      o.loss = strtod(optarg, NULL);
-      if (!(o.loss >= 0.0 && o.loss < 1.0))
-        fprintf(stderr, "fdi: --loss wants a fraction in [0, 1)\n"), rc = EXIT_USAGE;
-      break;
-    case 'h':
-      fputs(usage, stdout);
-      rc = 0;
-      break;
-    default: fputs(usage, stderr); rc = EXIT_USAGE;
-    }
-  }
-  if (rc < 0 && o.pace > 0 && !o.lockstep)
-    fprintf(stderr, "fdi plant: --pace limits a lockstep run; --realtime paces by itself\n"),
-        rc = EXIT_USAGE;
-  if (rc < 0 && argc - optind != 1) fputs(usage, stderr), rc = EXIT_USAGE;
+static fdi_exit run_live(live_opts *o, const char *config, int is_plant) {
+  const cli_spec *spec = is_plant ? &plant_spec : &run_spec;
+  fdi_exit rc = FDI_EXIT_OK;
   char generated[64] = "";
-  if (rc < 0 && is_plant && access(argv[optind], F_OK) != 0) {
+  int *drop = calloc((size_t)o->drop.n + 1, sizeof *drop);
+  if (!drop) {
+    rc = cli_fail(spec, FDI_EXIT_RUN, "out of memory");
+    goto done;
+  }
+  for (int i = 0; i < o->drop.n; i++) {
+    char *end;
+    long k = strtol(o->drop.v[i], &end, 10);
+    if (end == o->drop.v[i] || *end || k < 0 || k > 2147483647L) {
+      rc = cli_fail(spec, FDI_EXIT_USAGE, "--drop wants a sample number, not '%s'", o->drop.v[i]);
+      goto done;
+    }
+    drop[i] = (int)k;
+  }
+  if (o->lo.pace > 0 && !is_plant) {
+    rc = cli_fail(spec, FDI_EXIT_USAGE,
+                  "--pace is for fdi plant, which sets the pace of a lockstep run");
+    goto done;
+  }
+  if (o->lo.pace > 0 && o->realtime) {
+    rc = cli_fail(spec, FDI_EXIT_USAGE, "--pace limits a lockstep run; --realtime paces by itself");
+    goto done;
+  }
+  if (is_plant && access(config, F_OK) != 0) {
     /* Not a file: a plant model by name, wired to the default channels. */
-    if (plant_config_for(argv[optind], period, generated, sizeof generated)) rc = EXIT_USAGE;
+    if (plant_config_for(config, o->period, generated, sizeof generated)) {
+      rc = FDI_EXIT_USAGE;
+      goto done;
+    }
   }
-  if (rc < 0) {
-    o.config = generated[0] ? generated : argv[optind];
-    o.overrides = sets;
-    o.status = show;
-    o.drop = drop;
-    if (o.n_status && !o.status_every) o.status_every = 10;
-    o.add_types = fdi_sim_add_types; /* a plant config names plant types */
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_stop_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    o.stop = &live_stop;
-    rc = fdi_live_main(is_plant, &o);
-  }
-  free(sets), free(show), free(drop);
+  fdi_live_options *lo = &o->lo;
+  lo->config = generated[0] ? generated : config;
+  lo->lockstep = !o->realtime;
+  lo->overrides = o->sets.v, lo->n_overrides = o->sets.n;
+  lo->status = o->show.v, lo->n_status = o->show.n;
+  lo->drop = drop, lo->n_drop = o->drop.n;
+  if (lo->n_status && !lo->status_every) lo->status_every = 10;
+  lo->add_types = fdi_sim_add_types; /* a plant config names plant types */
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop_signal;
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
+  lo->stop = &live_stop;
+  rc = fdi_exit_of(fdi_live_run(is_plant, lo));
+done:
+  free(drop);
   if (generated[0]) remove(generated);
+  return rc;
+}
+
+static int cmd_live(int argc, char **argv, int is_plant) {
+  const cli_spec *spec = is_plant ? &plant_spec : &run_spec;
+  /* the view is the diagram's; a plant shows it only when asked (two on one terminal clash) */
+  live_opts o = {.lo = {.speed = 1.0, .view = is_plant ? 0 : -1}, .period = 1.0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_live(&o, args[0], is_plant);
+  cli_free(spec, &o);
   return rc;
 }
 
 /* ---- fdi alarm ---------------------------------------------------------------------------- */
 
-static const char *const alarm_usage =
-    "usage: fdi alarm [options] COMMAND BLOCK [ALARM]\n"
-    "       fdi alarm [options] list\n"
-    "\n"
-    "An operator's station over LCM. COMMAND goes to the alarm block BLOCK of a live diagram\n"
-    "(`fdi run` with lcm.alarm_commands): ack (acknowledge; resets a latched alarm), reset,\n"
-    "shelve (for --for S, at most the block's shelve_time), unshelve, remove (out of service),\n"
-    "restore. ALARM is an alarm's name or 0-based index; without it, every alarm of BLOCK.\n"
-    "The diagram applies it at its next scan, answers on the channel + _REPLY (applied, or\n"
-    "refused and why) and publishes the alarm's new state; fdi alarm waits for the answer. `list`\n"
-    "listens to the alarms channel for --wait S and prints the latest state of each alarm.\n"
-    "  -l, --lcm URL        LCM provider (default: LCM's, as fdi run without --lcm)\n"
-    "  -c, --channel C      the channel (default FDI_ALARM_COMMANDS; list: FDI_ALARMS)\n"
-    "  -f, --for S          shelve: for S seconds of wall clock, as an operator counts them (a\n"
-    "                       diagram at --realtime=X shelves for X S s of its run; in lockstep, "
-    "run\n"
-    "                       time); default and most: the block's shelve_time (run time)\n"
-    "  -u, --operator NAME  who acts: the name signed as and logged (default: $USER)\n"
-    "  -k, --keys FILE      key file with the operator's key (default $FDI_LCM_KEYS): the\n"
-    "                       command is signed with it, and `list` shows only alarms it verifies\n"
-    "  -w, --wait S         list: how long to listen (default 11 s: a board's refresh is 10 s);\n"
-    "                       a command: how long to wait for the answer (default 2 s; 0: none)\n"
-    "Exit status: 0 applied (list: something heard), 1 refused, not sent or no answer (list:\n"
-    "nothing heard), 2 usage.\n";
+typedef struct {
+  const char *url, *channel, *who, *keys;
+  double duration, wait;
+  int have_wait;
+} alarm_opts;
+
+static const cli_option alarm_options[] = {
+    CLI_OPT("lcm", 'l', CLI_STRING, alarm_opts, url, "URL",
+            "LCM provider (default: LCM's, as fdi run without --lcm)"),
+    CLI_OPT("channel", 'c', CLI_STRING, alarm_opts, channel, "C",
+            "the channel (default FDI_ALARM_COMMANDS; list: FDI_ALARMS)"),
+    CLI_OPT("for", 'f', CLI_REAL, alarm_opts, duration, "S",
+            "shelve: for S seconds of wall clock, as an operator counts them (a\n"
+            "diagram at --realtime=X shelves for X S s of its run; in lockstep, run\n"
+            "time); default and most: the block's shelve_time (run time)",
+            .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .wants = "a positive number of seconds"),
+    CLI_OPT("operator", 'u', CLI_STRING, alarm_opts, who, "NAME",
+            "who acts: the name signed as and logged (default: $USER)"),
+    CLI_OPT("keys", 'k', CLI_STRING, alarm_opts, keys, "FILE",
+            "key file with the operator's key (default $FDI_LCM_KEYS): the\n"
+            "command is signed with it, and `list` shows only alarms it verifies"),
+    CLI_OPT("wait", 'w', CLI_REAL, alarm_opts, wait, "S",
+            "list: how long to listen (default 11 s: a board's refresh is 10 s);\n"
+            "a command: how long to wait for the answer (default 2 s; 0: none)",
+            .limits = FDI_HAS_MIN, .wants = "a number of seconds",
+            .given = CLI_GIVEN(alarm_opts, have_wait)),
+};
+
+static const cli_spec alarm_spec = {
+    .name = "alarm",
+    .synopsis = "usage: fdi alarm [options] COMMAND BLOCK [ALARM]\n"
+                "       fdi alarm [options] list\n",
+    .about = "An operator's station over LCM. COMMAND goes to the alarm block BLOCK of a live "
+             "diagram\n(`fdi run` with lcm.alarm_commands): ack (acknowledge; resets a latched "
+             "alarm), reset,\nshelve (for --for S, at most the block's shelve_time), unshelve, "
+             "remove (out of service),\nrestore. ALARM is an alarm's name or 0-based index; "
+             "without it, every alarm of BLOCK.\nThe diagram applies it at its next scan, answers "
+             "on the channel + _REPLY (applied, or\nrefused and why) and publishes the alarm's new "
+             "state; fdi alarm waits for the answer. `list`\nlistens to the alarms channel for "
+             "--wait S and prints the latest state of each alarm.\n",
+    .options = alarm_options,
+    .n_options = FDI_COUNT(alarm_options),
+    .epilogue = "Exit status: 0 applied (list: something heard), 1 refused, not sent or no answer "
+                "(list:\nnothing heard), 2 usage.\n",
+    .min_args = 1,
+    .max_args = 3,
+};
+
+static fdi_exit run_alarm(const alarm_opts *o, char **args, int n_args) {
+  char err[FDI_ERR_LEN];
+  if (n_args == 1 && !strcmp(args[0], "list")) {
+    double wait = o->have_wait ? o->wait : 11.0;
+    if (!(wait > 0.0))
+      return cli_fail(&alarm_spec, FDI_EXIT_USAGE, "list listens for a positive --wait");
+    int n = 0;
+    fdi_status st = fdi_live_list_alarms(o->url, o->channel, o->keys, wait, stdout, &n, NULL, NULL,
+                                         err, sizeof err);
+    if (st != FDI_OK) return cli_fail(&alarm_spec, fdi_exit_of(st), "%s", err);
+    if (n == 0) return cli_fail(&alarm_spec, FDI_EXIT_RUN, "no alarm heard within %g s", wait);
+    return FDI_EXIT_OK;
+  }
+  if (n_args < 2) {
+    cli_usage(&alarm_spec, stderr);
+    return FDI_EXIT_USAGE;
+  }
+  if (o->duration > 0.0 && strcmp(args[0], "shelve") != 0)
+    return cli_fail(&alarm_spec, FDI_EXIT_USAGE, "--for goes with shelve, not %s", args[0]);
+  const char *who = o->who ? o->who : getenv("USER");
+  fdi_status st = fdi_live_send_alarm_command(
+      o->url, o->channel, args[1], n_args == 3 ? args[2] : NULL, args[0], o->duration,
+      who ? who : "", o->keys, o->have_wait ? o->wait : 2.0, NULL, NULL, err, sizeof err);
+  if (st == FDI_OK) {
+    printf("fdi alarm: %s %s %s: %s\n", args[0], args[1], n_args == 3 ? args[2] : "(every alarm)",
+           err);
+    return FDI_EXIT_OK;
+  }
+  /* FDI_ERR_RUNTIME: the diagram answered with a refusal */
+  return cli_fail(&alarm_spec, fdi_exit_of(st), "%s%s", st == FDI_ERR_RUNTIME ? "the diagram " : "",
+                  err);
+}
 
 static int cmd_alarm(int argc, char **argv) {
-  static const struct option opts[] = {
-      {"lcm", required_argument, 0, 'l'},  {"channel", required_argument, 0, 'c'},
-      {"for", required_argument, 0, 'f'},  {"operator", required_argument, 0, 'u'},
-      {"wait", required_argument, 0, 'w'}, {"keys", required_argument, 0, 'k'},
-      {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
-  const char *url = NULL, *channel = NULL, *who = getenv("USER"), *keys = NULL;
-  double duration = 0.0, wait = -1.0; /* list: 11 s, a command's answer: 2 s */
-  int c;
-  while ((c = getopt_long(argc, argv, "l:c:f:u:w:k:h", opts, NULL)) != -1) {
-    char *end = NULL;
-    switch (c) {
-    case 'k': keys = optarg; break;
-    case 'l': url = optarg; break;
-    case 'c': channel = optarg; break;
-    case 'u': who = optarg; break;
-    case 'f':
-      duration = strtod(optarg, &end);
-      if (*end || !(duration > 0.0)) {
-        fprintf(stderr, "fdi alarm: --for wants a positive number of seconds, not '%s'\n", optarg);
-        return EXIT_USAGE;
-      }
-      break;
-    case 'w':
-      wait = strtod(optarg, &end);
-      if (*end || !(wait >= 0.0)) {
-        fprintf(stderr, "fdi alarm: --wait wants a number of seconds, not '%s'\n", optarg);
-        return EXIT_USAGE;
-      }
-      break;
-    case 'h': fputs(alarm_usage, stdout); return 0;
-    default: fputs(alarm_usage, stderr); return EXIT_USAGE;
-    }
-  }
-  char err[FDI_ERR_LEN];
-  int left = argc - optind;
-  if (left == 1 && !strcmp(argv[optind], "list")) {
-    if (wait < 0.0) wait = 11.0;
-    if (!(wait > 0.0)) {
-      fprintf(stderr, "fdi alarm: list listens for a positive --wait\n");
-      return EXIT_USAGE;
-    }
-    int n = fdi_live_list_alarms(url, channel, keys, wait, stdout, err, sizeof err);
-    if (n < 0) fprintf(stderr, "fdi alarm: %s\n", err);
-    if (n == 0) fprintf(stderr, "fdi alarm: no alarm heard within %g s\n", wait);
-    return n > 0 ? 0 : EXIT_RUN;
-  }
-  if (left < 2 || left > 3) {
-    fputs(alarm_usage, stderr);
-    return EXIT_USAGE;
-  }
-  if (duration > 0.0 && strcmp(argv[optind], "shelve") != 0) {
-    fprintf(stderr, "fdi alarm: --for goes with shelve, not %s\n", argv[optind]);
-    return EXIT_USAGE;
-  }
-  int rc = fdi_live_send_alarm_command(
-      url, channel, argv[optind + 1], left == 3 ? argv[optind + 2] : NULL, argv[optind], duration,
-      who ? who : "", keys, wait < 0.0 ? 2.0 : wait, err, sizeof err);
-  if (rc == 0) {
-    printf("fdi alarm: %s %s %s: %s\n", argv[optind], argv[optind + 1],
-           left == 3 ? argv[optind + 2] : "(every alarm)", err);
-    return 0;
-  }
-  fprintf(stderr, "fdi alarm: %s%s\n", rc > 0 ? "the diagram " : "", err);
-  return strstr(err, "unknown alarm command") ? EXIT_USAGE : EXIT_RUN;
+  alarm_opts o = {0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&alarm_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_alarm(&o, args, n_args);
+  cli_free(&alarm_spec, &o);
+  return rc;
 }
 
 /* ---- fdi keygen --------------------------------------------------------------------------- */
 
-static const char *const keygen_usage =
-    "usage: fdi keygen FILE NAME...\n"
-    "\n"
-    "Writes a key file for authenticated live runs (docs/security.md): a random 32-byte key for\n"
-    "each NAME (plant, diagram, each operator), mode 0600. It never overwrites a file. Give it\n"
-    "to the processes with --keys FILE or FDI_LCM_KEYS=FILE; a station that only sends needs\n"
-    "only its own line.\n"
-    "Exit status: 0 written, 1 not written, 2 usage.\n";
+static const cli_spec keygen_spec = {
+    .name = "keygen",
+    .synopsis = "usage: fdi keygen FILE NAME...\n",
+    .about = "Writes a key file for authenticated live runs (docs/security.md): a random 32-byte "
+             "key for\neach NAME (plant, diagram, each operator), mode 0600. It never overwrites a "
+             "file. Give it\nto the processes with --keys FILE or FDI_LCM_KEYS=FILE; a station "
+             "that only sends needs\nonly its own line.\n",
+    .epilogue = "Exit status: 0 written, 1 not written, 2 usage.\n",
+    .min_args = 2,
+    .max_args = -1,
+};
 
 static int cmd_keygen(int argc, char **argv) {
-  if (argc >= 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"))) {
-    fputs(keygen_usage, stdout);
-    return 0;
-  }
-  if (argc < 3) {
-    fputs(keygen_usage, stderr);
-    return EXIT_USAGE;
-  }
-  char err[FDI_ERR_LEN];
-  if (fdi_live_keygen(argv[1], (const char *const *)argv + 2, argc - 2, err, sizeof err)) {
-    fprintf(stderr, "fdi keygen: %s\n", err);
-    return EXIT_RUN;
-  }
-  fprintf(stderr, "fdi keygen: wrote %d keys to %s (mode 0600)\n", argc - 2, argv[1]);
-  return 0;
+  char **args, err[FDI_ERR_LEN];
+  int n_args;
+  fdi_exit rc;
+  if (!cli_parse(&keygen_spec, argc, argv, NULL, &args, &n_args, &rc)) return rc;
+  fdi_status st =
+      fdi_live_keygen(args[0], (const char *const *)args + 1, n_args - 1, err, sizeof err);
+  if (st != FDI_OK) return cli_fail(&keygen_spec, fdi_exit_of(st), "%s", err);
+  fprintf(stderr, "fdi keygen: wrote %d keys to %s (mode 0600)\n", n_args - 1, args[0]);
+  return FDI_EXIT_OK;
 }
 
-static const char *const mc_usage =
-    "usage: fdi mc [-o RUNS.csv] [-n RUNS] [-j WORKERS] [--set B.P=V]... [--table8]\n"
-    "              [--roc B.P=V1,V2,..] [--shard I/N] STUDY\n"
-    "       fdi mc --merge [-o RUNS.csv] [-n RUNS] [--table8] STUDY SHARD.csv...\n"
-    "\n"
-    "Runs the config of STUDY for every fault scenario and seed, on all cores, and prints a\n"
-    "table per cell and decision method: detection, isolation and false-alarm rates and the\n"
-    "mean detection delay (docs/results.md). A study with a grid runs once per grid entry.\n"
-    "A study with alarms = \"BOARD\" also gives that alarm block's EEMUA 191 load per run and\n"
-    "per cell (docs/cli.md).\n"
-    "  -o, --output FILE    one CSV row per run and method (- for standard output)\n"
-    "  -n, --runs N         runs per cell (default: the study's)\n"
-    "  -j, --jobs N         worker processes (default: all cores)\n"
-    "  -D, --set B.P=V      set a parameter in every run (repeatable): for threshold sweeps\n"
-    "      --table8         also print seed 002's table 8: per fault cell and method the\n"
-    "                       false-alarm rate of the fault-free cell, the missed-fault, true\n"
-    "                       detection and isolation rates (fractions) and the mean delays\n"
-    "      --roc B.P=V1,..  the study once per value of B.P: false alarms of the fault-free\n"
-    "                       cells against the mean detection and isolation of the fault cells\n"
-    "      --shard I/N      run only the I-th of N deterministic shares of the jobs (1 <= I\n"
-    "                       <= N) and write their rows with -o; no summary\n"
-    "      --merge          read the shards' CSVs (all N of them, the same -n and --set) and\n"
-    "                       print the summary of the whole study, as one run prints it\n"
-    "Exit status: 0 done; 1 a run failed or the CSV could not be written; 2 usage; 3 an\n"
-    "invalid study or config, and --merge's shards that do not make the study (one missing,\n"
-    "repeated or from another study, another -n or --set), each named with its file and line.\n";
+typedef struct {
+  fdi_mc_options mc;
+  cli_list sets;
+  const char *shard;
+  int merge;
+} mc_opts;
+
+static const cli_option mc_options[] = {
+    CLI_OPT("output", 'o', CLI_STRING, mc_opts, mc.output, "FILE",
+            "one CSV row per run and method (- for standard output)"),
+    CLI_OPT("runs", 'n', CLI_INT, mc_opts, mc.runs, "N", "runs per cell (default: the study's)",
+            .limits = FDI_HAS_MIN, .lo = 1, .wants = "a positive integer"),
+    CLI_OPT("jobs", 'j', CLI_INT, mc_opts, mc.workers, "N", "worker processes (default: all cores)",
+            .limits = FDI_HAS_MIN, .lo = 1, .wants = "a positive integer"),
+    CLI_OPT("set", 'D', CLI_LIST, mc_opts, sets, "B.P=V",
+            "set a parameter in every run (repeatable): for threshold sweeps"),
+    CLI_OPT("table8", 0, CLI_FLAG, mc_opts, mc.table8, NULL,
+            "also print seed 002's table 8: per fault cell and method the\n"
+            "false-alarm rate of the fault-free cell, the missed-fault, true\n"
+            "detection and isolation rates (fractions) and the mean delays"),
+    CLI_OPT("roc", 0, CLI_STRING, mc_opts, mc.roc, "B.P=V1,..",
+            "the study once per value of B.P: false alarms of the fault-free\n"
+            "cells against the mean detection and isolation of the fault cells"),
+    CLI_OPT("shard", 0, CLI_STRING, mc_opts, shard, "I/N",
+            "run only the I-th of N deterministic shares of the jobs (1 <= I\n"
+            "<= N) and write their rows with -o; no summary"),
+    CLI_OPT("merge", 0, CLI_FLAG, mc_opts, merge, NULL,
+            "read the shards' CSVs (all N of them, the same -n and --set) and\n"
+            "print the summary of the whole study, as one run prints it"),
+};
+
+static const cli_spec mc_spec = {
+    .name = "mc",
+    .synopsis = "usage: fdi mc [-o RUNS.csv] [-n RUNS] [-j WORKERS] [--set B.P=V]... [--table8]\n"
+                "              [--roc B.P=V1,V2,..] [--shard I/N] STUDY\n"
+                "       fdi mc --merge [-o RUNS.csv] [-n RUNS] [--table8] STUDY SHARD.csv...\n",
+    .about = "Runs the config of STUDY for every fault scenario and seed, on all cores, and prints "
+             "a\ntable per cell and decision method: detection, isolation and false-alarm rates "
+             "and the\nmean detection delay (docs/results.md). A study with a grid runs once per "
+             "grid entry.\nA study with alarms = \"BOARD\" also gives that alarm block's EEMUA "
+             "191 load per run and\nper cell (docs/cli.md).\n",
+    .options = mc_options,
+    .n_options = FDI_COUNT(mc_options),
+    .epilogue = "Exit status: 0 done; 1 a run failed or the CSV could not be written; 2 usage; 3 "
+                "an\ninvalid study or config, and --merge's shards that do not make the study (one "
+                "missing,\nrepeated or from another study, another -n or --set), each named with "
+                "its file and line.\n",
+    .min_args = 1,
+    .max_args = -1,
+};
+
+static fdi_exit run_mc(mc_opts *o, char **args, int n_args) {
+  if (o->merge ? n_args < 2 : n_args != 1) {
+    cli_usage(&mc_spec, stderr);
+    return FDI_EXIT_USAGE;
+  }
+  if (o->shard) {
+    char tail;
+    if (sscanf(o->shard, "%d/%d%c", &o->mc.shard_i, &o->mc.shard_n, &tail) != 2 ||
+        o->mc.shard_n < 1 || o->mc.shard_i < 1 || o->mc.shard_i > o->mc.shard_n)
+      return cli_fail(&mc_spec, FDI_EXIT_USAGE, "--shard wants I/N with 1 <= I <= N (got '%s')",
+                      o->shard);
+  }
+  if (o->merge && (o->mc.shard_n || o->mc.roc))
+    return cli_fail(&mc_spec, FDI_EXIT_USAGE, "--merge takes neither --shard nor --roc");
+  o->mc.study = args[0];
+  o->mc.overrides = o->sets.v, o->mc.n_overrides = o->sets.n;
+  if (o->merge) o->mc.inputs = (const char *const *)args + 1, o->mc.n_inputs = n_args - 1;
+  return fdi_mc_main(&o->mc);
+}
 
 static int cmd_mc(int argc, char **argv) {
-  static const struct option opts[] = {
-      {"output", required_argument, 0, 'o'}, {"runs", required_argument, 0, 'n'},
-      {"jobs", required_argument, 0, 'j'},   {"set", required_argument, 0, 'D'},
-      {"table8", no_argument, 0, '8'},       {"roc", required_argument, 0, 'R'},
-      {"shard", required_argument, 0, 'S'},  {"merge", no_argument, 0, 'M'},
-      {"help", no_argument, 0, 'h'},         {0, 0, 0, 0}};
-  fdi_mc_options o = {0};
-  const char *sets[65];
-  int c, merge = 0;
-  while ((c = getopt_long(argc, argv, "o:n:j:D:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'D':
-      if (o.n_overrides < 64) sets[o.n_overrides++] = optarg;
-      break;
-    case 'o': o.output = optarg; break;
-    case 'n': o.runs = atoi(optarg); break;
-    case 'j': o.workers = atoi(optarg); break;
-    case '8': o.table8 = 1; break;
-    case 'R': o.roc = optarg; break;
-    case 'S': {
-      char tail;
-      if (sscanf(optarg, "%d/%d%c", &o.shard_i, &o.shard_n, &tail) != 2 || o.shard_n < 1 ||
-          o.shard_i < 1 || o.shard_i > o.shard_n) {
-        fprintf(stderr, "fdi mc: --shard wants I/N with 1 <= I <= N (got '%s')\n", optarg);
-        return EXIT_USAGE;
-      }
-      break;
-    }
-    case 'M': merge = 1; break;
-    case 'h': fputs(mc_usage, stdout); return 0;
-    default: fputs(mc_usage, stderr); return EXIT_USAGE;
-    }
-  }
-  if (merge ? argc - optind < 2 : argc - optind != 1) {
-    fputs(mc_usage, stderr);
-    return EXIT_USAGE;
-  }
-  if (merge && (o.shard_n || o.roc)) {
-    fprintf(stderr, "fdi mc: --merge takes neither --shard nor --roc\n");
-    return EXIT_USAGE;
-  }
-  o.study = argv[optind];
-  o.overrides = sets;
-  if (merge) o.inputs = (const char *const *)argv + optind + 1, o.n_inputs = argc - optind - 1;
-  return fdi_mc_main(&o);
+  mc_opts o = {0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&mc_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_mc(&o, args, n_args);
+  cli_free(&mc_spec, &o);
+  return rc;
 }
 
 static int cmd_plant(int argc, char **argv) { return cmd_live(argc, argv, 1); }
@@ -1102,22 +1078,26 @@ static int cmd_run(int argc, char **argv) { return cmd_live(argc, argv, 0); }
 typedef struct {
   const char *name;
   int (*run)(int, char **);
-  const char *const *usage; /* a pointer: the other modules' usage texts are not constants */
+  const cli_spec *spec; /* its usage: fdi help NAME, the man page */
 } command;
 
+static int cmd_identify(int argc, char **argv) { return fdi_identify_main(argc, argv); }
+static int cmd_fmea(int argc, char **argv) { return fdi_fmea_main(argc, argv); }
+static int cmd_tree(int argc, char **argv) { return fdi_tree_main(argc, argv); }
+
 static const command commands[] = {
-    {"blocks", cmd_blocks, &blocks_usage},
-    {"check", cmd_check, &check_usage},
-    {"sim", cmd_sim, &sim_usage},
-    {"linearize", cmd_linearize, &linearize_usage},
-    {"plant", cmd_plant, &plant_usage},
-    {"run", cmd_run, &run_usage},
-    {"alarm", cmd_alarm, &alarm_usage},
-    {"keygen", cmd_keygen, &keygen_usage},
-    {"mc", cmd_mc, &mc_usage},
-    {"identify", fdi_identify_main, &fdi_identify_usage},
-    {"fmea", fdi_fmea_main, &fdi_fmea_usage},
-    {"tree", fdi_tree_main, &fdi_tree_usage},
+    {"blocks", cmd_blocks, &blocks_spec},
+    {"check", cmd_check, &check_spec},
+    {"sim", cmd_sim, &sim_spec},
+    {"linearize", cmd_linearize, &linearize_spec},
+    {"plant", cmd_plant, &plant_spec},
+    {"run", cmd_run, &run_spec},
+    {"alarm", cmd_alarm, &alarm_spec},
+    {"keygen", cmd_keygen, &keygen_spec},
+    {"mc", cmd_mc, &mc_spec},
+    {"identify", cmd_identify, &fdi_identify_ts_spec},
+    {"fmea", cmd_fmea, &fdi_fmea_spec},
+    {"tree", cmd_tree, &fdi_tree_spec},
 };
 
 static const char *command_at(const void *ctx, int i) {
@@ -1125,34 +1105,38 @@ static const char *command_at(const void *ctx, int i) {
   return commands[i].name;
 }
 
-static const char *usage_of(const char *name) {
+static const cli_spec *spec_of(const char *name) {
   for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-    if (!strcmp(name, commands[i].name)) return *commands[i].usage;
+    if (!strcmp(name, commands[i].name)) return commands[i].spec;
   return NULL;
 }
 
 int main(int argc, char **argv) {
   if (argc < 2) {
     fputs(main_usage, stderr);
-    return EXIT_USAGE;
+    return FDI_EXIT_USAGE;
   }
   const char *cmd = argv[1];
   if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help")) {
     fputs(main_usage, stdout);
-    return 0;
+    return FDI_EXIT_OK;
   }
   if (!strcmp(cmd, "-V") || !strcmp(cmd, "--version")) {
     printf("fdi %s\n", fdi_version());
-    return 0;
+    return FDI_EXIT_OK;
   }
   if (!strcmp(cmd, "help")) {
-    const char *u = argc > 2 ? usage_of(argv[2]) : main_usage;
-    if (!u) {
-      fprintf(stderr, "fdi: no command '%s'\n", argv[2]);
-      return EXIT_USAGE;
+    if (argc <= 2) {
+      fputs(main_usage, stdout);
+      return FDI_EXIT_OK;
     }
-    fputs(u, stdout);
-    return 0;
+    const cli_spec *spec = spec_of(argv[2]);
+    if (!spec) {
+      fprintf(stderr, "fdi: no command '%s'\n", argv[2]);
+      return FDI_EXIT_USAGE;
+    }
+    cli_usage(spec, stdout);
+    return FDI_EXIT_OK;
   }
   for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
     if (!strcmp(cmd, commands[i].name)) return commands[i].run(argc - 1, argv + 1);
@@ -1160,5 +1144,5 @@ int main(int argc, char **argv) {
       fdi_nearest(cmd, (int)(sizeof commands / sizeof commands[0]), command_at, NULL);
   fprintf(stderr, "fdi: '%s' is not a command%s%s%s; see 'fdi --help'\n", cmd,
           near ? " (did you mean '" : "", near ? near : "", near ? "'?)" : "");
-  return EXIT_USAGE;
+  return FDI_EXIT_USAGE;
 }

@@ -8,57 +8,75 @@
  * is printed too, so that a second-most-sensitive signal shows.
  */
 #define _POSIX_C_SOURCE 200809L
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fdi/csv.h"
+#include "cli.h"
 #include "fmea.h"
 
 enum { MAX_SIGNALS = 64, MAX_CASES = 32 };
 
-const char *const fdi_fmea_usage =
-    "usage: fdi fmea --signals A,B,.. FAULT_FREE.csv CASE1.csv [CASE2.csv ...]\n"
-    "\n"
-    "Fault sensitivity analysis (seed 002 eqs. 1-5): for each faulty run, paired with the\n"
-    "fault-free one (same seed and length, as `fdi sim --set` writes them), the normalised\n"
-    "sensitivity N_x of every signal, and table 1 (1 for the most sensitive signal of each case).\n"
-    "  -s, --signals A,B,..   the signals (CSV columns) to analyse\n"
-    "      --names N1,N2,..   labels of the cases (default: the file names)\n";
+typedef struct {
+  const char *signals, *names;
+} fmea_opts;
 
-int fdi_fmea_main(int argc, char **argv) {
-  char *signals = NULL, *labels = NULL;
-  enum { O_NAMES = 256 };
-  static const struct option opts[] = {{"signals", required_argument, 0, 's'},
-                                       {"names", required_argument, 0, O_NAMES},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-  int opt;
-  optind = 1;
-  while ((opt = getopt_long(argc, argv, "s:h", opts, NULL)) != -1) {
-    switch (opt) {
-    case 's': signals = optarg; break;
-    case O_NAMES: labels = optarg; break;
-    case 'h': fputs(fdi_fmea_usage, stdout); return 0;
-    default: fputs(fdi_fmea_usage, stderr); return 2;
-    }
+static const cli_option fmea_options[] = {
+    CLI_OPT("signals", 's', CLI_STRING, fmea_opts, signals, "A,B,..",
+            "the signals (CSV columns) to analyse"),
+    CLI_OPT("names", 0, CLI_STRING, fmea_opts, names, "N1,N2,..",
+            "labels of the cases (default: the file names)"),
+};
+
+const cli_spec fdi_fmea_spec = {
+    .name = "fmea",
+    .synopsis = "usage: fdi fmea --signals A,B,.. FAULT_FREE.csv CASE1.csv [CASE2.csv ...]\n",
+    .about =
+        "Fault sensitivity analysis (seed 002 eqs. 1-5): for each faulty run, paired with the\n"
+        "fault-free one (same seed and length, as `fdi sim --set` writes them), the "
+        "normalised\nsensitivity N_x of every signal, and table 1 (1 for the most sensitive "
+        "signal of each case).\n",
+    .options = fmea_options,
+    .n_options = FDI_COUNT(fmea_options),
+    .min_args = 2,
+    .max_args = -1,
+};
+
+static fdi_exit run_fmea(const fmea_opts *o, char **runs, int n_runs);
+
+fdi_exit fdi_fmea_main(int argc, char **argv) {
+  fmea_opts o = {0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&fdi_fmea_spec, argc, argv, &o, &args, &n_args, &rc))
+    rc = run_fmea(&o, args, n_args);
+  cli_free(&fdi_fmea_spec, &o);
+  return rc;
+}
+
+/* runs[0] the fault-free run, then the cases */
+static fdi_exit run_fmea(const fmea_opts *o, char **runs, int n_runs) {
+  if (!o->signals) {
+    cli_usage(&fdi_fmea_spec, stderr);
+    return FDI_EXIT_USAGE;
   }
-  argc -= optind - 1, argv += optind - 1; /* argv[1] the fault-free run, then the cases */
-  if (!signals || argc < 3) {
-    fputs(fdi_fmea_usage, stderr);
-    return 2;
-  }
+  char signals[2048], labels[2048];
+  snprintf(signals, sizeof signals, "%s", o->signals);
+  snprintf(labels, sizeof labels, "%s", o->names ? o->names : "");
+  int argc = n_runs + 1;
+  char **argv = runs - 1; /* argv[1] the fault-free run, as the code below reads it */
   const char *name[MAX_SIGNALS], *label[MAX_CASES];
   int ns = 0, nc = argc - 2;
   for (char *t = strtok(signals, ","); t && ns < MAX_SIGNALS; t = strtok(NULL, ",")) name[ns++] = t;
   if (nc > MAX_CASES) {
     fprintf(stderr, "fdi fmea: at most %d fault cases\n", MAX_CASES);
-    return 2;
+    return FDI_EXIT_USAGE;
   }
   for (int c = 0; c < nc; c++) label[c] = argv[2 + c];
-  if (labels) {
+  if (o->names) {
     int k = 0;
     for (char *t = strtok(labels, ","); t && k < nc; t = strtok(NULL, ",")) label[k++] = t;
   }
@@ -67,13 +85,13 @@ int fdi_fmea_main(int argc, char **argv) {
   double *h = NULL, *f = NULL, S[MAX_CASES][MAX_SIGNALS];
   if (fdi_csv_read(argv[1], name, ns, -INFINITY, &nh, &h, err, sizeof err)) {
     fprintf(stderr, "fdi fmea: %s\n", err);
-    return 3;
+    return FDI_EXIT_CONFIG;
   }
   for (int c = 0; c < nc; c++) {
     if (fdi_csv_read(argv[2 + c], name, ns, -INFINITY, &nf, &f, err, sizeof err)) {
       fprintf(stderr, "fdi fmea: %s\n", err);
       free(h);
-      return 3;
+      return FDI_EXIT_CONFIG;
     }
     if (nf != nh) {
       fprintf(stderr,
@@ -81,7 +99,7 @@ int fdi_fmea_main(int argc, char **argv) {
               "length and seed\n",
               argv[2 + c], nf, argv[1], nh);
       free(h), free(f);
-      return 3;
+      return FDI_EXIT_CONFIG;
     }
     for (int x = 0; x < ns; x++) {
       double num = 0.0, den = 0.0;
@@ -94,7 +112,7 @@ int fdi_fmea_main(int argc, char **argv) {
         fprintf(stderr, "fdi fmea: %s: signal %s is zero throughout: S_x is undefined\n", argv[1],
                 name[x]);
         free(h), free(f);
-        return 3;
+        return FDI_EXIT_CONFIG;
       }
       S[c][x] = sqrt(num / den);
     }
@@ -121,5 +139,5 @@ int fdi_fmea_main(int argc, char **argv) {
   }
   for (int c = 0; c < nc; c++)
     if (!(smax[c] > 0.0)) printf("(%s: identical to the fault-free run: no effect)\n", label[c]);
-  return 0;
+  return FDI_EXIT_OK;
 }

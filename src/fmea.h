@@ -2,7 +2,10 @@
 #ifndef FDI_FMEA_H
 #define FDI_FMEA_H
 
-extern const char *const fdi_fmea_usage;
-int fdi_fmea_main(int argc, char **argv);
+#include "cli.h"
+
+extern const cli_spec fdi_fmea_spec;
+/* argv[0] is "fmea": FDI_EXIT_USAGE, or FDI_EXIT_CONFIG for data that do not pair. */
+fdi_exit fdi_fmea_main(int argc, char **argv);
 
 #endif

@@ -33,40 +33,10 @@
 #include <string.h>
 
 #include "fdi/csv.h"
+#include "cli.h"
 #include "identify.h"
 
 enum { MAX_INPUTS = 16, MAX_ORDER = 8, MAX_RULES = 32 };
-
-const char *const fdi_identify_usage =
-    "usage: fdi identify ts [options] --output COL --inputs COL,COL,... ESTIMATION.csv\n"
-    "\n"
-    "Identifies a Takagi-Sugeno model of COL from the input columns (a CSV as `fdi sim` writes\n"
-    "it) and writes the parameters of a `ts` block as a config fragment to @include.\n"
-    "  -y, --output COL        the modelled output column\n"
-    "  -u, --inputs A,B,..     input columns (1 to 16)\n"
-    "  -n, --order N           delays of the output and of each input (default 3)\n"
-    "  -K, --rules K           clusters / rules (default 7)\n"
-    "  -m, --fuzziness M       GK fuzziness exponent (default 2)\n"
-    "      --membership MF     gaussian (default) or inverse_distance\n"
-    "      --cluster-lags L    delays of each signal the clustering sees (default 1)\n"
-    "      --skip S            drop the first S seconds of every file (warm-up; default 0)\n"
-    "      --validate FILE     validation data: PPCRE reported\n"
-    "      --test FILE         test data: PPCRE reported\n"
-    "      --seed N            seed of the initial partition (default 1)\n"
-    "      --max-iter N        clustering iterations (default 100)\n"
-    "      --refine R          refit the consequents R times on the simulated output\n"
-    "                          (instrumental variables; default 0)\n"
-    "      --output-error N    then N Levenberg-Marquardt steps on the simulation error\n"
-    "                          of the consequents (default 0)\n"
-    "      --ridge R           its pull towards the local fit, relative to each parameter's\n"
-    "                          curvature (default 0.01)\n"
-    "      --frisch            errors in variables: noise variances by the Frisch scheme,\n"
-    "                          consequents by bias-compensated least squares (eqs. 9-15)\n"
-    "      --noise SY,S1,..    the same with known noise sigmas (output, then each input)\n"
-    "  -o, --out FILE          write the fragment here (default: standard output)\n"
-    "The report (clusters, PPCRE one-step and simulation) goes to standard error.\n"
-    "\n"
-    "fdi identify frm (fuzzy relational models, seed 001): fdi identify frm --help\n";
 
 typedef struct {
   const char *path;
@@ -92,20 +62,20 @@ typedef struct {
   double *theta; /* K x (p + 1) */
 } model;
 
-static int fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static int fail(const char *fmt, ...) {
+static fdi_exit fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static fdi_exit fail(const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   fputs("fdi identify: ", stderr);
   vfprintf(stderr, fmt, ap);
   fputc('\n', stderr);
   va_end(ap);
-  return 3;
+  return FDI_EXIT_CONFIG;
 }
 
 /* Reads the output and input columns of a CSV; drops rows before `skip` seconds. */
-static int read_csv(dataset *ds, const char *path, const char *ycol, char **ucol, int m,
-                    double skip) {
+static fdi_exit read_csv(dataset *ds, const char *path, const char *ycol, char **ucol, int m,
+                         double skip) {
   const char *names[1 + MAX_INPUTS];
   char err[512];
   names[0] = ycol;
@@ -527,7 +497,7 @@ out:
   return rc;
 }
 
-static int identify(model *md, const dataset *ds) {
+static fdi_exit identify(model *md, const dataset *ds) {
   const int p = md->p, d = md->d, K = md->K;
   long N = ds->n - md->n;
   if (N < 10L * K * (p + 1))
@@ -750,129 +720,138 @@ out:
   return rc;
 }
 
-int fdi_identify_main(int argc, char **argv) {
-  if (argc == 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"))) {
-    fputs(fdi_identify_usage, stdout);
-    return 0;
-  }
+typedef struct {
+  const char *ycol, *ulist, *out, *val, *test, *noise;
+  int n, K, membership, max_iter, refine, oe, cluster_lags, frisch;
+  double fuzz, skip, ridge;
+  uint64_t seed;
+} ts_opts;
+
+static const char *const membership_names[] = {"gaussian", "inverse_distance", NULL};
+
+#define INT_FROM(lo_) .limits = FDI_HAS_MIN, .lo = lo_
+static const cli_option ts_options[] = {
+    CLI_OPT("output", 'y', CLI_STRING, ts_opts, ycol, "COL", "the modelled output column"),
+    CLI_OPT("inputs", 'u', CLI_STRING, ts_opts, ulist, "A,B,..", "input columns (1 to 16)"),
+    CLI_OPT("order", 'n', CLI_INT, ts_opts, n, "N",
+            "delays of the output and of each input (default 3)",
+            .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_ORDER,
+            .wants = "an integer from 1 to 8"),
+    CLI_OPT("rules", 'K', CLI_INT, ts_opts, K, "K", "clusters / rules (default 7)",
+            .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_RULES,
+            .wants = "an integer from 1 to 32"),
+    CLI_OPT("fuzziness", 'm', CLI_REAL, ts_opts, fuzz, "M", "GK fuzziness exponent (default 2)",
+            .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .lo = 1, .wants = "a number above 1"),
+    CLI_OPT("membership", 0, CLI_ENUM, ts_opts, membership, "MF",
+            "gaussian (default) or inverse_distance", .values = membership_names),
+    CLI_OPT("cluster-lags", 0, CLI_INT, ts_opts, cluster_lags, "L",
+            "delays of each signal the clustering sees (default 1)", INT_FROM(1)),
+    CLI_OPT("skip", 0, CLI_REAL, ts_opts, skip, "S",
+            "drop the first S seconds of every file (warm-up; default 0)", .limits = FDI_HAS_MIN,
+            .wants = "a number of seconds"),
+    CLI_OPT("validate", 0, CLI_STRING, ts_opts, val, "FILE", "validation data: PPCRE reported"),
+    CLI_OPT("test", 0, CLI_STRING, ts_opts, test, "FILE", "test data: PPCRE reported"),
+    CLI_OPT("seed", 0, CLI_U64, ts_opts, seed, "N", "seed of the initial partition (default 1)"),
+    CLI_OPT("max-iter", 0, CLI_INT, ts_opts, max_iter, "N", "clustering iterations (default 100)",
+            INT_FROM(1)),
+    CLI_OPT("refine", 0, CLI_INT, ts_opts, refine, "R",
+            "refit the consequents R times on the simulated output\n"
+            "(instrumental variables; default 0)",
+            INT_FROM(0)),
+    CLI_OPT("output-error", 0, CLI_INT, ts_opts, oe, "N",
+            "then N Levenberg-Marquardt steps on the simulation error\n"
+            "of the consequents (default 0)",
+            INT_FROM(0)),
+    CLI_OPT("ridge", 0, CLI_REAL, ts_opts, ridge, "R",
+            "its pull towards the local fit, relative to each parameter's\n"
+            "curvature (default 0.01)",
+            .limits = FDI_HAS_MIN),
+    CLI_OPT("frisch", 0, CLI_FLAG, ts_opts, frisch, NULL,
+            "errors in variables: noise variances by the Frisch scheme,\n"
+            "consequents by bias-compensated least squares (eqs. 9-15)"),
+    CLI_OPT("noise", 0, CLI_STRING, ts_opts, noise, "SY,S1,..",
+            "the same with known noise sigmas (output, then each input)"),
+    CLI_OPT("out", 'o', CLI_STRING, ts_opts, out, "FILE",
+            "write the fragment here (default: standard output)"),
+};
+
+const cli_spec fdi_identify_ts_spec = {
+    .name = "identify",
+    .synopsis = "usage: fdi identify ts [options] --output COL --inputs COL,COL,... "
+                "ESTIMATION.csv\n",
+    .about = "Identifies a Takagi-Sugeno model of COL from the input columns (a CSV as `fdi sim` "
+             "writes\nit) and writes the parameters of a `ts` block as a config fragment to "
+             "@include.\n",
+    .options = ts_options,
+    .n_options = FDI_COUNT(ts_options),
+    .epilogue = "The report (clusters, PPCRE one-step and simulation) goes to standard error.\n"
+                "\nfdi identify frm (fuzzy relational models, seed 001): fdi identify frm "
+                "--help\n",
+    .min_args = 1,
+    .max_args = 1,
+    .column = 27,
+};
+
+static fdi_exit run_identify_ts(const ts_opts *o, const char *estimation);
+
+fdi_exit fdi_identify_main(int argc, char **argv) {
   if (argc >= 2 && !strcmp(argv[1], "frm")) return fdi_identify_frm_main(argc - 1, argv + 1);
   if (argc < 2 || strcmp(argv[1], "ts")) {
-    fputs(fdi_identify_usage, stderr);
-    return 2;
+    /* `fdi identify --help` shows ts's usage, which names frm's */
+    int help = argc == 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"));
+    cli_usage(&fdi_identify_ts_spec, help ? stdout : stderr);
+    return help ? FDI_EXIT_OK : FDI_EXIT_USAGE;
   }
-  argc--, argv++;
-  enum {
-    O_MF = 256,
-    O_SKIP,
-    O_VAL,
-    O_TEST,
-    O_SEED,
-    O_ITER,
-    O_FRISCH,
-    O_NOISE,
-    O_REFINE,
-    O_OE,
-    O_RIDGE,
-    O_CLAGS
-  };
-  static const struct option opts[] = {{"output", required_argument, 0, 'y'},
-                                       {"inputs", required_argument, 0, 'u'},
-                                       {"order", required_argument, 0, 'n'},
-                                       {"rules", required_argument, 0, 'K'},
-                                       {"fuzziness", required_argument, 0, 'm'},
-                                       {"membership", required_argument, 0, O_MF},
-                                       {"skip", required_argument, 0, O_SKIP},
-                                       {"validate", required_argument, 0, O_VAL},
-                                       {"test", required_argument, 0, O_TEST},
-                                       {"seed", required_argument, 0, O_SEED},
-                                       {"max-iter", required_argument, 0, O_ITER},
-                                       {"frisch", no_argument, 0, O_FRISCH},
-                                       {"refine", required_argument, 0, O_REFINE},
-                                       {"output-error", required_argument, 0, O_OE},
-                                       {"ridge", required_argument, 0, O_RIDGE},
-                                       {"cluster-lags", required_argument, 0, O_CLAGS},
-                                       {"noise", required_argument, 0, O_NOISE},
-                                       {"out", required_argument, 0, 'o'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-  model md = {.n = 3,
-              .K = 7,
-              .fuzz = 2.0,
-              .gaussian = 1,
-              .seed = 1,
-              .max_iter = 100,
-              .oe_ridge = 0.01,
-              .cluster_lags = 1};
-  const char *ycol = NULL, *out_path = NULL, *val = NULL, *test = NULL;
-  char *ulist = NULL, *ucol[MAX_INPUTS];
-  int c, noise_given = 0;
-  optind = 1;
-  while ((c = getopt_long(argc, argv, "y:u:n:K:m:o:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'y': ycol = optarg; break;
-    case 'u': ulist = optarg; break;
-    case 'n': md.n = atoi(optarg); break;
-    case 'K': md.K = atoi(optarg); break;
-    case 'm': md.fuzz = atof(optarg); break;
-    case O_MF:
-      if (!strcmp(optarg, "gaussian"))
-        md.gaussian = 1;
-      else if (!strcmp(optarg, "inverse_distance"))
-        md.gaussian = 0;
-      else {
-        fprintf(stderr, "fdi identify: --membership is gaussian or inverse_distance, not '%s'\n",
-                optarg);
-        return 2;
-      }
-      break;
-    case O_SKIP: md.skip = atof(optarg); break;
-    case O_VAL: val = optarg; break;
-    case O_TEST: test = optarg; break;
-    case O_SEED: md.seed = strtoull(optarg, NULL, 10); break;
-    case O_ITER: md.max_iter = atoi(optarg); break;
-    case O_FRISCH: md.eiv = 1; break;
-    case O_REFINE: md.refine = atoi(optarg); break;
-    case O_OE: md.oe = atoi(optarg); break;
-    case O_RIDGE: md.oe_ridge = atof(optarg); break;
-    case O_CLAGS: md.cluster_lags = atoi(optarg); break;
-    case O_NOISE: {
-      md.eiv = 2;
-      int k = 0;
-      for (char *tok = strtok(optarg, ","); tok && k <= MAX_INPUTS; tok = strtok(NULL, ","))
-        md.noise[k++] = atof(tok);
-      noise_given = k;
-      break;
-    }
-    case 'o': out_path = optarg; break;
-    case 'h': fputs(fdi_identify_usage, stdout); return 0;
-    default: fputs(fdi_identify_usage, stderr); return 2;
-    }
+  ts_opts o = {
+      .n = 3, .K = 7, .fuzz = 2.0, .seed = 1, .max_iter = 100, .ridge = 0.01, .cluster_lags = 1};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&fdi_identify_ts_spec, argc - 1, argv + 1, &o, &args, &n_args, &rc))
+    rc = run_identify_ts(&o, args[0]);
+  cli_free(&fdi_identify_ts_spec, &o);
+  return rc;
+}
+
+static fdi_exit run_identify_ts(const ts_opts *o, const char *estimation) {
+  model md = {.n = o->n,
+              .K = o->K,
+              .fuzz = o->fuzz,
+              .gaussian = o->membership == 0,
+              .skip = o->skip,
+              .seed = o->seed,
+              .max_iter = o->max_iter,
+              .eiv = o->frisch,
+              .refine = o->refine,
+              .oe = o->oe,
+              .oe_ridge = o->ridge,
+              .cluster_lags = o->cluster_lags};
+  const char *ycol = o->ycol, *out_path = o->out, *val = o->val, *test = o->test;
+  char ulist[1024], noise[1024], *ucol[MAX_INPUTS];
+  int noise_given = 0;
+  if (!o->ycol || !o->ulist) {
+    cli_usage(&fdi_identify_ts_spec, stderr);
+    return FDI_EXIT_USAGE;
   }
-  if (!ycol || !ulist || optind != argc - 1) {
-    fputs(fdi_identify_usage, stderr);
-    return 2;
-  }
+  snprintf(ulist, sizeof ulist, "%s", o->ulist);
   for (char *tok = strtok(ulist, ","); tok; tok = strtok(NULL, ",")) {
-    if (md.m == MAX_INPUTS) {
-      fprintf(stderr, "fdi identify: at most %d inputs\n", MAX_INPUTS);
-      return 2;
-    }
+    if (md.m == MAX_INPUTS)
+      return cli_fail(&fdi_identify_ts_spec, FDI_EXIT_USAGE, "at most %d inputs", MAX_INPUTS);
     ucol[md.m++] = tok;
   }
-  if (md.n < 1 || md.n > MAX_ORDER || md.K < 1 || md.K > MAX_RULES || !(md.fuzz > 1.0) ||
-      md.max_iter < 1) {
-    fprintf(stderr, "fdi identify: --order is 1..%d, --rules 1..%d, --fuzziness > 1\n", MAX_ORDER,
-            MAX_RULES);
-    return 2;
-  }
-  if (md.eiv == 2 && noise_given != md.m + 1) {
-    fprintf(stderr, "fdi identify: --noise wants %d sigmas (the output, then each input), got %d\n",
-            md.m + 1, noise_given);
-    return 2;
+  if (o->noise) {
+    md.eiv = 2;
+    snprintf(noise, sizeof noise, "%s", o->noise);
+    for (char *tok = strtok(noise, ","); tok && noise_given <= MAX_INPUTS; tok = strtok(NULL, ","))
+      md.noise[noise_given++] = atof(tok);
+    if (noise_given != md.m + 1)
+      return cli_fail(&fdi_identify_ts_spec, FDI_EXIT_USAGE,
+                      "--noise wants %d sigmas (the output, then each input), got %d", md.m + 1,
+                      noise_given);
   }
   md.p = md.n * (md.m + 1), md.d = md.p + 1;
   dataset est = {0}, sets[2] = {{0}, {0}};
-  int rc = read_csv(&est, argv[optind], ycol, ucol, md.m, md.skip);
+  fdi_exit rc = read_csv(&est, estimation, ycol, ucol, md.m, md.skip);
   if (!rc && val) rc = read_csv(&sets[0], val, ycol, ucol, md.m, md.skip);
   if (!rc && test) rc = read_csv(&sets[1], test, ycol, ucol, md.m, md.skip);
   md.v = calloc((size_t)md.K * md.p, sizeof *md.v);
@@ -912,7 +891,7 @@ int fdi_identify_main(int argc, char **argv) {
       fprintf(f, "# Takagi-Sugeno model of %s from", ycol);
       for (int j = 0; j < md.m; j++) fprintf(f, " %s", ucol[j]);
       fprintf(f, "\n# fdi identify ts: %s, order %d, %d rules, %s memberships, fuzziness %g\n",
-              argv[optind], md.n, md.K, md.gaussian ? "gaussian" : "inverse-distance", md.fuzz);
+              estimation, md.n, md.K, md.gaussian ? "gaussian" : "inverse-distance", md.fuzz);
       fprintf(f, "# PPCRE %% (100 sum r^2 / sum (y - mean y)^2), one step / simulation:\n");
       for (int s = 0; s < 3; s++) {
         if (!all[s]) continue;

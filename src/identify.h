@@ -3,14 +3,14 @@
 #ifndef FDI_IDENTIFY_H
 #define FDI_IDENTIFY_H
 
-extern const char *const fdi_identify_usage;
+#include "cli.h"
 
-/* argv[0] is "identify"; returns the exit status (0, 2 usage, 3 bad data or a failed fit). */
-int fdi_identify_main(int argc, char **argv);
+extern const cli_spec fdi_identify_ts_spec, fdi_identify_frm_spec;
 
-extern const char *const fdi_identify_frm_usage;
+/* argv[0] is "identify": FDI_EXIT_USAGE, or FDI_EXIT_CONFIG for bad data or a failed fit. */
+fdi_exit fdi_identify_main(int argc, char **argv);
 
 /* argv[0] is "frm"; the same exit statuses. */
-int fdi_identify_frm_main(int argc, char **argv);
+fdi_exit fdi_identify_frm_main(int argc, char **argv);
 
 #endif

@@ -35,39 +35,11 @@
 
 #include "fdi/frm.h"
 #include "fdi/csv.h"
+#include "cli.h"
 #include "identify.h"
 
 enum { MAX_INPUTS = 8, MAX_REG = FDI_FRM_MAX_REGRESSORS, MAX_DELAY = 32, MAX_CELLS = 4096 };
 enum { M_LS, M_RLS, M_GRADIENT };
-
-const char *const fdi_identify_frm_usage =
-    "usage: fdi identify frm [options] --output COL --inputs COL,.. ESTIMATION.csv\n"
-    "\n"
-    "Identifies a fuzzy relational model of COL (seed 001) and writes the parameters of an\n"
-    "`frm` block as a config fragment to @include.\n"
-    "  -y, --output COL        the modelled output column\n"
-    "  -u, --inputs A,B,..     input columns (1 to 8); u1 is the first\n"
-    "  -r, --regressor LIST    the regressor, e.g. u1:4,y:1,y:4 for u1(k-4), y(k-1), y(k-4)\n"
-    "  -s, --sets N[,N..]      triangular sets per regressor (default 5)\n"
-    "      --out-sets N        sets of the output (default 7)\n"
-    "      --defuzzification D cores (default: the centroid over the cores) or area (the exact\n"
-    "                          centroid of the output fuzzy set), as the block's parameter\n"
-    "  -M, --method M          ls (default), rls (Jang) or gradient\n"
-    "      --iterations N      rls passes over the data (default 5) or gradient steps (200)\n"
-    "      --gain G            rls: S_0 = G I (default 10)\n"
-    "      --step K            gradient: the first step size (default 1)\n"
-    "      --ridge R           ls: R times the mean diagonal added to it, for data that do not\n"
-    "                          excite every cell (default 0: such data are refused)\n"
-    "      --history FILE      eps and the output's RMS error after every iteration, as CSV\n"
-    "      --search KMAX       structure search up to KMAX samples per signal (needs\n"
-    "                          --validate; replaces --regressor)\n"
-    "      --max-delay-u D     search: input delays 0..D (default 8)\n"
-    "      --max-delay-y D     search: output delays 1..D (default 4)\n"
-    "      --skip S            drop the first S seconds of every file (default 0)\n"
-    "      --validate FILE     validation data: errors, and mu and sigma of the residual\n"
-    "      --test FILE         test data: errors reported\n"
-    "  -o, --out FILE          write the fragment here (default: standard output)\n"
-    "The report (errors, share of |RN| <= 1, the search's ranking) goes to standard error.\n";
 
 typedef struct {
   const char *path;
@@ -95,15 +67,15 @@ typedef struct {
   double *y; /* N: measured outputs */
 } fuzzy_data;
 
-static int fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static int fail(const char *fmt, ...) {
+static fdi_exit fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static fdi_exit fail(const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   fputs("fdi identify frm: ", stderr);
   vfprintf(stderr, fmt, ap);
   fputc('\n', stderr);
   va_end(ap);
-  return 3;
+  return FDI_EXIT_CONFIG;
 }
 
 static const double *column(const dataset *ds, int sig) { return ds->cols + (long)sig * ds->n; }
@@ -507,134 +479,137 @@ static int read_set(dataset *ds, const char *path, const char *const *names, int
   return 0;
 }
 
-int fdi_identify_frm_main(int argc, char **argv) {
-  enum {
-    O_OUTSETS = 256,
-    O_DEFUZZ,
-    O_ITER,
-    O_GAIN,
-    O_STEP,
-    O_RIDGE,
-    O_HIST,
-    O_SEARCH,
-    O_DU,
-    O_DY,
-    O_SKIP,
-    O_VAL,
-    O_TEST
-  };
-  static const struct option opts[] = {{"output", required_argument, 0, 'y'},
-                                       {"inputs", required_argument, 0, 'u'},
-                                       {"regressor", required_argument, 0, 'r'},
-                                       {"sets", required_argument, 0, 's'},
-                                       {"out-sets", required_argument, 0, O_OUTSETS},
-                                       {"defuzzification", required_argument, 0, O_DEFUZZ},
-                                       {"method", required_argument, 0, 'M'},
-                                       {"iterations", required_argument, 0, O_ITER},
-                                       {"gain", required_argument, 0, O_GAIN},
-                                       {"step", required_argument, 0, O_STEP},
-                                       {"ridge", required_argument, 0, O_RIDGE},
-                                       {"history", required_argument, 0, O_HIST},
-                                       {"search", required_argument, 0, O_SEARCH},
-                                       {"max-delay-u", required_argument, 0, O_DU},
-                                       {"max-delay-y", required_argument, 0, O_DY},
-                                       {"skip", required_argument, 0, O_SKIP},
-                                       {"validate", required_argument, 0, O_VAL},
-                                       {"test", required_argument, 0, O_TEST},
-                                       {"out", required_argument, 0, 'o'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-  frm_model md = {.sy = 7};
-  const char *ycol = NULL, *out_path = NULL, *val = NULL, *test = NULL, *hist_path = NULL;
-  char *ulist = NULL, *reg = NULL, *sets = NULL;
-  int c, method = M_LS, iters = -1, kmax = 0, du = 8, dy = 4;
-  double gain = 10.0, step = 1.0, ridge = 0.0, skip = 0.0;
-  optind = 1;
-  while ((c = getopt_long(argc, argv, "y:u:r:s:M:o:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 'y': ycol = optarg; break;
-    case 'u': ulist = optarg; break;
-    case 'r': reg = optarg; break;
-    case 's': sets = optarg; break;
-    case O_OUTSETS: md.sy = atoi(optarg); break;
-    case O_DEFUZZ:
-      if (strcmp(optarg, "cores") && strcmp(optarg, "area")) {
-        fprintf(stderr, "fdi identify frm: --defuzzification is cores or area, not '%s'\n", optarg);
-        return 2;
-      }
-      md.area = !strcmp(optarg, "area");
-      break;
-    case 'M':
-      if (!strcmp(optarg, "ls"))
-        method = M_LS;
-      else if (!strcmp(optarg, "rls"))
-        method = M_RLS;
-      else if (!strcmp(optarg, "gradient"))
-        method = M_GRADIENT;
-      else {
-        fprintf(stderr, "fdi identify frm: --method is ls, rls or gradient, not '%s'\n", optarg);
-        return 2;
-      }
-      break;
-    case O_ITER: iters = atoi(optarg); break;
-    case O_GAIN: gain = atof(optarg); break;
-    case O_STEP: step = atof(optarg); break;
-    case O_RIDGE: ridge = atof(optarg); break;
-    case O_HIST: hist_path = optarg; break;
-    case O_SEARCH: kmax = atoi(optarg); break;
-    case O_DU: du = atoi(optarg); break;
-    case O_DY: dy = atoi(optarg); break;
-    case O_SKIP: skip = atof(optarg); break;
-    case O_VAL: val = optarg; break;
-    case O_TEST: test = optarg; break;
-    case 'o': out_path = optarg; break;
-    case 'h': fputs(fdi_identify_frm_usage, stdout); return 0;
-    default: fputs(fdi_identify_frm_usage, stderr); return 2;
-    }
+typedef struct {
+  const char *ycol, *ulist, *reg, *sets, *out, *val, *test, *hist;
+  int sy, defuzz, method, iters, kmax, du, dy;
+  double gain, step, ridge, skip;
+} frm_opts;
+
+static const char *const defuzz_names[] = {"cores", "area", NULL};
+static const char *const method_names[] = {"ls", "rls", "gradient", NULL};
+
+static const cli_option frm_options[] = {
+    CLI_OPT("output", 'y', CLI_STRING, frm_opts, ycol, "COL", "the modelled output column"),
+    CLI_OPT("inputs", 'u', CLI_STRING, frm_opts, ulist, "A,B,..",
+            "input columns (1 to 8); u1 is the first"),
+    CLI_OPT("regressor", 'r', CLI_STRING, frm_opts, reg, "LIST",
+            "the regressor, e.g. u1:4,y:1,y:4 for u1(k-4), y(k-1), y(k-4)"),
+    CLI_OPT("sets", 's', CLI_STRING, frm_opts, sets, "N[,N..]",
+            "triangular sets per regressor (default 5)"),
+    CLI_OPT("out-sets", 0, CLI_INT, frm_opts, sy, "N", "sets of the output (default 7)",
+            .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 2, .hi = FDI_FRM_MAX_SETS,
+            .wants = "an integer from 2 to 16"),
+    CLI_OPT("defuzzification", 0, CLI_ENUM, frm_opts, defuzz, "D",
+            "cores (default: the centroid over the cores) or area (the exact\n"
+            "centroid of the output fuzzy set), as the block's parameter",
+            .values = defuzz_names),
+    CLI_OPT("method", 'M', CLI_ENUM, frm_opts, method, "M", "ls (default), rls (Jang) or gradient",
+            .values = method_names),
+    CLI_OPT("iterations", 0, CLI_INT, frm_opts, iters, "N",
+            "rls passes over the data (default 5) or gradient steps (200)", .limits = FDI_HAS_MIN,
+            .lo = 0),
+    CLI_OPT("gain", 0, CLI_REAL, frm_opts, gain, "G", "rls: S_0 = G I (default 10)",
+            .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .wants = "a positive number"),
+    CLI_OPT("step", 0, CLI_REAL, frm_opts, step, "K", "gradient: the first step size (default 1)",
+            .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .wants = "a positive number"),
+    CLI_OPT("ridge", 0, CLI_REAL, frm_opts, ridge, "R",
+            "ls: R times the mean diagonal added to it, for data that do not\n"
+            "excite every cell (default 0: such data are refused)",
+            .limits = FDI_HAS_MIN, .wants = "a number >= 0"),
+    CLI_OPT("history", 0, CLI_STRING, frm_opts, hist, "FILE",
+            "eps and the output's RMS error after every iteration, as CSV"),
+    CLI_OPT("search", 0, CLI_INT, frm_opts, kmax, "KMAX",
+            "structure search up to KMAX samples per signal (needs\n"
+            "--validate; replaces --regressor)",
+            .limits = FDI_HAS_MIN, .lo = 1, .wants = "a positive integer"),
+    CLI_OPT("max-delay-u", 0, CLI_INT, frm_opts, du, "D", "search: input delays 0..D (default 8)",
+            .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 0, .hi = 16,
+            .wants = "an integer from 0 to 16"),
+    CLI_OPT("max-delay-y", 0, CLI_INT, frm_opts, dy, "D", "search: output delays 1..D (default 4)",
+            .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = 16,
+            .wants = "an integer from 1 to 16"),
+    CLI_OPT("skip", 0, CLI_REAL, frm_opts, skip, "S",
+            "drop the first S seconds of every file (default 0)", .limits = FDI_HAS_MIN,
+            .wants = "a number of seconds"),
+    CLI_OPT("validate", 0, CLI_STRING, frm_opts, val, "FILE",
+            "validation data: errors, and mu and sigma of the residual"),
+    CLI_OPT("test", 0, CLI_STRING, frm_opts, test, "FILE", "test data: errors reported"),
+    CLI_OPT("out", 'o', CLI_STRING, frm_opts, out, "FILE",
+            "write the fragment here (default: standard output)"),
+};
+
+const cli_spec fdi_identify_frm_spec = {
+    .name = "identify frm",
+    .synopsis = "usage: fdi identify frm [options] --output COL --inputs COL,.. ESTIMATION.csv\n",
+    .about = "Identifies a fuzzy relational model of COL (seed 001) and writes the parameters of "
+             "an\n`frm` block as a config fragment to @include.\n",
+    .options = frm_options,
+    .n_options = FDI_COUNT(frm_options),
+    .epilogue = "The report (errors, share of |RN| <= 1, the search's ranking) goes to standard "
+                "error.\n",
+    .min_args = 1,
+    .max_args = 1,
+    .column = 27,
+};
+
+static fdi_exit run_identify_frm(frm_opts *o, const char *estimation);
+
+fdi_exit fdi_identify_frm_main(int argc, char **argv) {
+  frm_opts o = {.sy = 7, .iters = -1, .du = 8, .dy = 4, .gain = 10.0, .step = 1.0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&fdi_identify_frm_spec, argc, argv, &o, &args, &n_args, &rc))
+    rc = run_identify_frm(&o, args[0]);
+  cli_free(&fdi_identify_frm_spec, &o);
+  return rc;
+}
+
+static fdi_exit run_identify_frm(frm_opts *o, const char *estimation) {
+  const cli_spec *spec = &fdi_identify_frm_spec;
+  frm_model md = {.sy = o->sy, .area = o->defuzz == 1};
+  const char *ycol = o->ycol, *out_path = o->out, *val = o->val, *test = o->test,
+             *hist_path = o->hist;
+  int method = o->method == 0   ? M_LS
+               : o->method == 1 ? M_RLS
+                                : M_GRADIENT,
+      iters = o->iters, kmax = o->kmax, du = o->du, dy = o->dy;
+  double gain = o->gain, step = o->step, ridge = o->ridge, skip = o->skip;
+  char ulist[1024], sets_buf[1024], *sets = NULL, *reg = (char *)o->reg;
+  if (!ycol || !o->ulist || (!reg && !kmax)) {
+    cli_usage(spec, stderr);
+    return FDI_EXIT_USAGE;
   }
-  if (!ycol || !ulist || optind != argc - 1 || (!reg && !kmax)) {
-    fputs(fdi_identify_frm_usage, stderr);
-    return 2;
-  }
+  if (kmax && !val) return cli_fail(spec, FDI_EXIT_USAGE, "--search needs --validate");
+  snprintf(ulist, sizeof ulist, "%s", o->ulist);
+  if (o->sets) snprintf(sets_buf, sizeof sets_buf, "%s", o->sets), sets = sets_buf;
   const char *names[1 + MAX_INPUTS];
   names[0] = ycol;
   for (char *tok = strtok(ulist, ","); tok; tok = strtok(NULL, ",")) {
-    if (md.m == MAX_INPUTS) {
-      fprintf(stderr, "fdi identify frm: at most %d inputs\n", MAX_INPUTS);
-      return 2;
-    }
+    if (md.m == MAX_INPUTS) return cli_fail(spec, FDI_EXIT_USAGE, "at most %d inputs", MAX_INPUTS);
     names[1 + md.m++] = tok;
   }
-  if (reg && parse_regressor(&md, reg)) {
-    fprintf(stderr,
-            "fdi identify frm: --regressor is a list of y:D (D >= 1) and uI:D (I = 1..%d, D >= "
-            "0), at most %d, delays up to %d; e.g. u1:4,y:1,y:4\n",
-            md.m, MAX_REG, MAX_DELAY);
-    return 2;
-  }
+  if (reg && parse_regressor(&md, reg))
+    return cli_fail(spec, FDI_EXIT_USAGE,
+                    "--regressor is a list of y:D (D >= 1) and uI:D (I = 1..%d, D >= 0), at most "
+                    "%d, delays up to %d; e.g. u1:4,y:1,y:4",
+                    md.m, MAX_REG, MAX_DELAY);
   int nsets = 0, setv[MAX_REG];
   for (char *tok = sets ? strtok(sets, ",") : NULL; tok && nsets < MAX_REG; tok = strtok(NULL, ","))
     setv[nsets++] = atoi(tok);
   if (!sets) setv[nsets++] = 5;
-  int bad = md.sy < 2 || md.sy > FDI_FRM_MAX_SETS || (nsets != 1 && nsets != md.n) ||
-            !(gain > 0.0) || !(step > 0.0) || ridge < 0.0 || (kmax && !val) || kmax < 0 || du < 0 ||
-            du > 16 || dy < 1 || dy > 16;
+  int bad = nsets != 1 && nsets != md.n;
   for (int i = 0; i < nsets; i++) bad |= setv[i] < 2 || setv[i] > FDI_FRM_MAX_SETS;
-  if (bad) {
-    fprintf(stderr,
-            "fdi identify frm: --sets and --out-sets are 2..%d (one value or one per "
-            "regressor), --gain and --step > 0, --ridge >= 0, --search needs --validate, "
-            "--max-delay-u 0..16, --max-delay-y 1..16\n",
-            FDI_FRM_MAX_SETS);
-    return 2;
-  }
+  if (bad)
+    return cli_fail(spec, FDI_EXIT_USAGE, "--sets are 2..%d, one value or one per regressor",
+                    FDI_FRM_MAX_SETS);
   for (int i = 0; i < md.n; i++) md.s[i] = setv[nsets == 1 ? 0 : i];
   if (iters < 0) iters = method == M_RLS ? 5 : 200;
 
   dataset est = {0}, vset = {0}, tset = {0};
   fuzzy_data fz = {0};
   FILE *hist = NULL;
-  int rc = read_set(&est, argv[optind], names, 1 + md.m, skip);
+  fdi_exit rc = read_set(&est, estimation, names, 1 + md.m, skip);
   if (!rc && val) rc = read_set(&vset, val, names, 1 + md.m, skip);
   if (!rc && test) rc = read_set(&tset, test, names, 1 + md.m, skip);
   if (!rc) {

@@ -227,10 +227,10 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
                    double *t_event, int *v_event, double *t_iso, int *v_iso, int *symptom,
                    fdi_alarm_metrics *alarms, char *err, size_t len) {
   char set[256];
-  const char *sets[2 * MAX_SETS + 65];
+  const char *sets[2 * MAX_SETS + FDI_MC_MAX_OVERRIDES + 1];
   int n = 0;
   for (int i = 0; i < s->n_sets; i++) sets[n++] = s->sets[i];
-  for (int i = 0; i < o->n_overrides && i < 64; i++) sets[n++] = o->overrides[i];
+  for (int i = 0; i < o->n_overrides; i++) sets[n++] = o->overrides[i];
   for (int i = 0; grid >= 0 && i < s->grid_n[grid]; i++) sets[n++] = s->grid[grid][i];
   snprintf(set, sizeof set, "%s.%s=%.17g", c->block, c->param, c->value);
   if (c->fault) sets[n++] = set;
@@ -764,20 +764,24 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
   return 0;
 }
 
-int fdi_mc_main(const fdi_mc_options *o) {
+fdi_exit fdi_mc_main(const fdi_mc_options *o) {
   static study s;
   char err[FDI_ERR_LEN];
+  if (o->n_overrides > FDI_MC_MAX_OVERRIDES) {
+    fprintf(stderr, "fdi mc: at most %d --set, not %d\n", FDI_MC_MAX_OVERRIDES, o->n_overrides);
+    return FDI_EXIT_USAGE;
+  }
   memset(&s, 0, sizeof s);
   if (load_study(o->study, &s, err, sizeof err)) {
     fprintf(stderr, "%s\n", err);
-    return 3;
+    return FDI_EXIT_CONFIG;
   }
   if (o->runs > 0) s.runs = o->runs;
   if (o->roc) { /* --roc B.P=V1,V2,..: a grid of one parameter, in place of the study's */
     const char *eq = strchr(o->roc, '=');
     if (!eq || eq == o->roc || !eq[1]) {
       fprintf(stderr, "fdi mc: --roc wants BLOCK.PARAM=V1,V2,.. (got '%s')\n", o->roc);
-      return 2;
+      return FDI_EXIT_USAGE;
     }
     char values[1024];
     snprintf(values, sizeof values, "%s", eq + 1);
@@ -794,11 +798,11 @@ int fdi_mc_main(const fdi_mc_options *o) {
             "fdi mc: %s: a sweep (grid or --roc) runs whole: shard or merge the "
             "study of one entry instead\n",
             o->study);
-    return 2;
+    return FDI_EXIT_USAGE;
   }
   if (o->shard_n > 0 && !o->output) {
     fprintf(stderr, "fdi mc: --shard writes its rows with -o FILE (for --merge)\n");
-    return 2;
+    return FDI_EXIT_USAGE;
   }
   if (s.symptom_signal[0]) { /* the symptom port's width, from the config once */
     fdi_load_options plants = {.add_types = fdi_sim_add_types};
@@ -806,39 +810,39 @@ int fdi_mc_main(const fdi_mc_options *o) {
     fdi_ref r;
     if (!e) {
       fprintf(stderr, "%s\n", err);
-      return 3;
+      return FDI_EXIT_CONFIG;
     }
     if (fdi_engine_find(e, s.symptom_signal, &r) != FDI_OK) {
       fprintf(stderr, "%s: symptoms: %s\n", o->study, fdi_engine_error(e));
       fdi_engine_free(e);
-      return 3;
+      return FDI_EXIT_CONFIG;
     }
     s.n_symptoms = fdi_engine_port_width(e, r);
     fdi_engine_free(e);
     if (s.n_symptoms > MAX_SYMPTOMS) {
       fprintf(stderr, "%s: symptoms: %d elements, at most %d\n", o->study, s.n_symptoms,
               MAX_SYMPTOMS);
-      return 3;
+      return FDI_EXIT_CONFIG;
     }
   }
   if (s.n_grid) {
     char label[160];
     snprintf(label, sizeof label, "%.*s", o->roc ? (int)(strchr(o->roc, '=') - o->roc) : 7,
              o->roc ? o->roc : "setting");
-    return sweep(&s, o, label);
+    return sweep(&s, o, label) ? FDI_EXIT_RUN : FDI_EXIT_OK;
   }
   long nrows = 0;
   mc_row *rows = o->n_inputs ? read_shards(&s, o, &nrows) : run_jobs(&s, o, -1, &nrows);
-  if (!rows) return o->n_inputs ? 3 : 1;
+  if (!rows) return o->n_inputs ? FDI_EXIT_CONFIG : FDI_EXIT_RUN;
   if (o->output && write_csv(&s, o->output, rows, nrows)) {
     free_rows(rows, nrows);
-    return 1;
+    return FDI_EXIT_RUN;
   }
   if (o->shard_n > 0) { /* a share: its rows only, the summary comes from --merge */
     fprintf(stderr, "fdi mc: shard %d/%d: %ld rows written to %s\n", o->shard_i, o->shard_n, nrows,
             o->output);
     free_rows(rows, nrows);
-    return 0;
+    return FDI_EXIT_OK;
   }
   static mc_count k[MAX_CELLS][MAX_METHODS];
   static mc_alarm_count a[MAX_CELLS];
@@ -851,5 +855,5 @@ int fdi_mc_main(const fdi_mc_options *o) {
     print_tables(&s, o, k);
     if (s.alarm_block[0]) print_alarm_table(&s, a);
   }
-  return 0;
+  return FDI_EXIT_OK;
 }

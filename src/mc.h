@@ -2,7 +2,9 @@
 #ifndef FDI_MC_H
 #define FDI_MC_H
 
-enum { FDI_MC_MAX_METHODS = 8, FDI_MC_MAX_CELLS = 512 };
+#include "cli.h"
+
+enum { FDI_MC_MAX_METHODS = 8, FDI_MC_MAX_CELLS = 512, FDI_MC_MAX_OVERRIDES = 64 };
 
 /* The counts behind the summary table, for a caller that sweeps studies (--roc). */
 typedef struct {
@@ -29,7 +31,7 @@ typedef struct {
   int n_inputs;
 } fdi_mc_options;
 
-/* Runs the study; prints the summary table (Markdown) on standard output. Exit status. */
-int fdi_mc_main(const fdi_mc_options *o);
+/* Runs the study; prints the summary table (Markdown) on standard output. */
+fdi_exit fdi_mc_main(const fdi_mc_options *o);
 
 #endif

@@ -14,27 +14,16 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
-#include <getopt.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fdi/csv.h"
+#include "cli.h"
 #include "tree.h"
 
 enum { MAX_S = 64, MAX_F = 64 };
-
-const char *const fdi_tree_usage =
-    "usage: fdi tree [--test RUNS.csv | --split SEED] [-o FRAGMENT] RUNS.csv\n"
-    "\n"
-    "Learns the weights of a symptom_tree block from the per-run CSV of `fdi mc -o` (a study\n"
-    "with `symptoms` recorded): W_ij = share of the runs of fault j showing symptom i. Writes\n"
-    "the block's parameters as a config fragment and reports how often the tree names the right\n"
-    "fault on the full and on incomplete patterns (one active symptom dropped).\n"
-    "  --test FILE     judge on these runs (default: the learning runs)\n"
-    "  --split SEED    learn from seeds <= SEED, judge on the seeds above\n"
-    "  -o, --out FILE  the fragment (default: standard output)\n";
 
 typedef struct {
   long n;
@@ -42,15 +31,15 @@ typedef struct {
   double *cols; /* (3 + ns) x n: job, fault, seed, symptoms */
 } runs;
 
-static int fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static int fail(const char *fmt, ...) {
+static fdi_exit fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static fdi_exit fail(const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
   fputs("fdi tree: ", stderr);
   vfprintf(stderr, fmt, ap);
   fputc('\n', stderr);
   va_end(ap);
-  return 3;
+  return FDI_EXIT_CONFIG;
 }
 
 /* The symptom columns the header names, counted. */
@@ -117,31 +106,53 @@ static int best_of(const double *W, int ns, int nf, const int *on) {
   return j_best;
 }
 
-int fdi_tree_main(int argc, char **argv) {
-  static const struct option opts[] = {{"test", required_argument, 0, 't'},
-                                       {"split", required_argument, 0, 's'},
-                                       {"out", required_argument, 0, 'o'},
-                                       {"help", no_argument, 0, 'h'},
-                                       {0, 0, 0, 0}};
-  const char *test = NULL, *out_path = NULL;
-  long split = 0;
-  int c;
-  optind = 1;
-  while ((c = getopt_long(argc, argv, "t:s:o:h", opts, NULL)) != -1) {
-    switch (c) {
-    case 't': test = optarg; break;
-    case 's': split = atol(optarg); break;
-    case 'o': out_path = optarg; break;
-    case 'h': fputs(fdi_tree_usage, stdout); return 0;
-    default: fputs(fdi_tree_usage, stderr); return 2;
-    }
-  }
-  if (optind != argc - 1 || (test && split) || split < 0) {
-    fputs(fdi_tree_usage, stderr);
-    return 2;
-  }
+typedef struct {
+  const char *test, *out;
+  int split;
+} tree_opts;
+
+static const cli_option tree_options[] = {
+    CLI_OPT("test", 't', CLI_STRING, tree_opts, test, "FILE",
+            "judge on these runs (default: the learning runs)"),
+    CLI_OPT("split", 's', CLI_INT, tree_opts, split, "SEED",
+            "learn from seeds <= SEED, judge on the seeds above", .limits = FDI_HAS_MIN, .lo = 1,
+            .wants = "a positive seed"),
+    CLI_OPT("out", 'o', CLI_STRING, tree_opts, out, "FILE",
+            "the fragment (default: standard output)"),
+};
+
+const cli_spec fdi_tree_spec = {
+    .name = "tree",
+    .synopsis = "usage: fdi tree [--test RUNS.csv | --split SEED] [-o FRAGMENT] RUNS.csv\n",
+    .about = "Learns the weights of a symptom_tree block from the per-run CSV of `fdi mc -o` (a "
+             "study\nwith `symptoms` recorded): W_ij = share of the runs of fault j showing "
+             "symptom i. Writes\nthe block's parameters as a config fragment and reports how "
+             "often the tree names the right\nfault on the full and on incomplete patterns (one "
+             "active symptom dropped).\n",
+    .options = tree_options,
+    .n_options = FDI_COUNT(tree_options),
+    .min_args = 1,
+    .max_args = 1,
+};
+
+static fdi_exit run_tree(const tree_opts *o, const char *path);
+
+fdi_exit fdi_tree_main(int argc, char **argv) {
+  tree_opts o = {0};
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(&fdi_tree_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_tree(&o, args[0]);
+  cli_free(&fdi_tree_spec, &o);
+  return rc;
+}
+
+static fdi_exit run_tree(const tree_opts *o, const char *path) {
+  const char *test = o->test, *out_path = o->out;
+  long split = o->split;
+  if (test && split) return cli_fail(&fdi_tree_spec, FDI_EXIT_USAGE, "--test or --split, not both");
   runs learn = {0}, judge = {0};
-  int rc = read_runs(argv[optind], &learn);
+  fdi_exit rc = read_runs(path, &learn);
   if (!rc && test) rc = read_runs(test, &judge);
   if (!rc && test && judge.ns != learn.ns) rc = fail("%s: not the learning runs' symptoms", test);
   const runs *jr = test ? &judge : &learn;
@@ -157,21 +168,21 @@ int fdi_tree_main(int argc, char **argv) {
     if (fault < 1 || (split && seed > split)) continue;
     int j = (int)fault - 1;
     if (j >= MAX_F) {
-      rc = fail("%s: a fault index above 64", argv[optind]);
+      rc = fail("%s: a fault index above 64", path);
       break;
     }
     if (j + 1 > nf) nf = j + 1;
     per_fault[j]++;
     for (int i = 0; i < ns; i++) W[i * MAX_F + j] += learn.cols[(3 + i) * learn.n + k] > 0.5;
   }
-  if (!rc && nf == 0) rc = fail("%s: no faulty runs to learn from", argv[optind]);
+  if (!rc && nf == 0) rc = fail("%s: no faulty runs to learn from", path);
   double Wc[MAX_S * MAX_F];
   for (int i = 0; !rc && i < ns; i++)
     for (int j = 0; j < nf; j++)
       Wc[i * nf + j] = per_fault[j] ? W[i * MAX_F + j] / per_fault[j] : 0.0;
   for (int j = 0; !rc && j < nf; j++)
     if (per_fault[j] == 0)
-      rc = fail("%s: no run of fault %d: its weights would be unknown", argv[optind], j + 1);
+      rc = fail("%s: no run of fault %d: its weights would be unknown", path, j + 1);
   if (!rc) {
     /* judge: full patterns and patterns with one active symptom dropped */
     long full = 0, full_ok = 0, part = 0, part_ok = 0, silent = 0, judged_runs = 0;
@@ -208,7 +219,7 @@ int fdi_tree_main(int argc, char **argv) {
       fprintf(f,
               "# symptom tree learnt by fdi tree from %s: W_ij = share of fault j's runs "
               "showing symptom i\n# runs per fault:",
-              argv[optind]);
+              path);
       for (int j = 0; j < nf; j++) fprintf(f, " %ld", per_fault[j]);
       fprintf(f,
               "\n# named right: %ld of %ld full patterns, %ld of %ld with one symptom "

@@ -2,9 +2,11 @@
 #ifndef FDI_TREE_H
 #define FDI_TREE_H
 
-extern const char *const fdi_tree_usage;
+#include "cli.h"
 
-/* argv[0] is "tree"; returns the exit status (0, 2 usage, 3 bad data). */
-int fdi_tree_main(int argc, char **argv);
+extern const cli_spec fdi_tree_spec;
+
+/* argv[0] is "tree": FDI_EXIT_USAGE, or FDI_EXIT_CONFIG for bad data. */
+fdi_exit fdi_tree_main(int argc, char **argv);
 
 #endif

@@ -231,7 +231,7 @@ static void test_core_library_has_no_sundials_or_lcm(void **state) {
   assert_string_equal(out, "0\n0\n");
   snprintf(cmd, sizeof cmd,
            "nm %s/libfdi-sim.a | grep -c ' T fdi_sim_add_types'; nm %s/libfdi-lcm.a | grep -c ' T "
-           "fdi_live_main'",
+           "fdi_live_run'",
            build_dir(), build_dir());
   run_command(cmd, out, sizeof out);
   assert_string_equal(out, "1\n1\n");

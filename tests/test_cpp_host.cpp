@@ -23,7 +23,7 @@ static void (*const declared[])() = {reinterpret_cast<void (*)()>(&fdi_alarm_wat
                                      reinterpret_cast<void (*)()>(&fdi_shortest),
                                      reinterpret_cast<void (*)()>(&fdi_engine_load),
                                      reinterpret_cast<void (*)()>(&fdi_frm_fuzzify),
-                                     reinterpret_cast<void (*)()>(&fdi_live_main),
+                                     reinterpret_cast<void (*)()>(&fdi_live_run),
                                      reinterpret_cast<void (*)()>(&fdi_plant_get_stats),
                                      reinterpret_cast<void (*)()>(&fdi_rng_seed),
                                      reinterpret_cast<void (*)()>(&fdi_sim_add_types)};

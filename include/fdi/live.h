@@ -1,7 +1,9 @@
 /*
  * fdi/live.h - a diagram or a plant run live over LCM: the bridge of libfdi-lcm (live/live.c),
  * which `fdi run` and `fdi plant` are a front to. A host links it with
- * `pkg-config --libs fdi-lcm` (and fdi-sim for a plant) and calls fdi_live_main.
+ * `pkg-config --libs fdi-lcm` (and fdi-sim for a plant) and calls fdi_live_run. The library
+ * installs no signal handler, never exits, and says what it has to say through the host's
+ * report function (standard error when it gives none).
  */
 #ifndef FDI_LIVE_H
 #define FDI_LIVE_H
@@ -18,6 +20,18 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* What a line the run reports is. */
+typedef enum {
+  FDI_LIVE_EVENT,    /* an operator's view of the run: an alarm, a communication alarm, a command */
+  FDI_LIVE_STATUS,   /* a status line (--show, every status_every samples) */
+  FDI_LIVE_REJECTED, /* a message refused: malformed, not authenticated, replayed, out of range */
+  FDI_LIVE_ERROR,    /* why the run did not start or stopped */
+  FDI_LIVE_SUMMARY   /* the run's summary at its end: counts, the alarm figures */
+} fdi_live_report;
+
+/* A line (no newline) the library reports; user is the host's pointer. */
+typedef void (*fdi_live_report_fn)(void *user, fdi_live_report kind, const char *line);
 
 typedef struct {
   const char *config;
@@ -55,35 +69,47 @@ typedef struct {
    * sets it) the run stops cleanly after the current sample. The library installs no signal
    * handler of its own. NULL: runs until done or the peer is lost. */
   const volatile sig_atomic_t *stop;
+  /* Where the run's lines go (NULL: standard error); while the terminal view is up they also
+   * show in its log pane. */
+  fdi_live_report_fn report;
+  void *report_user;
 } fdi_live_options;
 
-/* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or a signal
- * stops it. Returns the exit status: 0, 1 (run failed, peer lost), 2 (usage), 3 (config). */
-FDI_API int fdi_live_main(int is_plant, const fdi_live_options *o);
+/* Runs a plant (is_plant) or a diagram until its ticks are done, the peer is lost or the host
+ * asks it to stop (o->stop). FDI_OK; FDI_ERR_CONFIG (the config, its lcm group or the key file
+ * refused, said with file and line), FDI_ERR_ARG (a --show signal that is not there),
+ * FDI_ERR_IO (LCM would not open, the peer was lost, the record not written), FDI_ERR_RUNTIME
+ * (a block fault stopped the run), FDI_ERR_NOMEM; the reason is reported as FDI_LIVE_ERROR. */
+FDI_API fdi_status fdi_live_run(int is_plant, const fdi_live_options *o);
 
 /* An operator's command to a live diagram's alarm block (`fdi alarm`): publishes one
  * fdi.alarm_command_t on channel (NULL: FDI_ALARM_COMMANDS) at url (NULL: LCM's default) and
  * waits up to `wait` seconds for the diagram's fdi.alarm_reply_t on channel + "_REPLY" (0: does
  * not wait). alarm: a name or 0-based index, NULL or "*" for all. keys: the station's key file,
- * signed with operator_id's key (NULL: $FDI_LCM_KEYS; none: sent unsigned, and a diagram with a
- * key refuses it). Returns 0 applied (or sent,
- * not waiting), 1 refused by the diagram, -1 not sent or no answer; err says which, and why. */
-FDI_API int fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
-                                        const char *alarm, const char *command, double duration,
-                                        const char *operator_id, const char *keys, double wait,
-                                        char *err, size_t len);
+ * signed with operator_id's key (NULL: $FDI_LCM_KEYS; none: sent unsigned, said through report,
+ * and a diagram with a key refuses it). FDI_OK applied (or sent, not waiting; err says which),
+ * FDI_ERR_RUNTIME refused by the diagram (err: its reason), FDI_ERR_ARG an unknown command or
+ * a bad duration or name, FDI_ERR_CONFIG a key file refused, FDI_ERR_IO not sent or no answer. */
+FDI_API fdi_status fdi_live_send_alarm_command(const char *url, const char *channel,
+                                               const char *block, const char *alarm,
+                                               const char *command, double duration,
+                                               const char *operator_id, const char *keys,
+                                               double wait, fdi_live_report_fn report, void *user,
+                                               char *err, size_t len);
 
-/* Listens on channel (NULL: FDI_ALARMS) for wait seconds and prints the latest state of every
- * alarm heard, one line each: with a key file (keys, else $FDI_LCM_KEYS), only alarms whose tag
- * verifies (the others are
- * counted on standard error). Returns how many were heard, or -1 with a message in err. */
-FDI_API int fdi_live_list_alarms(const char *url, const char *channel, const char *keys,
-                                 double wait, FILE *out, char *err, size_t len);
+/* Listens on channel (NULL: FDI_ALARMS) for wait seconds and writes the latest state of every
+ * alarm heard to out, one line each, and how many to *heard: with a key file (keys, else
+ * $FDI_LCM_KEYS), only alarms whose tag verifies (the others are counted, through report).
+ * FDI_OK, or FDI_ERR_CONFIG / FDI_ERR_IO / FDI_ERR_NOMEM with the reason in err. */
+FDI_API fdi_status fdi_live_list_alarms(const char *url, const char *channel, const char *keys,
+                                        double wait, FILE *out, int *heard,
+                                        fdi_live_report_fn report, void *user, char *err,
+                                        size_t len);
 
 /* Writes a new key file at path (mode 0600, never over an existing file) with a random 32-byte
- * key for each of the n names (`fdi keygen`). 0, or -1 with a message in err. */
-FDI_API int fdi_live_keygen(const char *path, const char *const *names, int n, char *err,
-                            size_t len);
+ * key for each of the n names (`fdi keygen`). FDI_OK, or FDI_ERR_IO with a message in err. */
+FDI_API fdi_status fdi_live_keygen(const char *path, const char *const *names, int n, char *err,
+                                   size_t len);
 
 #ifdef __cplusplus
 }

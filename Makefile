@@ -177,8 +177,8 @@ $(BUILD)/tests/test_alloc: $(BUILD)/tests/test_alloc.o $(BUILD)/tests/alloc_coun
 # test_live talks LCM itself (it sends malformed messages), and listens with live/udpm_rx.c.
 $(BUILD)/tests/test_live.o: ALL_CFLAGS += $(LCM_CFLAGS) -I$(BUILD)/lcm
 $(BUILD)/tests/test_live.o: $(LCM_GEN_C)
-$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(BUILD)/live/udpm_rx.o $(BUILD)/live/auth.o $(BUILD)/live/wire.o $(LCM_OBJ) $(SIM_LIB) $(STATIC_LIB) $(FDI)
-	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) $(LCM_LIBS)
+$(BUILD)/tests/test_live: $(BUILD)/tests/test_live.o $(BUILD)/tests/support.o $(LCM_LIB) $(SIM_LIB) $(STATIC_LIB) $(FDI)
+	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(LCM_LIB) $(TEST_LIBS) $(LCM_LIBS)
 
 # test_auth signs and checks messages lcm-gen encoded (live/auth.c, live/wire.c; libsodium).
 $(BUILD)/tests/test_auth.o: ALL_CFLAGS += $(LCM_CFLAGS) -I$(BUILD)/lcm
@@ -195,6 +195,10 @@ $(BUILD)/tests/test_udpm_rx: $(BUILD)/tests/test_udpm_rx.o $(BUILD)/tests/suppor
 $(BUILD)/tests/test_fuzz_replay: $(BUILD)/tests/test_fuzz_replay.o $(BUILD)/tests/support.o $(BUILD)/fuzz/targets.o $(BUILD)/live/wire.o $(BUILD)/live/auth.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) -lsodium
 
+# test_cli_options drives the program's option tables (src/cli.c) directly.
+$(BUILD)/tests/test_cli_options: $(BUILD)/tests/test_cli_options.o $(BUILD)/src/cli.o $(STATIC_LIB)
+	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS)
+
 # The C++ host links the shared libraries: what it calls must be exported (FDI_API).
 $(CPP_TEST): tests/test_cpp_host.cpp $(wildcard include/fdi/*.h) $(LCM_SHARED) $(SIM_SHARED) $(SHARED_LIB) | deps
 	@mkdir -p $(dir $@)
@@ -207,7 +211,7 @@ $(PUBLIC_LINK_CHECK): $(CLI_OBJ) $(LCM_SHARED) $(SIM_SHARED) $(SHARED_LIB)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(CLI_OBJ) -L$(BUILD) -Wl,-rpath,$(abspath $(BUILD)) -lfdi-lcm -lfdi-sim -lfdi \
 	  $(PKG_LIBS) $(LAPACK_LIBS) -lm
 
-$(filter-out $(CPP_TEST) $(BUILD)/tests/test_alloc $(BUILD)/tests/test_auth $(BUILD)/tests/test_live $(BUILD)/tests/test_udpm_rx $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
+$(filter-out $(CPP_TEST) $(BUILD)/tests/test_cli_options $(BUILD)/tests/test_alloc $(BUILD)/tests/test_auth $(BUILD)/tests/test_live $(BUILD)/tests/test_udpm_rx $(BUILD)/tests/test_fuzz_replay,$(TEST_BIN)): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -rdynamic -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
 $(BUILD)/tests/plugins/%.so: tests/plugins/%.c include/fdi/plugin.h include/fdi/block.h | deps

@@ -103,7 +103,7 @@ fdi_status fdi_live_send_alarm_command(const char *url, const char *channel, con
   /* signed with the operator's own key, so that the diagram knows who acted */
   fdi_auth *auth = NULL;
   if (keys_path(keys) && !(auth = fdi_auth_load(keys_path(keys), who, err, len)))
-    return FDI_ERR_CONFIG;
+    return FDI_ERR_IO; /* not sent */
   if (!auth)
     note(report, user,
          "fdi alarm: no key file (--keys, FDI_LCM_KEYS): the command goes unsigned, and a "
@@ -219,7 +219,7 @@ fdi_status fdi_live_list_alarms(const char *url, const char *channel, const char
   *heard = 0;
   heard_list h = {.cap = 1024};
   if (keys_path(keys) && !(h.auth = fdi_auth_load(keys_path(keys), NULL, err, len)))
-    return FDI_ERR_CONFIG;
+    return FDI_ERR_IO;
   lcm_t *lcm = open_lcm(url, err, len);
   if (!lcm) {
     fdi_auth_free(h.auth);

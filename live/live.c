@@ -1231,7 +1231,7 @@ static int setup_security(live *L, const fdi_live_options *o, char *keys, size_t
         who);
     return -1;
   }
-  say(L, FDI_LIVE_ERROR,
+  say(L, FDI_LIVE_EVENT,
       "%s: WARNING: no key file: messages are sent unsigned and taken unchecked "
       "(docs/security.md)%s",
       who,
@@ -1610,7 +1610,7 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
   if (unauth || replayed || ahead || rejoined || L.auth)
     say(&L, FDI_LIVE_SUMMARY,
         "fdi %s: of the rejected, %ld not authenticated, %ld replayed, %ld ahead of what "
-        "the peer can have sent; %ld rejoins of a restarted peer\n",
+        "the peer can have sent; %ld rejoins of a restarted peer",
         is_plant ? "plant" : "run", unauth, replayed, ahead, rejoined);
   if (L.stalls)
     say(&L, FDI_LIVE_SUMMARY,

@@ -81,6 +81,31 @@ static int is_whole(const char *text) {
   return 1;
 }
 
+/* What a value of o must be, for its error: its own words, else its kind and range. */
+static void describe(const cli_option *o, char *buf, size_t len) {
+  if (o->wants) {
+    snprintf(buf, len, "%s", o->wants);
+    return;
+  }
+  if (o->kind == CLI_U64) {
+    snprintf(buf, len, "a non-negative integer");
+    return;
+  }
+  const char *what = o->kind == CLI_INT ? "an integer" : "a number";
+  int lo = o->limits & FDI_HAS_MIN, hi = o->limits & FDI_HAS_MAX;
+  if (lo && hi && o->kind == CLI_INT)
+    snprintf(buf, len, "%s from %g to %g", what, o->lo, o->hi);
+  else if (lo && hi)
+    snprintf(buf, len, "%s in %c%g, %g%c", what, o->limits & FDI_MIN_OPEN ? '(' : '[', o->lo, o->hi,
+             o->limits & FDI_MAX_OPEN ? ')' : ']');
+  else if (lo)
+    snprintf(buf, len, "%s %s %g", what, o->limits & FDI_MIN_OPEN ? ">" : ">=", o->lo);
+  else if (hi)
+    snprintf(buf, len, "%s %s %g", what, o->limits & FDI_MAX_OPEN ? "<" : "<=", o->hi);
+  else
+    snprintf(buf, len, "%s", what);
+}
+
 /* Stores the value of option o; 0 and a message when it is not one. */
 static int store(const cli_spec *spec, const cli_option *o, const char *text, void *opts,
                  int max_list) {
@@ -133,11 +158,8 @@ static int store(const cli_spec *spec, const cli_option *o, const char *text, vo
     }
     return 0;
   }
-  const char *w = o->wants;
-  if (!w)
-    w = o->kind == CLI_U64   ? "a non-negative integer"
-        : o->kind == CLI_INT ? "an integer"
-                             : "a number";
+  char w[128];
+  describe(o, w, sizeof w);
   cli_fail(spec, FDI_EXIT_USAGE, "--%s wants %s, not '%s'", o->name, w, text);
   return 0;
 }
@@ -165,7 +187,7 @@ int cli_parse(const cli_spec *spec, int argc, char **argv, void *opts, char ***a
   lo[spec->n_options + 1] = (struct option){0, 0, 0, 0};
   shorts[ns++] = 'h';
   shorts[ns] = '\0';
-  optind = 1;
+  optind = 0; /* 0, not 1: glibc then also forgets a previous parse half-way through a word */
   opterr = 0;
   int c;
   while ((c = getopt_long(argc, argv, shorts, lo, NULL)) != -1) {

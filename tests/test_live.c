@@ -20,6 +20,8 @@
 #include "fdi_signals_t.h"
 #include "../live/auth.h"
 #include "../live/udpm_rx.h"
+#include "fdi/live.h"
+#include "fdi/sim.h"
 #include "support.h"
 
 /* The run's key file (every child finds it in FDI_LCM_KEYS) and a forger's, with other keys
@@ -1369,6 +1371,77 @@ static void make_keys(void) {
   test_epoch = fdi_auth_now_us();
 }
 
+/* The library says nothing itself: every line goes to the host's report function, by kind, and
+ * the status says how the run ended (a config refused, a lost peer). */
+typedef struct {
+  int n[FDI_LIVE_SUMMARY + 1], odd; /* odd: a kind out of range, or a newline in a line */
+  char error[1024], summary[4096];
+} heard_lines;
+
+/* No assertion in here: a failure would jump out with stderr still captured. */
+static void on_report(void *user, fdi_live_report kind, const char *line) {
+  heard_lines *h = user;
+  if (kind < FDI_LIVE_EVENT || kind > FDI_LIVE_SUMMARY || strchr(line, '\n')) {
+    h->odd++;
+    return;
+  }
+  h->n[kind]++;
+  if (kind == FDI_LIVE_ERROR) snprintf(h->error, sizeof h->error, "%s", line);
+  if (kind == FDI_LIVE_SUMMARY) {
+    size_t used = strlen(h->summary);
+    snprintf(h->summary + used, sizeof h->summary - used, "%s\n", line);
+  }
+}
+
+/* fdi_live_run with stderr captured: what the library wrote there, if anything. */
+static fdi_status run_reporting(const fdi_live_options *o, char *stderr_text, size_t len) {
+  fflush(stderr);
+  FILE *cap = tmpfile();
+  int saved = dup(fileno(stderr));
+  dup2(fileno(cap), fileno(stderr));
+  fdi_status st = fdi_live_run(0, o);
+  fflush(stderr);
+  dup2(saved, fileno(stderr));
+  close(saved);
+  rewind(cap);
+  size_t got = fread(stderr_text, 1, len - 1, cap);
+  stderr_text[got] = '\0';
+  fclose(cap);
+  return st;
+}
+
+static void test_the_library_reports_through_the_host_and_returns_a_status(void **state) {
+  (void)state;
+  char url[128], err_text[4096];
+  url_for(19, url, sizeof url);
+  heard_lines h = {0};
+  fdi_live_options o = {.config = "no/such/diagram.cfg",
+                        .url = url,
+                        .lockstep = 1,
+                        .speed = 1.0,
+                        .add_types = fdi_sim_add_types,
+                        .report = on_report,
+                        .report_user = &h};
+  assert_int_equal(run_reporting(&o, err_text, sizeof err_text), FDI_ERR_CONFIG);
+  assert_string_equal(err_text, "");
+  assert_int_equal(h.odd, 0);
+  assert_int_equal(h.n[FDI_LIVE_ERROR], 1);
+  assert_non_null(strstr(h.error, "no/such/diagram.cfg"));
+  /* no plant: the diagram gives up after peer_timeout, says why and sums up, all through us */
+  memset(&h, 0, sizeof h);
+  o.config = diagram_cfg;
+  o.keys = keys_path;
+  o.peer_timeout = 0.3;
+  o.ticks = 5;
+  assert_int_equal(run_reporting(&o, err_text, sizeof err_text), FDI_ERR_IO);
+  assert_string_equal(err_text, "");
+  assert_non_null(strstr(h.error, "peer lost"));
+  assert_true(h.n[FDI_LIVE_EVENT] >= 1); /* "messages signed as 'diagram' ..." */
+  assert_non_null(strstr(h.summary, "fdi run: ended after"));
+  assert_non_null(strstr(h.summary, "0 messages lost, 0 rejected"));
+  assert_int_equal(h.odd, 0);
+}
+
 int main(void) {
   signal(SIGPIPE, SIG_IGN);
   make_keys();
@@ -1392,6 +1465,7 @@ int main(void) {
       cmocka_unit_test(test_forged_replayed_and_malformed_messages_change_nothing),
       cmocka_unit_test(test_a_restarted_peer_rejoins_and_the_run_completes),
       cmocka_unit_test(test_a_stalled_plant_re_anchors_instead_of_bursting),
+      cmocka_unit_test(test_the_library_reports_through_the_host_and_returns_a_status),
   };
   return cmocka_run_group_tests_name("live", tests, NULL, NULL);
 }

@@ -89,7 +89,7 @@ FDI_API fdi_status fdi_live_run(int is_plant, const fdi_live_options *o);
  * signed with operator_id's key (NULL: $FDI_LCM_KEYS; none: sent unsigned, said through report,
  * and a diagram with a key refuses it). FDI_OK applied (or sent, not waiting; err says which),
  * FDI_ERR_RUNTIME refused by the diagram (err: its reason), FDI_ERR_ARG an unknown command or
- * a bad duration or name, FDI_ERR_CONFIG a key file refused, FDI_ERR_IO not sent or no answer. */
+ * a bad duration or name, FDI_ERR_IO not sent (no LCM, the key file refused) or no answer. */
 FDI_API fdi_status fdi_live_send_alarm_command(const char *url, const char *channel,
                                                const char *block, const char *alarm,
                                                const char *command, double duration,
@@ -100,7 +100,7 @@ FDI_API fdi_status fdi_live_send_alarm_command(const char *url, const char *chan
 /* Listens on channel (NULL: FDI_ALARMS) for wait seconds and writes the latest state of every
  * alarm heard to out, one line each, and how many to *heard: with a key file (keys, else
  * $FDI_LCM_KEYS), only alarms whose tag verifies (the others are counted, through report).
- * FDI_OK, or FDI_ERR_CONFIG / FDI_ERR_IO / FDI_ERR_NOMEM with the reason in err. */
+ * FDI_OK, or FDI_ERR_IO (no LCM, the key file refused) or FDI_ERR_NOMEM, the reason in err. */
 FDI_API fdi_status fdi_live_list_alarms(const char *url, const char *channel, const char *keys,
                                         double wait, FILE *out, int *heard,
                                         fdi_live_report_fn report, void *user, char *err,

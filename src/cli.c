@@ -241,3 +241,12 @@ void cli_free(const cli_spec *spec, void *opts) {
       *l = (cli_list){0};
     }
 }
+
+fdi_exit cli_main(const cli_spec *spec, int argc, char **argv, void *opts, cli_run_fn run) {
+  char **args;
+  int n_args;
+  fdi_exit rc;
+  if (cli_parse(spec, argc, argv, opts, &args, &n_args, &rc)) rc = run(opts, args, n_args);
+  cli_free(spec, opts);
+  return rc;
+}

@@ -96,6 +96,13 @@ int cli_parse(const cli_spec *spec, int argc, char **argv, void *opts, char ***a
               fdi_exit *code);
 void cli_free(const cli_spec *spec, void *opts);
 
+/* A command's work once its options are parsed: opts is the struct cli_parse filled. */
+typedef fdi_exit (*cli_run_fn)(void *opts, char **args, int n_args);
+
+/* A whole command: cli_parse, then run (when the parse says so), then cli_free. opts holds the
+ * defaults on entry. Returns the exit status. */
+fdi_exit cli_main(const cli_spec *spec, int argc, char **argv, void *opts, cli_run_fn run);
+
 /* Prints "fdi <name>: <message>\n" to standard error and returns code. */
 fdi_exit cli_fail(const cli_spec *spec, fdi_exit code, const char *fmt, ...)
 #if defined(__GNUC__)

@@ -187,7 +187,10 @@ static const cli_spec blocks_spec = {
     .max_args = -1,
 };
 
-static fdi_exit run_blocks(const blocks_opts *o, char **types, int n_types) {
+static fdi_exit run_blocks(void *opts, char **args, int n_args) {
+  const blocks_opts *o = opts;
+  char **types = args;
+  int n_types = n_args;
   char err[FDI_ERR_LEN];
   fdi_exit rc = FDI_EXIT_OK;
   fdi_registry *reg = fdi_registry_new();
@@ -230,13 +233,7 @@ done:
 
 static int cmd_blocks(int argc, char **argv) {
   blocks_opts o = {0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&blocks_spec, argc, argv, &o, &args, &n_args, &rc))
-    rc = run_blocks(&o, args, n_args);
-  cli_free(&blocks_spec, &o);
-  return rc;
+  return cli_main(&blocks_spec, argc, argv, &o, run_blocks);
 }
 
 /* ---- fdi check ------------------------------------------------------------------------------ */
@@ -261,7 +258,10 @@ static const cli_spec check_spec = {
     .max_args = 1,
 };
 
-static fdi_exit run_check(const check_opts *o, const char *path) {
+static fdi_exit run_check(void *opts, char **args, int n_args) {
+  const check_opts *o = opts;
+  const char *path = args[0];
+  (void)n_args;
   char err[FDI_ERR_LEN];
   fdi_load_options lo = {
       .overrides = o->sets.v, .n_overrides = o->sets.n, .add_types = fdi_sim_add_types};
@@ -288,12 +288,7 @@ static fdi_exit run_check(const check_opts *o, const char *path) {
 
 static int cmd_check(int argc, char **argv) {
   check_opts o = {0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&check_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_check(&o, args[0]);
-  cli_free(&check_spec, &o);
-  return rc;
+  return cli_main(&check_spec, argc, argv, &o, run_check);
 }
 
 /* ---- fdi sim -------------------------------------------------------------------------------- */
@@ -348,19 +343,15 @@ static const cli_spec sim_spec = {
     .max_args = -1,
 };
 
-static fdi_exit run_sim(const sim_opts *o, char **args, int n_args);
+static fdi_exit run_sim(void *opts, char **args, int n_args);
 
 static int cmd_sim(int argc, char **argv) {
   sim_opts o = {.onset = NAN};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&sim_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_sim(&o, args, n_args);
-  cli_free(&sim_spec, &o);
-  return rc;
+  return cli_main(&sim_spec, argc, argv, &o, run_sim);
 }
 
-static fdi_exit run_sim(const sim_opts *o, char **args, int n_args) {
+static fdi_exit run_sim(void *opts, char **args, int n_args) {
+  const sim_opts *o = opts;
   const char *path = args[0];
   char err[FDI_ERR_LEN];
   fdi_load_options lo = {.use_seed = o->have_seed,
@@ -556,20 +547,17 @@ static const cli_spec linearize_spec = {
     .max_args = 2,
 };
 
-static fdi_exit run_linearize(const linearize_opts *o, const char *path, const char *block);
+static fdi_exit run_linearize(void *opts, char **args, int n_args);
 
 static int cmd_linearize(int argc, char **argv) {
   linearize_opts o = {0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&linearize_spec, argc, argv, &o, &args, &n_args, &rc))
-    rc = run_linearize(&o, args[0], args[1]);
-  cli_free(&linearize_spec, &o);
-  return rc;
+  return cli_main(&linearize_spec, argc, argv, &o, run_linearize);
 }
 
-static fdi_exit run_linearize(const linearize_opts *o, const char *path, const char *block) {
+static fdi_exit run_linearize(void *opts, char **args, int n_args) {
+  const linearize_opts *o = opts;
+  const char *path = args[0], *block = args[1];
+  (void)n_args;
   const char *u_arg = o->u;
   char err[FDI_ERR_LEN];
   fdi_exit rc = FDI_EXIT_OK;
@@ -659,6 +647,7 @@ done:
 
 typedef struct {
   fdi_live_options lo;
+  int is_plant; /* fdi plant, else fdi run */
   int realtime;
   double period;
   cli_list sets, show, drop;
@@ -803,7 +792,11 @@ static void on_stop_signal(int sig) {
   live_stop = 1;
 }
 
-static fdi_exit run_live(live_opts *o, const char *config, int is_plant) {
+static fdi_exit run_live(void *opts, char **args, int n_args) {
+  live_opts *o = opts;
+  const char *config = args[0];
+  int is_plant = o->is_plant;
+  (void)n_args;
   const cli_spec *spec = is_plant ? &plant_spec : &run_spec;
   fdi_exit rc = FDI_EXIT_OK;
   char generated[64] = "";
@@ -859,15 +852,10 @@ done:
 }
 
 static int cmd_live(int argc, char **argv, int is_plant) {
-  const cli_spec *spec = is_plant ? &plant_spec : &run_spec;
   /* the view is the diagram's; a plant shows it only when asked (two on one terminal clash) */
-  live_opts o = {.lo = {.speed = 1.0, .view = is_plant ? 0 : -1}, .period = 1.0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_live(&o, args[0], is_plant);
-  cli_free(spec, &o);
-  return rc;
+  live_opts o = {
+      .lo = {.speed = 1.0, .view = is_plant ? 0 : -1}, .is_plant = is_plant, .period = 1.0};
+  return cli_main(is_plant ? &plant_spec : &run_spec, argc, argv, &o, run_live);
 }
 
 /* ---- fdi alarm ---------------------------------------------------------------------------- */
@@ -920,7 +908,8 @@ static const cli_spec alarm_spec = {
     .max_args = 3,
 };
 
-static fdi_exit run_alarm(const alarm_opts *o, char **args, int n_args) {
+static fdi_exit run_alarm(void *opts, char **args, int n_args) {
+  const alarm_opts *o = opts;
   char err[FDI_ERR_LEN];
   if (n_args == 1 && !strcmp(args[0], "list")) {
     double wait = o->have_wait ? o->wait : 11.0;
@@ -955,12 +944,7 @@ static fdi_exit run_alarm(const alarm_opts *o, char **args, int n_args) {
 
 static int cmd_alarm(int argc, char **argv) {
   alarm_opts o = {0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&alarm_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_alarm(&o, args, n_args);
-  cli_free(&alarm_spec, &o);
-  return rc;
+  return cli_main(&alarm_spec, argc, argv, &o, run_alarm);
 }
 
 /* ---- fdi keygen --------------------------------------------------------------------------- */
@@ -1040,7 +1024,8 @@ static const cli_spec mc_spec = {
     .max_args = -1,
 };
 
-static fdi_exit run_mc(mc_opts *o, char **args, int n_args) {
+static fdi_exit run_mc(void *opts, char **args, int n_args) {
+  mc_opts *o = opts;
   if (o->merge ? n_args < 2 : n_args != 1) {
     cli_usage(&mc_spec, stderr);
     return FDI_EXIT_USAGE;
@@ -1062,12 +1047,7 @@ static fdi_exit run_mc(mc_opts *o, char **args, int n_args) {
 
 static int cmd_mc(int argc, char **argv) {
   mc_opts o = {0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&mc_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_mc(&o, args, n_args);
-  cli_free(&mc_spec, &o);
-  return rc;
+  return cli_main(&mc_spec, argc, argv, &o, run_mc);
 }
 
 static int cmd_plant(int argc, char **argv) { return cmd_live(argc, argv, 1); }

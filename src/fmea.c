@@ -44,21 +44,18 @@ const cli_spec fdi_fmea_spec = {
     .max_args = -1,
 };
 
-static fdi_exit run_fmea(const fmea_opts *o, char **runs, int n_runs);
+static fdi_exit run_fmea(void *opts, char **args, int n_args);
 
 fdi_exit fdi_fmea_main(int argc, char **argv) {
   fmea_opts o = {0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&fdi_fmea_spec, argc, argv, &o, &args, &n_args, &rc))
-    rc = run_fmea(&o, args, n_args);
-  cli_free(&fdi_fmea_spec, &o);
-  return rc;
+  return cli_main(&fdi_fmea_spec, argc, argv, &o, run_fmea);
 }
 
 /* runs[0] the fault-free run, then the cases */
-static fdi_exit run_fmea(const fmea_opts *o, char **runs, int n_runs) {
+static fdi_exit run_fmea(void *opts, char **args, int n_args) {
+  const fmea_opts *o = opts;
+  char **runs = args;
+  int n_runs = n_args;
   if (!o->signals) {
     cli_usage(&fdi_fmea_spec, stderr);
     return FDI_EXIT_USAGE;

@@ -792,7 +792,7 @@ const cli_spec fdi_identify_ts_spec = {
     .column = 27,
 };
 
-static fdi_exit run_identify_ts(const ts_opts *o, const char *estimation);
+static fdi_exit run_identify_ts(void *opts, char **args, int n_args);
 
 fdi_exit fdi_identify_main(int argc, char **argv) {
   if (argc >= 2 && !strcmp(argv[1], "frm")) return fdi_identify_frm_main(argc - 1, argv + 1);
@@ -804,16 +804,13 @@ fdi_exit fdi_identify_main(int argc, char **argv) {
   }
   ts_opts o = {
       .n = 3, .K = 7, .fuzz = 2.0, .seed = 1, .max_iter = 100, .ridge = 0.01, .cluster_lags = 1};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&fdi_identify_ts_spec, argc - 1, argv + 1, &o, &args, &n_args, &rc))
-    rc = run_identify_ts(&o, args[0]);
-  cli_free(&fdi_identify_ts_spec, &o);
-  return rc;
+  return cli_main(&fdi_identify_ts_spec, argc - 1, argv + 1, &o, run_identify_ts);
 }
 
-static fdi_exit run_identify_ts(const ts_opts *o, const char *estimation) {
+static fdi_exit run_identify_ts(void *opts, char **args, int n_args) {
+  const ts_opts *o = opts;
+  const char *estimation = args[0];
+  (void)n_args;
   model md = {.n = o->n,
               .K = o->K,
               .fuzz = o->fuzz,

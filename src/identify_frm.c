@@ -552,20 +552,17 @@ const cli_spec fdi_identify_frm_spec = {
     .column = 27,
 };
 
-static fdi_exit run_identify_frm(frm_opts *o, const char *estimation);
+static fdi_exit run_identify_frm(void *opts, char **args, int n_args);
 
 fdi_exit fdi_identify_frm_main(int argc, char **argv) {
   frm_opts o = {.sy = 7, .iters = -1, .du = 8, .dy = 4, .gain = 10.0, .step = 1.0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&fdi_identify_frm_spec, argc, argv, &o, &args, &n_args, &rc))
-    rc = run_identify_frm(&o, args[0]);
-  cli_free(&fdi_identify_frm_spec, &o);
-  return rc;
+  return cli_main(&fdi_identify_frm_spec, argc, argv, &o, run_identify_frm);
 }
 
-static fdi_exit run_identify_frm(frm_opts *o, const char *estimation) {
+static fdi_exit run_identify_frm(void *opts, char **args, int n_args) {
+  frm_opts *o = opts;
+  const char *estimation = args[0];
+  (void)n_args;
   const cli_spec *spec = &fdi_identify_frm_spec;
   frm_model md = {.sy = o->sy, .area = o->defuzz == 1};
   const char *ycol = o->ycol, *out_path = o->out, *val = o->val, *test = o->test,

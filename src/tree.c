@@ -135,19 +135,17 @@ const cli_spec fdi_tree_spec = {
     .max_args = 1,
 };
 
-static fdi_exit run_tree(const tree_opts *o, const char *path);
+static fdi_exit run_tree(void *opts, char **args, int n_args);
 
 fdi_exit fdi_tree_main(int argc, char **argv) {
   tree_opts o = {0};
-  char **args;
-  int n_args;
-  fdi_exit rc;
-  if (cli_parse(&fdi_tree_spec, argc, argv, &o, &args, &n_args, &rc)) rc = run_tree(&o, args[0]);
-  cli_free(&fdi_tree_spec, &o);
-  return rc;
+  return cli_main(&fdi_tree_spec, argc, argv, &o, run_tree);
 }
 
-static fdi_exit run_tree(const tree_opts *o, const char *path) {
+static fdi_exit run_tree(void *opts, char **args, int n_args) {
+  const tree_opts *o = opts;
+  const char *path = args[0];
+  (void)n_args;
   const char *test = o->test, *out_path = o->out;
   long split = o->split;
   if (test && split) return cli_fail(&fdi_tree_spec, FDI_EXIT_USAGE, "--test or --split, not both");

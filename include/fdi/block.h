@@ -269,28 +269,22 @@ typedef struct fdi_block_type {
  * init, read element i with fdi_param_elem). def: a one-element default; lim, lo, hi: the range
  * of every element (fdi_param_desc.limits, min, max); unit may be NULL. */
 #define FDI_ONE_OR_N_PARAM(id, nm, def, lim, lo, hi, un, text)                                     \
-  [id] = {.name = nm,                                                                              \
-          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
-          .def_array = def,                                                                        \
-          .def_array_len = 1,                                                                      \
-          .min_len = 1,                                                                            \
-          .limits = lim,                                                                           \
-          .min = lo,                                                                               \
-          .max = hi,                                                                               \
-          .unit = un,                                                                              \
-          .description = text}
+  FDI_ONE_OR_N_DESC_(id, nm, lim, lo, hi, un, text, .def_array = def, .def_array_len = 1)
 
 /* The same without a default: the config must give it. */
 #define FDI_ONE_OR_N_REQUIRED(id, nm, lim, lo, hi, un, text)                                       \
+  FDI_ONE_OR_N_DESC_(id, nm, lim, lo, hi, un, text, .required = 1)
+
+#define FDI_ONE_OR_N_DESC_(id, nm, lim, lo, hi, un, text, ...)                                     \
   [id] = {.name = nm,                                                                              \
           .kind = FDI_PARAM_REAL_ARRAY,                                                            \
-          .required = 1,                                                                           \
           .min_len = 1,                                                                            \
           .limits = lim,                                                                           \
           .min = lo,                                                                               \
           .max = hi,                                                                               \
           .unit = un,                                                                              \
-          .description = text}
+          .description = text,                                                                     \
+          __VA_ARGS__}
 
 /* Element i of a real-array parameter given either as one value for all elements or as one
  * value per element (check the length with fdi_param_one_or_n at init). */

@@ -20,11 +20,8 @@ static const fdi_param_desc params[] = {
                   .min_len = 4,
                   .max_len = 512,
                   .description = "the table x0, y0, x1, y1, ... (x strictly increasing)"},
-    [P_BEYOND] = {.name = "beyond",
-                  .kind = FDI_PARAM_ENUM,
-                  .def_str = "clamp",
-                  .enum_values = beyond,
-                  .description = "outside the table: clamp (end value, UNCERTAIN) or extrapolate"},
+    FDI_ENUM_PARAM(P_BEYOND, "beyond", "clamp", beyond,
+                   "outside the table: clamp (end value, UNCERTAIN) or extrapolate"),
 };
 
 static const fdi_port_desc inputs[] = {{.name = "IN", .description = "input x"}};

@@ -14,22 +14,11 @@ enum { P_B, P_HYST, P_TOL };
 enum { C_GT, C_GE, C_LT, C_LE, C_EQ, C_NE };
 
 static const fdi_param_desc params[] = {
-    [P_B] = {.name = "b",
-             .kind = FDI_PARAM_REAL,
-             .def = 0.0,
-             .description = "B when the B input is unwired"},
-    [P_HYST] = {.name = "hysteresis",
-                .kind = FDI_PARAM_REAL,
-                .def = 0.0,
-                .limits = FDI_HAS_MIN,
-                .min = 0.0,
-                .description = "how far back A must come before Q falls"},
-    [P_TOL] = {.name = "tol",
-               .kind = FDI_PARAM_REAL,
-               .def = 0.0,
-               .limits = FDI_HAS_MIN,
-               .min = 0.0,
-               .description = "eq, ne: |A - B| counted as equal"},
+    FDI_REAL_PARAM(P_B, "b", 0.0, "B when the B input is unwired"),
+    FDI_REAL_PARAM(P_HYST, "hysteresis", 0.0, "how far back A must come before Q falls",
+                   .limits = FDI_HAS_MIN, .min = 0.0),
+    FDI_REAL_PARAM(P_TOL, "tol", 0.0, "eq, ne: |A - B| counted as equal", .limits = FDI_HAS_MIN,
+                   .min = 0.0),
 };
 static const fdi_port_desc inputs[] = {
     {.name = "A", .description = "left operand"},

@@ -15,18 +15,9 @@ enum { P_PV, P_MIN, P_MAX };
 enum { C_UP, C_DOWN, C_UPDOWN };
 
 static const fdi_param_desc params[] = {
-    [P_PV] = {.name = "pv",
-              .kind = FDI_PARAM_INT,
-              .def = 1,
-              .description = "preset value (else the PV input)"},
-    [P_MIN] = {.name = "pv_min",
-               .kind = FDI_PARAM_INT,
-               .def = -2147483647.0,
-               .description = "lowest count"},
-    [P_MAX] = {.name = "pv_max",
-               .kind = FDI_PARAM_INT,
-               .def = 2147483647.0,
-               .description = "highest count"},
+    FDI_INT_PARAM(P_PV, "pv", 1, "preset value (else the PV input)"),
+    FDI_INT_PARAM(P_MIN, "pv_min", -2147483647.0, "lowest count"),
+    FDI_INT_PARAM(P_MAX, "pv_max", 2147483647.0, "highest count"),
 };
 
 enum { U_CU, U_R, U_PV };

@@ -14,17 +14,9 @@ enum { P_T, P_INITIAL };
 enum { MAX_SAMPLES = 1 << 22 }; /* 64 MB of history at most */
 
 static const fdi_param_desc params[] = {
-    [P_T] = {.name = "T",
-             .kind = FDI_PARAM_REAL,
-             .required = 1,
-             .limits = FDI_HAS_MIN,
-             .min = 0.0,
-             .unit = "s",
-             .description = "dead time (rounded to samples of the task period)"},
-    [P_INITIAL] = {.name = "initial",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .description = "output until T has passed"},
+    FDI_REAL_PARAM(P_T, "T", 0, "dead time (rounded to samples of the task period)", .required = 1,
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
+    FDI_REAL_PARAM(P_INITIAL, "initial", 0.0, "output until T has passed"),
 };
 
 static const fdi_port_desc inputs[] = {{.name = "IN", .description = "input"}};

@@ -13,22 +13,11 @@ enum { P_WIDTH, P_CENTRE, P_MODE };
 static const char *const modes[] = {"zone", "hold", 0};
 
 static const fdi_param_desc params[] = {
-    [P_WIDTH] = {.name = "width",
-                 .kind = FDI_PARAM_REAL,
-                 .required = 1,
-                 .limits = FDI_HAS_MIN,
-                 .min = 0.0,
-                 .description = "half-width of the band"},
-    [P_CENTRE] = {.name = "centre",
-                  .kind = FDI_PARAM_REAL,
-                  .def = 0.0,
-                  .description = "zone: centre of the band"},
-    [P_MODE] = {.name = "mode",
-                .kind = FDI_PARAM_ENUM,
-                .def_str = "zone",
-                .enum_values = modes,
-                .description = "zone (0 inside, shifted outside) or hold (change only beyond "
-                               "width)"},
+    FDI_REAL_PARAM(P_WIDTH, "width", 0, "half-width of the band", .required = 1,
+                   .limits = FDI_HAS_MIN, .min = 0.0),
+    FDI_REAL_PARAM(P_CENTRE, "centre", 0.0, "zone: centre of the band"),
+    FDI_ENUM_PARAM(P_MODE, "mode", "zone", modes,
+                   "zone (0 inside, shifted outside) or hold (change only beyond width)"),
 };
 
 static const fdi_port_desc inputs[] = {{.name = "IN", .description = "input"}};

@@ -11,22 +11,10 @@
 enum { P_SAMPLES, P_WIDTH, P_INITIAL };
 
 static const fdi_param_desc params[] = {
-    [P_SAMPLES] = {.name = "samples",
-                   .kind = FDI_PARAM_INT,
-                   .def = 1,
-                   .limits = FDI_HAS_MIN,
-                   .min = 1,
-                   .description = "delay in samples of the task period"},
-    [P_WIDTH] = {.name = "width",
-                 .kind = FDI_PARAM_INT,
-                 .def = 1,
-                 .limits = FDI_HAS_MIN,
-                 .min = 1,
-                 .description = "number of elements"},
-    [P_INITIAL] = {.name = "initial",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .description = "output before n samples have passed (quality GOOD)"},
+    FDI_INT_PARAM(P_SAMPLES, "samples", 1, "delay in samples of the task period",
+                  .limits = FDI_HAS_MIN, .min = 1),
+    FDI_INT_PARAM(P_WIDTH, "width", 1, "number of elements", .limits = FDI_HAS_MIN, .min = 1),
+    FDI_REAL_PARAM(P_INITIAL, "initial", 0.0, "output before n samples have passed (quality GOOD)"),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -37,55 +37,34 @@ enum { P_MAG, P_T_START, P_T_END, P_MODE };
                .description = "end of the fault (healthy again from then)"}
 
 static const fdi_param_desc bias_params[] = {
-    [P_MAG] = {.name = "bias",
-               .kind = FDI_PARAM_REAL,
-               .required = 1,
-               .description = "offset added to the signal"},
+    FDI_REAL_PARAM(P_MAG, "bias", 0, "offset added to the signal", .required = 1),
     WINDOW_PARAMS(0.0),
 };
 static const fdi_param_desc gain_params[] = {
-    [P_MAG] = {.name = "gamma",
-               .kind = FDI_PARAM_REAL,
-               .required = 1,
-               .description = "calibration factor (0.98 = reads 2 % low)"},
+    FDI_REAL_PARAM(P_MAG, "gamma", 0, "calibration factor (0.98 = reads 2 % low)", .required = 1),
     WINDOW_PARAMS(0.0),
 };
 static const fdi_param_desc drift_params[] = {
-    [P_MAG] = {.name = "rate",
-               .kind = FDI_PARAM_REAL,
-               .required = 1,
-               .unit = "1/s",
-               .description = "drift rate, signal units per second"},
+    FDI_REAL_PARAM(P_MAG, "rate", 0, "drift rate, signal units per second", .required = 1,
+                   .unit = "1/s"),
     WINDOW_PARAMS(0.0),
 };
 static const fdi_param_desc ramp_rel_params[] = {
-    [P_MAG] = {.name = "rate",
-               .kind = FDI_PARAM_REAL,
-               .required = 1,
-               .unit = "%/h",
-               .description = "relative rate: per cent of the signal per hour (negative: falls)"},
+    FDI_REAL_PARAM(P_MAG, "rate", 0,
+                   "relative rate: per cent of the signal per hour (negative: falls)",
+                   .required = 1, .unit = "%/h"),
     WINDOW_PARAMS(0.0),
 };
 static const char *const stuck_modes[] = {"hold", "value", 0};
 static const fdi_param_desc stuck_params[] = {
-    [P_MAG] = {.name = "value",
-               .kind = FDI_PARAM_REAL,
-               .def = 0.0,
-               .description = "stuck value (mode value)"},
+    FDI_REAL_PARAM(P_MAG, "value", 0.0, "stuck value (mode value)"),
     WINDOW_PARAMS(0.0),
-    [P_MODE] = {.name = "mode",
-                .kind = FDI_PARAM_ENUM,
-                .def_str = "hold",
-                .enum_values = stuck_modes,
-                .description = "hold: freeze the last healthy value; value: read `value`"},
+    FDI_ENUM_PARAM(P_MODE, "mode", "hold", stuck_modes,
+                   "hold: freeze the last healthy value; value: read `value`"),
 };
 static const fdi_param_desc noise_params[] = {
-    [P_MAG] = {.name = "sigma",
-               .kind = FDI_PARAM_REAL,
-               .required = 1,
-               .limits = FDI_HAS_MIN,
-               .min = 0.0,
-               .description = "standard deviation of the added noise"},
+    FDI_REAL_PARAM(P_MAG, "sigma", 0, "standard deviation of the added noise", .required = 1,
+                   .limits = FDI_HAS_MIN, .min = 0.0),
     WINDOW_PARAMS(0.0),
 };
 

@@ -44,13 +44,8 @@ enum {
 static const char *const defuzzifications[] = {"cores", "area", 0};
 
 static const fdi_param_desc params[N_PARAMS] = {
-    [P_INPUTS] = {.name = "inputs",
-                  .kind = FDI_PARAM_INT,
-                  .def = 1,
-                  .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                  .min = 1,
-                  .max = MAX_INPUTS,
-                  .description = "number of inputs m (width of U)"},
+    FDI_INT_PARAM(P_INPUTS, "inputs", 1, "number of inputs m (width of U)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX_INPUTS),
     [P_SIGNALS] = {.name = "signals",
                    .kind = FDI_PARAM_REAL_ARRAY,
                    .required = 1,
@@ -86,13 +81,10 @@ static const fdi_param_desc params[N_PARAMS] = {
                     .min_len = 1,
                     .description = "relational matrix R, cells x output sets, row-major (cells "
                                    "mixed-radix, first regressor most significant)"},
-    [P_DEFUZZ] = {.name = "defuzzification",
-                  .kind = FDI_PARAM_ENUM,
-                  .def_str = "cores",
-                  .enum_values = defuzzifications,
-                  .description = "cores (the centroid over the output sets' cores, which inverts "
-                                 "the fuzzification) or area (the exact centroid of the output "
-                                 "fuzzy set on [first, last core])"},
+    FDI_ENUM_PARAM(
+        P_DEFUZZ, "defuzzification", "cores", defuzzifications,
+        "cores (the centroid over the output sets' cores, which inverts the fuzzification) or area "
+        "(the exact centroid of the output fuzzy set on [first, last core])"),
     FDI_OBSERVER_SWITCH_PARAMS(P_MODE),
 };
 

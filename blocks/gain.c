@@ -7,13 +7,8 @@
 enum { P_K, P_WIDTH };
 
 static const fdi_param_desc params[] = {
-    [P_K] = {.name = "k", .kind = FDI_PARAM_REAL, .def = 1.0, .description = "gain"},
-    [P_WIDTH] = {.name = "width",
-                 .kind = FDI_PARAM_INT,
-                 .def = 1,
-                 .limits = FDI_HAS_MIN,
-                 .min = 1,
-                 .description = "number of elements"},
+    FDI_REAL_PARAM(P_K, "k", 1.0, "gain"),
+    FDI_INT_PARAM(P_WIDTH, "width", 1, "number of elements", .limits = FDI_HAS_MIN, .min = 1),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -15,23 +15,14 @@ enum { P_WIDTH, P_INITIAL, P_LO, P_HI };
 static const double minus_inf[] = {-INFINITY}, plus_inf[] = {INFINITY};
 
 static const fdi_param_desc params[] = {
-    [P_WIDTH] = {.name = "width",
-                 .kind = FDI_PARAM_INT,
-                 .def = 1,
-                 .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                 .min = 1,
-                 .max = 1 << 16,
-                 .description = "number of elements"},
-    [P_INITIAL] = {.name = "initial",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .description = "value before the first write (quality BAD)"},
+    FDI_INT_PARAM(P_WIDTH, "width", 1, "number of elements", .limits = FDI_HAS_MIN | FDI_HAS_MAX,
+                  .min = 1, .max = 1 << 16),
+    FDI_REAL_PARAM(P_INITIAL, "initial", 0.0, "value before the first write (quality BAD)"),
     FDI_ONE_OR_N_PARAM(P_LO, "lo", minus_inf, 0, 0, 0, NULL,
-                       "lowest plausible value, one for all elements or one each: below "
-                       "it a written value is stored BAD (default: none)"),
+                       "lowest plausible value, one for all elements or one each: below it a "
+                       "written value is stored BAD (default: none)"),
     FDI_ONE_OR_N_PARAM(P_HI, "hi", plus_inf, 0, 0, 0, NULL,
-                       "highest plausible value, one for all elements or one each "
-                       "(default: none)"),
+                       "highest plausible value, one for all elements or one each (default: none)"),
 };
 
 static const fdi_port_desc outputs[] = {

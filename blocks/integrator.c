@@ -16,27 +16,12 @@ enum { O_OUT, O_LIMITED };
 static const char *const methods[] = {"trapezoid", "rectangle", 0};
 
 static const fdi_param_desc params[] = {
-    [P_K] = {.name = "k",
-             .kind = FDI_PARAM_REAL,
-             .def = 1.0,
-             .description = "gain (e.g. 1/3600 for a flow per hour totalised in seconds)"},
-    [P_INITIAL] = {.name = "initial",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .description = "OUT at the start and after RESET"},
-    [P_METHOD] = {.name = "method",
-                  .kind = FDI_PARAM_ENUM,
-                  .def_str = "trapezoid",
-                  .enum_values = methods,
-                  .description = "trapezoid (exact for a ramp) or rectangle (IN held)"},
-    [P_LO] = {.name = "lo",
-              .kind = FDI_PARAM_REAL,
-              .def = -INFINITY,
-              .description = "low limit of OUT (default: none)"},
-    [P_HI] = {.name = "hi",
-              .kind = FDI_PARAM_REAL,
-              .def = INFINITY,
-              .description = "high limit of OUT (default: none)"},
+    FDI_REAL_PARAM(P_K, "k", 1.0, "gain (e.g. 1/3600 for a flow per hour totalised in seconds)"),
+    FDI_REAL_PARAM(P_INITIAL, "initial", 0.0, "OUT at the start and after RESET"),
+    FDI_ENUM_PARAM(P_METHOD, "method", "trapezoid", methods,
+                   "trapezoid (exact for a ramp) or rectangle (IN held)"),
+    FDI_REAL_PARAM(P_LO, "lo", -INFINITY, "low limit of OUT (default: none)"),
+    FDI_REAL_PARAM(P_HI, "hi", INFINITY, "high limit of OUT (default: none)"),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -13,18 +13,10 @@
 enum { P_K, P_T, P_INITIAL };
 
 static const fdi_param_desc params[] = {
-    [P_K] = {.name = "K", .kind = FDI_PARAM_REAL, .def = 1.0, .description = "static gain"},
-    [P_T] = {.name = "T",
-             .kind = FDI_PARAM_REAL,
-             .required = 1,
-             .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
-             .min = 0.0,
-             .unit = "s",
-             .description = "time constant"},
-    [P_INITIAL] = {.name = "initial",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .description = "initial output"},
+    FDI_REAL_PARAM(P_K, "K", 1.0, "static gain"),
+    FDI_REAL_PARAM(P_T, "T", 0, "time constant", .required = 1,
+                   .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0, .unit = "s"),
+    FDI_REAL_PARAM(P_INITIAL, "initial", 0.0, "initial output"),
 };
 
 static const fdi_port_desc inputs[] = {

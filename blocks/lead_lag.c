@@ -14,21 +14,11 @@
 enum { P_K, P_T1, P_T2 };
 
 static const fdi_param_desc params[] = {
-    [P_K] = {.name = "K", .kind = FDI_PARAM_REAL, .def = 1.0, .description = "static gain"},
-    [P_T1] = {.name = "T1",
-              .kind = FDI_PARAM_REAL,
-              .def = 0.0,
-              .limits = FDI_HAS_MIN,
-              .min = 0.0,
-              .unit = "s",
-              .description = "lead time constant (0: a plain lag)"},
-    [P_T2] = {.name = "T2",
-              .kind = FDI_PARAM_REAL,
-              .required = 1,
-              .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
-              .min = 0.0,
-              .unit = "s",
-              .description = "lag time constant"},
+    FDI_REAL_PARAM(P_K, "K", 1.0, "static gain"),
+    FDI_REAL_PARAM(P_T1, "T1", 0.0, "lead time constant (0: a plain lag)", .limits = FDI_HAS_MIN,
+                   .min = 0.0, .unit = "s"),
+    FDI_REAL_PARAM(P_T2, "T2", 0, "lag time constant", .required = 1,
+                   .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0, .unit = "s"),
 };
 
 static const fdi_port_desc inputs[] = {{.name = "IN", .description = "input"}};

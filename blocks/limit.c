@@ -8,8 +8,8 @@
 enum { P_LO, P_HI };
 
 static const fdi_param_desc params[] = {
-    [P_LO] = {.name = "lo", .kind = FDI_PARAM_REAL, .required = 1, .description = "low limit"},
-    [P_HI] = {.name = "hi", .kind = FDI_PARAM_REAL, .required = 1, .description = "high limit"},
+    FDI_REAL_PARAM(P_LO, "lo", 0, "low limit", .required = 1),
+    FDI_REAL_PARAM(P_HI, "hi", 0, "high limit", .required = 1),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -21,13 +21,8 @@ static const double plus_inf[] = {INFINITY}, minus_inf[] = {-INFINITY}, zero[] =
 #define LIMIT(id, nm, def, what) FDI_ONE_OR_N_PARAM(id, nm, def, 0, 0, 0, NULL, what)
 
 static const fdi_param_desc params[] = {
-    [P_WIDTH] = {.name = "width",
-                 .kind = FDI_PARAM_INT,
-                 .def = 1,
-                 .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                 .min = 1,
-                 .max = 256,
-                 .description = "number of process values"},
+    FDI_INT_PARAM(P_WIDTH, "width", 1, "number of process values",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = 256),
     LIMIT(P_HH, "hh", plus_inf, "high-high limit (one, or one per PV; +inf: none)"),
     LIMIT(P_H, "h", plus_inf, "high limit (+inf: none)"),
     LIMIT(P_L, "l", minus_inf, "low limit (-inf: none)"),

@@ -10,13 +10,8 @@ enum { P_N };
 enum { OP_AND, OP_OR, OP_XOR, OP_NOT };
 
 static const fdi_param_desc params[] = {
-    [P_N] = {.name = "n",
-             .kind = FDI_PARAM_INT,
-             .def = 2,
-             .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-             .min = 1,
-             .max = 64,
-             .description = "number of inputs (the IN width)"},
+    FDI_INT_PARAM(P_N, "n", 2, "number of inputs (the IN width)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = 64),
 };
 
 static const fdi_port_desc n_in[] = {

@@ -49,19 +49,16 @@ static const fdi_param_desc params[] = {
               .min_len = 1,
               .description = "integral gain, nu x ny, row-major"},
     FDI_ONE_OR_N_PARAM(P_INTEGRATE, "integrate", all_outputs, FDI_HAS_MIN | FDI_HAS_MAX, 0.0, 1.0,
-                       NULL,
-                       "1 for each output with integral action, 0 without (one "
-                       "value: all)"),
+                       NULL, "1 for each output with integral action, 0 without (one value: all)"),
     FDI_ONE_OR_N_PARAM(P_U_MIN, "u_min", no_min, 0, 0, 0, NULL,
                        "lower limit of U: one value, or one per input"),
     FDI_ONE_OR_N_PARAM(P_U_MAX, "u_max", no_max, 0, 0, 0, NULL,
                        "upper limit of U: one value, or one per input"),
     FDI_ONE_OR_N_PARAM(P_Y_LO, "y_lo", no_min, 0, 0, 0, NULL,
-                       "engineering range of Y and SP, low end: one value, or one per "
-                       "output (outside it: BAD, U and Z held)"),
+                       "engineering range of Y and SP, low end: one value, or one per output "
+                       "(outside it: BAD, U and Z held)"),
     FDI_ONE_OR_N_PARAM(P_Y_HI, "y_hi", no_max, 0, 0, 0, NULL,
-                       "engineering range of Y and SP, high end: one value, or one per "
-                       "output"),
+                       "engineering range of Y and SP, high end: one value, or one per output"),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -16,29 +16,16 @@ enum { P_EPS };
 enum { P_TOL };
 
 static const fdi_param_desc minmax_params[] = {
-    [P_N] = {.name = "n",
-             .kind = FDI_PARAM_INT,
-             .def = 2,
-             .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-             .min = 1,
-             .max = 64,
-             .description = "number of inputs (the IN width)"},
+    FDI_INT_PARAM(P_N, "n", 2, "number of inputs (the IN width)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = 64),
 };
 static const fdi_param_desc div_params[] = {
-    [P_EPS] = {.name = "eps",
-               .kind = FDI_PARAM_REAL,
-               .def = 0.0,
-               .limits = FDI_HAS_MIN,
-               .min = 0.0,
-               .description = "|B| at or below which the quotient is BAD"},
+    FDI_REAL_PARAM(P_EPS, "eps", 0.0, "|B| at or below which the quotient is BAD",
+                   .limits = FDI_HAS_MIN, .min = 0.0),
 };
 static const fdi_param_desc sqrt_params[] = {
-    [P_TOL] = {.name = "tol",
-               .kind = FDI_PARAM_REAL,
-               .def = 0.0,
-               .limits = FDI_HAS_MIN,
-               .min = 0.0,
-               .description = "IN in [-tol, 0) gives 0 (UNCERTAIN); below -tol BAD"},
+    FDI_REAL_PARAM(P_TOL, "tol", 0.0, "IN in [-tol, 0) gives 0 (UNCERTAIN); below -tol BAD",
+                   .limits = FDI_HAS_MIN, .min = 0.0),
 };
 
 static const fdi_port_desc one_in[] = {{.name = "IN", .description = "input"}};

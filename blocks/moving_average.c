@@ -11,12 +11,8 @@
 enum { P_WINDOW };
 
 static const fdi_param_desc params[] = {
-    [P_WINDOW] = {.name = "window",
-                  .kind = FDI_PARAM_INT,
-                  .required = 1,
-                  .limits = FDI_HAS_MIN,
-                  .min = 1,
-                  .description = "samples averaged"},
+    FDI_INT_PARAM(P_WINDOW, "window", 0, "samples averaged", .required = 1, .limits = FDI_HAS_MIN,
+                  .min = 1),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -7,12 +7,7 @@
 enum { P_N };
 
 static const fdi_param_desc params[] = {
-    [P_N] = {.name = "n",
-             .kind = FDI_PARAM_INT,
-             .def = 2,
-             .limits = FDI_HAS_MIN,
-             .min = 1,
-             .description = "number of factors (the IN width)"},
+    FDI_INT_PARAM(P_N, "n", 2, "number of factors (the IN width)", .limits = FDI_HAS_MIN, .min = 1),
 };
 
 static const fdi_port_desc inputs[] = {

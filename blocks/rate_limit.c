@@ -16,29 +16,14 @@ enum { I_IN, I_TRK_VAL, I_TRK_IN };
 enum { O_OUT, O_RAMPING };
 
 static const fdi_param_desc params[] = {
-    [P_RISE] = {.name = "rise",
-                .kind = FDI_PARAM_REAL,
-                .def = 0.0,
-                .limits = FDI_HAS_MIN,
-                .min = 0.0,
-                .unit = "1/s",
-                .description = "largest rise per second (0: none)"},
-    [P_FALL] = {.name = "fall",
-                .kind = FDI_PARAM_REAL,
-                .def = 0.0,
-                .limits = FDI_HAS_MIN,
-                .min = 0.0,
-                .unit = "1/s",
-                .description = "largest fall per second (0: none)"},
+    FDI_REAL_PARAM(P_RISE, "rise", 0.0, "largest rise per second (0: none)", .limits = FDI_HAS_MIN,
+                   .min = 0.0, .unit = "1/s"),
+    FDI_REAL_PARAM(P_FALL, "fall", 0.0, "largest fall per second (0: none)", .limits = FDI_HAS_MIN,
+                   .min = 0.0, .unit = "1/s"),
 };
 static const fdi_param_desc ramp_params[] = {
-    [P_RATE] = {.name = "rate",
-                .kind = FDI_PARAM_REAL,
-                .required = 1,
-                .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
-                .min = 0.0,
-                .unit = "1/s",
-                .description = "setpoint ramp rate, units per second, both ways"},
+    FDI_REAL_PARAM(P_RATE, "rate", 0, "setpoint ramp rate, units per second, both ways",
+                   .required = 1, .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0, .unit = "1/s"),
 };
 
 static const fdi_port_desc inputs[] = {

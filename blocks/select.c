@@ -16,24 +16,12 @@ enum { MAX_N = 16 };
 static const char *const modes[] = {"high", "low", "median", "average", 0};
 
 static const fdi_param_desc params[] = {
-    [P_N] = {.name = "n",
-             .kind = FDI_PARAM_INT,
-             .def = 3,
-             .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-             .min = 2,
-             .max = MAX_N,
-             .description = "number of inputs (the IN width)"},
-    [P_MODE] = {.name = "mode",
-                .kind = FDI_PARAM_ENUM,
-                .def_str = "median",
-                .enum_values = modes,
-                .description = "high, low, median or average of the usable inputs"},
-    [P_MIN_GOOD] = {.name = "min_good",
-                    .kind = FDI_PARAM_INT,
-                    .def = 1,
-                    .limits = FDI_HAS_MIN,
-                    .min = 1,
-                    .description = "fewest usable inputs for a usable OUT"},
+    FDI_INT_PARAM(P_N, "n", 3, "number of inputs (the IN width)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 2, .max = MAX_N),
+    FDI_ENUM_PARAM(P_MODE, "mode", "median", modes,
+                   "high, low, median or average of the usable inputs"),
+    FDI_INT_PARAM(P_MIN_GOOD, "min_good", 1, "fewest usable inputs for a usable OUT",
+                  .limits = FDI_HAS_MIN, .min = 1),
 };
 
 static const fdi_port_desc inputs[] = {{.name = "IN", .width_param = "n", .description = "inputs"}};

@@ -22,20 +22,10 @@
 enum { P_SYMPTOMS, P_FAULTS, P_MATRIX, P_CONFIRM };
 
 static const fdi_param_desc params[] = {
-    [P_SYMPTOMS] = {.name = "symptoms",
-                    .kind = FDI_PARAM_INT,
-                    .required = 1,
-                    .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                    .min = 1,
-                    .max = 64,
-                    .description = "number of symptoms (rows)"},
-    [P_FAULTS] = {.name = "faults",
-                  .kind = FDI_PARAM_INT,
-                  .required = 1,
-                  .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-                  .min = 1,
-                  .max = 64,
-                  .description = "number of faults (columns); sizes CANDIDATES"},
+    FDI_INT_PARAM(P_SYMPTOMS, "symptoms", 0, "number of symptoms (rows)", .required = 1,
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = 64),
+    FDI_INT_PARAM(P_FAULTS, "faults", 0, "number of faults (columns); sizes CANDIDATES",
+                  .required = 1, .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = 64),
     [P_MATRIX] = {.name = "matrix",
                   .kind = FDI_PARAM_REAL_ARRAY,
                   .required = 1,
@@ -45,15 +35,10 @@ static const fdi_param_desc params[] = {
                   .max = 1.0,
                   .description =
                       "signatures, symptoms x faults, row-major: 1, 0, or -1 (don't care)"},
-    [P_CONFIRM] = {.name = "confirm",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .limits = FDI_HAS_MIN,
-                   .min = 0.0,
-                   .unit = "s",
-                   .description = "a fault is named once its pattern has held this long "
-                                  "(incipient faults raise their symptoms one by one); until "
-                                  "then FAULT is -3, or the last fault named"},
+    FDI_REAL_PARAM(P_CONFIRM, "confirm", 0.0,
+                   "a fault is named once its pattern has held this long (incipient faults raise "
+                   "their symptoms one by one); until then FAULT is -3, or the last fault named",
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
 };
 
 static const fdi_port_desc inputs[] = {

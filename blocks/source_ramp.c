@@ -8,27 +8,13 @@
 enum { P_T0, P_SLOPE, P_INITIAL, P_DURATION };
 
 static const fdi_param_desc params[] = {
-    [P_T0] = {.name = "t0",
-              .kind = FDI_PARAM_REAL,
-              .def = 0.0,
-              .unit = "s",
-              .description = "start of the ramp"},
-    [P_SLOPE] = {.name = "slope",
-                 .kind = FDI_PARAM_REAL,
-                 .required = 1,
-                 .unit = "1/s",
-                 .description = "rate of change (output units per second)"},
-    [P_INITIAL] = {.name = "initial",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .description = "value before t0"},
-    [P_DURATION] = {.name = "duration",
-                    .kind = FDI_PARAM_REAL,
-                    .def = INFINITY,
-                    .limits = FDI_HAS_MIN,
-                    .min = 0.0,
-                    .unit = "s",
-                    .description = "length of the ramp; the output holds after it"},
+    FDI_REAL_PARAM(P_T0, "t0", 0.0, "start of the ramp", .unit = "s"),
+    FDI_REAL_PARAM(P_SLOPE, "slope", 0, "rate of change (output units per second)", .required = 1,
+                   .unit = "1/s"),
+    FDI_REAL_PARAM(P_INITIAL, "initial", 0.0, "value before t0"),
+    FDI_REAL_PARAM(P_DURATION, "duration", INFINITY,
+                   "length of the ramp; the output holds after it", .limits = FDI_HAS_MIN,
+                   .min = 0.0, .unit = "s"),
 };
 
 static const fdi_port_desc outputs[] = {

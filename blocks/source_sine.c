@@ -6,26 +6,11 @@
 enum { P_AMPLITUDE, P_FREQUENCY, P_PHASE, P_OFFSET };
 
 static const fdi_param_desc params[] = {
-    [P_AMPLITUDE] = {.name = "amplitude",
-                     .kind = FDI_PARAM_REAL,
-                     .def = 1.0,
-                     .description = "peak amplitude"},
-    [P_FREQUENCY] = {.name = "frequency",
-                     .kind = FDI_PARAM_REAL,
-                     .required = 1,
-                     .limits = FDI_HAS_MIN,
-                     .min = 0.0,
-                     .unit = "Hz",
-                     .description = "frequency"},
-    [P_PHASE] = {.name = "phase",
-                 .kind = FDI_PARAM_REAL,
-                 .def = 0.0,
-                 .unit = "rad",
-                 .description = "phase at t = 0"},
-    [P_OFFSET] = {.name = "offset",
-                  .kind = FDI_PARAM_REAL,
-                  .def = 0.0,
-                  .description = "mean value"},
+    FDI_REAL_PARAM(P_AMPLITUDE, "amplitude", 1.0, "peak amplitude"),
+    FDI_REAL_PARAM(P_FREQUENCY, "frequency", 0, "frequency", .required = 1, .limits = FDI_HAS_MIN,
+                   .min = 0.0, .unit = "Hz"),
+    FDI_REAL_PARAM(P_PHASE, "phase", 0.0, "phase at t = 0", .unit = "rad"),
+    FDI_REAL_PARAM(P_OFFSET, "offset", 0.0, "mean value"),
 };
 
 static const fdi_port_desc outputs[] = {

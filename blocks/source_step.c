@@ -7,19 +7,9 @@
 enum { P_T0, P_INITIAL, P_FINAL };
 
 static const fdi_param_desc params[] = {
-    [P_T0] = {.name = "t0",
-              .kind = FDI_PARAM_REAL,
-              .def = 0.0,
-              .unit = "s",
-              .description = "time of the step"},
-    [P_INITIAL] = {.name = "initial",
-                   .kind = FDI_PARAM_REAL,
-                   .def = 0.0,
-                   .description = "value before t0"},
-    [P_FINAL] = {.name = "final",
-                 .kind = FDI_PARAM_REAL,
-                 .def = 1.0,
-                 .description = "value from t0 on"},
+    FDI_REAL_PARAM(P_T0, "t0", 0.0, "time of the step", .unit = "s"),
+    FDI_REAL_PARAM(P_INITIAL, "initial", 0.0, "value before t0"),
+    FDI_REAL_PARAM(P_FINAL, "final", 1.0, "value from t0 on"),
 };
 
 static const fdi_port_desc outputs[] = {

@@ -16,7 +16,7 @@ static const fdi_param_desc params[] = {
                  .def_array_len = 2,
                  .min_len = 1,
                  .description = "weight of each input element; its length sets the IN width"},
-    [P_BIAS] = {.name = "bias", .kind = FDI_PARAM_REAL, .def = 0.0, .description = "added"},
+    FDI_REAL_PARAM(P_BIAS, "bias", 0.0, "added"),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -17,13 +17,8 @@ enum { O_Q, O_ET };
 enum { T_ON, T_OFF, T_PULSE };
 
 static const fdi_param_desc params[] = {
-    [P_PT] = {.name = "PT",
-              .kind = FDI_PARAM_REAL,
-              .required = 1,
-              .limits = FDI_HAS_MIN,
-              .min = 0.0,
-              .unit = "s",
-              .description = "preset time"},
+    FDI_REAL_PARAM(P_PT, "PT", 0, "preset time", .required = 1, .limits = FDI_HAS_MIN, .min = 0.0,
+                   .unit = "s"),
 };
 static const fdi_port_desc inputs[] = {{.name = "IN", .description = "boolean input"}};
 static const fdi_port_desc outputs[] = {

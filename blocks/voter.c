@@ -19,33 +19,17 @@ enum { O_OUT, O_AGREE, O_DEVIATING, O_DISCREPANCY };
 enum { MAX_N = 16 };
 
 static const fdi_param_desc params[] = {
-    [P_N] = {.name = "n",
-             .kind = FDI_PARAM_INT,
-             .def = 3,
-             .limits = FDI_HAS_MIN | FDI_HAS_MAX,
-             .min = 2,
-             .max = MAX_N,
-             .description = "number of redundant inputs (the IN width)"},
-    [P_DEVIATION] = {.name = "deviation",
-                     .kind = FDI_PARAM_REAL,
-                     .required = 1,
-                     .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
-                     .min = 0.0,
-                     .description = "largest distance from the median an agreeing input may have"},
-    [P_DELAY] = {.name = "delay",
-                 .kind = FDI_PARAM_REAL,
-                 .def = 0.0,
-                 .limits = FDI_HAS_MIN,
-                 .min = 0.0,
-                 .unit = "s",
-                 .description = "time beyond (or back within) the limit before an input is "
-                                "flagged (or accepted again)"},
-    [P_VOTES] = {.name = "votes",
-                 .kind = FDI_PARAM_INT,
-                 .def = 2,
-                 .limits = FDI_HAS_MIN,
-                 .min = 1,
-                 .description = "agreeing inputs for a GOOD OUT (2 for 2oo3)"},
+    FDI_INT_PARAM(P_N, "n", 3, "number of redundant inputs (the IN width)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 2, .max = MAX_N),
+    FDI_REAL_PARAM(P_DEVIATION, "deviation", 0,
+                   "largest distance from the median an agreeing input may have", .required = 1,
+                   .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0),
+    FDI_REAL_PARAM(
+        P_DELAY, "delay", 0.0,
+        "time beyond (or back within) the limit before an input is flagged (or accepted again)",
+        .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
+    FDI_INT_PARAM(P_VOTES, "votes", 2, "agreeing inputs for a GOOD OUT (2 for 2oo3)",
+                  .limits = FDI_HAS_MIN, .min = 1),
 };
 
 static const fdi_port_desc inputs[] = {

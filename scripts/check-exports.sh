@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The shared libraries export exactly what include/fdi/ declares with FDI_API: no back door (a
 # symbol exported but not declared) and no promise broken (declared but exported by none).
+# AddressSanitizer adds its own (__odr_asan.NAME for each exported object): they are not ours.
 # Usage: scripts/check-exports.sh BUILD_DIR
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,7 +13,7 @@ sed -n 's/^FDI_API[^(\[]*[^A-Za-z0-9_(\[]\([A-Za-z_][A-Za-z0-9_]*\)[(\[;].*/\1/p
   sort -u >"$declared"
 for lib in libfdi libfdi-sim libfdi-lcm; do
   nm -D --defined-only "$build/$lib.so" | awk '$2 ~ /^[TDRB]$/ {print $3}'
-done | grep -v -E '^(_init|_fini|_edata|_end|__bss_start)$' | sort >"$exported"
+done | grep -v -E '^(_init|_fini|_edata|_end|__bss_start|__odr_asan\..*|__asan_.*)$' | sort >"$exported"
 status=0
 # A declaration at file scope without FDI_API would be hidden: a host could not link it.
 if bare=$(grep -n -E '^[A-Za-z_][A-Za-z0-9_ *]*[ *]fdi_[A-Za-z0-9_]+[(\[;]' include/fdi/*.h |

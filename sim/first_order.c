@@ -13,22 +13,11 @@ enum { P_K = FDI_PLANT_N_COMMON, P_T, P_OFFSET, P_Y0 };
 
 static const fdi_param_desc params[] = {
     FDI_PLANT_COMMON_PARAMS,
-    [P_K] = {.name = "K", .kind = FDI_PARAM_REAL, .def = 1.0, .description = "static gain"},
-    [P_T] = {.name = "T",
-             .kind = FDI_PARAM_REAL,
-             .required = 1,
-             .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
-             .min = 0.0,
-             .unit = "s",
-             .description = "time constant"},
-    [P_OFFSET] = {.name = "offset",
-                  .kind = FDI_PARAM_REAL,
-                  .def = 0.0,
-                  .description = "output at u = 0 in steady state"},
-    [P_Y0] = {.name = "y0",
-              .kind = FDI_PARAM_REAL,
-              .def = 0.0,
-              .description = "initial output, offset included"},
+    FDI_REAL_PARAM(P_K, "K", 1.0, "static gain"),
+    FDI_REAL_PARAM(P_T, "T", 0, "time constant", .required = 1,
+                   .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0, .unit = "s"),
+    FDI_REAL_PARAM(P_OFFSET, "offset", 0.0, "output at u = 0 in steady state"),
+    FDI_REAL_PARAM(P_Y0, "y0", 0.0, "initial output, offset included"),
 };
 
 static const fdi_port_desc inputs[] = {{.name = "U", .description = "manipulated variable"}};

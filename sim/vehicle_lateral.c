@@ -50,13 +50,8 @@ static const fdi_param_desc params[] = {
     [P_CR] = POSITIVE("c_r", 90000.0, "N/rad", "rear axle cornering stiffness"),
     [P_MUF] = POSITIVE("mu_f", 1.0, "", "front tyre-road friction"),
     [P_MUR] = POSITIVE("mu_r", 1.0, "", "rear tyre-road friction (lower: the rear breaks out)"),
-    [P_SHAPE] = {.name = "shape",
-                 .kind = FDI_PARAM_REAL,
-                 .def = 1.3,
-                 .limits = FDI_HAS_MIN | FDI_HAS_MAX | FDI_MIN_OPEN,
-                 .min = 1.0,
-                 .max = 2.0,
-                 .description = "Pacejka shape factor C (1.3 for lateral force)"},
+    FDI_REAL_PARAM(P_SHAPE, "shape", 1.3, "Pacejka shape factor C (1.3 for lateral force)",
+                   .limits = FDI_HAS_MIN | FDI_HAS_MAX | FDI_MIN_OPEN, .min = 1.0, .max = 2.0),
     [P_RATIO] = POSITIVE("steering_ratio", 16.0, "", "steering-wheel angle per road-wheel angle"),
 };
 

@@ -14,8 +14,8 @@
 enum { P_LO, P_HI };
 
 static const fdi_param_desc params[] = {
-    [P_LO] = {.name = "lo", .kind = FDI_PARAM_REAL, .required = 1, .description = "low end"},
-    [P_HI] = {.name = "hi", .kind = FDI_PARAM_REAL, .required = 1, .description = "high end"},
+    FDI_REAL_PARAM(P_LO, "lo", 0.0, "low end", .required = 1),
+    FDI_REAL_PARAM(P_HI, "hi", 0.0, "high end", .required = 1),
 };
 static const fdi_port_desc inputs[] = {{.name = "IN", .description = "signal"}};
 static const fdi_port_desc outputs[] = {{.name = "OUT", .description = "1 inside [lo, hi]"}};

@@ -264,6 +264,27 @@ typedef struct fdi_block_type {
 
 #define FDI_COUNT(array) ((int)(sizeof(array) / sizeof((array)[0])))
 
+/* A descriptor on a line or two: the parameter's index, name and default (the enum's value
+ * names too), then its description and any other field by name (.limits = FDI_HAS_MIN,
+ * .min = 0.0, .unit = "s", .required = 1, ...), e.g.
+ *   FDI_REAL_PARAM(P_TI, "Ti", 10.0, "integral time", .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
+ *                  .unit = "s"),
+ * The description opens the variable part, so every use passes at least one argument there. */
+#define FDI_REAL_PARAM(id, nm, d, ...)                                                             \
+  [id] = {.name = nm, .kind = FDI_PARAM_REAL, .def = d, .description = __VA_ARGS__}
+#define FDI_INT_PARAM(id, nm, d, ...)                                                              \
+  [id] = {.name = nm, .kind = FDI_PARAM_INT, .def = d, .description = __VA_ARGS__}
+#define FDI_BOOL_PARAM(id, nm, d, ...)                                                             \
+  [id] = {.name = nm, .kind = FDI_PARAM_BOOL, .def = d, .description = __VA_ARGS__}
+#define FDI_STRING_PARAM(id, nm, d, ...)                                                           \
+  [id] = {.name = nm, .kind = FDI_PARAM_STRING, .def_str = d, .description = __VA_ARGS__}
+#define FDI_ENUM_PARAM(id, nm, d, values, ...)                                                     \
+  [id] = {.name = nm,                                                                              \
+          .kind = FDI_PARAM_ENUM,                                                                  \
+          .def_str = d,                                                                            \
+          .enum_values = values,                                                                   \
+          .description = __VA_ARGS__}
+
 /* The descriptor of a real-array parameter given either as one value for every element or as
  * one value per element: the one way to declare it (check the length with fdi_param_one_or_n at
  * init, read element i with fdi_param_elem). def: a one-element default; lim, lo, hi: the range

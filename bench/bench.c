@@ -475,17 +475,38 @@ static void bench_auth(void) {
   fdi_auth_free(a);
 }
 
+/* The Kalman filter at the size of the issue's target: 3 states, 2 outputs, 1 input; beside the
+ * scan overhead of the same diagram, measured in the same run. */
+static void bench_kalman(void) {
+  bench_block("scan.overhead", "", "");
+  for (int steady = 1; steady >= 0; steady--) {
+    char cfg[1024];
+    snprintf(cfg, sizeof cfg,
+             "{ name = \"b\"; type = \"kalman\"; states = 3; inputs = 1; outputs = 2; "
+             "A = [0.8, 0.2, 0.0, -0.1, 0.9, 0.1, 0.0, 0.05, 0.95]; B = [1.0, 0.0, 0.5]; "
+             "C = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]; Q = [0.1, 0.2, 0.05]; R = [0.5, 0.3]; "
+             "mode = \"%s\"; }",
+             steady ? "steady_state" : "time_varying");
+    bench_block(steady ? "block.kalman(ss,n3,p2)" : "block.kalman(tv,n3,p2)", cfg,
+                "\"src.OUT -> b.U\", \"src.OUT -> b.Y[0]\", \"src.OUT -> b.Y[1]\"");
+  }
+}
+
 int main(int argc, char **argv) {
   if (argc > 1) { /* one group of figures: `build/bench/bench lcm` */
     if (strcmp(argv[1], "lcm") == 0) {
       lcm_round_trip();
       return 0;
     }
+    if (strcmp(argv[1], "kalman") == 0) {
+      bench_kalman();
+      return 0;
+    }
     if (strcmp(argv[1], "auth") == 0) {
       bench_auth();
       return 0;
     }
-    fprintf(stderr, "usage: bench [lcm | auth]  (no argument: every figure)\n");
+    fprintf(stderr, "usage: bench [lcm | auth | kalman]  (no argument: every figure)\n");
     return 2;
   }
   bench_auth();
@@ -516,6 +537,7 @@ int main(int argc, char **argv) {
       "{ name = \"b\"; type = \"parity_space\"; states = 2; inputs = 1; outputs = 2; s = 2; "
       "residuals = 4; A = [0.9, 0.1, 0.0, 0.8]; B = [0.5, 1.0]; C = [1.0, 0.0, 0.0, 1.0]; }",
       "\"src.OUT -> b.U\", \"src.OUT -> b.Y[0]\", \"src.OUT -> b.Y[1]\"");
+  bench_kalman();
   bench_block("block.threshold.stat(3)",
               "{ name = \"b\"; type = \"threshold\"; width = 3; learn = 0; n_on = 3; }",
               "\"src.OUT -> b.R[0]\", \"src.OUT -> b.R[1]\", \"src.OUT -> b.R[2]\"");

@@ -1,0 +1,435 @@
+/*
+ * kalman - discrete linear Kalman filter (docs/blocks/kalman.md; SPEC section 10):
+ *
+ *   x(k+1) = A x(k) + B u(k) + w,   y(k) = C x(k) + D u(k) + v,   w ~ N(0, Q), v ~ N(0, R)
+ *
+ * Each scan, with the prediction x- = x(k|k-1) and its covariance P-:
+ *   e = y - y_op - C x- - D u          innovation (u = U - u_op)
+ *   S = C P- C' + R,  K = P- C' S^-1    its covariance, the gain
+ *   x = x- + K e                        X, the filtered estimate x(k|k)
+ *   P = (I - K C) P- (I - K C)' + K R K'   (Joseph form: symmetric positive definite for ever)
+ *   x- = A x + B u,  P- = A P A' + Q    the prediction for the next scan
+ * time_varying runs all of it; steady_state uses the limit gain, from the discrete Riccati
+ * equation at init (or the `gain` given, whose S then comes from the Lyapunov equation of its
+ * error). Outputs: X, YHAT = y_op + C x- + D u (the a priori prediction), E, S (p x p,
+ * row-major), Z = L^-1 e with L L' = S (fault-free ~ N(0, I)) and NIS = e' S^-1 e (fault-free
+ * chi-square with `outputs` degrees of freedom): the residuals to test.
+ *
+ * Quality: a BAD or non-finite Y[i] is left out of the update (the others still correct the
+ * estimate; E[i] and Z[i] are BAD); with none left the update is skipped, the filter keeps
+ * predicting and P- grows by A P A' + Q as it should. X is UNCERTAIN whenever a measurement was
+ * left out. A BAD U predicts with the last good input and marks X, YHAT UNCERTAIN.
+ * steady_state's fixed gain fits only the whole measurement: with any Y[i] left out it skips
+ * the update.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "builtin.h"
+#include "linalg.h"
+
+enum {
+  P_STATES,
+  P_INPUTS,
+  P_OUTPUTS,
+  P_A,
+  P_B,
+  P_C,
+  P_D,
+  P_Q,
+  P_R,
+  P_X0,
+  P_P0,
+  P_UOP,
+  P_YOP,
+  P_MODE,
+  P_GAIN
+};
+enum { MAX = FDI_LINALG_MAX };
+enum { IN_U, IN_Y };
+enum { OUT_X, OUT_YHAT, OUT_E, OUT_S, OUT_Z, OUT_NIS };
+
+static const double zero[] = {0.0}, one[] = {1.0};
+static const char *const modes[] = {"time_varying", "steady_state", 0};
+
+#define MATRIX(id, nm, def, text)                                                                  \
+  [id] = {.name = nm,                                                                              \
+          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
+          .def_array = def,                                                                        \
+          .def_array_len = 1,                                                                      \
+          .min_len = 1,                                                                            \
+          .description = text}
+
+static const fdi_param_desc params[] = {
+    FDI_INT_PARAM(P_STATES, "states", 1, "model order n (the X width)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
+    FDI_INT_PARAM(P_INPUTS, "inputs", 1, "number of inputs m (the U width)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
+    FDI_INT_PARAM(P_OUTPUTS, "outputs", 1, "number of measured outputs p (the Y width)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
+    MATRIX(P_A, "A", zero, "n x n, row-major"),
+    MATRIX(P_B, "B", zero, "n x m, row-major (one 0 for none)"),
+    MATRIX(P_C, "C", zero, "p x n, row-major"),
+    MATRIX(P_D, "D", zero, "p x m, row-major (one 0 for none)"),
+    MATRIX(P_Q, "Q", one, "process noise covariance: n x n, n (diagonal) or one value (q I)"),
+    MATRIX(P_R, "R", one, "measurement noise covariance: p x p, p (diagonal) or one value (r I)"),
+    FDI_ONE_OR_N_PARAM(P_X0, "x0", zero, 0, 0, 0, NULL,
+                       "initial state estimate x(0|-1) (one value, or one per state)"),
+    MATRIX(P_P0, "P0", one, "its covariance: n x n, n (diagonal) or one value"),
+    FDI_ONE_OR_N_PARAM(P_UOP, "u_op", zero, 0, 0, 0, NULL,
+                       "operating point of U (the model's inputs are U - u_op): one value, or "
+                       "one per input"),
+    FDI_ONE_OR_N_PARAM(P_YOP, "y_op", zero, 0, 0, 0, NULL,
+                       "operating point of Y (the model's outputs are Y - y_op): one value, or "
+                       "one per output"),
+    FDI_ENUM_PARAM(P_MODE, "mode", "time_varying", modes,
+                   "time_varying (P and K every scan) or steady_state (the limit gain)"),
+    MATRIX(P_GAIN, "gain", zero,
+           "steady_state: the gain K, n x p (one 0: from the Riccati equation)"),
+};
+
+static int s_width(const fdi_param_value *p) {
+  return (int)(p[P_OUTPUTS].integer * p[P_OUTPUTS].integer);
+}
+
+static const fdi_port_desc inputs[] = {
+    {.name = "U",
+     .width_param = "inputs",
+     .optional = 1,
+     .description = "plant inputs, as applied (unconnected: u_op)"},
+    {.name = "Y", .width_param = "outputs", .description = "measured plant outputs"},
+};
+static const fdi_port_desc outputs[] = {
+    {.name = "X", .width_param = "states", .description = "state estimate x(k|k)"},
+    {.name = "YHAT",
+     .width_param = "outputs",
+     .description = "predicted outputs, y_op + C x(k|k-1) + D u"},
+    {.name = "E", .width_param = "outputs", .description = "innovations y - YHAT"},
+    {.name = "S", .width_of = s_width, .description = "innovation covariance, p x p row-major"},
+    {.name = "Z",
+     .width_param = "outputs",
+     .description = "normalised innovations L^-1 e, L L' = S"},
+    {.name = "NIS",
+     .description = "e' S^-1 e: chi-square with p degrees of freedom when fault-free"},
+};
+
+typedef struct {
+  int n, m, p, steady;
+  double A[MAX * MAX], B[MAX * MAX], C[MAX * MAX], D[MAX * MAX], Q[MAX * MAX], R[MAX * MAX];
+  double x0[MAX], P0[MAX * MAX], u_op[MAX], y_op[MAX];
+  double xp[MAX], Pp[MAX * MAX]; /* the prediction x(k|k-1) and its covariance */
+  double u[MAX];                 /* the last good input, as a deviation from u_op */
+  double K[MAX * MAX], S[MAX * MAX], L[MAX * MAX]; /* steady_state: gain, S and its factor */
+  /* the scan's work space (here, not on the stack: a controller's stack is small) */
+  struct {
+    double S[MAX * MAX], L[MAX * MAX], CP[MAX * MAX], Ss[MAX * MAX], P[MAX * MAX], K[MAX * MAX];
+    double IKC[MAX * MAX], T[MAX * MAX], KR[MAX * MAX], Rs[MAX * MAX], AP[MAX * MAX];
+  } w;
+} kalman_state;
+
+/* A matrix parameter of rows x cols, row-major; the empty one (one 0) when allowed. */
+static fdi_status take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
+                              int may_be_empty, const char *shape) {
+  const fdi_param_value *v = &ctx->params[param];
+  memset(dst, 0, (size_t)(rows * cols) * sizeof *dst);
+  if (may_be_empty && v->len == 1 && v->array[0] == 0.0) return FDI_OK;
+  if (v->len != rows * cols)
+    return fdi_param_error(ctx, param, "has %d elements; %s = %d x %d needs %d", v->len, shape,
+                           rows, cols, rows * cols);
+  memcpy(dst, v->array, (size_t)(rows * cols) * sizeof *dst);
+  return FDI_OK;
+}
+
+/* A covariance: full (n x n, symmetric), diagonal (n) or one value (times I); positive definite
+ * (strict) or semidefinite. */
+static fdi_status take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n, int strict) {
+  const fdi_param_value *v = &ctx->params[param];
+  memset(dst, 0, (size_t)(n * n) * sizeof *dst);
+  if (v->len == n * n && n > 1) {
+    memcpy(dst, v->array, (size_t)(n * n) * sizeof *dst);
+    for (int i = 0; i < n; i++)
+      for (int j = 0; j < i; j++)
+        if (fabs(dst[i * n + j] - dst[j * n + i]) > 1e-12 * (fabs(dst[i * n + j]) + 1e-300))
+          return fdi_param_error(ctx, param,
+                                 "is not symmetric: element (%d, %d) = %g, (%d, %d) = %g", i + 1,
+                                 j + 1, dst[i * n + j], j + 1, i + 1, dst[j * n + i]);
+  } else if (v->len == n || v->len == 1) {
+    for (int i = 0; i < n; i++) dst[i * n + i] = fdi_param_elem(v, i);
+  } else {
+    return fdi_param_error(ctx, param, "has %d elements; %d x %d, %d (diagonal) or 1 value", v->len,
+                           n, n, n);
+  }
+  double L[MAX * MAX], M[MAX * MAX];
+  memcpy(M, dst, (size_t)(n * n) * sizeof *M);
+  double scale = 0.0;
+  for (int i = 0; i < n; i++) scale = fmax(scale, fabs(M[i * n + i]));
+  if (!strict) /* semidefinite: positive definite once a hair is added to the diagonal */
+    for (int i = 0; i < n; i++) M[i * n + i] += 1e-12 * (scale > 0.0 ? scale : 1.0);
+  if (fdi_chol(M, L, n) != 0)
+    return fdi_param_error(ctx, param, "is not positive %s", strict ? "definite" : "semidefinite");
+  return FDI_OK;
+}
+
+/* steady_state: K = P C' S^-1 with S = C P C' + R for the a priori P. */
+static int gain_from(kalman_state *s, const double *P) {
+  int n = s->n, p = s->p;
+  double CP[MAX * MAX], PCt[MAX * MAX];
+  fdi_mat_mul(s->C, P, CP, p, n, n);
+  fdi_mat_mul_bt(CP, s->C, s->S, p, n, p);
+  for (int i = 0; i < p * p; i++) s->S[i] += s->R[i];
+  fdi_mat_symmetrise(s->S, p);
+  if (fdi_chol(s->S, s->L, p) != 0) return -1;
+  fdi_mat_mul_bt(P, s->C, PCt, n, n, p);
+  for (int i = 0; i < n; i++) { /* row i of K: S^-1 (row i of P C') */
+    double r[MAX];
+    for (int j = 0; j < p; j++) r[j] = PCt[i * p + j];
+    fdi_chol_forward(s->L, r, p);
+    fdi_chol_backward(s->L, r, p);
+    for (int j = 0; j < p; j++) s->K[i * p + j] = r[j];
+  }
+  return 0;
+}
+
+/* steady_state with a given gain: the a priori error e- (k+1) = A (I - K C) e- + w - A K v, so
+ * P = F P F' + Q + A K R K' A' with F = A (I - K C); S = C P C' + R. */
+static fdi_status given_gain(kalman_state *s, fdi_init_ctx *ctx) {
+  int n = s->n, p = s->p;
+  if (take_matrix(ctx, P_GAIN, s->K, n, p, 0, "n x p") != FDI_OK) return FDI_ERR_PARAM;
+  double KC[MAX * MAX], IKC[MAX * MAX], F[MAX * MAX], AK[MAX * MAX], AKR[MAX * MAX], W[MAX * MAX];
+  double P[MAX * MAX];
+  fdi_mat_mul(s->K, s->C, KC, n, p, n);
+  for (int i = 0; i < n * n; i++) IKC[i] = (i / n == i % n) - KC[i];
+  fdi_mat_mul(s->A, IKC, F, n, n, n);
+  fdi_mat_mul(s->A, s->K, AK, n, n, p);
+  fdi_mat_mul(AK, s->R, AKR, n, p, p);
+  fdi_mat_mul_bt(AKR, AK, W, n, p, n);
+  for (int i = 0; i < n * n; i++) W[i] += s->Q[i];
+  if (fdi_dlyap(F, W, n, P) != 0)
+    return fdi_param_error(ctx, P_GAIN,
+                           "A (I - K C) is not stable: the filter with this gain "
+                           "diverges");
+  double K[MAX * MAX];
+  memcpy(K, s->K, sizeof K);
+  if (gain_from(s, P) != 0) return fdi_param_error(ctx, P_R, "C P C' + R is not positive definite");
+  memcpy(s->K, K, sizeof K); /* keep the gain given; S and its factor are P's */
+  return FDI_OK;
+}
+
+static void kalman_reset(void *state) {
+  kalman_state *s = state;
+  memcpy(s->xp, s->x0, sizeof s->xp);
+  memcpy(s->Pp, s->P0, sizeof s->Pp);
+  memset(s->u, 0, sizeof s->u);
+}
+
+static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
+  kalman_state *s = state;
+  const fdi_param_value *p = ctx->params;
+  s->n = (int)p[P_STATES].integer, s->m = (int)p[P_INPUTS].integer;
+  s->p = (int)p[P_OUTPUTS].integer, s->steady = p[P_MODE].integer == 1;
+  int n = s->n, m = s->m, q = s->p;
+  fdi_status st;
+  if ((st = take_matrix(ctx, P_A, s->A, n, n, 0, "n x n")) != FDI_OK ||
+      (st = take_matrix(ctx, P_B, s->B, n, m, 1, "n x m")) != FDI_OK ||
+      (st = take_matrix(ctx, P_C, s->C, q, n, 0, "p x n")) != FDI_OK ||
+      (st = take_matrix(ctx, P_D, s->D, q, m, 1, "p x m")) != FDI_OK ||
+      (st = take_covariance(ctx, P_Q, s->Q, n, 0)) != FDI_OK ||
+      (st = take_covariance(ctx, P_R, s->R, q, 1)) != FDI_OK ||
+      (st = take_covariance(ctx, P_P0, s->P0, n, 0)) != FDI_OK ||
+      (st = fdi_param_one_or_n(ctx, P_X0, n)) != FDI_OK ||
+      (st = fdi_param_one_or_n(ctx, P_UOP, m)) != FDI_OK ||
+      (st = fdi_param_one_or_n(ctx, P_YOP, q)) != FDI_OK)
+    return st;
+  for (int i = 0; i < n; i++) s->x0[i] = fdi_param_elem(&p[P_X0], i);
+  for (int j = 0; j < m; j++) s->u_op[j] = fdi_param_elem(&p[P_UOP], j);
+  for (int i = 0; i < q; i++) s->y_op[i] = fdi_param_elem(&p[P_YOP], i);
+  if (s->steady) {
+    const fdi_param_value *g = &p[P_GAIN];
+    if (!(g->len == 1 && g->array[0] == 0.0)) {
+      if ((st = given_gain(s, ctx)) != FDI_OK) return st;
+    } else {
+      double P[MAX * MAX];
+      if (fdi_dare_filter(s->A, s->C, s->Q, s->R, n, q, P) != 0 || gain_from(s, P) != 0)
+        return fdi_param_error(ctx, P_MODE,
+                               "steady_state: the Riccati equation has no stabilising solution: "
+                               "(A, C) must be detectable and (A, Q^1/2) have no uncontrollable "
+                               "mode on the unit circle");
+      memcpy(s->P0, P, sizeof s->P0); /* the P- it stands for */
+    }
+  } else if (p[P_GAIN].len != 1 || p[P_GAIN].array[0] != 0.0) {
+    return fdi_param_error(ctx, P_GAIN, "is for mode = \"steady_state\"");
+  }
+  kalman_reset(s);
+  return FDI_OK;
+}
+
+static void kalman_step(void *state, const fdi_io *io) {
+  kalman_state *s = state;
+  int n = s->n, m = s->m, q = s->p;
+  const fdi_signal *U = io->in[IN_U], *Y = io->in[IN_Y];
+  uint8_t in_q = FDI_GOOD;
+  if (io->in_connected[IN_U])
+    for (int j = 0; j < m; j++) {
+      if (fdi_usable(&U[j])) {
+        s->u[j] = U[j].v - s->u_op[j];
+        in_q = fdi_worst(in_q, U[j].q);
+      } else {
+        in_q = FDI_UNCERTAIN; /* the last good input */
+      }
+    }
+  /* the prediction of every output, and which measurements take part */
+  int used[MAX], nu = 0;
+  double yhat[MAX], e[MAX];
+  for (int i = 0; i < q; i++) {
+    double y = s->y_op[i];
+    for (int k = 0; k < n; k++) y += s->C[i * n + k] * s->xp[k];
+    for (int j = 0; j < m; j++) y += s->D[i * m + j] * s->u[j];
+    yhat[i] = y;
+    if (fdi_usable(&Y[i])) {
+      e[i] = Y[i].v - y;
+      used[nu++] = i;
+    }
+  }
+  uint8_t y_q = FDI_GOOD;
+  for (int a = 0; a < nu; a++) y_q = fdi_worst(y_q, Y[used[a]].q);
+  double x[MAX], z[MAX], *S = s->w.S, *L = s->w.L, *CP = s->w.CP;
+  /* S over every output (its submatrix serves the subset) */
+  if (s->steady) {
+    memcpy(S, s->S, (size_t)(q * q) * sizeof *S);
+  } else {
+    fdi_mat_mul(s->C, s->Pp, CP, q, n, n);
+    fdi_mat_mul_bt(CP, s->C, S, q, n, q);
+    for (int i = 0; i < q * q; i++) S[i] += s->R[i];
+    fdi_mat_symmetrise(S, q);
+  }
+  int update = nu > 0 && (!s->steady || nu == q), factored = 0;
+  double *Ss = s->w.Ss;
+  if (!(s->steady && nu == q))
+    for (int a = 0; a < nu; a++)
+      for (int b = 0; b < nu; b++) Ss[a * nu + b] = S[used[a] * q + used[b]];
+  const double *Lf = L; /* the factor of Ss: steady_state's own when every output is there */
+  if (nu > 0) {
+    if (s->steady && nu == q) {
+      Lf = s->L;
+      factored = 1;
+    } else {
+      factored = fdi_chol(Ss, L, nu) == 0;
+    }
+  }
+  update &= factored;
+  memcpy(x, s->xp, (size_t)n * sizeof *x);
+  double *P = s->w.P;
+  if (!s->steady) memcpy(P, s->Pp, (size_t)(n * n) * sizeof *P);
+  if (update) {
+    double *Kw = s->w.K, es[MAX];
+    const double *K = s->steady ? s->K : Kw;
+    for (int a = 0; a < nu; a++) es[a] = e[used[a]];
+    if (!s->steady) {
+      /* K = P- Cs' Ss^-1 row by row; P- Cs' is (Cs P-)', whose rows CP already holds */
+      for (int i = 0; i < n; i++) {
+        double r[MAX];
+        for (int a = 0; a < nu; a++) r[a] = CP[used[a] * n + i];
+        fdi_chol_forward(L, r, nu);
+        fdi_chol_backward(L, r, nu);
+        for (int a = 0; a < nu; a++) Kw[i * nu + a] = r[a];
+      }
+    }
+    for (int i = 0; i < n; i++)
+      for (int a = 0; a < nu; a++) x[i] += K[i * nu + a] * es[a];
+    if (!s->steady) {
+      /* The Joseph form (I - K Cs) P- (I - K Cs)' + K Rs K', evaluated as T + G K' with
+       * T = P- - K Cs P- and G = K Rs - T Cs': the same expression, in a third of the work. */
+      double *T = s->w.T, *G = s->w.KR, *TC = s->w.IKC;
+      for (int i = 0; i < n; i++)
+        for (int k = 0; k < n; k++) {
+          double sum = s->Pp[i * n + k];
+          for (int a = 0; a < nu; a++) sum -= K[i * nu + a] * CP[used[a] * n + k];
+          T[i * n + k] = sum;
+        }
+      for (int i = 0; i < n; i++)
+        for (int a = 0; a < nu; a++) {
+          double tc = 0.0, kr = 0.0;
+          for (int k = 0; k < n; k++) tc += T[i * n + k] * s->C[used[a] * n + k];
+          for (int b = 0; b < nu; b++) kr += K[i * nu + b] * s->R[used[b] * q + used[a]];
+          TC[i * nu + a] = tc;
+          G[i * nu + a] = kr - tc;
+        }
+      for (int i = 0; i < n; i++)
+        for (int j = i; j < n; j++) {
+          double gi = 0.0, gj = 0.0;
+          for (int a = 0; a < nu; a++)
+            gi += G[i * nu + a] * K[j * nu + a], gj += G[j * nu + a] * K[i * nu + a];
+          /* the mean of (i, j) and (j, i): P symmetric whatever the rounding */
+          P[i * n + j] = P[j * n + i] = 0.5 * (T[i * n + j] + gi + T[j * n + i] + gj);
+        }
+    }
+  }
+  /* outputs */
+  uint8_t x_q = fdi_worst(in_q, nu == q && update ? y_q : FDI_UNCERTAIN);
+  for (int i = 0; i < n; i++) fdi_set(&io->out[OUT_X][i], x[i], x_q);
+  for (int i = 0; i < q; i++) {
+    fdi_set(&io->out[OUT_YHAT][i], yhat[i], in_q);
+    io->out[OUT_E][i].q = FDI_BAD;
+    io->out[OUT_Z][i].q = FDI_BAD;
+  }
+  for (int a = 0; a < nu; a++)
+    fdi_set(&io->out[OUT_E][used[a]], e[used[a]], fdi_worst(in_q, Y[used[a]].q));
+  for (int i = 0; i < q * q; i++) fdi_set(&io->out[OUT_S][i], S[i], in_q);
+  io->out[OUT_NIS][0].q = FDI_BAD;
+  if (factored) {
+    for (int a = 0; a < nu; a++) z[a] = e[used[a]];
+    fdi_chol_forward(Lf, z, nu);
+    double nis = 0.0;
+    for (int a = 0; a < nu; a++) {
+      nis += z[a] * z[a];
+      fdi_set(&io->out[OUT_Z][used[a]], z[a], fdi_worst(in_q, Y[used[a]].q));
+    }
+    /* over fewer outputs it has fewer degrees of freedom: UNCERTAIN against the usual bound */
+    fdi_set(&io->out[OUT_NIS][0], nis,
+            fdi_worst(fdi_worst(in_q, y_q), nu == q ? FDI_GOOD : FDI_UNCERTAIN));
+  }
+  /* the prediction for the next scan */
+  for (int i = 0; i < n; i++) {
+    double v = 0.0;
+    for (int k = 0; k < n; k++) v += s->A[i * n + k] * x[k];
+    for (int j = 0; j < m; j++) v += s->B[i * m + j] * s->u[j];
+    s->xp[i] = v;
+  }
+  if (!s->steady) { /* P- = A P A' + Q, its upper triangle mirrored */
+    double *AP = s->w.AP;
+    fdi_mat_mul(s->A, P, AP, n, n, n);
+    for (int i = 0; i < n; i++)
+      for (int j = i; j < n; j++) {
+        double v = s->Q[i * n + j];
+        for (int k = 0; k < n; k++) v += AP[i * n + k] * s->A[j * n + k];
+        s->Pp[i * n + j] = s->Pp[j * n + i] = v;
+      }
+  }
+  /* a state gone non-finite (an absurd input) would poison every later scan: start again */
+  for (int i = 0; i < n; i++)
+    if (!isfinite(s->xp[i])) {
+      kalman_reset(s);
+      break;
+    }
+  for (int i = 0; i < n * n && !s->steady; i++)
+    if (!isfinite(s->Pp[i])) {
+      kalman_reset(s);
+      break;
+    }
+}
+
+const fdi_block_type fdi_type_kalman = {
+    .name = "kalman",
+    .summary = "Discrete Kalman filter: state estimate, innovations and their normalised form for "
+               "fault detection",
+    .inputs = inputs,
+    .n_inputs = FDI_COUNT(inputs),
+    .outputs = outputs,
+    .n_outputs = FDI_COUNT(outputs),
+    .params = params,
+    .n_params = FDI_COUNT(params),
+    .state_size = sizeof(kalman_state),
+    .init = kalman_init,
+    .step = kalman_step,
+    .reset = kalman_reset,
+};

@@ -338,10 +338,12 @@ static void test_configs_it_cannot_run_are_refused_and_named(void **state) {
       {"states = 1; A = [0.5]; C = [1.0]; R = [0.0];", "parameter 'R': is not positive definite"},
       {"states = 2; A = [0.5, 0.0, 0.0, 0.5]; C = [1.0, 0.0]; Q = [1.0, 0.5, 0.4, 1.0];",
        "parameter 'Q': is not symmetric"},
-      {"states = 1; A = [0.5]; C = [1.0]; gain = [0.3];", "parameter 'gain': is for mode = \"steady_state\""},
+      {"states = 1; A = [0.5]; C = [1.0]; gain = [0.3];",
+       "parameter 'gain': is for mode = \"steady_state\""},
       {"states = 1; A = [1.5]; C = [1.0]; mode = \"steady_state\"; gain = [0.1];",
        "A (I - K C) is not stable"},
-      {"states = 1; A = [0.5]; C = [1.0]; x0 = [1.0, 2.0];", "parameter 'x0': needs 1 element, not 2"},
+      {"states = 1; A = [0.5]; C = [1.0]; x0 = [1.0, 2.0];",
+       "parameter 'x0': needs 1 element, not 2"},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     char cfg[1024];

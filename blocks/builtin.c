@@ -52,6 +52,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     &fdi_type_parity,
     &fdi_type_parity_space,
     &fdi_type_kalman,
+    &fdi_type_uio,
     &fdi_type_threshold,
     &fdi_type_signature,
     &fdi_type_select,

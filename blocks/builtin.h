@@ -47,6 +47,7 @@ extern const fdi_block_type fdi_type_div;
 extern const fdi_block_type fdi_type_sqrt;
 extern const fdi_block_type fdi_type_parity;
 extern const fdi_block_type fdi_type_kalman;
+extern const fdi_block_type fdi_type_uio;
 extern const fdi_block_type fdi_type_parity_space;
 extern const fdi_block_type fdi_type_threshold;
 extern const fdi_block_type fdi_type_signature;

@@ -47,6 +47,7 @@ enum {
 };
 enum { MAX = FDI_LINALG_MAX };
 enum { IN_U, IN_Y };
+#define GATE 1e6 /* innovations beyond GATE standard deviations are not used (below) */
 enum { OUT_X, OUT_YHAT, OUT_E, OUT_S, OUT_Z, OUT_NIS };
 
 static const double zero[] = {0.0}, one[] = {1.0};
@@ -215,10 +216,15 @@ static fdi_status given_gain(kalman_state *s, fdi_init_ctx *ctx) {
   return FDI_OK;
 }
 
-static void kalman_reset(void *state) {
-  kalman_state *s = state;
+/* Back to the first prediction x0, P0 (keeping the last good input). */
+static void kalman_reset_estimate(kalman_state *s) {
   memcpy(s->xp, s->x0, sizeof s->xp);
   memcpy(s->Pp, s->P0, sizeof s->Pp);
+}
+
+static void kalman_reset(void *state) {
+  kalman_state *s = state;
+  kalman_reset_estimate(s);
   memset(s->u, 0, sizeof s->u);
 }
 
@@ -290,8 +296,7 @@ static void kalman_step(void *state, const fdi_io *io) {
       used[nu++] = i;
     }
   }
-  uint8_t y_q = FDI_GOOD;
-  for (int a = 0; a < nu; a++) y_q = fdi_worst(y_q, Y[used[a]].q);
+
   double x[MAX], z[MAX], *S = s->w.S, *L = s->w.L, *CP = s->w.CP;
   /* S over every output (its submatrix serves the subset) */
   if (s->steady) {
@@ -302,6 +307,23 @@ static void kalman_step(void *state, const fdi_io *io) {
     for (int i = 0; i < q * q; i++) S[i] += s->R[i];
     fdi_mat_symmetrise(S, q);
   }
+  /* A measurement a million standard deviations off is no measurement (an overflowed or
+   * absurd value): it is reported, but it does not correct the estimate, which would take
+   * thousands of scans to forget it. */
+  int gated[MAX] = {0}, kept = 0;
+  for (int a = 0; a < nu; a++) {
+    int i = used[a];
+    if (!(fabs(e[i]) <= GATE * sqrt(S[i * q + i])))
+      gated[i] = 1;
+    else
+      used[kept++] = i;
+  }
+  /* every measurement gated: the prediction itself is absurd (an absurd input drove it), and
+   * the filter starts again from x0, P0 rather than coast on it */
+  int diverged = nu > 0 && kept == 0;
+  nu = kept;
+  uint8_t y_q = FDI_GOOD;
+  for (int a = 0; a < nu; a++) y_q = fdi_worst(y_q, Y[used[a]].q);
   int update = nu > 0 && (!s->steady || nu == q), factored = 0;
   double *Ss = s->w.Ss;
   if (!(s->steady && nu == q))
@@ -374,6 +396,8 @@ static void kalman_step(void *state, const fdi_io *io) {
   }
   for (int a = 0; a < nu; a++)
     fdi_set(&io->out[OUT_E][used[a]], e[used[a]], fdi_worst(in_q, Y[used[a]].q));
+  for (int i = 0; i < q; i++)
+    if (gated[i]) fdi_set(&io->out[OUT_E][i], e[i], FDI_UNCERTAIN);
   for (int i = 0; i < q * q; i++) fdi_set(&io->out[OUT_S][i], S[i], in_q);
   io->out[OUT_NIS][0].q = FDI_BAD;
   if (factored) {
@@ -387,6 +411,10 @@ static void kalman_step(void *state, const fdi_io *io) {
     /* over fewer outputs it has fewer degrees of freedom: UNCERTAIN against the usual bound */
     fdi_set(&io->out[OUT_NIS][0], nis,
             fdi_worst(fdi_worst(in_q, y_q), nu == q ? FDI_GOOD : FDI_UNCERTAIN));
+  }
+  if (diverged) {
+    kalman_reset_estimate(s);
+    return;
   }
   /* the prediction for the next scan */
   for (int i = 0; i < n; i++) {
@@ -408,12 +436,12 @@ static void kalman_step(void *state, const fdi_io *io) {
   /* a state gone non-finite (an absurd input) would poison every later scan: start again */
   for (int i = 0; i < n; i++)
     if (!isfinite(s->xp[i])) {
-      kalman_reset(s);
+      kalman_reset_estimate(s);
       break;
     }
   for (int i = 0; i < n * n && !s->steady; i++)
     if (!isfinite(s->Pp[i])) {
-      kalman_reset(s);
+      kalman_reset_estimate(s);
       break;
     }
 }

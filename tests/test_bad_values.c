@@ -40,11 +40,17 @@ static const struct {
     {"symptom_tree", "faults = 1; symptoms = 1; weights = [1.0];"},
     {"limit", "lo = 0.0; hi = 2.0;"},
     {"pfc", "K = 1.0; T1 = 5.0; cltr = 10.0;"},
+    {"uio", "states = 2; outputs = 2; A = [0.5, 0.1, 0.0, 0.6]; B = [1.0, 0.5];"
+            " C = [1.0, 0.0, 0.0, 1.0]; E = [1.0, 0.0];"},
+    {"kalman", "states = 2; outputs = 2; A = [0.9, 0.1, 0.0, 0.8]; B = [1.0, 0.5];"
+               " C = [1.0, 0.0, 0.0, 1.0]; Q = 0.1; R = 1.0;"},
     /* Variants: a type listed again is tested again with these. */
     {"threshold", "method = \"cusum\"; learn = 0;"},
     {"threshold", "method = \"fixed\"; t = 0.5; n_on = 2;"},
     {"rls", "outputs = 1; inputs = 1; forgetting = \"fuzzy\"; batch = 20;"},
     {"rls", "outputs = 1; inputs = 1; forgetting = \"constant\";"},
+    {"kalman", "states = 2; outputs = 2; A = [0.9, 0.1, 0.0, 0.8]; B = [1.0, 0.5];"
+               " C = [1.0, 0.0, 0.0, 1.0]; Q = 0.1; R = 1.0; mode = \"steady_state\";"},
 };
 
 /* The variant-th parameter set of a type: its entries in known[], else the generic fill (one

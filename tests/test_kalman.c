@@ -327,6 +327,49 @@ static void test_a_long_run_keeps_p_symmetric_and_at_its_limit(void **state) {
   fdi_engine_free(tv);
 }
 
+/* An absurd value is reported and not believed: a measurement 1e300 off leaves the estimate as
+ * if that output were missing, and an absurd input (every innovation then beyond the gate)
+ * restarts the filter from x0, P0 instead of letting it coast on the absurd prediction. */
+static void test_absurd_values_do_not_poison_the_estimate(void **state) {
+  (void)state;
+  fdi_engine *e = load_filter(three_state, 2), *missing = load_filter(three_state, 2);
+  put(e, "u.OUT", 0.0, FDI_GOOD);
+  put(missing, "u.OUT", 0.0, FDI_GOOD);
+  put(e, "y.OUT[0]", 1.0, FDI_GOOD);
+  put(missing, "y.OUT[0]", 1.0, FDI_GOOD);
+  put(e, "y.OUT[1]", 1e300, FDI_GOOD);
+  put(missing, "y.OUT[1]", NAN, FDI_GOOD);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_int_equal(fdi_engine_tick(missing), FDI_OK);
+  for (int i = 0; i < 3; i++) {
+    char name[32];
+    snprintf(name, sizeof name, "kf.X[%d]", i);
+    assert_near(value_of(e, name), value_of(missing, name), 0.0);
+  }
+  assert_int_equal(get(e, "kf.E[1]").q, FDI_UNCERTAIN); /* reported, not used */
+  assert_near(get(e, "kf.E[1]").v, 1e300, 1e285);
+  fdi_engine_free(missing);
+  /* an absurd input for three scans, then good data: a clean filter again within a few scans */
+  fdi_engine *clean = load_filter(three_state, 2);
+  for (int k = 0; k < 60; k++) {
+    double u = k >= 10 && k < 13 ? 1e300 : 0.0;
+    put(e, "u.OUT", u, FDI_GOOD);
+    put(clean, "u.OUT", 0.0, FDI_GOOD);
+    put(e, "y.OUT[0]", 0.0, FDI_GOOD);
+    put(e, "y.OUT[1]", 0.0, FDI_GOOD);
+    put(clean, "y.OUT[0]", 0.0, FDI_GOOD);
+    put(clean, "y.OUT[1]", 0.0, FDI_GOOD);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    assert_int_equal(fdi_engine_tick(clean), FDI_OK);
+  }
+  assert_int_equal(get(e, "kf.NIS").q, FDI_GOOD);
+  assert_true(fabs(value_of(e, "kf.X[0]")) < 1e-6);
+  assert_near(value_of(e, "kf.S[0]"), value_of(clean, "kf.S[0]"),
+              1e-3 * value_of(clean, "kf.S[0]"));
+  fdi_engine_free(e);
+  fdi_engine_free(clean);
+}
+
 static void test_configs_it_cannot_run_are_refused_and_named(void **state) {
   (void)state;
   static const struct {
@@ -366,6 +409,7 @@ int main(void) {
       cmocka_unit_test(test_fault_free_innovations_are_white_with_covariance_s),
       cmocka_unit_test(test_missing_measurements_keep_predicting),
       cmocka_unit_test(test_a_long_run_keeps_p_symmetric_and_at_its_limit),
+      cmocka_unit_test(test_absurd_values_do_not_poison_the_estimate),
       cmocka_unit_test(test_configs_it_cannot_run_are_refused_and_named),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

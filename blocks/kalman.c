@@ -43,7 +43,8 @@ enum {
   P_UOP,
   P_YOP,
   P_MODE,
-  P_GAIN
+  P_GAIN,
+  P_CROSS
 };
 enum { MAX = FDI_LINALG_MAX };
 enum { IN_U, IN_Y };
@@ -85,6 +86,9 @@ static const fdi_param_desc params[] = {
                        "one per output"),
     FDI_ENUM_PARAM(P_MODE, "mode", "time_varying", modes,
                    "time_varying (P and K every scan) or steady_state (the limit gain)"),
+    MATRIX(P_CROSS, "cross", zero,
+           "E[w v']: the cross-covariance of process and measurement noise, n x p (one 0: none; "
+           "an innovation-form model's K S)"),
     MATRIX(P_GAIN, "gain", zero,
            "steady_state: the gain K, n x p (one 0: from the Riccati equation)"),
 };
@@ -121,6 +125,9 @@ typedef struct {
   double xp[MAX], Pp[MAX * MAX]; /* the prediction x(k|k-1) and its covariance */
   double u[MAX];                 /* the last good input, as a deviation from u_op */
   double K[MAX * MAX], S[MAX * MAX], L[MAX * MAX]; /* steady_state: gain, S and its factor */
+  /* correlated noise (cross = E[w v']): the filter predicts with A - J C, B - J D, J y and
+   * Q - J cross', J = cross R^-1; without it these are A, B, 0 and Q */
+  double Af[MAX * MAX], Bf[MAX * MAX], Qf[MAX * MAX], J[MAX * MAX];
   /* the scan's work space (here, not on the stack: a controller's stack is small) */
   struct {
     double S[MAX * MAX], L[MAX * MAX], CP[MAX * MAX], Ss[MAX * MAX], P[MAX * MAX], K[MAX * MAX];
@@ -200,11 +207,11 @@ static fdi_status given_gain(kalman_state *s, fdi_init_ctx *ctx) {
   double P[MAX * MAX];
   fdi_mat_mul(s->K, s->C, KC, n, p, n);
   for (int i = 0; i < n * n; i++) IKC[i] = (i / n == i % n) - KC[i];
-  fdi_mat_mul(s->A, IKC, F, n, n, n);
-  fdi_mat_mul(s->A, s->K, AK, n, n, p);
+  fdi_mat_mul(s->Af, IKC, F, n, n, n);
+  fdi_mat_mul(s->Af, s->K, AK, n, n, p);
   fdi_mat_mul(AK, s->R, AKR, n, p, p);
   fdi_mat_mul_bt(AKR, AK, W, n, p, n);
-  for (int i = 0; i < n * n; i++) W[i] += s->Q[i];
+  for (int i = 0; i < n * n; i++) W[i] += s->Qf[i];
   if (fdi_dlyap(F, W, n, P) != 0)
     return fdi_param_error(ctx, P_GAIN,
                            "A (I - K C) is not stable: the filter with this gain "
@@ -217,6 +224,47 @@ static fdi_status given_gain(kalman_state *s, fdi_init_ctx *ctx) {
 }
 
 /* Back to the first prediction x0, P0 (keeping the last good input). */
+/* cross = E[w v'] given: w = J v + w' with J = cross R^-1 and w' uncorrelated with v, so the
+ * filter predicts with A - J C, B - J D and the measured J y, and Q' = Q - J cross'. */
+static fdi_status correlated_noise(kalman_state *s, fdi_init_ctx *ctx) {
+  int n = s->n, m = s->m, p = s->p;
+  memcpy(s->Af, s->A, sizeof s->Af);
+  memcpy(s->Bf, s->B, sizeof s->Bf);
+  memcpy(s->Qf, s->Q, sizeof s->Qf);
+  memset(s->J, 0, sizeof s->J);
+  double X[MAX * MAX], L[MAX * MAX];
+  fdi_status st = take_matrix(ctx, P_CROSS, X, n, p, 1, "n x p");
+  if (st != FDI_OK) return st;
+  int any = 0;
+  for (int i = 0; i < n * p; i++) any |= X[i] != 0.0;
+  if (!any) return FDI_OK;
+  if (fdi_chol(s->R, L, p) != 0) return fdi_param_error(ctx, P_R, "is not positive definite");
+  for (int i = 0; i < n; i++) { /* row i of J = R^-1 (row i of cross) */
+    double r[MAX];
+    for (int j = 0; j < p; j++) r[j] = X[i * p + j];
+    fdi_chol_forward(L, r, p);
+    fdi_chol_backward(L, r, p);
+    for (int j = 0; j < p; j++) s->J[i * p + j] = r[j];
+  }
+  double JC[MAX * MAX], JD[MAX * MAX], JX[MAX * MAX], M[MAX * MAX];
+  fdi_mat_mul(s->J, s->C, JC, n, p, n);
+  fdi_mat_mul(s->J, s->D, JD, n, p, m);
+  fdi_mat_mul_bt(s->J, X, JX, n, p, n);
+  for (int i = 0; i < n * n; i++) s->Af[i] = s->A[i] - JC[i], s->Qf[i] = s->Q[i] - JX[i];
+  for (int i = 0; i < n * m; i++) s->Bf[i] = s->B[i] - JD[i];
+  fdi_mat_symmetrise(s->Qf, n);
+  /* [Q cross; cross' R] must be a covariance: Q - cross R^-1 cross' semidefinite */
+  double scale = 0.0;
+  for (int i = 0; i < n; i++) scale = fmax(scale, fabs(s->Q[i * n + i]));
+  memcpy(M, s->Qf, sizeof M);
+  for (int i = 0; i < n; i++) M[i * n + i] += 1e-9 * (scale > 0.0 ? scale : 1.0);
+  if (fdi_chol(M, L, n) != 0)
+    return fdi_param_error(ctx, P_CROSS,
+                           "is too large for Q and R: Q - cross R^-1 cross' is not positive "
+                           "semidefinite, so [Q cross; cross' R] is no covariance");
+  return FDI_OK;
+}
+
 static void kalman_reset_estimate(kalman_state *s) {
   memcpy(s->xp, s->x0, sizeof s->xp);
   memcpy(s->Pp, s->P0, sizeof s->Pp);
@@ -249,13 +297,14 @@ static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
   for (int i = 0; i < n; i++) s->x0[i] = fdi_param_elem(&p[P_X0], i);
   for (int j = 0; j < m; j++) s->u_op[j] = fdi_param_elem(&p[P_UOP], j);
   for (int i = 0; i < q; i++) s->y_op[i] = fdi_param_elem(&p[P_YOP], i);
+  if ((st = correlated_noise(s, ctx)) != FDI_OK) return st;
   if (s->steady) {
     const fdi_param_value *g = &p[P_GAIN];
     if (!(g->len == 1 && g->array[0] == 0.0)) {
       if ((st = given_gain(s, ctx)) != FDI_OK) return st;
     } else {
       double P[MAX * MAX];
-      if (fdi_dare_filter(s->A, s->C, s->Q, s->R, n, q, P) != 0 || gain_from(s, P) != 0)
+      if (fdi_dare_filter(s->Af, s->C, s->Qf, s->R, n, q, P) != 0 || gain_from(s, P) != 0)
         return fdi_param_error(ctx, P_MODE,
                                "steady_state: the Riccati equation has no stabilising solution: "
                                "(A, C) must be detectable and (A, Q^1/2) have no uncontrollable "
@@ -416,20 +465,24 @@ static void kalman_step(void *state, const fdi_io *io) {
     kalman_reset_estimate(s);
     return;
   }
-  /* the prediction for the next scan */
+  /* the prediction for the next scan; with correlated noise and the whole measurement, by the
+   * decorrelated model (A - J C, B - J D, J y, Q'), else by the model itself */
+  int full = nu == q && update;
+  const double *Ap = full ? s->Af : s->A, *Bp = full ? s->Bf : s->B, *Qp = full ? s->Qf : s->Q;
   for (int i = 0; i < n; i++) {
     double v = 0.0;
-    for (int k = 0; k < n; k++) v += s->A[i * n + k] * x[k];
-    for (int j = 0; j < m; j++) v += s->B[i * m + j] * s->u[j];
+    for (int k = 0; k < n; k++) v += Ap[i * n + k] * x[k];
+    for (int j = 0; j < m; j++) v += Bp[i * m + j] * s->u[j];
+    for (int j = 0; full && j < q; j++) v += s->J[i * q + j] * (Y[j].v - s->y_op[j]);
     s->xp[i] = v;
   }
   if (!s->steady) { /* P- = A P A' + Q, its upper triangle mirrored */
     double *AP = s->w.AP;
-    fdi_mat_mul(s->A, P, AP, n, n, n);
+    fdi_mat_mul(Ap, P, AP, n, n, n);
     for (int i = 0; i < n; i++)
       for (int j = i; j < n; j++) {
-        double v = s->Q[i * n + j];
-        for (int k = 0; k < n; k++) v += AP[i * n + k] * s->A[j * n + k];
+        double v = Qp[i * n + j];
+        for (int k = 0; k < n; k++) v += AP[i * n + k] * Ap[j * n + k];
         s->Pp[i * n + j] = s->Pp[j * n + i] = v;
       }
   }

@@ -786,7 +786,8 @@ const cli_spec fdi_identify_ts_spec = {
     .n_options = FDI_COUNT(ts_options),
     .epilogue = "The report (clusters, PPCRE one-step and simulation) goes to standard error.\n"
                 "\nfdi identify frm (fuzzy relational models, seed 001): fdi identify frm "
-                "--help\n",
+                "--help\nfdi identify ss (state-space models by N4SID, for the kalman block): "
+                "fdi identify ss --help\n",
     .min_args = 1,
     .max_args = 1,
     .column = 27,
@@ -796,6 +797,7 @@ static fdi_exit run_identify_ts(void *opts, char **args, int n_args);
 
 fdi_exit fdi_identify_main(int argc, char **argv) {
   if (argc >= 2 && !strcmp(argv[1], "frm")) return fdi_identify_frm_main(argc - 1, argv + 1);
+  if (argc >= 2 && !strcmp(argv[1], "ss")) return fdi_identify_ss_main(argc - 1, argv + 1);
   if (argc < 2 || strcmp(argv[1], "ts")) {
     /* `fdi identify --help` shows ts's usage, which names frm's */
     int help = argc == 2 && (!strcmp(argv[1], "-h") || !strcmp(argv[1], "--help"));

@@ -46,6 +46,19 @@ def run_mc(fdi, study, sets):
     return table, runs
 
 
+def run_mc_n(fdi, study, sets, n):
+    """run_mc with n runs a cell (fdi mc -n)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "runs.csv")
+        args = [fdi, "mc", "-n", str(n), "-o", path, study]
+        for x in sets:
+            args += ["--set", x]
+        table = subprocess.run(args, check=True, capture_output=True, text=True).stdout
+        with open(path, newline="") as f:
+            runs = list(csv.DictReader(f))
+    return table, runs
+
+
 def tally(runs):
     """Per cell (scenario, block, value) and method: runs, detected, isolated, false alarms and
     the detection delays' sum, from the per-run rows (the fault-free cell's value is '-')."""
@@ -332,6 +345,61 @@ def parity_section(fdi, study_dir, rows, w):
     w("  lasts.")
 
 
+def kalman_section(fdi, study_dir, w):
+    """The Kalman-innovation detector beside the parity residual (issue 32), from its study, and
+    how its state noise Q trades following the plant against seeing a fault."""
+    study = os.path.join(study_dir, "three_tank_kalman.study")
+    t0 = time.time()
+    table, runs = run_mc(fdi, study, [])
+    seconds = time.time() - t0
+    cells = {}
+    for (scen, block, value, method), c in tally(runs).items():
+        cells[(scen, value, block)] = c
+
+    def mean_delay(cs, pick):
+        det = sum(c[1] for k, c in cs.items() if pick(k))
+        dsum = sum(c[4] for k, c in cs.items() if pick(k))
+        return dsum / det if det else float("nan")
+
+    def worst_det(cs, pick):
+        return min(100.0 * c[1] / c[0] for k, c in cs.items() if pick(k))
+
+    two = lambda k: k[0] == "bias" and abs(float(k[1])) == 2  # noqa: E731
+    drift = lambda k: k[0] == "drift"  # noqa: E731
+    fa = 100.0 * cells[("none", "-", "-")][3] / cells[("none", "-", "-")][0]
+    # the same study at other Q, 200 runs a cell: the price of a filter that follows the plant
+    sweep = []
+    for q in ("0.01", "0.001", "0.0001", "1e-06"):
+        _, r = run_mc_n(fdi, study, ["model.Q=%s" % q], 200)
+        cs = {}
+        for (scen, block, value, method), c in tally(r).items():
+            cs[(scen, value, block)] = c
+        sweep.append((q, 100.0 * cs[("none", "-", "-")][3] / cs[("none", "-", "-")][0],
+                      worst_det(cs, two), mean_delay(cs, two), worst_det(cs, drift),
+                      mean_delay(cs, drift)))
+    w("\n## A Kalman-innovation detector beside it\n")
+    w("`configs/study/three_tank_kalman.study` (%.0f s): the same protocol and the same two CUSUMs" % seconds)
+    w("per residual, on the normalised innovations Z of a steady-state [kalman](blocks/kalman.md)")
+    w("filter of the same linearised model (configs/three_tank_kalman.cfg: R = 1 mm^2 for the")
+    w("sensors, Q = 10^-4 mm^2 a sample standing for what the linearisation misses), 1000 runs a")
+    w("cell.\n")
+    w(table.strip())
+    w("")
+    w("- False alarms: %.1f %% of 1000 fault-free runs (the parity residual's budget, 1 %%)." % fa)
+    w("- Biases of +-2 mm: detected in at least %.1f %% of the runs of every cell, mean delay %.2f s;"
+      % (worst_det(cells, two), mean_delay(cells, two)))
+    w("  drifts of +-0.6 mm/min in at least %.1f %%, mean delay %.1f s."
+      % (worst_det(cells, drift), mean_delay(cells, drift)))
+    w("- What Q does (the same study, 200 runs a cell): a filter that trusts its model less follows")
+    w("  the measurements, a sensor fault with them, and its innovations show the fault only until")
+    w("  the estimate has absorbed it. Q -> 0 is the parallel model of the parity residual (K -> 0),")
+    w("  the best detector for a plant the model describes this well.\n")
+    w("| Q (mm^2 a sample) | false alarms % | bias +-2 mm: worst detected % | its mean delay (s) | drift: worst detected % | its mean delay (s) |")
+    w("|---|---|---|---|---|---|")
+    for q, f, d2, t2, dd, td in sweep:
+        w("| %s | %.1f | %.1f | %.2f | %.1f | %.1f |" % (q, f, d2, t2, dd, td))
+
+
 def main():
     fdi, study = sys.argv[1], sys.argv[2]
     t0 = time.time()
@@ -467,6 +535,7 @@ def main():
     w("  hence the grid rather than the design formula.")
     fidelity_section(fdi, os.path.dirname(study), rows, fa, w)
     parity_section(fdi, os.path.dirname(study), rows, w)
+    kalman_section(fdi, os.path.dirname(study), w)
     print("\n".join(out))
 
 

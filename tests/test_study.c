@@ -364,6 +364,41 @@ static void test_parity_study_agrees_with_its_page(void **state) {
   free(page);
 }
 
+/* The Kalman-innovation study (docs/results.md, 1000 runs a cell) against 60 runs; and the
+ * page's reading of Q: a filter with Q = 0.01 follows a 2 mm bias and misses it in most runs,
+ * one with Q = 1e-6 (near the parallel model) finds it in every run. */
+static void test_kalman_study_agrees_with_its_page(void **state) {
+  (void)state;
+  char *page = read_text("docs/results.md");
+  const char *section = strstr(page, "## A Kalman-innovation detector beside it");
+  assert_non_null(section);
+  static char out[1 << 16];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 60 configs/study/three_tank_kalman.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, 22);
+  assert_rows_agree(rows, n, published_rows, np, 60.0, "docs/results.md");
+  double worst[2] = {1.0, 1.0};
+  const char *q[2] = {"0.01", "1e-06"};
+  for (int i = 0; i < 2; i++) {
+    snprintf(cmd, sizeof cmd,
+             "%s/fdi mc -n 40 --set model.Q=%s configs/study/three_tank_kalman.study 2>/dev/null",
+             build_dir(), q[i]);
+    assert_int_equal(run_command(cmd, out, sizeof out), 0);
+    int m = parse_mc(out, rows);
+    for (int k = 0; k < m; k++)
+      if (strstr(rows[k].key, "bias bias") &&
+          (strstr(rows[k].key, " 2 ") || strstr(rows[k].key, " -2 ")))
+        worst[i] = fmin(worst[i], rows[k].detected);
+  }
+  assert_true(worst[0] < 0.6);
+  assert_true(worst[1] == 1.0);
+  free(page);
+}
+
 /* --table8: seed 002's metrics per fault cell, the same runs as the summary: r_fa the fault-free
  * cell's false-alarm rate, r_td and r_ti the detection and isolation rates, r_mf the missed. */
 static void test_mc_table8_matches_the_summary(void **state) {
@@ -911,6 +946,7 @@ int main(void) {
       cmocka_unit_test(test_mc_prints_wilson_intervals),
       cmocka_unit_test(test_mc_alarm_load_per_run_and_per_cell),
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
+      cmocka_unit_test(test_kalman_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),
       cmocka_unit_test(test_model_error_study_agrees_with_its_page),

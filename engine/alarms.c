@@ -44,13 +44,13 @@ int fdi_alarm_find(const fdi_engine *e, int block, const char *name) {
   return *name && !*end && i >= 0 && i < n ? (int)i : -1;
 }
 
-int fdi_alarm_get(const fdi_engine *e, int block, int i, fdi_alarm_info *info) {
+fdi_status fdi_alarm_get(const fdi_engine *e, int block, int i, fdi_alarm_info *info) {
   void *s;
   const fdi_alarm_board_ops *b = board_of(e, block, &s);
   return b && b->get ? b->get(s, i, info) : FDI_ERR_NOT_FOUND;
 }
 
-int fdi_alarm_get_metrics(const fdi_engine *e, int block, fdi_alarm_metrics *m) {
+fdi_status fdi_alarm_get_metrics(const fdi_engine *e, int block, fdi_alarm_metrics *m) {
   void *s;
   const fdi_alarm_board_ops *b = board_of(e, block, &s);
   if (!b || !b->metrics) return FDI_ERR_NOT_FOUND;
@@ -59,8 +59,8 @@ int fdi_alarm_get_metrics(const fdi_engine *e, int block, fdi_alarm_metrics *m) 
   return FDI_OK;
 }
 
-int fdi_alarm_command(fdi_engine *e, int block, const char *verb, int i, double duration, char *err,
-                      size_t len) {
+fdi_status fdi_alarm_command(fdi_engine *e, int block, const char *verb, int i, double duration,
+                             char *err, size_t len) {
   void *s;
   const fdi_alarm_board_ops *b = board_of(e, block, &s);
   if (!b || !b->command) {

@@ -23,17 +23,18 @@ static int split(char *line, char **field, int max) {
   return n;
 }
 
-int fdi_csv_read(const char *path, const char *const *names, int n, double skip, long *rows,
-                 double **cols, char *err, size_t len) {
+fdi_status fdi_csv_read(const char *path, const char *const *names, int n, double skip, long *rows,
+                        double **cols, char *err, size_t len) {
   *rows = 0, *cols = NULL;
   FILE *f = fopen(path, "r");
   if (!f) {
     snprintf(err, len, "%s: %s", path, strerror(errno));
-    return -1;
+    return FDI_ERR_IO;
   }
   static char line[1 << 16];
   char *field[MAX_FIELDS];
-  int idx[MAX_FIELDS], tcol = -1, rc = -1;
+  int idx[MAX_FIELDS], tcol = -1;
+  fdi_status rc = FDI_ERR_IO;
   double *buf = NULL;
   if (n < 1 || n > MAX_FIELDS) {
     snprintf(err, len, "%s: %d columns asked for", path, n);
@@ -98,7 +99,7 @@ int fdi_csv_read(const char *path, const char *const *names, int n, double skip,
   for (long r = 0; r < nr; r++)
     for (int c = 0; c < n; c++) (*cols)[c * nr + r] = buf[r * n + c];
   *rows = nr;
-  rc = 0;
+  rc = FDI_OK;
 out:
   free(buf);
   fclose(f);
@@ -117,7 +118,9 @@ const char *fdi_shortest(char *buf, double v) {
 
 FILE *fdi_open_out(const char *path) { return strcmp(path, "-") ? fopen(path, "w") : stdout; }
 
-int fdi_close_out(FILE *f) { return f == stdout ? fflush(f) : fclose(f); }
+fdi_status fdi_close_out(FILE *f) {
+  return (f == stdout ? fflush(f) : fclose(f)) == 0 ? FDI_OK : FDI_ERR_IO;
+}
 
 void fdi_cfg_write_array(FILE *f, const char *name, const double *a, long n, int per_line) {
   fprintf(f, "%s = [", name);

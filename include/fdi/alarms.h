@@ -15,6 +15,7 @@
 #ifndef FDI_ALARMS_H
 #define FDI_ALARMS_H
 
+#include "block.h" /* fdi_status */
 #include "export.h"
 
 #include <stddef.h>
@@ -92,14 +93,16 @@ struct fdi_engine;
 FDI_API int fdi_alarm_count(const struct fdi_engine *e, int block);
 /* Index of the alarm called name in block `block`, or named by its 0-based index ("2"), -1. */
 FDI_API int fdi_alarm_find(const struct fdi_engine *e, int block, const char *name);
-FDI_API int fdi_alarm_get(const struct fdi_engine *e, int block, int i, fdi_alarm_info *info);
-FDI_API int fdi_alarm_get_metrics(const struct fdi_engine *e, int block, fdi_alarm_metrics *m);
+FDI_API fdi_status fdi_alarm_get(const struct fdi_engine *e, int block, int i,
+                                 fdi_alarm_info *info);
+FDI_API fdi_status fdi_alarm_get_metrics(const struct fdi_engine *e, int block,
+                                         fdi_alarm_metrics *m);
 /* An operator's command to alarm i (-1: every alarm of the block): "ack" (acknowledge; resets a
  * latched alarm), "shelve" (for duration s, 0 the block's shelve_time; at most that), "unshelve",
- * "remove" (out of service), "restore". Applied at the block's next scan. 0 on success, else
- * negative with a message in err. */
-FDI_API int fdi_alarm_command(struct fdi_engine *e, int block, const char *verb, int i,
-                              double duration, char *err, size_t len);
+ * "remove" (out of service), "restore". Applied at the block's next scan. FDI_OK, else the
+ * reason in err (FDI_ERR_NOT_FOUND: no such board or alarm; FDI_ERR_ARG: an unknown verb). */
+FDI_API fdi_status fdi_alarm_command(struct fdi_engine *e, int block, const char *verb, int i,
+                                     double duration, char *err, size_t len);
 
 #ifdef __cplusplus
 }

@@ -1,10 +1,26 @@
-/* block_util.c - helpers shared by blocks: a small linear solve. (Parameter errors are inline
- * in fdi/block.h, for plugins.) */
+/* block_util.c - helpers shared by blocks: a small linear solve, matrix parameters. (Parameter
+ * errors are inline in fdi/block.h, for plugins.) */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 
+#include <string.h>
+
 #include "builtin.h"
+
+const double fdi_zero_default[1] = {0.0};
+
+fdi_status fdi_take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
+                           int may_be_empty, const char *shape) {
+  const fdi_param_value *v = &ctx->params[param];
+  memset(dst, 0, (size_t)(rows * cols) * sizeof *dst);
+  if (may_be_empty && v->len == 1 && v->array[0] == 0.0) return FDI_OK;
+  if (v->len != rows * cols)
+    return fdi_param_error(ctx, param, "has %d elements; %s = %d x %d needs %d", v->len, shape,
+                           rows, cols, rows * cols);
+  memcpy(dst, v->array, (size_t)(rows * cols) * sizeof *dst);
+  return FDI_OK;
+}
 
 int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, double *L) {
   for (int i = 0; i < n; i++)

@@ -86,6 +86,22 @@ extern const fdi_block_type fdi_type_static_limits;
  * array; 0 on success, -1 when R is not (numerically) positive definite. No allocation. */
 int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, double *L);
 
+/* A matrix parameter (rows x cols, row-major) into dst; the empty one (one 0) gives zeros when
+ * may_be_empty. Else the error names the parameter and the shape ("n x m"). */
+fdi_status fdi_take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
+                           int may_be_empty, const char *shape);
+
+/* The descriptor of a matrix parameter, row-major, with a one-element default (fdi_zero_default:
+ * one 0); its length is checked at init (fdi_take_matrix). */
+#define FDI_MATRIX_PARAM(id, nm, def, text)                                                        \
+  [id] = {.name = nm,                                                                              \
+          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
+          .def_array = def,                                                                        \
+          .def_array_len = 1,                                                                      \
+          .min_len = 1,                                                                            \
+          .description = text}
+extern const double fdi_zero_default[1];
+
 extern const fdi_block_type *const fdi_builtin_types[];
 extern const int fdi_builtin_count;
 

@@ -54,14 +54,6 @@ enum { OUT_X, OUT_YHAT, OUT_E, OUT_S, OUT_Z, OUT_NIS };
 static const double zero[] = {0.0}, one[] = {1.0};
 static const char *const modes[] = {"time_varying", "steady_state", 0};
 
-#define MATRIX(id, nm, def, text)                                                                  \
-  [id] = {.name = nm,                                                                              \
-          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
-          .def_array = def,                                                                        \
-          .def_array_len = 1,                                                                      \
-          .min_len = 1,                                                                            \
-          .description = text}
-
 static const fdi_param_desc params[] = {
     FDI_INT_PARAM(P_STATES, "states", 1, "model order n (the X width)",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
@@ -69,15 +61,17 @@ static const fdi_param_desc params[] = {
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
     FDI_INT_PARAM(P_OUTPUTS, "outputs", 1, "number of measured outputs p (the Y width)",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
-    MATRIX(P_A, "A", zero, "n x n, row-major"),
-    MATRIX(P_B, "B", zero, "n x m, row-major (one 0 for none)"),
-    MATRIX(P_C, "C", zero, "p x n, row-major"),
-    MATRIX(P_D, "D", zero, "p x m, row-major (one 0 for none)"),
-    MATRIX(P_Q, "Q", one, "process noise covariance: n x n, n (diagonal) or one value (q I)"),
-    MATRIX(P_R, "R", one, "measurement noise covariance: p x p, p (diagonal) or one value (r I)"),
+    FDI_MATRIX_PARAM(P_A, "A", fdi_zero_default, "n x n, row-major"),
+    FDI_MATRIX_PARAM(P_B, "B", fdi_zero_default, "n x m, row-major (one 0 for none)"),
+    FDI_MATRIX_PARAM(P_C, "C", fdi_zero_default, "p x n, row-major"),
+    FDI_MATRIX_PARAM(P_D, "D", fdi_zero_default, "p x m, row-major (one 0 for none)"),
+    FDI_MATRIX_PARAM(P_Q, "Q", one,
+                     "process noise covariance: n x n, n (diagonal) or one value (q I)"),
+    FDI_MATRIX_PARAM(P_R, "R", one,
+                     "measurement noise covariance: p x p, p (diagonal) or one value (r I)"),
     FDI_ONE_OR_N_PARAM(P_X0, "x0", zero, 0, 0, 0, NULL,
                        "initial state estimate x(0|-1) (one value, or one per state)"),
-    MATRIX(P_P0, "P0", one, "its covariance: n x n, n (diagonal) or one value"),
+    FDI_MATRIX_PARAM(P_P0, "P0", one, "its covariance: n x n, n (diagonal) or one value"),
     FDI_ONE_OR_N_PARAM(P_UOP, "u_op", zero, 0, 0, 0, NULL,
                        "operating point of U (the model's inputs are U - u_op): one value, or "
                        "one per input"),
@@ -86,11 +80,12 @@ static const fdi_param_desc params[] = {
                        "one per output"),
     FDI_ENUM_PARAM(P_MODE, "mode", "time_varying", modes,
                    "time_varying (P and K every scan) or steady_state (the limit gain)"),
-    MATRIX(P_CROSS, "cross", zero,
-           "E[w v']: the cross-covariance of process and measurement noise, n x p (one 0: none; "
-           "an innovation-form model's K S)"),
-    MATRIX(P_GAIN, "gain", zero,
-           "steady_state: the gain K, n x p (one 0: from the Riccati equation)"),
+    FDI_MATRIX_PARAM(
+        P_CROSS, "cross", fdi_zero_default,
+        "E[w v']: the cross-covariance of process and measurement noise, n x p (one 0: none; "
+        "an innovation-form model's K S)"),
+    FDI_MATRIX_PARAM(P_GAIN, "gain", fdi_zero_default,
+                     "steady_state: the gain K, n x p (one 0: from the Riccati equation)"),
 };
 
 static int s_width(const fdi_param_value *p) {
@@ -136,18 +131,6 @@ typedef struct {
 } kalman_state;
 
 /* A matrix parameter of rows x cols, row-major; the empty one (one 0) when allowed. */
-static fdi_status take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
-                              int may_be_empty, const char *shape) {
-  const fdi_param_value *v = &ctx->params[param];
-  memset(dst, 0, (size_t)(rows * cols) * sizeof *dst);
-  if (may_be_empty && v->len == 1 && v->array[0] == 0.0) return FDI_OK;
-  if (v->len != rows * cols)
-    return fdi_param_error(ctx, param, "has %d elements; %s = %d x %d needs %d", v->len, shape,
-                           rows, cols, rows * cols);
-  memcpy(dst, v->array, (size_t)(rows * cols) * sizeof *dst);
-  return FDI_OK;
-}
-
 /* A covariance: full (n x n, symmetric), diagonal (n) or one value (times I); positive definite
  * (strict) or semidefinite. */
 static fdi_status take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n, int strict) {
@@ -202,7 +185,7 @@ static int gain_from(kalman_state *s, const double *P) {
  * P = F P F' + Q + A K R K' A' with F = A (I - K C); S = C P C' + R. */
 static fdi_status given_gain(kalman_state *s, fdi_init_ctx *ctx) {
   int n = s->n, p = s->p;
-  if (take_matrix(ctx, P_GAIN, s->K, n, p, 0, "n x p") != FDI_OK) return FDI_ERR_PARAM;
+  if (fdi_take_matrix(ctx, P_GAIN, s->K, n, p, 0, "n x p") != FDI_OK) return FDI_ERR_PARAM;
   double KC[MAX * MAX], IKC[MAX * MAX], F[MAX * MAX], AK[MAX * MAX], AKR[MAX * MAX], W[MAX * MAX];
   double P[MAX * MAX];
   fdi_mat_mul(s->K, s->C, KC, n, p, n);
@@ -233,7 +216,7 @@ static fdi_status correlated_noise(kalman_state *s, fdi_init_ctx *ctx) {
   memcpy(s->Qf, s->Q, sizeof s->Qf);
   memset(s->J, 0, sizeof s->J);
   double X[MAX * MAX], L[MAX * MAX];
-  fdi_status st = take_matrix(ctx, P_CROSS, X, n, p, 1, "n x p");
+  fdi_status st = fdi_take_matrix(ctx, P_CROSS, X, n, p, 1, "n x p");
   if (st != FDI_OK) return st;
   int any = 0;
   for (int i = 0; i < n * p; i++) any |= X[i] != 0.0;
@@ -283,10 +266,10 @@ static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
   s->p = (int)p[P_OUTPUTS].integer, s->steady = p[P_MODE].integer == 1;
   int n = s->n, m = s->m, q = s->p;
   fdi_status st;
-  if ((st = take_matrix(ctx, P_A, s->A, n, n, 0, "n x n")) != FDI_OK ||
-      (st = take_matrix(ctx, P_B, s->B, n, m, 1, "n x m")) != FDI_OK ||
-      (st = take_matrix(ctx, P_C, s->C, q, n, 0, "p x n")) != FDI_OK ||
-      (st = take_matrix(ctx, P_D, s->D, q, m, 1, "p x m")) != FDI_OK ||
+  if ((st = fdi_take_matrix(ctx, P_A, s->A, n, n, 0, "n x n")) != FDI_OK ||
+      (st = fdi_take_matrix(ctx, P_B, s->B, n, m, 1, "n x m")) != FDI_OK ||
+      (st = fdi_take_matrix(ctx, P_C, s->C, q, n, 0, "p x n")) != FDI_OK ||
+      (st = fdi_take_matrix(ctx, P_D, s->D, q, m, 1, "p x m")) != FDI_OK ||
       (st = take_covariance(ctx, P_Q, s->Q, n, 0)) != FDI_OK ||
       (st = take_covariance(ctx, P_R, s->R, q, 1)) != FDI_OK ||
       (st = take_covariance(ctx, P_P0, s->P0, n, 0)) != FDI_OK ||

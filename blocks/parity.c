@@ -59,30 +59,10 @@ static const fdi_param_desc params[] = {
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX_IO),
     FDI_INT_PARAM(P_OUTPUTS, "outputs", 1, "number of outputs p (the Y and R width)",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX_IO),
-    [P_A] = {.name = "A",
-             .kind = FDI_PARAM_REAL_ARRAY,
-             .def_array = zero,
-             .def_array_len = 1,
-             .min_len = 1,
-             .description = "n x n, row-major"},
-    [P_B] = {.name = "B",
-             .kind = FDI_PARAM_REAL_ARRAY,
-             .def_array = zero,
-             .def_array_len = 1,
-             .min_len = 1,
-             .description = "n x m, row-major"},
-    [P_C] = {.name = "C",
-             .kind = FDI_PARAM_REAL_ARRAY,
-             .def_array = zero,
-             .def_array_len = 1,
-             .min_len = 1,
-             .description = "p x n, row-major"},
-    [P_D] = {.name = "D",
-             .kind = FDI_PARAM_REAL_ARRAY,
-             .def_array = zero,
-             .def_array_len = 1,
-             .min_len = 1,
-             .description = "p x m, row-major (one 0 for none)"},
+    FDI_MATRIX_PARAM(P_A, "A", zero, "n x n, row-major"),
+    FDI_MATRIX_PARAM(P_B, "B", zero, "n x m, row-major"),
+    FDI_MATRIX_PARAM(P_C, "C", zero, "p x n, row-major"),
+    FDI_MATRIX_PARAM(P_D, "D", zero, "p x m, row-major (one 0 for none)"),
     [P_NUM] = {.name = "num",
                .kind = FDI_PARAM_REAL_ARRAY,
                .def_array = zero,
@@ -121,26 +101,13 @@ static const fdi_param_desc params[] = {
     FDI_INT_PARAM(P_FAULTS, "faults", 0,
                   "number of fault directions (columns of Bf, Df) for decouple",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0, .max = MAX_IO),
-    [P_BF] = {.name = "Bf",
-              .kind = FDI_PARAM_REAL_ARRAY,
-              .def_array = zero,
-              .def_array_len = 1,
-              .min_len = 1,
-              .description = "fault input directions, n x faults (one 0 for none)"},
-    [P_DF] = {.name = "Df",
-              .kind = FDI_PARAM_REAL_ARRAY,
-              .def_array = zero,
-              .def_array_len = 1,
-              .min_len = 1,
-              .description = "fault output directions, p x faults (one 0 for none; a sensor "
-                             "fault on output i is the unit column e_i)"},
-    [P_DECOUPLE] = {.name = "decouple",
-                    .kind = FDI_PARAM_REAL_ARRAY,
-                    .def_array = zero,
-                    .def_array_len = 1,
-                    .min_len = 1,
-                    .description = "p x faults of 0/1: 1 makes residual i insensitive to fault j "
-                                   "(in steady state; exactly for output directions)"},
+    FDI_MATRIX_PARAM(P_BF, "Bf", zero, "fault input directions, n x faults (one 0 for none)"),
+    FDI_MATRIX_PARAM(P_DF, "Df", zero,
+                     "fault output directions, p x faults (one 0 for none; a sensor "
+                     "fault on output i is the unit column e_i)"),
+    FDI_MATRIX_PARAM(P_DECOUPLE, "decouple", zero,
+                     "p x faults of 0/1: 1 makes residual i insensitive to fault j "
+                     "(in steady state; exactly for output directions)"),
 };
 
 static const fdi_port_desc inputs[] = {
@@ -163,20 +130,6 @@ typedef struct {
 } parity_state;
 
 /* Copies a row-major matrix parameter after checking its size. */
-static fdi_status take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
-                              const char *shape) {
-  const fdi_param_value *v = &ctx->params[param];
-  if (v->len == 1 && v->array[0] == 0.0 && param == P_D) {
-    memset(dst, 0, (size_t)(rows * cols) * sizeof *dst);
-    return FDI_OK;
-  }
-  if (v->len != rows * cols)
-    return fdi_param_error(ctx, param, "has %d elements; %s = %d x %d needs %d", v->len, shape,
-                           rows, cols, rows * cols);
-  memcpy(dst, v->array, (size_t)(rows * cols) * sizeof *dst);
-  return FDI_OK;
-}
-
 /* num/den in powers of q^-1 to controllable canonical form (strictly proper part in A, B, C,
  * the direct term in D): y = (b0 + b1 z^-1 + ... ) / (1 + a1 z^-1 + ...) u. */
 static fdi_status from_transfer_function(parity_state *s, fdi_init_ctx *ctx) {
@@ -317,10 +270,10 @@ static fdi_status parity_init(void *state, fdi_init_ctx *ctx) {
   if (s->n == 0) {
     st = from_transfer_function(s, ctx);
   } else {
-    if ((st = take_matrix(ctx, P_A, s->A, s->n, s->n, "n x n")) == FDI_OK &&
-        (st = take_matrix(ctx, P_B, s->B, s->n, s->m, "n x m")) == FDI_OK &&
-        (st = take_matrix(ctx, P_C, s->C, s->p, s->n, "p x n")) == FDI_OK)
-      st = take_matrix(ctx, P_D, s->D, s->p, s->m, "p x m");
+    if ((st = fdi_take_matrix(ctx, P_A, s->A, s->n, s->n, 0, "n x n")) == FDI_OK &&
+        (st = fdi_take_matrix(ctx, P_B, s->B, s->n, s->m, 0, "n x m")) == FDI_OK &&
+        (st = fdi_take_matrix(ctx, P_C, s->C, s->p, s->n, 0, "p x n")) == FDI_OK)
+      st = fdi_take_matrix(ctx, P_D, s->D, s->p, s->m, 1, "p x m");
   }
   if (st != FDI_OK) return st;
   if ((st = fdi_param_one_or_n(ctx, P_X0, s->n)) != FDI_OK) return st;

@@ -50,18 +50,9 @@ static const fdi_param_desc params[] = {
              .required = 1,
              .min_len = 1,
              .description = "p x n, row-major"},
-    [P_D] = {.name = "D",
-             .kind = FDI_PARAM_REAL_ARRAY,
-             .def_array = zero,
-             .def_array_len = 1,
-             .min_len = 1,
-             .description = "p x m, row-major (one 0 for none)"},
-    [P_OMEGA] = {.name = "omega",
-                 .kind = FDI_PARAM_REAL_ARRAY,
-                 .def_array = zero,
-                 .def_array_len = 1,
-                 .min_len = 1,
-                 .description = "parity matrix, residuals x (s + 1) p (one 0: computed)"},
+    FDI_MATRIX_PARAM(P_D, "D", zero, "p x m, row-major (one 0 for none)"),
+    FDI_MATRIX_PARAM(P_OMEGA, "omega", zero,
+                     "parity matrix, residuals x (s + 1) p (one 0: computed)"),
 };
 
 static const fdi_port_desc inputs[] = {

@@ -42,14 +42,6 @@ enum { OUT_R, OUT_X, OUT_YHAT };
 
 static const double zero[] = {0.0};
 
-#define MATRIX(id, nm, text)                                                                       \
-  [id] = {.name = nm,                                                                              \
-          .kind = FDI_PARAM_REAL_ARRAY,                                                            \
-          .def_array = zero,                                                                       \
-          .def_array_len = 1,                                                                      \
-          .min_len = 1,                                                                            \
-          .description = text}
-
 static const fdi_param_desc params[] = {
     FDI_INT_PARAM(P_STATES, "states", 1, "model order n (the X width)",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
@@ -60,12 +52,14 @@ static const fdi_param_desc params[] = {
     FDI_INT_PARAM(P_UNKNOWNS, "unknowns", 1,
                   "number of unknown-input directions q (columns of E), at most p",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = MAX),
-    MATRIX(P_A, "A", "n x n, row-major"),
-    MATRIX(P_B, "B", "n x m, row-major (one 0 for none)"),
-    MATRIX(P_C, "C", "p x n, row-major"),
-    MATRIX(P_D, "D", "p x m, row-major (one 0 for none)"),
-    MATRIX(P_E, "E", "n x q, row-major: the directions the residual must not see"),
-    MATRIX(P_K1, "K1", "n x p, row-major: F = T A - K1 C (one 0: designed at init)"),
+    FDI_MATRIX_PARAM(P_A, "A", fdi_zero_default, "n x n, row-major"),
+    FDI_MATRIX_PARAM(P_B, "B", fdi_zero_default, "n x m, row-major (one 0 for none)"),
+    FDI_MATRIX_PARAM(P_C, "C", fdi_zero_default, "p x n, row-major"),
+    FDI_MATRIX_PARAM(P_D, "D", fdi_zero_default, "p x m, row-major (one 0 for none)"),
+    FDI_MATRIX_PARAM(P_E, "E", fdi_zero_default,
+                     "n x q, row-major: the directions the residual must not see"),
+    FDI_MATRIX_PARAM(P_K1, "K1", fdi_zero_default,
+                     "n x p, row-major: F = T A - K1 C (one 0: designed at init)"),
     FDI_ONE_OR_N_PARAM(P_X0, "x0", zero, 0, 0, 0, NULL,
                        "initial estimate, z(0) = x0 - H y(0) (one value, or one per state)"),
     FDI_ONE_OR_N_PARAM(P_UOP, "u_op", zero, 0, 0, 0, NULL,
@@ -95,18 +89,6 @@ typedef struct {
   double z[MAX], u[MAX]; /* the observer's state; the last good input (deviation) */
   double ypred[MAX];     /* its prediction of the next y (deviation), for a lost sample */
 } uio_state;
-
-static fdi_status take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
-                              int may_be_empty, const char *shape) {
-  const fdi_param_value *v = &ctx->params[param];
-  memset(dst, 0, (size_t)(rows * cols) * sizeof *dst);
-  if (may_be_empty && v->len == 1 && v->array[0] == 0.0) return FDI_OK;
-  if (v->len != rows * cols)
-    return fdi_param_error(ctx, param, "has %d elements; %s = %d x %d needs %d", v->len, shape,
-                           rows, cols, rows * cols);
-  memcpy(dst, v->array, (size_t)(rows * cols) * sizeof *dst);
-  return FDI_OK;
-}
 
 /* H = E ((C E)' (C E))^-1 (C E)', T A; refuses E that C cannot see whole. */
 static fdi_status design(uio_state *s, fdi_init_ctx *ctx, const double *E, int q, double *TA) {
@@ -181,11 +163,11 @@ static fdi_status uio_init(void *state, fdi_init_ctx *ctx) {
                            q, np);
   double E[MAX * MAX], TA[MAX * MAX], K1[MAX * MAX];
   fdi_status st;
-  if ((st = take_matrix(ctx, P_A, s->A, n, n, 0, "n x n")) != FDI_OK ||
-      (st = take_matrix(ctx, P_B, s->B, n, m, 1, "n x m")) != FDI_OK ||
-      (st = take_matrix(ctx, P_C, s->C, np, n, 0, "p x n")) != FDI_OK ||
-      (st = take_matrix(ctx, P_D, s->D, np, m, 1, "p x m")) != FDI_OK ||
-      (st = take_matrix(ctx, P_E, E, n, q, 0, "n x q")) != FDI_OK ||
+  if ((st = fdi_take_matrix(ctx, P_A, s->A, n, n, 0, "n x n")) != FDI_OK ||
+      (st = fdi_take_matrix(ctx, P_B, s->B, n, m, 1, "n x m")) != FDI_OK ||
+      (st = fdi_take_matrix(ctx, P_C, s->C, np, n, 0, "p x n")) != FDI_OK ||
+      (st = fdi_take_matrix(ctx, P_D, s->D, np, m, 1, "p x m")) != FDI_OK ||
+      (st = fdi_take_matrix(ctx, P_E, E, n, q, 0, "n x q")) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_X0, n)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_UOP, m)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_YOP, np)) != FDI_OK ||
@@ -218,7 +200,7 @@ static fdi_status uio_init(void *state, fdi_init_ctx *ctx) {
       fdi_chol_backward(L, r, np);
       for (int j = 0; j < np; j++) K1[i * np + j] = r[j];
     }
-  } else if ((st = take_matrix(ctx, P_K1, K1, n, np, 0, "n x p")) != FDI_OK) {
+  } else if ((st = fdi_take_matrix(ctx, P_K1, K1, n, np, 0, "n x p")) != FDI_OK) {
     return st;
   }
   double K1C[MAX * MAX], FH[MAX * MAX], W[MAX * MAX] = {0}, X[MAX * MAX];

@@ -21,12 +21,18 @@
  * steady state, and at every frequency for a direction that is static (a sensor fault, Df only).
  * M = I without it.
  *
+ * Observer form (L given, n x p): xm(k+1) = A xm + B u + L (y - yhat), the measured outputs
+ * pulling the model (A - L C checked stable at init); with L = A K for a Kalman gain K, R is the
+ * filter's innovation. The decoupling then uses the observer's steady-state signatures
+ * C (I - A + L C)^-1 (Bf - L Df) + Df.
+ *
  * Quality: a BAD input U drives the model with the last good input and marks R UNCERTAIN; a
  * BAD output Y[k] freezes W's state for the residuals that use it and marks them BAD.
  */
 #include <string.h>
 
 #include "builtin.h"
+#include "linalg.h"
 
 enum {
   P_STATES,
@@ -46,7 +52,8 @@ enum {
   P_FAULTS,
   P_BF,
   P_DF,
-  P_DECOUPLE
+  P_DECOUPLE,
+  P_INJECT
 };
 enum { MAX_N = 32, MAX_IO = 16, MAX_W = 8 };
 
@@ -108,6 +115,9 @@ static const fdi_param_desc params[] = {
     FDI_MATRIX_PARAM(P_DECOUPLE, "decouple", zero,
                      "p x faults of 0/1: 1 makes residual i insensitive to fault j "
                      "(in steady state; exactly for output directions)"),
+    FDI_MATRIX_PARAM(P_INJECT, "L", zero,
+                     "output injection, n x p: xm(k+1) = A xm + B u + L (y - yhat), an observer "
+                     "instead of the parallel model (one 0: none)"),
 };
 
 static const fdi_port_desc inputs[] = {
@@ -122,6 +132,8 @@ static const fdi_port_desc outputs[] = {
 typedef struct {
   int n, m, p, nw;
   double A[MAX_N * MAX_N], B[MAX_N * MAX_IO], C[MAX_IO * MAX_N], D[MAX_IO * MAX_IO];
+  double L[MAX_N * MAX_IO]; /* output injection (0: the parallel model) */
+  int observer;
   double x[MAX_N], x0[MAX_N], u[MAX_IO]; /* u: last good input, as a deviation from u_op */
   double u_op[MAX_IO], y_op[MAX_IO];
   double wb[MAX_W], wa[MAX_W]; /* normalised, wa[0] = 1 */
@@ -180,6 +192,34 @@ static int solve(double *A, double *b, int n) {
   return 1;
 }
 
+/* The observer form: L (n x p) with A - L C stable, or none. */
+static fdi_status take_injection(parity_state *s, fdi_init_ctx *ctx) {
+  int n = s->n, q = s->p;
+  memset(s->L, 0, sizeof s->L);
+  s->observer = 0;
+  const fdi_param_value *v = &ctx->params[P_INJECT];
+  if (v->len == 1 && v->array[0] == 0.0) return FDI_OK;
+  if (n > FDI_LINALG_MAX)
+    return fdi_param_error(ctx, P_INJECT, "the observer form takes at most %d states, not %d",
+                           FDI_LINALG_MAX, n);
+  fdi_status st = fdi_take_matrix(ctx, P_INJECT, s->L, n, q, 0, "n x p");
+  if (st != FDI_OK) return st;
+  double F[FDI_LINALG_MAX * FDI_LINALG_MAX], W[FDI_LINALG_MAX * FDI_LINALG_MAX] = {0};
+  double X[FDI_LINALG_MAX * FDI_LINALG_MAX];
+  for (int i = 0; i < n; i++) {
+    W[i * n + i] = 1.0;
+    for (int k = 0; k < n; k++) {
+      double lc = 0.0;
+      for (int j = 0; j < q; j++) lc += s->L[i * q + j] * s->C[j * n + k];
+      F[i * n + k] = s->A[i * n + k] - lc;
+    }
+  }
+  if (fdi_dlyap(F, W, n, X) != 0)
+    return fdi_param_error(ctx, P_INJECT, "A - L C is not stable: the observer would diverge");
+  s->observer = 1;
+  return FDI_OK;
+}
+
 /* Directional residuals (seed 003 eqs. 11-19): the steady-state fault signatures
  * G = C (I - A)^-1 Bf + Df (p x nf), and for each residual i the row m_i = e_i minus its
  * projection on the signatures of the faults it must not see (Gram-Schmidt over them), so
@@ -204,19 +244,26 @@ static fdi_status design_directions(parity_state *s, fdi_init_ctx *ctx) {
                            dc->len, q, nf, q * nf);
   if (!no_bf) memcpy(Bf, bf->array, (size_t)(n * nf) * sizeof *Bf);
   if (!no_df) memcpy(Df, df->array, (size_t)(q * nf) * sizeof *Df);
-  for (int j = 0; j < nf; j++) { /* column j: C (I - A)^-1 Bf_j + Df_j */
+  for (int j = 0; j < nf; j++) {
+    /* column j: C (I - A)^-1 Bf_j + Df_j; for the observer form, whose error obeys
+     * e(k+1) = (A - L C) e + (Bf - L Df) f, C (I - A + L C)^-1 (Bf_j - L Df_j) + Df_j */
     double IA[MAX_N * MAX_N], x[MAX_N];
     for (int a = 0; a < n; a++) {
       x[a] = Bf[a * nf + j];
-      for (int b = 0; b < n; b++) IA[a * n + b] = (a == b) - s->A[a * n + b];
+      for (int k = 0; k < q; k++) x[a] -= s->L[a * q + k] * Df[k * nf + j];
+      for (int b = 0; b < n; b++) {
+        double lc = 0.0;
+        for (int k = 0; k < q; k++) lc += s->L[a * q + k] * s->C[k * n + b];
+        IA[a * n + b] = (a == b) - s->A[a * n + b] + lc;
+      }
     }
-    if (n > 0 && !no_bf && !solve(IA, x, n))
+    if (n > 0 && (!no_bf || s->observer) && !solve(IA, x, n))
       return fdi_param_error(ctx, P_BF,
                              "A has an eigenvalue at 1: a fault input has no steady "
                              "state to decouple");
     for (int i = 0; i < q; i++) {
       double v = Df[i * nf + j];
-      for (int a = 0; a < n && !no_bf; a++) v += s->C[i * n + a] * x[a];
+      for (int a = 0; a < n && (!no_bf || s->observer); a++) v += s->C[i * n + a] * x[a];
       G[i * nf + j] = v;
     }
   }
@@ -290,7 +337,8 @@ static fdi_status parity_init(void *state, fdi_init_ctx *ctx) {
   memset(s->wa, 0, sizeof s->wa);
   for (int i = 0; i < wb->len; i++) s->wb[i] = wb->array[i] / wa->array[0];
   for (int i = 0; i < wa->len; i++) s->wa[i] = wa->array[i] / wa->array[0];
-  if ((st = design_directions(s, ctx)) != FDI_OK) return st;
+  if ((st = take_injection(s, ctx)) != FDI_OK || (st = design_directions(s, ctx)) != FDI_OK)
+    return st;
   parity_reset(s);
   return FDI_OK;
 }
@@ -344,6 +392,8 @@ static void parity_step(void *state, const fdi_io *io) {
     double v = 0.0;
     for (int k = 0; k < s->n; k++) v += s->A[i * s->n + k] * s->x[k];
     for (int j = 0; j < s->m; j++) v += s->B[i * s->m + j] * s->u[j];
+    /* the observer form: the measured outputs pull the model (a BAD one does not: e = 0) */
+    for (int k = 0; s->observer && k < s->p; k++) v += s->L[i * s->p + k] * e[k];
     next[i] = v;
   }
   for (int i = 0; i < s->n; i++)

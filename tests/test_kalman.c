@@ -209,6 +209,59 @@ static void test_steady_state_is_the_limit_of_the_time_varying_filter(void **sta
   for (int i = 0; i < 4; i++) assert_near(S2[i], S[i], 1e-9 * fabs(S[0]));
 }
 
+/* The parity block's observer form with the output injection L = A K (K the steady-state gain)
+ * is the Kalman predictor: its residual is the filter's innovation, scan by scan. */
+static void test_parity_observer_form_is_the_kalman_predictor(void **state) {
+  (void)state;
+  char params[1024], cfg[4096];
+  snprintf(params, sizeof params, "%s mode = \"steady_state\";", three_state);
+  double K[6], S[4], L[6];
+  first_scan_gain(params, K, S);
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 2; j++)
+      L[i * 2 + j] = A3[i * 3] * K[j] + A3[i * 3 + 1] * K[2 + j] + A3[i * 3 + 2] * K[4 + j];
+  snprintf(cfg, sizeof cfg,
+           "base_tick = 1.0;\n"
+           "blocks = ( { name = \"u\"; type = \"input\"; }, { name = \"y\"; type = \"input\"; "
+           "width = 2; },\n"
+           "  { name = \"kf\"; type = \"kalman\"; outputs = 2; %s },\n"
+           "  { name = \"obs\"; type = \"parity\"; states = 3; inputs = 1; outputs = 2;\n"
+           "    A = [0.8, 0.2, 0.0, -0.1, 0.9, 0.1, 0.0, 0.05, 0.95]; B = [1.0, 0.0, 0.5];\n"
+           "    C = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0];\n"
+           "    L = [%.17g, %.17g, %.17g, %.17g, %.17g, %.17g]; } );\n"
+           "connections = [ \"u.OUT -> kf.U\", \"y.OUT -> kf.Y\", \"u.OUT -> obs.U\", "
+           "\"y.OUT -> obs.Y\" ];\n",
+           params, L[0], L[1], L[2], L[3], L[4], L[5]);
+  fdi_engine *e = load_ok(cfg);
+  double x[3] = {1.0, -2.0, 0.5}, worst = 0.0, largest = 0.0;
+  fdi_rng rng;
+  fdi_rng_seed(&rng, 21);
+  for (int k = 0; k < 300; k++) {
+    double u = sin(0.05 * k), y[2];
+    plant_step(x, u, &rng, y);
+    put(e, "u.OUT", u, FDI_GOOD);
+    put(e, "y.OUT[0]", y[0], FDI_GOOD);
+    put(e, "y.OUT[1]", y[1], FDI_GOOD);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    for (int i = 0; i < 2; i++) {
+      char r[32], en[32];
+      snprintf(r, sizeof r, "obs.R[%d]", i);
+      snprintf(en, sizeof en, "kf.E[%d]", i);
+      worst = fmax(worst, fabs(value_of(e, r) - value_of(e, en)));
+      largest = fmax(largest, fabs(value_of(e, en)));
+    }
+  }
+  assert_true(largest > 1.0); /* the residuals are not trivially 0 */
+  assert_true(worst < 1e-12);
+  fdi_engine_free(e);
+  /* an injection that makes A - L C unstable is refused */
+  const char *msg = load_fails(
+      "base_tick = 1.0;\nblocks = ( { name = \"u\"; type = \"input\"; }, { name = \"y\"; type = "
+      "\"input\"; },\n  { name = \"obs\"; type = \"parity\"; states = 1; A = [0.5]; B = [1.0]; "
+      "C = [1.0]; L = [3.0]; } );\nconnections = [ \"u.OUT -> obs.U\", \"y.OUT -> obs.Y\" ];\n");
+  assert_non_null(strstr(msg, "A - L C is not stable"));
+}
+
 /* Fault-free, the innovations are white with covariance S: NIS has mean p (= 2) and variance 2p,
  * Z has covariance I, and no correlation from one scan to the next. */
 static void test_fault_free_innovations_are_white_with_covariance_s(void **state) {
@@ -406,6 +459,7 @@ int main(void) {
       cmocka_unit_test(test_scalar_steady_state_is_the_closed_form),
       cmocka_unit_test(test_time_varying_agrees_with_the_textbook_recursion),
       cmocka_unit_test(test_steady_state_is_the_limit_of_the_time_varying_filter),
+      cmocka_unit_test(test_parity_observer_form_is_the_kalman_predictor),
       cmocka_unit_test(test_fault_free_innovations_are_white_with_covariance_s),
       cmocka_unit_test(test_missing_measurements_keep_predicting),
       cmocka_unit_test(test_a_long_run_keeps_p_symmetric_and_at_its_limit),

@@ -400,6 +400,55 @@ def kalman_section(fdi, study_dir, w):
         w("| %s | %.1f | %.1f | %.2f | %.1f | %.1f |" % (q, f, d2, t2, dd, td))
 
 
+def gos_section(fdi, study_dir, w):
+    """The generalised observer scheme: a bank of Kalman filters, each blind to one sensor."""
+    study = os.path.join(study_dir, "three_tank_gos.study")
+    t0 = time.time()
+    table, runs = run_mc(fdi, study, [])
+    seconds = time.time() - t0
+    cells = {}
+    for (scen, block, value, method), c in tally(runs).items():
+        cells[(scen, value, block)] = c
+    iso_delay = {}
+    for r in runs:
+        if r["isolated"] == "1":
+            k = (r["scenario"], r["value"], r["block"])
+            d = iso_delay.setdefault(k, [0, 0.0])
+            d[0] += 1
+            d[1] += float(r["isolation_delay"])
+
+    def worst(pick, col):
+        return min(100.0 * c[col] / c[0] for k, c in cells.items() if pick(k))
+
+    def mean(pick, table_):
+        n = sum(v[0] for k, v in table_.items() if pick(k))
+        return sum(v[1] for k, v in table_.items() if pick(k)) / n if n else float("nan")
+
+    two = lambda k: k[0] == "bias" and abs(float(k[1])) == 2  # noqa: E731
+    drift = lambda k: k[0] == "drift"  # noqa: E731
+    det_delay = {k: [c[1], c[4]] for k, c in cells.items()}
+    fa = 100.0 * cells[("none", "-", "-")][3] / cells[("none", "-", "-")][0]
+    w("\n## The generalised observer scheme\n")
+    w("`configs/study/three_tank_gos.study` (%.0f s): three steady-state Kalman filters of the same" % seconds)
+    w("model, observer i fed with every sensor but h_i (configs/three_tank_gos.cfg), each with the")
+    w("two CUSUMs on its two normalised innovations at twice the ARL0 above (twelve tests share the")
+    w("budget of six). A fault on sensor j shows in every observer but the j-th; the signature names")
+    w("the sensor whose observer stays quiet while the others fire. 1000 runs a cell.\n")
+    w(table.strip())
+    w("")
+    w("- False alarms: %.1f %% of 1000 fault-free runs." % fa)
+    w("- Biases of +-2 mm: isolated in at least %.1f %% of the runs of every cell; detected after"
+      % worst(two, 2))
+    w("  %.2f s, isolated after %.2f s on average (the second observer must fire too)."
+      % (mean(two, det_delay), mean(two, iso_delay)))
+    w("- Drifts of +-0.6 mm/min: isolated in at least %.1f %%, detected after %.1f s, isolated after"
+      % (worst(drift, 2), mean(drift, det_delay)))
+    w("  %.1f s. Against the dedicated residuals (one per sensor) the bank pays a few seconds to"
+      % mean(drift, iso_delay))
+    w("  isolate, and gains an estimate of the plant that a single faulty sensor cannot corrupt:")
+    w("  the observer without it.")
+
+
 def main():
     fdi, study = sys.argv[1], sys.argv[2]
     t0 = time.time()
@@ -536,6 +585,7 @@ def main():
     fidelity_section(fdi, os.path.dirname(study), rows, fa, w)
     parity_section(fdi, os.path.dirname(study), rows, w)
     kalman_section(fdi, os.path.dirname(study), w)
+    gos_section(fdi, os.path.dirname(study), w)
     print("\n".join(out))
 
 

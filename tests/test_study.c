@@ -399,6 +399,26 @@ static void test_kalman_study_agrees_with_its_page(void **state) {
   free(page);
 }
 
+/* The generalised observer scheme (docs/results.md, 1000 runs a cell) against 60 runs. */
+static void test_gos_study_agrees_with_its_page(void **state) {
+  (void)state;
+  char *page = read_text("docs/results.md");
+  const char *section = strstr(page, "## The generalised observer scheme");
+  assert_non_null(section);
+  static char out[1 << 16];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 60 configs/study/three_tank_gos.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, 22);
+  assert_rows_agree(rows, n, published_rows, np, 60.0, "docs/results.md");
+  for (int i = 0; i < n; i++) /* every fault isolated: the quiet observer names the sensor */
+    if (strncmp(rows[i].key, "none", 4) != 0) assert_true(rows[i].isolated > 0.9);
+  free(page);
+}
+
 /* --table8: seed 002's metrics per fault cell, the same runs as the summary: r_fa the fault-free
  * cell's false-alarm rate, r_td and r_ti the detection and isolation rates, r_mf the missed. */
 static void test_mc_table8_matches_the_summary(void **state) {
@@ -947,6 +967,7 @@ int main(void) {
       cmocka_unit_test(test_mc_alarm_load_per_run_and_per_cell),
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
       cmocka_unit_test(test_kalman_study_agrees_with_its_page),
+      cmocka_unit_test(test_gos_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),
       cmocka_unit_test(test_model_error_study_agrees_with_its_page),

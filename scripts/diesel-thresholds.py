@@ -16,6 +16,7 @@ raises one symptom minutes before the other, and the partial pattern is another 
 (r3 alone: the TVA). Writes configs/diesel/thresholds.inc.
 
     scripts/diesel-thresholds.py [--fdi build/fdi] [--cycles 40] [--alpha 0.002]
+        [--config configs/diesel/diesel_bank.cfg] [--out configs/diesel/thresholds.inc]
 """
 import argparse
 import csv
@@ -30,13 +31,15 @@ ap.add_argument("--alpha", type=float, default=0.002)
 ap.add_argument("--n-on", type=int, default=20)
 ap.add_argument("--delta", type=float, default=4.6)
 ap.add_argument("--out", default="configs/diesel/thresholds.inc")
+ap.add_argument("--config", default="configs/diesel/diesel_bank.cfg",
+                help="the bank whose filtered residuals f1.OUT .. f3.OUT are thresholded")
 a = ap.parse_args()
 
 names = ["f1.OUT", "f2.OUT", "f3.OUT"]
 n, s1, s2, rows, cycles = 0, [0.0] * 3, [0.0] * 3, [], []
 for seed in range(1001, 1001 + a.cycles):
     start = len(rows)
-    out = subprocess.run([a.fdi, "sim", "--seed", str(seed), "configs/diesel/diesel_bank.cfg"] + names,
+    out = subprocess.run([a.fdi, "sim", "--seed", str(seed), a.config] + names,
                          check=True, capture_output=True, text=True).stdout
     for row in csv.DictReader(io.StringIO(out)):
         if float(row["t"]) < 100.0:
@@ -71,11 +74,11 @@ for i in range(3):
 bound[0] = bound[2] = max(bound[0], bound[2])
 eff = [b / a.delta for b in bound]
 with open(a.out, "w") as f:
-    f.write("# written by scripts/diesel-thresholds.py: %d fault-free drive cycles (seeds 1001..%d),\n"
+    f.write("# written by scripts/diesel-thresholds.py for %s: %d fault-free drive cycles (seeds 1001..%d),\n"
             "# %d samples per residual. Eq. 18: rbar = [%s], sigma = [%s];\n"
             "# largest sustained fault-free excursion per residual [%s]; Gumbel bounds for %.3g false\n"
             "# alarms per cycle = [%s], i.e. delta = [%s] plain sigmas, written as sigma = bound / %.2f.\n"
-            % (a.cycles, 1000 + a.cycles, n, ", ".join("%.4g" % x for x in mu),
+            % (a.config, a.cycles, 1000 + a.cycles, n, ", ".join("%.4g" % x for x in mu),
                ", ".join("%.4g" % x for x in sd), ", ".join("%.4g" % x for x in peak), a.alpha,
                ", ".join("%.4g" % x for x in bound),
                ", ".join("%.3g" % (bound[i] / sd[i]) for i in range(3)), a.delta))

@@ -155,6 +155,32 @@ static void test_diesel_study_agrees_with_its_page(void **state) {
   free(page);
 }
 
+/* Seed 002's table 7 (docs/results-diesel.md: the linear Kalman bank, 40 cycles a cell) against
+ * 6 cycles; and its reading: at the rates the fuzzy bank finds case 1 (10 %/h) and case 3
+ * (20000 %/h), the linear bank detects neither. */
+static void test_diesel_kalman_study_agrees_with_its_page(void **state) {
+  (void)state;
+  char *page = read_text("docs/results-diesel.md");
+  const char *table = strstr(page, "## Table 7");
+  assert_non_null(table);
+  static char out[1 << 16], section[1 << 14];
+  const char *end = strstr(table + 3, "\n## ");
+  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 6 configs/study/diesel_kalman_rates.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, 9);
+  assert_rows_agree(rows, n, published_rows, np, 6.0, "docs/results-diesel.md's table 7");
+  for (int i = 0; i < n; i++)
+    if (!strcmp(rows[i].key, "case1 fouling -10 kalman") ||
+        !strcmp(rows[i].key, "case3 tva_wear 20000 kalman"))
+      assert_true(rows[i].detected == 0.0);
+  free(page);
+}
+
 /* Seed 001's oversteer and lap studies (docs/results-vehicle.md, 200 and 1000 runs) against 40
  * and 200 runs: detection and false-alarm rates within 4 binomial standard errors. */
 static void vehicle_study_agrees(const char *study, int runs, int want_rows) {
@@ -962,6 +988,7 @@ int main(void) {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),
       cmocka_unit_test(test_the_study_theta0_comes_from_the_run_it_names),
       cmocka_unit_test(test_diesel_study_agrees_with_its_page),
+      cmocka_unit_test(test_diesel_kalman_study_agrees_with_its_page),
       cmocka_unit_test(test_vehicle_studies_agree_with_their_page),
       cmocka_unit_test(test_mc_prints_wilson_intervals),
       cmocka_unit_test(test_mc_alarm_load_per_run_and_per_cell),

@@ -178,6 +178,17 @@ static void test_diesel_kalman_study_agrees_with_its_page(void **state) {
     if (!strcmp(rows[i].key, "case1 fouling -10 kalman") ||
         !strcmp(rows[i].key, "case3 tva_wear 20000 kalman"))
       assert_true(rows[i].detected == 0.0);
+  /* its table 8, 100 cycles a cell, against 6 */
+  table = strstr(page, "## Table 8 for the linear bank");
+  assert_non_null(table);
+  end = strstr(table, "| r_fa |"); /* the first table: the --table8 one has the same keys */
+  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 6 configs/study/diesel_kalman_bank.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, 4);
+  assert_rows_agree(rows, n, published_rows, np, 6.0, "docs/results-diesel.md's linear table 8");
   free(page);
 }
 

@@ -209,6 +209,44 @@ static void test_steady_state_is_the_limit_of_the_time_varying_filter(void **sta
   for (int i = 0; i < 4; i++) assert_near(S2[i], S[i], 1e-9 * fabs(S[0]));
 }
 
+/* Correlated noise, E[w v] = c: the filter is the one for the decorrelated model a' = a - c / r,
+ * q' = q - c^2 / r, whose Riccati equation has the scalar closed form; and fault-free its
+ * innovations on data with that correlation are white with the S it reports. */
+static void test_correlated_noise_is_the_decorrelated_filter(void **state) {
+  (void)state;
+  const double a = 0.9, q = 0.5, r = 2.0, c = 0.6;
+  const double ad = a - c / r, qd = q - c * c / r, P = scalar_p(ad, qd, r);
+  fdi_engine *e = load_filter("states = 1; A = [0.9]; C = [1.0]; Q = 0.5; R = 2.0; "
+                              "cross = [0.6]; mode = \"steady_state\";",
+                              1);
+  put(e, "u.OUT", 0.0, FDI_GOOD);
+  put(e, "y.OUT", 0.0, FDI_GOOD);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(get(e, "kf.S").v, P + r, 1e-12 * (P + r));
+  fdi_rng rng;
+  fdi_rng_seed(&rng, 5);
+  double x = 0.0, nis = 0.0, lag = 0.0, prev = 0.0;
+  const int N = 40000;
+  for (int k = 0; k < N + 100; k++) {
+    double v = sqrt(r) * fdi_rng_normal(&rng), w = c / r * v + sqrt(qd) * fdi_rng_normal(&rng);
+    put(e, "y.OUT", x + v, FDI_GOOD);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    x = a * x + w;
+    if (k < 100) continue;
+    double z = value_of(e, "kf.Z");
+    nis += z * z, lag += z * prev, prev = z;
+  }
+  assert_true(fabs(nis / N - 1.0) < 4.0 * sqrt(2.0 / N));
+  assert_true(fabs(lag / N) < 4.0 / sqrt(N));
+  fdi_engine_free(e);
+  /* a cross-covariance [Q c; c R] cannot have */
+  const char *msg =
+      load_fails("base_tick = 1.0;\nblocks = ( { name = \"y\"; type = \"input\"; },\n"
+                 "  { name = \"kf\"; type = \"kalman\"; A = [0.9]; C = [1.0]; Q = 0.5; "
+                 "R = 2.0; cross = [1.5]; } );\nconnections = [ \"y.OUT -> kf.Y\" ];\n");
+  assert_non_null(strstr(msg, "is no covariance"));
+}
+
 /* The parity block's observer form with the output injection L = A K (K the steady-state gain)
  * is the Kalman predictor: its residual is the filter's innovation, scan by scan. */
 static void test_parity_observer_form_is_the_kalman_predictor(void **state) {
@@ -459,6 +497,7 @@ int main(void) {
       cmocka_unit_test(test_scalar_steady_state_is_the_closed_form),
       cmocka_unit_test(test_time_varying_agrees_with_the_textbook_recursion),
       cmocka_unit_test(test_steady_state_is_the_limit_of_the_time_varying_filter),
+      cmocka_unit_test(test_correlated_noise_is_the_decorrelated_filter),
       cmocka_unit_test(test_parity_observer_form_is_the_kalman_predictor),
       cmocka_unit_test(test_fault_free_innovations_are_white_with_covariance_s),
       cmocka_unit_test(test_missing_measurements_keep_predicting),

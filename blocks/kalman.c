@@ -123,6 +123,7 @@ typedef struct {
   /* correlated noise (cross = E[w v']): the filter predicts with A - J C, B - J D, J y and
    * Q - J cross', J = cross R^-1; without it these are A, B, 0 and Q */
   double Af[MAX * MAX], Bf[MAX * MAX], Qf[MAX * MAX], J[MAX * MAX];
+  int correlated; /* cross given: J != 0 */
   /* the scan's work space (here, not on the stack: a controller's stack is small) */
   struct {
     double S[MAX * MAX], L[MAX * MAX], CP[MAX * MAX], Ss[MAX * MAX], P[MAX * MAX], K[MAX * MAX];
@@ -215,6 +216,7 @@ static fdi_status correlated_noise(kalman_state *s, fdi_init_ctx *ctx) {
   memcpy(s->Bf, s->B, sizeof s->Bf);
   memcpy(s->Qf, s->Q, sizeof s->Qf);
   memset(s->J, 0, sizeof s->J);
+  s->correlated = 0;
   double X[MAX * MAX], L[MAX * MAX];
   fdi_status st = fdi_take_matrix(ctx, P_CROSS, X, n, p, 1, "n x p");
   if (st != FDI_OK) return st;
@@ -236,6 +238,7 @@ static fdi_status correlated_noise(kalman_state *s, fdi_init_ctx *ctx) {
   for (int i = 0; i < n * n; i++) s->Af[i] = s->A[i] - JC[i], s->Qf[i] = s->Q[i] - JX[i];
   for (int i = 0; i < n * m; i++) s->Bf[i] = s->B[i] - JD[i];
   fdi_mat_symmetrise(s->Qf, n);
+  s->correlated = 1;
   /* [Q cross; cross' R] must be a covariance: Q - cross R^-1 cross' semidefinite */
   double scale = 0.0;
   for (int i = 0; i < n; i++) scale = fmax(scale, fabs(s->Q[i * n + i]));
@@ -456,7 +459,8 @@ static void kalman_step(void *state, const fdi_io *io) {
     double v = 0.0;
     for (int k = 0; k < n; k++) v += Ap[i * n + k] * x[k];
     for (int j = 0; j < m; j++) v += Bp[i * m + j] * s->u[j];
-    for (int j = 0; full && j < q; j++) v += s->J[i * q + j] * (Y[j].v - s->y_op[j]);
+    for (int j = 0; full && s->correlated && j < q; j++)
+      v += s->J[i * q + j] * (Y[j].v - s->y_op[j]);
     s->xp[i] = v;
   }
   if (!s->steady) { /* P- = A P A' + Q, its upper triangle mirrored */

@@ -123,7 +123,8 @@ typedef struct {
   /* correlated noise (cross = E[w v']): the filter predicts with A - J C, B - J D, J y and
    * Q - J cross', J = cross R^-1; without it these are A, B, 0 and Q */
   double Af[MAX * MAX], Bf[MAX * MAX], Qf[MAX * MAX], J[MAX * MAX];
-  int correlated; /* cross given: J != 0 */
+  int correlated;   /* cross given: J != 0 */
+  double gate[MAX]; /* steady_state: GATE sqrt(S_ii), the largest innovation used */
   /* the scan's work space (here, not on the stack: a controller's stack is small) */
   struct {
     double S[MAX * MAX], L[MAX * MAX], CP[MAX * MAX], Ss[MAX * MAX], P[MAX * MAX], K[MAX * MAX];
@@ -300,12 +301,71 @@ static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
   } else if (p[P_GAIN].len != 1 || p[P_GAIN].array[0] != 0.0) {
     return fdi_param_error(ctx, P_GAIN, "is for mode = \"steady_state\"");
   }
+  for (int i = 0; i < s->p; i++) s->gate[i] = GATE * sqrt(s->S[i * s->p + i]);
   kalman_reset(s);
   return FDI_OK;
 }
 
+/* steady_state with every input and measurement usable and within the gate, the common case:
+ * the same arithmetic as kalman_step's general path without its bookkeeping. 0: not this
+ * case (nothing changed), the general path runs. */
+static int steady_scan(kalman_state *s, const fdi_io *io) {
+  int n = s->n, m = s->m, q = s->p;
+  const fdi_signal *U = io->in[IN_U], *Y = io->in[IN_Y];
+  double u[MAX], e[MAX], yhat[MAX], x[MAX], z[MAX];
+  uint8_t in_q = FDI_GOOD, y_q = FDI_GOOD;
+  memcpy(u, s->u, (size_t)m * sizeof *u);
+  if (io->in_connected[IN_U])
+    for (int j = 0; j < m; j++) {
+      if (!fdi_usable(&U[j])) return 0;
+      u[j] = U[j].v - s->u_op[j];
+      in_q = fdi_worst(in_q, U[j].q);
+    }
+  for (int i = 0; i < q; i++) {
+    if (!fdi_usable(&Y[i])) return 0;
+    double y = s->y_op[i];
+    for (int k = 0; k < n; k++) y += s->C[i * n + k] * s->xp[k];
+    for (int j = 0; j < m; j++) y += s->D[i * m + j] * u[j];
+    yhat[i] = y, e[i] = Y[i].v - y;
+    if (!(fabs(e[i]) <= s->gate[i])) return 0;
+    y_q = fdi_worst(y_q, Y[i].q);
+  }
+  memcpy(s->u, u, (size_t)m * sizeof *u);
+  for (int i = 0; i < n; i++) {
+    double v = s->xp[i];
+    for (int a = 0; a < q; a++) v += s->K[i * q + a] * e[a];
+    x[i] = v;
+  }
+  memcpy(z, e, (size_t)q * sizeof *z);
+  fdi_chol_forward(s->L, z, q);
+  double nis = 0.0;
+  uint8_t x_q = fdi_worst(in_q, y_q);
+  for (int i = 0; i < n; i++) fdi_set(&io->out[OUT_X][i], x[i], x_q);
+  for (int i = 0; i < q; i++) {
+    nis += z[i] * z[i];
+    fdi_set(&io->out[OUT_YHAT][i], yhat[i], in_q);
+    fdi_set(&io->out[OUT_E][i], e[i], fdi_worst(in_q, Y[i].q));
+    fdi_set(&io->out[OUT_Z][i], z[i], fdi_worst(in_q, Y[i].q));
+  }
+  for (int i = 0; i < q * q; i++) fdi_set(&io->out[OUT_S][i], s->S[i], in_q);
+  fdi_set(&io->out[OUT_NIS][0], nis, x_q);
+  for (int i = 0; i < n; i++) {
+    double v = 0.0;
+    for (int k = 0; k < n; k++) v += s->Af[i * n + k] * x[k];
+    for (int j = 0; j < m; j++) v += s->Bf[i * m + j] * u[j];
+    for (int j = 0; s->correlated && j < q; j++) v += s->J[i * q + j] * (Y[j].v - s->y_op[j]);
+    if (!isfinite(v)) { /* an absurd input: start again (the general path's rule) */
+      kalman_reset_estimate(s);
+      return 1;
+    }
+    s->xp[i] = v;
+  }
+  return 1;
+}
+
 static void kalman_step(void *state, const fdi_io *io) {
   kalman_state *s = state;
+  if (s->steady && steady_scan(s, io)) return;
   int n = s->n, m = s->m, q = s->p;
   const fdi_signal *U = io->in[IN_U], *Y = io->in[IN_Y];
   uint8_t in_q = FDI_GOOD;

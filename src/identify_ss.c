@@ -270,8 +270,10 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
     goto done;
   }
   if (!(md->sv[n - 1] > 1e-10 * md->sv[0])) {
+    int supported = 0; /* the singular values above rounding */
+    while (supported < k_sv && md->sv[supported] > 1e-10 * md->sv[0]) supported++;
     rc = fail("order %d: the data support only %d (singular value %d is %.3g of the first)", n,
-              n - 1, n, md->sv[n - 1] / md->sv[0]);
+              supported, supported + 1, md->sv[supported] / md->sv[0]);
     goto done;
   }
   md->n = n;

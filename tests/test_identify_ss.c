@@ -187,7 +187,7 @@ static void test_data_that_cannot_give_a_model_are_refused(void **state) {
   snprintf(cmd, sizeof cmd, "%s/fdi identify ss -y y1,y2 -u u --order 5 %s 2>&1", build_dir(),
            data);
   assert_int_equal(run_command(cmd, out, sizeof out), 3);
-  assert_non_null(strstr(out, "order 5: the data support only"));
+  assert_non_null(strstr(out, "order 5: the data support only 2"));
   snprintf(cmd, sizeof cmd, "%s/fdi identify ss -y y1,y2 -u u --order 12 %s 2>&1", build_dir(),
            data);
   assert_int_equal(run_command(cmd, out, sizeof out), 2);

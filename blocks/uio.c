@@ -34,7 +34,9 @@ enum {
   P_K1,
   P_X0,
   P_UOP,
-  P_YOP
+  P_YOP,
+  P_Q,
+  P_R
 };
 enum { MAX = FDI_LINALG_MAX };
 enum { IN_U, IN_Y };
@@ -66,6 +68,13 @@ static const fdi_param_desc params[] = {
                        "operating point of U: one value, or one per input"),
     FDI_ONE_OR_N_PARAM(P_YOP, "y_op", zero, 0, 0, 0, NULL,
                        "operating point of Y: one value, or one per output"),
+    FDI_MATRIX_PARAM(P_Q, "Q", fdi_zero_default,
+                     "the plant's process noise covariance (n x n, n diagonal values or one "
+                     "value; one 0: not given): with R, K1 minimises the error covariance, an "
+                     "unknown-input Kalman filter"),
+    FDI_MATRIX_PARAM(P_R, "R", fdi_zero_default,
+                     "the measurement noise covariance (p x p, p diagonal values or one value; "
+                     "one 0: not given)"),
 };
 
 static const fdi_port_desc inputs[] = {
@@ -91,7 +100,8 @@ typedef struct {
 } uio_state;
 
 /* H = E ((C E)' (C E))^-1 (C E)', T A; refuses E that C cannot see whole. */
-static fdi_status design(uio_state *s, fdi_init_ctx *ctx, const double *E, int q, double *TA) {
+static fdi_status design(uio_state *s, fdi_init_ctx *ctx, const double *E, int q, double *TA,
+                         double *T) {
   int n = s->n, p = s->p;
   double CE[MAX * MAX], G[MAX * MAX], L[MAX * MAX], EtE[MAX * MAX];
   /* E of full column rank: E'E positive definite */
@@ -134,11 +144,114 @@ static fdi_status design(uio_state *s, fdi_init_ctx *ctx, const double *E, int q
       s->H[i * p + j] = v;
     }
   }
-  double T[MAX * MAX], HC[MAX * MAX];
+  double HC[MAX * MAX];
   fdi_mat_mul(s->H, s->C, HC, n, p, n);
   for (int i = 0; i < n * n; i++) T[i] = (i / n == i % n) - HC[i];
   fdi_mat_mul(T, s->A, TA, n, n, n);
   fdi_mat_mul(T, s->B, s->TB, n, n, s->m);
+  return FDI_OK;
+}
+
+/* A covariance parameter: n x n (symmetric), n diagonal values or one value times I. */
+static fdi_status take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n) {
+  const fdi_param_value *v = &ctx->params[param];
+  memset(dst, 0, (size_t)(n * n) * sizeof *dst);
+  if (v->len == n * n && n > 1) {
+    memcpy(dst, v->array, (size_t)(n * n) * sizeof *dst);
+    fdi_mat_symmetrise(dst, n);
+  } else if (v->len == n || v->len == 1) {
+    for (int i = 0; i < n; i++) dst[i * n + i] = fdi_param_elem(v, i);
+  } else {
+    return fdi_param_error(ctx, param, "has %d elements; %d x %d, %d (diagonal) or 1 value", v->len,
+                           n, n, n);
+  }
+  return FDI_OK;
+}
+
+/* K1 from the plant's noise: with e~ = T x - z the error obeys
+ *   e~(k+1) = (T A - K1 C) e~ + (T w - T A H v) - K1 Pi v,   R = C e~ + Pi v,   Pi = I - C H,
+ * and Pi v has covariance Pi R Pi', of rank p - q (the decoupled directions carry nothing). So K1
+ * = K1r N with N (p - q rows) an orthonormal basis of Pi's range, and K1r the steady-state
+ * predictor gain for the measurement N C e~ + N v, the state noise T Q T' + T A H R H' A' T' and
+ * their cross-covariance -T A H R N' (by decorrelation, as the kalman block's `cross`). */
+static fdi_status noise_design(uio_state *s, fdi_init_ctx *ctx, const double *TA, const double *T,
+                               int q, double *K1) {
+  int n = s->n, p = s->p, r = p - q;
+  double Q[MAX * MAX], R[MAX * MAX], Pi[MAX * MAX], N[MAX * MAX], CH[MAX * MAX];
+  fdi_status st;
+  if ((st = take_covariance(ctx, P_Q, Q, n)) != FDI_OK ||
+      (st = take_covariance(ctx, P_R, R, p)) != FDI_OK)
+    return st;
+  if (r == 0)
+    return fdi_param_error(ctx, P_UNKNOWNS,
+                           "equals outputs: the residual carries nothing for Q and "
+                           "R to shape");
+  fdi_mat_mul(s->C, s->H, CH, p, n, p);
+  for (int i = 0; i < p * p; i++) Pi[i] = (i / p == i % p) - CH[i];
+  int got = 0; /* Gram-Schmidt over Pi's columns: its range */
+  for (int c = 0; c < p && got < r; c++) {
+    double v[MAX];
+    for (int i = 0; i < p; i++) v[i] = Pi[i * p + c];
+    for (int g = 0; g < got; g++) {
+      double d = 0.0;
+      for (int i = 0; i < p; i++) d += N[g * p + i] * v[i];
+      for (int i = 0; i < p; i++) v[i] -= d * N[g * p + i];
+    }
+    double norm = 0.0;
+    for (int i = 0; i < p; i++) norm += v[i] * v[i];
+    if (!(sqrt(norm) > 1e-9)) continue;
+    for (int i = 0; i < p; i++) N[got * p + i] = v[i] / sqrt(norm);
+    got++;
+  }
+  if (got != r)
+    return fdi_param_error(ctx, P_E, "the residual's informative part has not rank p - q");
+  double Cr[MAX * MAX], NR[MAX * MAX], Rr[MAX * MAX], TAH[MAX * MAX], TQ[MAX * MAX];
+  double Qe[MAX * MAX], Sc[MAX * MAX], L[MAX * MAX], J[MAX * MAX], Ab[MAX * MAX], Qb[MAX * MAX];
+  double X[MAX * MAX], P[MAX * MAX];
+  fdi_mat_mul(N, s->C, Cr, r, p, n);
+  fdi_mat_mul(N, R, NR, r, p, p);
+  fdi_mat_mul_bt(NR, N, Rr, r, p, r);
+  if (fdi_chol(Rr, L, r) != 0) return fdi_param_error(ctx, P_R, "is not positive definite");
+  fdi_mat_mul(TA, s->H, TAH, n, n, p);
+  fdi_mat_mul(T, Q, TQ, n, n, n);
+  fdi_mat_mul_bt(TQ, T, Qe, n, n, n);
+  fdi_mat_mul(TAH, R, X, n, p, p);    /* T A H R */
+  fdi_mat_mul_bt(X, TAH, P, n, p, n); /* T A H R H' A' T' */
+  for (int i = 0; i < n * n; i++) Qe[i] += P[i];
+  fdi_mat_mul_bt(X, N, Sc, n, p, r); /* T A H R N', the cross-covariance's negative */
+  for (int i = 0; i < n * r; i++) Sc[i] = -Sc[i];
+  for (int i = 0; i < n; i++) { /* J = Sc Rr^-1, row by row */
+    double v[MAX];
+    for (int j = 0; j < r; j++) v[j] = Sc[i * r + j];
+    fdi_chol_forward(L, v, r);
+    fdi_chol_backward(L, v, r);
+    for (int j = 0; j < r; j++) J[i * r + j] = v[j];
+  }
+  fdi_mat_mul(J, Cr, X, n, r, n);
+  for (int i = 0; i < n * n; i++) Ab[i] = TA[i] - X[i];
+  fdi_mat_mul_bt(J, Sc, X, n, r, n);
+  for (int i = 0; i < n * n; i++) Qb[i] = Qe[i] - X[i];
+  fdi_mat_symmetrise(Qb, n);
+  if (fdi_dare_filter(Ab, Cr, Qb, Rr, n, r, P) != 0)
+    return fdi_param_error(ctx, P_E,
+                           "(C, T A) is not detectable with these noise covariances: no stable "
+                           "observer is blind to these directions");
+  /* K1r = Ab P Cr' (Cr P Cr' + Rr)^-1 + J; K1 = K1r N */
+  double CP[MAX * MAX], S[MAX * MAX], PCt[MAX * MAX], APCt[MAX * MAX], K1r[MAX * MAX];
+  fdi_mat_mul(Cr, P, CP, r, n, n);
+  fdi_mat_mul_bt(CP, Cr, S, r, n, r);
+  for (int i = 0; i < r * r; i++) S[i] += Rr[i];
+  if (fdi_chol(S, L, r) != 0) return fdi_param_error(ctx, P_E, "the observer design failed");
+  fdi_mat_mul_bt(P, Cr, PCt, n, n, r);
+  fdi_mat_mul(Ab, PCt, APCt, n, n, r);
+  for (int i = 0; i < n; i++) {
+    double v[MAX];
+    for (int j = 0; j < r; j++) v[j] = APCt[i * r + j];
+    fdi_chol_forward(L, v, r);
+    fdi_chol_backward(L, v, r);
+    for (int j = 0; j < r; j++) K1r[i * r + j] = v[j] + J[i * r + j];
+  }
+  fdi_mat_mul(K1r, N, K1, n, r, p);
   return FDI_OK;
 }
 
@@ -161,7 +274,7 @@ static fdi_status uio_init(void *state, fdi_init_ctx *ctx) {
                            "is %d: at most outputs = %d directions can be "
                            "decoupled",
                            q, np);
-  double E[MAX * MAX], TA[MAX * MAX], K1[MAX * MAX];
+  double E[MAX * MAX], TA[MAX * MAX], T[MAX * MAX], K1[MAX * MAX];
   fdi_status st;
   if ((st = fdi_take_matrix(ctx, P_A, s->A, n, n, 0, "n x n")) != FDI_OK ||
       (st = fdi_take_matrix(ctx, P_B, s->B, n, m, 1, "n x m")) != FDI_OK ||
@@ -171,13 +284,18 @@ static fdi_status uio_init(void *state, fdi_init_ctx *ctx) {
       (st = fdi_param_one_or_n(ctx, P_X0, n)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_UOP, m)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_YOP, np)) != FDI_OK ||
-      (st = design(s, ctx, E, q, TA)) != FDI_OK)
+      (st = design(s, ctx, E, q, TA, T)) != FDI_OK)
     return st;
   for (int i = 0; i < n; i++) s->x0[i] = fdi_param_elem(&p[P_X0], i);
   for (int j = 0; j < m; j++) s->u_op[j] = fdi_param_elem(&p[P_UOP], j);
   for (int i = 0; i < np; i++) s->y_op[i] = fdi_param_elem(&p[P_YOP], i);
-  const fdi_param_value *k1 = &p[P_K1];
-  if (k1->len == 1 && k1->array[0] == 0.0) {
+  const fdi_param_value *k1 = &p[P_K1], *pq = &p[P_Q], *pr = &p[P_R];
+  int noisy = !(pq->len == 1 && pq->array[0] == 0.0) || !(pr->len == 1 && pr->array[0] == 0.0);
+  if (noisy && !(k1->len == 1 && k1->array[0] == 0.0))
+    return fdi_param_error(ctx, P_K1, "is designed from Q and R: give one or the other");
+  if (noisy) {
+    if ((st = noise_design(s, ctx, TA, T, q, K1)) != FDI_OK) return st;
+  } else if (k1->len == 1 && k1->array[0] == 0.0) {
     /* the Kalman predictor gain of (T A, C) with Q = I, R = I: F = T A - K1 C is then stable */
     double I_n[MAX * MAX] = {0}, I_p[MAX * MAX] = {0}, P[MAX * MAX], CP[MAX * MAX], S[MAX * MAX];
     double L[MAX * MAX], APCt[MAX * MAX], PCt[MAX * MAX];

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "fdi/rng.h"
 #include "support.h"
 
 /* The plant: 3 states, 1 known input, 2 measured states (x1, x3), an unknown input d entering
@@ -117,6 +118,44 @@ static void test_a_lost_sample_is_predicted_and_named(void **state) {
   fdi_engine_free(e);
 }
 
+/* With the plant's noise covariances K1 is designed for them (an unknown-input Kalman filter):
+ * under process noise, sensor noise two hundred times larger on y1 than on y2 and the unknown
+ * input, its estimate of the unmeasured state x2 is better than the unit-covariance design's,
+ * and neither is biased by d. */
+static void test_noise_covariances_make_it_an_unknown_input_kalman_filter(void **state) {
+  (void)state;
+  fdi_engine *plain = load_observer(""), *tuned = load_observer("Q = 0.01; R = [4.0, 0.02];");
+  fdi_rng rng;
+  fdi_rng_seed(&rng, 9);
+  double x[3] = {0, 0, 0}, mse[2] = {0, 0}, bias[2] = {0, 0};
+  const int N = 20000;
+  for (int k = 0; k < N + 200; k++) {
+    double u = sin(0.05 * k), d = unknown_input(k);
+    double y0 = x[0] + 2.0 * fdi_rng_normal(&rng), y1 = x[2] + sqrt(0.02) * fdi_rng_normal(&rng);
+    fdi_engine *e[2] = {plain, tuned};
+    for (int i = 0; i < 2; i++) {
+      fdi_engine_write(e[i], ref_of(e[i], "u.OUT"), u, FDI_GOOD);
+      fdi_engine_write(e[i], ref_of(e[i], "y.OUT[0]"), y0, FDI_GOOD);
+      fdi_engine_write(e[i], ref_of(e[i], "y.OUT[1]"), y1, FDI_GOOD);
+      assert_int_equal(fdi_engine_tick(e[i]), FDI_OK);
+      if (k < 200) continue;
+      double err = x[1] - value_of(e[i], "obs.X[1]"); /* the state no sensor reads */
+      mse[i] += err * err, bias[i] += err;
+    }
+    double n[3];
+    for (int i = 0; i < 3; i++)
+      n[i] = A[i * 3] * x[0] + A[i * 3 + 1] * x[1] + A[i * 3 + 2] * x[2] + B[i] * u + E[i] * d +
+             0.1 * fdi_rng_normal(&rng);
+    memcpy(x, n, sizeof n);
+  }
+  printf("uio: mean squared error of x2, unit design %.4f, noise design %.4f\n", mse[0] / N,
+         mse[1] / N);
+  assert_true(mse[1] < 0.8 * mse[0]);
+  for (int i = 0; i < 2; i++) assert_true(fabs(bias[i] / N) < 0.05); /* d does not leak in */
+  fdi_engine_free(plain);
+  fdi_engine_free(tuned);
+}
+
 static void test_designs_that_cannot_exist_are_refused(void **state) {
   (void)state;
   static const struct {
@@ -162,6 +201,7 @@ int main(void) {
       cmocka_unit_test(test_the_error_obeys_f_whatever_the_unknown_input),
       cmocka_unit_test(test_the_residual_is_blind_to_e_d_and_not_to_a_sensor_fault),
       cmocka_unit_test(test_a_lost_sample_is_predicted_and_named),
+      cmocka_unit_test(test_noise_covariances_make_it_an_unknown_input_kalman_filter),
       cmocka_unit_test(test_designs_that_cannot_exist_are_refused),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "builtin.h"
+#include "linalg.h"
 
 const double fdi_zero_default[1] = {0.0};
 
@@ -45,4 +46,34 @@ int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, doubl
     x[i] = sum / L[i * n + i];
   }
   return 0;
+}
+
+/* A covariance: full (n x n, symmetric), diagonal (n) or one value (times I); positive definite
+ * (strict) or semidefinite. */
+fdi_status fdi_take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n, int strict) {
+  const fdi_param_value *v = &ctx->params[param];
+  memset(dst, 0, (size_t)(n * n) * sizeof *dst);
+  if (v->len == n * n && n > 1) {
+    memcpy(dst, v->array, (size_t)(n * n) * sizeof *dst);
+    for (int i = 0; i < n; i++)
+      for (int j = 0; j < i; j++)
+        if (fabs(dst[i * n + j] - dst[j * n + i]) > 1e-12 * (fabs(dst[i * n + j]) + 1e-300))
+          return fdi_param_error(ctx, param,
+                                 "is not symmetric: element (%d, %d) = %g, (%d, %d) = %g", i + 1,
+                                 j + 1, dst[i * n + j], j + 1, i + 1, dst[j * n + i]);
+  } else if (v->len == n || v->len == 1) {
+    for (int i = 0; i < n; i++) dst[i * n + i] = fdi_param_elem(v, i);
+  } else {
+    return fdi_param_error(ctx, param, "has %d elements; %d x %d, %d (diagonal) or 1 value", v->len,
+                           n, n, n);
+  }
+  double L[FDI_LINALG_MAX * FDI_LINALG_MAX], M[FDI_LINALG_MAX * FDI_LINALG_MAX];
+  memcpy(M, dst, (size_t)(n * n) * sizeof *M);
+  double scale = 0.0;
+  for (int i = 0; i < n; i++) scale = fmax(scale, fabs(M[i * n + i]));
+  if (!strict) /* semidefinite: positive definite once a hair is added to the diagonal */
+    for (int i = 0; i < n; i++) M[i * n + i] += 1e-12 * (scale > 0.0 ? scale : 1.0);
+  if (fdi_chol(M, L, n) != 0)
+    return fdi_param_error(ctx, param, "is not positive %s", strict ? "definite" : "semidefinite");
+  return FDI_OK;
 }

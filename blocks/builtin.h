@@ -91,6 +91,10 @@ int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, doubl
 fdi_status fdi_take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
                            int may_be_empty, const char *shape);
 
+/* A covariance parameter (n <= FDI_LINALG_MAX): full (n x n, symmetric), diagonal (n values) or
+ * one value times I; positive definite when strict, else semidefinite. The error names it. */
+fdi_status fdi_take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n, int strict);
+
 /* The descriptor of a matrix parameter, row-major, with a one-element default (fdi_zero_default:
  * one 0); its length is checked at init (fdi_take_matrix). */
 #define FDI_MATRIX_PARAM(id, nm, def, text)                                                        \

@@ -133,36 +133,6 @@ typedef struct {
 } kalman_state;
 
 /* A matrix parameter of rows x cols, row-major; the empty one (one 0) when allowed. */
-/* A covariance: full (n x n, symmetric), diagonal (n) or one value (times I); positive definite
- * (strict) or semidefinite. */
-static fdi_status take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n, int strict) {
-  const fdi_param_value *v = &ctx->params[param];
-  memset(dst, 0, (size_t)(n * n) * sizeof *dst);
-  if (v->len == n * n && n > 1) {
-    memcpy(dst, v->array, (size_t)(n * n) * sizeof *dst);
-    for (int i = 0; i < n; i++)
-      for (int j = 0; j < i; j++)
-        if (fabs(dst[i * n + j] - dst[j * n + i]) > 1e-12 * (fabs(dst[i * n + j]) + 1e-300))
-          return fdi_param_error(ctx, param,
-                                 "is not symmetric: element (%d, %d) = %g, (%d, %d) = %g", i + 1,
-                                 j + 1, dst[i * n + j], j + 1, i + 1, dst[j * n + i]);
-  } else if (v->len == n || v->len == 1) {
-    for (int i = 0; i < n; i++) dst[i * n + i] = fdi_param_elem(v, i);
-  } else {
-    return fdi_param_error(ctx, param, "has %d elements; %d x %d, %d (diagonal) or 1 value", v->len,
-                           n, n, n);
-  }
-  double L[MAX * MAX], M[MAX * MAX];
-  memcpy(M, dst, (size_t)(n * n) * sizeof *M);
-  double scale = 0.0;
-  for (int i = 0; i < n; i++) scale = fmax(scale, fabs(M[i * n + i]));
-  if (!strict) /* semidefinite: positive definite once a hair is added to the diagonal */
-    for (int i = 0; i < n; i++) M[i * n + i] += 1e-12 * (scale > 0.0 ? scale : 1.0);
-  if (fdi_chol(M, L, n) != 0)
-    return fdi_param_error(ctx, param, "is not positive %s", strict ? "definite" : "semidefinite");
-  return FDI_OK;
-}
-
 /* steady_state: K = P C' S^-1 with S = C P C' + R for the a priori P. */
 static int gain_from(kalman_state *s, const double *P) {
   int n = s->n, p = s->p;
@@ -274,9 +244,9 @@ static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
       (st = fdi_take_matrix(ctx, P_B, s->B, n, m, 1, "n x m")) != FDI_OK ||
       (st = fdi_take_matrix(ctx, P_C, s->C, q, n, 0, "p x n")) != FDI_OK ||
       (st = fdi_take_matrix(ctx, P_D, s->D, q, m, 1, "p x m")) != FDI_OK ||
-      (st = take_covariance(ctx, P_Q, s->Q, n, 0)) != FDI_OK ||
-      (st = take_covariance(ctx, P_R, s->R, q, 1)) != FDI_OK ||
-      (st = take_covariance(ctx, P_P0, s->P0, n, 0)) != FDI_OK ||
+      (st = fdi_take_covariance(ctx, P_Q, s->Q, n, 0)) != FDI_OK ||
+      (st = fdi_take_covariance(ctx, P_R, s->R, q, 1)) != FDI_OK ||
+      (st = fdi_take_covariance(ctx, P_P0, s->P0, n, 0)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_X0, n)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_UOP, m)) != FDI_OK ||
       (st = fdi_param_one_or_n(ctx, P_YOP, q)) != FDI_OK)

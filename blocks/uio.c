@@ -152,22 +152,6 @@ static fdi_status design(uio_state *s, fdi_init_ctx *ctx, const double *E, int q
   return FDI_OK;
 }
 
-/* A covariance parameter: n x n (symmetric), n diagonal values or one value times I. */
-static fdi_status take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n) {
-  const fdi_param_value *v = &ctx->params[param];
-  memset(dst, 0, (size_t)(n * n) * sizeof *dst);
-  if (v->len == n * n && n > 1) {
-    memcpy(dst, v->array, (size_t)(n * n) * sizeof *dst);
-    fdi_mat_symmetrise(dst, n);
-  } else if (v->len == n || v->len == 1) {
-    for (int i = 0; i < n; i++) dst[i * n + i] = fdi_param_elem(v, i);
-  } else {
-    return fdi_param_error(ctx, param, "has %d elements; %d x %d, %d (diagonal) or 1 value", v->len,
-                           n, n, n);
-  }
-  return FDI_OK;
-}
-
 /* K1 from the plant's noise: with e~ = T x - z the error obeys
  *   e~(k+1) = (T A - K1 C) e~ + (T w - T A H v) - K1 Pi v,   R = C e~ + Pi v,   Pi = I - C H,
  * and Pi v has covariance Pi R Pi', of rank p - q (the decoupled directions carry nothing). So K1
@@ -179,8 +163,8 @@ static fdi_status noise_design(uio_state *s, fdi_init_ctx *ctx, const double *TA
   int n = s->n, p = s->p, r = p - q;
   double Q[MAX * MAX], R[MAX * MAX], Pi[MAX * MAX], N[MAX * MAX], CH[MAX * MAX];
   fdi_status st;
-  if ((st = take_covariance(ctx, P_Q, Q, n)) != FDI_OK ||
-      (st = take_covariance(ctx, P_R, R, p)) != FDI_OK)
+  if ((st = fdi_take_covariance(ctx, P_Q, Q, n, 0)) != FDI_OK ||
+      (st = fdi_take_covariance(ctx, P_R, R, p, 1)) != FDI_OK)
     return st;
   if (r == 0)
     return fdi_param_error(ctx, P_UNKNOWNS,
@@ -291,6 +275,11 @@ static fdi_status uio_init(void *state, fdi_init_ctx *ctx) {
   for (int i = 0; i < np; i++) s->y_op[i] = fdi_param_elem(&p[P_YOP], i);
   const fdi_param_value *k1 = &p[P_K1], *pq = &p[P_Q], *pr = &p[P_R];
   int noisy = !(pq->len == 1 && pq->array[0] == 0.0) || !(pr->len == 1 && pr->array[0] == 0.0);
+  int q_given = !(pq->len == 1 && pq->array[0] == 0.0),
+      r_given = !(pr->len == 1 && pr->array[0] == 0.0);
+  if (noisy && !(q_given && r_given))
+    return fdi_param_error(ctx, q_given ? P_R : P_Q, "is needed with %s: the design takes both",
+                           q_given ? "Q" : "R");
   if (noisy && !(k1->len == 1 && k1->array[0] == 0.0))
     return fdi_param_error(ctx, P_K1, "is designed from Q and R: give one or the other");
   if (noisy) {

@@ -183,6 +183,15 @@ static void test_designs_that_cannot_exist_are_refused(void **state) {
        "C = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]; E = [0.5, 0.0, 1.0]; "
        "K1 = [-2.0, 0.0, 0.0, 0.0, 0.0, 0.0];",
        "F = T A - K1 C is not stable"},
+      {2,
+       "states = 3; outputs = 2; A = [0.8, 0.1, 0.0, 0.0, 0.7, 0.2, 0.1, 0.0, 0.9]; "
+       "C = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]; E = [0.5, 0.0, 1.0]; Q = 0.01;",
+       "parameter 'R': is needed with Q"},
+      {2,
+       "states = 3; outputs = 2; A = [0.8, 0.1, 0.0, 0.0, 0.7, 0.2, 0.1, 0.0, 0.9]; "
+       "C = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]; E = [0.5, 0.0, 1.0]; Q = 0.01; R = [1.0, 2.0, 2.0, "
+       "1.0];",
+       "parameter 'R': is not positive definite"},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     char cfg[1024];

@@ -332,6 +332,8 @@ plots: $(FDI)
 	  --vline "3600:cooling water 5 K warmer" \
 	  --title "PFC cascade on the reactor, cooling water 5 K warmer at 3600 s"
 	scripts/plot_diesel.py --fdi $(FDI)
+	scripts/plot_diesel.py --fdi $(FDI) --config configs/diesel/diesel_kalman.cfg \
+	  --thresholds configs/diesel/thresholds_kalman.inc --out docs/images/diesel_kalman_residuals.png
 	scripts/plot_vehicle.py --fdi $(FDI)
 	scripts/plot_batches.py --fdi $(FDI)
 	scripts/plot_static_limits.py --fdi $(FDI)

@@ -4,6 +4,11 @@
 diesel_bank.study, with the thresholds (dotted) and the onset (850 s). One drive cycle (seed).
 
     scripts/plot_diesel.py [--fdi build/fdi] [--seed 7] [--out docs/images/diesel_residuals.png]
+
+Figure 27 (the linear Kalman-filter bank of section 6.4, the same cycle and rates):
+
+    scripts/plot_diesel.py --config configs/diesel/diesel_kalman.cfg \
+        --thresholds configs/diesel/thresholds_kalman.inc --out docs/images/diesel_kalman_residuals.png
 """
 import argparse
 import csv
@@ -20,9 +25,12 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--fdi", default="build/fdi")
 ap.add_argument("--seed", type=int, default=7)
 ap.add_argument("--out", default="docs/images/diesel_residuals.png")
+ap.add_argument("--config", default="configs/diesel/diesel_bank.cfg")
+ap.add_argument("--thresholds", default="configs/diesel/thresholds.inc")
 a = ap.parse_args()
 
-cfg = "configs/diesel/diesel_bank.cfg"
+cfg = a.config
+kalman = "kalman" in cfg  # the linear bank's residuals are normalised innovations
 cases = [("case 1: compressor fouling, -10 %/h", "fouling.rate=-10"),
          ("case 2: oil thermocouple, +50 %/h", "oil_decal.rate=50"),
          ("case 3: sluggish TVA, +20000 %/h", "tva_wear.rate=20000")]
@@ -36,7 +44,7 @@ def run(extra):
     return [float(r["t"]) for r in rows], [[float(r[n]) for r in rows] for n in names]
 
 
-inc = open("configs/diesel/thresholds.inc").read()
+inc = open(a.thresholds).read()
 mu = [float(x) for x in re.search(r"^mu = \[(.*)\];", inc, re.M).group(1).split(",")]
 sg = [float(x) for x in re.search(r"^sigma = \[(.*)\];", inc, re.M).group(1).split(",")]
 delta = float(re.search(r"delta = ([0-9.]+);", open(cfg).read()).group(1))
@@ -53,14 +61,14 @@ for i, (title, setting) in enumerate(cases):
         ax.axvline(850.0, color="tab:red", lw=0.8)
         ax.set_ylim(-3.0 * delta * sg[j], 3.0 * delta * sg[j])
         if i == 0:
-            ax.set_title("r%d (30 s mean, g/s)" % (j + 1))
+            ax.set_title("r%d (30 s mean, %s)" % (j + 1, "normalised" if kalman else "g/s"))
         if j == 0:
             ax.set_ylabel(title.split(":")[0])
         if i == 2:
             ax.set_xlabel("t (s)")
     axes[i][1].text(0.02, 0.9, title, transform=axes[i][1].transAxes, fontsize=8)
 axes[0][0].legend(loc="lower left", fontsize=7)
-fig.suptitle("Diesel bank residuals, drive cycle %d: fault from 850 s (red), thresholds dotted"
-             % a.seed)
+fig.suptitle("%s residuals, drive cycle %d: fault from 850 s (red), thresholds dotted"
+             % ("Linear Kalman bank" if kalman else "Diesel bank", a.seed))
 fig.tight_layout()
 fig.savefig(a.out, dpi=80, metadata={"Software": None})  # reproducible bytes

@@ -156,6 +156,29 @@ static void test_noise_covariances_make_it_an_unknown_input_kalman_filter(void *
   fdi_engine_free(tuned);
 }
 
+/* As many decoupled directions as outputs (q = p): C T = 0, so C z decays by -C K1 C whatever
+ * the data and R goes to zero: nothing is left to detect with (X is still an estimate). This is
+ * why a bank of UIOs on the diesel's single output y cannot be built (docs/results-diesel.md). */
+static void test_as_many_unknowns_as_outputs_leave_no_residual(void **state) {
+  (void)state;
+  fdi_engine *e = load_ok(
+      "base_tick = 1.0;\n"
+      "blocks = ( { name = \"u\"; type = \"input\"; }, { name = \"y\"; type = \"input\"; },\n"
+      "  { name = \"obs\"; type = \"uio\"; states = 2; outputs = 1; A = [0.9, 0.1, 0.0, 0.8];\n"
+      "    B = [1.0, 0.5]; C = [1.0, 1.0]; E = [1.0, 0.0]; } );\n"
+      "connections = [ \"u.OUT -> obs.U\", \"y.OUT -> obs.Y\" ];\n");
+  double worst = 0.0;
+  for (int k = 0; k < 300; k++) {
+    /* any data at all: a step, a ramp, noise-like values */
+    fdi_engine_write(e, ref_of(e, "u.OUT"), sin(0.3 * k) + (k > 100), FDI_GOOD);
+    fdi_engine_write(e, ref_of(e, "y.OUT"), 5.0 * cos(0.7 * k) + 0.02 * k, FDI_GOOD);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (k >= 50) worst = fmax(worst, fabs(value_of(e, "obs.R[0]")));
+  }
+  assert_true(worst < 1e-9);
+  fdi_engine_free(e);
+}
+
 static void test_designs_that_cannot_exist_are_refused(void **state) {
   (void)state;
   static const struct {
@@ -211,6 +234,7 @@ int main(void) {
       cmocka_unit_test(test_the_residual_is_blind_to_e_d_and_not_to_a_sensor_fault),
       cmocka_unit_test(test_a_lost_sample_is_predicted_and_named),
       cmocka_unit_test(test_noise_covariances_make_it_an_unknown_input_kalman_filter),
+      cmocka_unit_test(test_as_many_unknowns_as_outputs_leave_no_residual),
       cmocka_unit_test(test_designs_that_cannot_exist_are_refused),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -23,7 +23,6 @@
 #include <errno.h>
 #include <lapacke.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -71,17 +70,6 @@ const cli_spec fdi_identify_ss_spec = {
     .max_args = 1,
     .column = 27,
 };
-
-static fdi_exit fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static fdi_exit fail(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  fputs("fdi identify ss: ", stderr);
-  vfprintf(stderr, fmt, ap);
-  fputc('\n', stderr);
-  va_end(ap);
-  return FDI_EXIT_CONFIG;
-}
 
 /* "a,b,c" into at most MAX_SIG names (pointers into buf). */
 static int split_names(const char *list, char *buf, size_t len, const char **names) {
@@ -143,12 +131,13 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
   long j = N - 2L * s + 1;
   int rows = 2 * s * (m + p) + 1, r1 = s * m + 1, r2 = s * (m + p), r3 = s * p;
   if (j < 4L * rows)
-    return fail("%ld samples: too few for a horizon of %d block rows (%d inputs, %d outputs); "
-                "at least %ld are needed (or a shorter --horizon)",
-                N, s, m, p, 4L * rows + 2L * s - 1);
+    return cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG,
+                    "%ld samples: too few for a horizon of %d block rows (%d inputs, %d outputs); "
+                    "at least %ld are needed (or a shorter --horizon)",
+                    N, s, m, p, 4L * rows + 2L * s - 1);
   /* 1. scales (about the mean, which is not removed) */
   double *w = malloc((size_t)N * (size_t)(m + p) * sizeof *w);
-  if (!w) return fail("out of memory");
+  if (!w) return cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
   for (int g = 0; g < m + p; g++) {
     double mean = 0.0, var = 0.0;
     for (long k = 0; k < N; k++) mean += cols[g * N + k];
@@ -157,7 +146,8 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
     double sd = sqrt(var / (double)N);
     if (!(sd > 0.0)) {
       free(w);
-      return fail("signal %d of the file is constant: nothing to identify from it", g + 1);
+      return cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG,
+                      "signal %d of the file is constant: nothing to identify from it", g + 1);
     }
     if (g < p)
       md->sy[g] = sd;
@@ -175,7 +165,7 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
   fdi_exit rc = FDI_EXIT_OK;
   double *O = NULL, *U_ = NULL, *Vt = NULL, *Xs = NULL, *Phi = NULL, *T = NULL;
   if (!Ht || !Z || !tau) {
-    rc = fail("out of memory");
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
     goto done;
   }
   for (long c = 0; c < j; c++) {
@@ -194,7 +184,7 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
     for (long c = 0; c < j; c++) Z[(long)r * j + c] = Ht[(long)(r1 + r) * j + c];
   /* 3. QR of H' = Q R: L = R' */
   if (LAPACKE_dgeqrf(LAPACK_COL_MAJOR, (lapack_int)j, rows, Ht, (lapack_int)j, tau)) {
-    rc = fail("the QR factorisation failed");
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG, "the QR factorisation failed");
     goto done;
   }
   /* R is the upper triangle of Ht's first `rows` rows: R(a, b) = Ht[b j + a], a <= b; L = R' */
@@ -206,7 +196,7 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
     double *sv = malloc((size_t)r2 * sizeof *sv);
     if (!L22t || !Bm || !sv) {
       free(L22t), free(Bm), free(sv);
-      rc = fail("out of memory");
+      rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
       goto done;
     }
     for (int a = 0; a < r2; a++) /* column-major L22': element (a, b) = L22(b, a) */
@@ -219,14 +209,15 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
     free(L22t), free(sv);
     if (info) {
       free(Bm);
-      rc = fail("the projection's least-squares problem failed");
+      rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG,
+                    "the projection's least-squares problem failed");
       goto done;
     }
     /* O = M Z with M = X' (X = Bm, r2 x r3): O (r3 x j, column-major for the SVD) */
     O = malloc((size_t)r3 * (size_t)j * sizeof *O);
     if (!O) {
       free(Bm);
-      rc = fail("out of memory");
+      rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
       goto done;
     }
     for (long c = 0; c < j; c++)
@@ -244,14 +235,15 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
   double *superb = malloc((size_t)k_sv * sizeof *superb);
   if (!U_ || !Vt || !superb) {
     free(superb);
-    rc = fail("out of memory");
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
     goto done;
   }
   lapack_int info = LAPACKE_dgesvd(LAPACK_COL_MAJOR, 'S', 'S', r3, (lapack_int)j, O, r3, md->sv, U_,
                                    r3, Vt, k_sv, superb);
   free(superb);
   if (info) {
-    rc = fail("the singular value decomposition failed");
+    rc =
+        cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG, "the singular value decomposition failed");
     goto done;
   }
   md->n_sv = k_sv;
@@ -265,22 +257,24 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
     }
   }
   if (n < 1 || n >= s) {
-    rc = fail("order %d: the horizon of %d block rows supports orders 1 to %d (--horizon)", n, s,
-              s - 1);
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG,
+                  "order %d: the horizon of %d block rows supports orders 1 to %d (--horizon)", n,
+                  s, s - 1);
     goto done;
   }
   if (!(md->sv[n - 1] > 1e-10 * md->sv[0])) {
     int supported = 0; /* the singular values above rounding */
     while (supported < k_sv && md->sv[supported] > 1e-10 * md->sv[0]) supported++;
-    rc = fail("order %d: the data support only %d (singular value %d is %.3g of the first)", n,
-              supported, supported + 1, md->sv[supported] / md->sv[0]);
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG,
+                  "order %d: the data support only %d (singular value %d is %.3g of the first)", n,
+                  supported, supported + 1, md->sv[supported] / md->sv[0]);
     goto done;
   }
   md->n = n;
   /* X = S1^1/2 V1' (n x j), row-major */
   Xs = malloc((size_t)n * (size_t)j * sizeof *Xs);
   if (!Xs) {
-    rc = fail("out of memory");
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
     goto done;
   }
   for (int a = 0; a < n; a++)
@@ -291,7 +285,7 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
   Phi = malloc((size_t)rowsls * (size_t)nr * sizeof *Phi);
   T = malloc((size_t)rowsls * (size_t)nt * sizeof *T);
   if (!Phi || !T) {
-    rc = fail("out of memory");
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
     goto done;
   }
   for (long c = 0; c < rowsls; c++) { /* column-major */
@@ -305,7 +299,7 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
   double *T0 = malloc((size_t)rowsls * (size_t)nt * sizeof *T0);
   if (!Phi0 || !T0) {
     free(Phi0), free(T0);
-    rc = fail("out of memory");
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_RUN, "out of memory");
     goto done;
   }
   memcpy(Phi0, Phi, (size_t)rowsls * (size_t)nr * sizeof *Phi0);
@@ -313,7 +307,9 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
   if (LAPACKE_dgels(LAPACK_COL_MAJOR, 'N', (lapack_int)rowsls, nr, nt, Phi, (lapack_int)rowsls, T,
                     (lapack_int)rowsls)) {
     free(Phi0), free(T0);
-    rc = fail("the least-squares fit of A, B, C, D failed (the input does not excite the model?)");
+    rc = cli_fail(
+        &fdi_identify_ss_spec, FDI_EXIT_CONFIG,
+        "the least-squares fit of A, B, C, D failed (the input does not excite the model?)");
     goto done;
   }
   /* Theta' (nr x nt) is in T's first nr rows: Theta(r, c) = T[r * rowsls + c] transposed */
@@ -359,8 +355,9 @@ static fdi_exit n4sid(ss_model *md, const double *cols, long N, int order) {
     for (int b = 0; b < n; b++) IA[a * n + b] = (a == b) - md->A[a * n + b];
   }
   if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, IA, n, ipiv, xop, 1)) {
-    rc = fail("the model has a pole at 1 (an integrator): it has no operating point to write "
-              "as u_op, y_op; identify it in increments instead");
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG,
+                  "the model has a pole at 1 (an integrator): it has no operating point to write "
+                  "as u_op, y_op; identify it in increments instead");
     goto done;
   }
   memcpy(md->x_op, xop, (size_t)n * sizeof *xop);
@@ -402,11 +399,11 @@ static fdi_exit run_identify_ss(void *opts, char **args, int n_args) {
   double *cols = NULL, *vcols = NULL;
   fdi_exit rc = FDI_EXIT_OK;
   if (fdi_csv_read(args[0], names, p + m, o->skip, &N, &cols, err, sizeof err)) {
-    rc = fail("%s", err);
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG, "%s", err);
     goto done;
   }
   if (o->val && fdi_csv_read(o->val, names, p + m, o->skip, &Nv, &vcols, err, sizeof err)) {
-    rc = fail("%s", err);
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG, "%s", err);
     goto done;
   }
   if ((rc = n4sid(&md, cols, N, o->order)) != FDI_EXIT_OK) goto done;
@@ -423,7 +420,7 @@ static fdi_exit run_identify_ss(void *opts, char **args, int n_args) {
   }
   FILE *f = o->out ? fopen(o->out, "w") : stdout;
   if (!f) {
-    rc = fail("%s: %s", o->out, strerror(errno));
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG, "%s: %s", o->out, strerror(errno));
     goto done;
   }
   int n = md.n;
@@ -449,7 +446,8 @@ static fdi_exit run_identify_ss(void *opts, char **args, int n_args) {
   fdi_cfg_write_array(f, "cross", md.Scross, (long)n * p, p);
   fdi_cfg_write_array(f, "u_op", md.u_op, m, m);
   fdi_cfg_write_array(f, "y_op", md.y_op, p, p);
-  if (o->out && fclose(f) != 0) rc = fail("%s: %s", o->out, strerror(errno));
+  if (o->out && fclose(f) != 0)
+    rc = cli_fail(&fdi_identify_ss_spec, FDI_EXIT_CONFIG, "%s: %s", o->out, strerror(errno));
 done:
   free(cols), free(vcols);
   return rc;

@@ -196,7 +196,7 @@ $(BUILD)/tests/test_fuzz_replay: $(BUILD)/tests/test_fuzz_replay.o $(BUILD)/test
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS) -lsodium
 
 # test_cli_options drives the program's option tables (src/cli.c) directly.
-$(BUILD)/tests/test_cli_options: $(BUILD)/tests/test_cli_options.o $(BUILD)/src/cli.o $(STATIC_LIB)
+$(BUILD)/tests/test_cli_options: $(BUILD)/tests/test_cli_options.o $(BUILD)/tests/support.o $(BUILD)/src/cli.o $(SIM_LIB) $(STATIC_LIB)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(filter %.o,$^) $(TEST_LIBS)
 
 # The C++ host links the shared libraries: what it calls must be exported (FDI_API).

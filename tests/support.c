@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <math.h>
 
@@ -103,4 +104,23 @@ char *read_text(const char *path) {
   s[fread(s, 1, (size_t)n, f)] = '\0';
   fclose(f);
   return s;
+}
+
+stderr_capture capture_stderr_begin(void) {
+  fflush(stderr);
+  stderr_capture c = {.file = tmpfile(), .saved = dup(fileno(stderr))};
+  assert_non_null(c.file);
+  assert_true(c.saved >= 0);
+  dup2(fileno(c.file), fileno(stderr));
+  return c;
+}
+
+void capture_stderr_end(stderr_capture c, char *out, size_t len) {
+  fflush(stderr);
+  dup2(c.saved, fileno(stderr));
+  close(c.saved);
+  rewind(c.file);
+  size_t got = fread(out, 1, len - 1, c.file);
+  out[got] = '\0';
+  fclose(c.file);
 }

@@ -5,6 +5,7 @@
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdio.h>
 /* cmocka.h needs the three above */
 #include <cmocka.h>
 
@@ -34,6 +35,16 @@ void write_text(const char *path, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
+/* Standard error into a temporary file from begin to end (end puts it back and copies what was
+ * written into out, NUL-terminated), for testing what code prints or does not. Nothing between
+ * the two may fail an assertion: cmocka's message would go to the file. */
+typedef struct {
+  FILE *file;
+  int saved;
+} stderr_capture;
+stderr_capture capture_stderr_begin(void);
+void capture_stderr_end(stderr_capture c, char *out, size_t len);
+
 /* Runs a shell command, returns its exit status and its standard output in out. */
 int run_command(const char *cmd, char *out, size_t len);
 

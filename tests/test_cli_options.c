@@ -2,18 +2,13 @@
  * range, the errors naming the option, repeatable options, --help, the positional count, the
  * usage written from the same rows, and the one mapping from fdi_status to an exit status. */
 #define _POSIX_C_SOURCE 200809L
-#include <setjmp.h>
-#include <stdarg.h>
-#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
-
-#include <cmocka.h>
 
 #include "../src/cli.h"
+#include "support.h"
 
 typedef struct {
   uint64_t ticks;
@@ -60,18 +55,9 @@ static int parse(const char *line, opts *o, char ***args, int *n, fdi_exit *code
   int argc = 0;
   for (char *t = strtok(buf, " "); t && argc < 63; t = strtok(NULL, " ")) argv[argc++] = t;
   argv[argc] = NULL;
-  fflush(stderr);
-  FILE *cap = tmpfile();
-  int saved = dup(fileno(stderr));
-  dup2(fileno(cap), fileno(stderr));
+  stderr_capture cap = capture_stderr_begin();
   int ok = cli_parse(&spec, argc, argv, o, args, n, code);
-  fflush(stderr);
-  dup2(saved, fileno(stderr));
-  close(saved);
-  rewind(cap);
-  size_t got = fread(err_text, 1, sizeof err_text - 1, cap);
-  err_text[got] = '\0';
-  fclose(cap);
+  capture_stderr_end(cap, err_text, sizeof err_text);
   return ok;
 }
 

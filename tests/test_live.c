@@ -1395,18 +1395,9 @@ static void on_report(void *user, fdi_live_report kind, const char *line) {
 
 /* fdi_live_run with stderr captured: what the library wrote there, if anything. */
 static fdi_status run_reporting(const fdi_live_options *o, char *stderr_text, size_t len) {
-  fflush(stderr);
-  FILE *cap = tmpfile();
-  int saved = dup(fileno(stderr));
-  dup2(fileno(cap), fileno(stderr));
+  stderr_capture cap = capture_stderr_begin();
   fdi_status st = fdi_live_run(0, o);
-  fflush(stderr);
-  dup2(saved, fileno(stderr));
-  close(saved);
-  rewind(cap);
-  size_t got = fread(stderr_text, 1, len - 1, cap);
-  stderr_text[got] = '\0';
-  fclose(cap);
+  capture_stderr_end(cap, stderr_text, len);
   return st;
 }
 

@@ -58,6 +58,30 @@ static void assert_rows_agree(const row *rows, int n, const row *published_rows,
   }
 }
 
+/* `fdi mc -n runs STUDY` against the rows its page publishes between `heading` and `until` (NULL:
+ * the next "## " heading): want_rows rows, each within 4 binomial standard errors of its
+ * published rates. Leaves the small study's rows in rows[] (MAX_ROWS) and returns their count. */
+static int study_agrees_with_page(const char *page_path, const char *heading, const char *until,
+                                  const char *study, int runs, int want_rows, row *rows) {
+  char *page = read_text(page_path);
+  const char *start = strstr(page, heading);
+  if (!start) fail_msg("%s: no section '%s'", page_path, heading);
+  const char *end = until ? strstr(start, until) : strstr(start + 3, "\n## ");
+  static char section[1 << 15], out[1 << 16];
+  snprintf(section, sizeof section, "%.*s", (int)(end ? end - start : (long)strlen(start)), start);
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n %d %s 2>/dev/null", build_dir(), runs, study);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row published_rows[MAX_ROWS];
+  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  assert_int_equal(n, want_rows);
+  char where[256];
+  snprintf(where, sizeof where, "%s (%s)", page_path, heading);
+  assert_rows_agree(rows, n, published_rows, np, (double)runs, where);
+  free(page);
+  return n;
+}
+
 /* The published figures: "paper / **ours** (isolated, delay)" cells of docs/results.md. */
 static double published(const char *results, const char *scen, int sensor, int column,
                         const char *method) {
@@ -133,26 +157,10 @@ static void test_small_study_agrees_with_the_published_one(void **state) {
  * same study: detection, isolation and false-alarm rates within 4 binomial standard errors. */
 static void test_diesel_study_agrees_with_its_page(void **state) {
   (void)state;
-  char *page = read_text("docs/results-diesel.md");
-  const char *table = strstr(page, "## Table 8");
-  assert_non_null(table);
-  static char out[1 << 16];
-  char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 12 configs/study/diesel_bank.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
   static row rows[MAX_ROWS];
-  int n = parse_mc(out, rows);
-  assert_int_equal(n, 4);
-  static row published_rows[MAX_ROWS];
-  static char section[1 << 14];
-  const char *end = strstr(table + 3, "\n## ");
-  size_t len = end ? (size_t)(end - table) : strlen(table);
-  snprintf(section, sizeof section, "%.*s", (int)len, table); /* table 8 only, not the sweep */
-  int np = parse_mc(section, published_rows);
-  assert_true(np >= 4);
-  assert_rows_agree(rows, n, published_rows, np, 12.0, "docs/results-diesel.md's table 8");
-  free(page);
+  /* table 8 only, not the sweep after it */
+  study_agrees_with_page("docs/results-diesel.md", "## Table 8:", NULL,
+                         "configs/study/diesel_bank.study", 12, 4, rows);
 }
 
 /* Seed 002's table 7 (docs/results-diesel.md: the linear Kalman bank, 40 cycles a cell) against
@@ -160,36 +168,16 @@ static void test_diesel_study_agrees_with_its_page(void **state) {
  * (20000 %/h), the linear bank detects neither. */
 static void test_diesel_kalman_study_agrees_with_its_page(void **state) {
   (void)state;
-  char *page = read_text("docs/results-diesel.md");
-  const char *table = strstr(page, "## Table 7");
-  assert_non_null(table);
-  static char out[1 << 16], section[1 << 14];
-  const char *end = strstr(table + 3, "\n## ");
-  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
-  char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 6 configs/study/diesel_kalman_rates.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
-  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
-  assert_int_equal(n, 9);
-  assert_rows_agree(rows, n, published_rows, np, 6.0, "docs/results-diesel.md's table 7");
+  static row rows[MAX_ROWS];
+  int n = study_agrees_with_page("docs/results-diesel.md", "## Table 7", NULL,
+                                 "configs/study/diesel_kalman_rates.study", 6, 9, rows);
   for (int i = 0; i < n; i++)
     if (!strcmp(rows[i].key, "case1 fouling -10 kalman") ||
         !strcmp(rows[i].key, "case3 tva_wear 20000 kalman"))
       assert_true(rows[i].detected == 0.0);
-  /* its table 8, 100 cycles a cell, against 6 */
-  table = strstr(page, "## Table 8 for the linear bank");
-  assert_non_null(table);
-  end = strstr(table, "| r_fa |"); /* the first table: the --table8 one has the same keys */
-  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 6 configs/study/diesel_kalman_bank.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  n = parse_mc(out, rows), np = parse_mc(section, published_rows);
-  assert_int_equal(n, 4);
-  assert_rows_agree(rows, n, published_rows, np, 6.0, "docs/results-diesel.md's linear table 8");
-  free(page);
+  /* its table 8, 100 cycles a cell, against 6; up to the --table8 table, whose keys are the same */
+  study_agrees_with_page("docs/results-diesel.md", "## Table 8 for the linear bank", "| r_fa |",
+                         "configs/study/diesel_kalman_bank.study", 6, 4, rows);
 }
 
 /* Seed 001's oversteer and lap studies (docs/results-vehicle.md, 200 and 1000 runs) against 40
@@ -386,19 +374,9 @@ static void test_mc_alarm_load_per_run_and_per_cell(void **state) {
  * alarms within 4 binomial standard errors. */
 static void test_parity_study_agrees_with_its_page(void **state) {
   (void)state;
-  char *page = read_text("docs/results.md");
-  const char *section = strstr(page, "## The parallel-model parity residual");
-  assert_non_null(section);
-  static char out[1 << 16];
-  char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 60 configs/study/three_tank_parity.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
-  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
-  assert_int_equal(n, 22);
-  assert_rows_agree(rows, n, published_rows, np, 60.0, "docs/results.md");
-  free(page);
+  static row rows[MAX_ROWS];
+  study_agrees_with_page("docs/results.md", "## The parallel-model parity residual", NULL,
+                         "configs/study/three_tank_parity.study", 60, 22, rows);
 }
 
 /* The Kalman-innovation study (docs/results.md, 1000 runs a cell) against 60 runs; and the
@@ -406,18 +384,11 @@ static void test_parity_study_agrees_with_its_page(void **state) {
  * one with Q = 1e-6 (near the parallel model) finds it in every run. */
 static void test_kalman_study_agrees_with_its_page(void **state) {
   (void)state;
-  char *page = read_text("docs/results.md");
-  const char *section = strstr(page, "## A Kalman-innovation detector beside it");
-  assert_non_null(section);
+  static row rows[MAX_ROWS];
+  study_agrees_with_page("docs/results.md", "## A Kalman-innovation detector beside it", NULL,
+                         "configs/study/three_tank_kalman.study", 60, 22, rows);
   static char out[1 << 16];
   char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 60 configs/study/three_tank_kalman.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
-  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
-  assert_int_equal(n, 22);
-  assert_rows_agree(rows, n, published_rows, np, 60.0, "docs/results.md");
   double worst[2] = {1.0, 1.0};
   const char *q[2] = {"0.01", "1e-06"};
   for (int i = 0; i < 2; i++) {
@@ -433,27 +404,16 @@ static void test_kalman_study_agrees_with_its_page(void **state) {
   }
   assert_true(worst[0] < 0.6);
   assert_true(worst[1] == 1.0);
-  free(page);
 }
 
 /* The generalised observer scheme (docs/results.md, 1000 runs a cell) against 60 runs. */
 static void test_gos_study_agrees_with_its_page(void **state) {
   (void)state;
-  char *page = read_text("docs/results.md");
-  const char *section = strstr(page, "## The generalised observer scheme");
-  assert_non_null(section);
-  static char out[1 << 16];
-  char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 60 configs/study/three_tank_gos.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
-  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
-  assert_int_equal(n, 22);
-  assert_rows_agree(rows, n, published_rows, np, 60.0, "docs/results.md");
+  static row rows[MAX_ROWS];
+  int n = study_agrees_with_page("docs/results.md", "## The generalised observer scheme", NULL,
+                                 "configs/study/three_tank_gos.study", 60, 22, rows);
   for (int i = 0; i < n; i++) /* every fault isolated: the quiet observer names the sensor */
     if (strncmp(rows[i].key, "none", 4) != 0) assert_true(rows[i].isolated > 0.9);
-  free(page);
 }
 
 /* --table8: seed 002's metrics per fault cell, the same runs as the summary: r_fa the fault-free

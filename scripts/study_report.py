@@ -33,30 +33,18 @@ PAPER = {
 }
 
 
-def run_mc(fdi, study, sets):
-    """fdi mc on a study: its printed table, and its per-run CSV (fdi mc -o) as dicts."""
+def run_mc(fdi, study, sets, runs=None):
+    """fdi mc on a study (runs a cell: the study's, or `runs`): its printed table, and its per-run
+    CSV (fdi mc -o) as dicts."""
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "runs.csv")
-        args = [fdi, "mc", "-o", path, study]
+        args = [fdi, "mc", "-o", path, study] + (["-n", str(runs)] if runs else [])
         for x in sets:
             args += ["--set", x]
         table = subprocess.run(args, check=True, capture_output=True, text=True).stdout
         with open(path, newline="") as f:
-            runs = list(csv.DictReader(f))
-    return table, runs
-
-
-def run_mc_n(fdi, study, sets, n):
-    """run_mc with n runs a cell (fdi mc -n)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "runs.csv")
-        args = [fdi, "mc", "-n", str(n), "-o", path, study]
-        for x in sets:
-            args += ["--set", x]
-        table = subprocess.run(args, check=True, capture_output=True, text=True).stdout
-        with open(path, newline="") as f:
-            runs = list(csv.DictReader(f))
-    return table, runs
+            rows = list(csv.DictReader(f))
+    return table, rows
 
 
 def tally(runs):
@@ -81,6 +69,43 @@ def cell_strings(c):
     n, det, iso, fa, dsum = c
     return ("%.1f" % (100.0 * det / n), "%.1f" % (100.0 * iso / n), "%.1f" % (100.0 * fa / n),
             "%.2f" % (dsum / det) if det else "-")
+
+
+def cells_of(runs):
+    """tally() keyed by (scenario, value, block): the cells of a one-method study."""
+    return {(scen, value, block): c for (scen, block, value, _), c in tally(runs).items()}
+
+
+def worst_rate(cells, pick, col):
+    """The smallest rate (%) of column col (1 detected, 2 isolated) over the cells picked."""
+    return min(100.0 * c[col] / c[0] for k, c in cells.items() if pick(k))
+
+
+def mean_delay(cells, pick):
+    """The mean detection delay (s) over the detected runs of the cells picked."""
+    det = sum(c[1] for k, c in cells.items() if pick(k))
+    return sum(c[4] for k, c in cells.items() if pick(k)) / det if det else float("nan")
+
+
+def mean_isolation_delay(runs, pick):
+    """The mean isolation delay (s) over the isolated runs of the cells picked."""
+    d = [float(r["isolation_delay"]) for r in runs
+         if r["isolated"] == "1" and pick((r["scenario"], r["value"], r["block"]))]
+    return sum(d) / len(d) if d else float("nan")
+
+
+def false_alarm_rate(cells):
+    """The fault-free cell's false alarms, %."""
+    c = cells[("none", "-", "-")]
+    return 100.0 * c[3] / c[0]
+
+
+def bias_2mm(k):
+    return k[0] == "bias" and abs(float(k[1])) == 2
+
+
+def drifts(k):
+    return k[0] == "drift"
 
 
 def parse(result):
@@ -352,31 +377,19 @@ def kalman_section(fdi, study_dir, w):
     t0 = time.time()
     table, runs = run_mc(fdi, study, [])
     seconds = time.time() - t0
-    cells = {}
-    for (scen, block, value, method), c in tally(runs).items():
-        cells[(scen, value, block)] = c
-
-    def mean_delay(cs, pick):
-        det = sum(c[1] for k, c in cs.items() if pick(k))
-        dsum = sum(c[4] for k, c in cs.items() if pick(k))
-        return dsum / det if det else float("nan")
+    cells = cells_of(runs)
+    two, drift = bias_2mm, drifts
 
     def worst_det(cs, pick):
-        return min(100.0 * c[1] / c[0] for k, c in cs.items() if pick(k))
+        return worst_rate(cs, pick, 1)
 
-    two = lambda k: k[0] == "bias" and abs(float(k[1])) == 2  # noqa: E731
-    drift = lambda k: k[0] == "drift"  # noqa: E731
-    fa = 100.0 * cells[("none", "-", "-")][3] / cells[("none", "-", "-")][0]
+    fa = false_alarm_rate(cells)
     # the same study at other Q, 200 runs a cell: the price of a filter that follows the plant
     sweep = []
     for q in ("0.01", "0.001", "0.0001", "1e-06"):
-        _, r = run_mc_n(fdi, study, ["model.Q=%s" % q], 200)
-        cs = {}
-        for (scen, block, value, method), c in tally(r).items():
-            cs[(scen, value, block)] = c
-        sweep.append((q, 100.0 * cs[("none", "-", "-")][3] / cs[("none", "-", "-")][0],
-                      worst_det(cs, two), mean_delay(cs, two), worst_det(cs, drift),
-                      mean_delay(cs, drift)))
+        cs = cells_of(run_mc(fdi, study, ["model.Q=%s" % q], 200)[1])
+        sweep.append((q, false_alarm_rate(cs), worst_det(cs, two), mean_delay(cs, two),
+                      worst_det(cs, drift), mean_delay(cs, drift)))
     w("\n## A Kalman-innovation detector beside it\n")
     w("`configs/study/three_tank_kalman.study` (%.0f s): the same protocol and the same two CUSUMs" % seconds)
     w("per residual, on the normalised innovations Z of a steady-state [kalman](blocks/kalman.md)")
@@ -406,28 +419,9 @@ def gos_section(fdi, study_dir, w):
     t0 = time.time()
     table, runs = run_mc(fdi, study, [])
     seconds = time.time() - t0
-    cells = {}
-    for (scen, block, value, method), c in tally(runs).items():
-        cells[(scen, value, block)] = c
-    iso_delay = {}
-    for r in runs:
-        if r["isolated"] == "1":
-            k = (r["scenario"], r["value"], r["block"])
-            d = iso_delay.setdefault(k, [0, 0.0])
-            d[0] += 1
-            d[1] += float(r["isolation_delay"])
-
-    def worst(pick, col):
-        return min(100.0 * c[col] / c[0] for k, c in cells.items() if pick(k))
-
-    def mean(pick, table_):
-        n = sum(v[0] for k, v in table_.items() if pick(k))
-        return sum(v[1] for k, v in table_.items() if pick(k)) / n if n else float("nan")
-
-    two = lambda k: k[0] == "bias" and abs(float(k[1])) == 2  # noqa: E731
-    drift = lambda k: k[0] == "drift"  # noqa: E731
-    det_delay = {k: [c[1], c[4]] for k, c in cells.items()}
-    fa = 100.0 * cells[("none", "-", "-")][3] / cells[("none", "-", "-")][0]
+    cells = cells_of(runs)
+    two, drift = bias_2mm, drifts
+    fa = false_alarm_rate(cells)
     w("\n## The generalised observer scheme\n")
     w("`configs/study/three_tank_gos.study` (%.0f s): three steady-state Kalman filters of the same" % seconds)
     w("model, observer i fed with every sensor but h_i (configs/three_tank_gos.cfg), each with the")
@@ -438,13 +432,13 @@ def gos_section(fdi, study_dir, w):
     w("")
     w("- False alarms: %.1f %% of 1000 fault-free runs." % fa)
     w("- Biases of +-2 mm: isolated in at least %.1f %% of the runs of every cell; detected after"
-      % worst(two, 2))
+      % worst_rate(cells, two, 2))
     w("  %.2f s, isolated after %.2f s on average (the second observer must fire too)."
-      % (mean(two, det_delay), mean(two, iso_delay)))
+      % (mean_delay(cells, two), mean_isolation_delay(runs, two)))
     w("- Drifts of +-0.6 mm/min: isolated in at least %.1f %%, detected after %.1f s, isolated after"
-      % (worst(drift, 2), mean(drift, det_delay)))
+      % (worst_rate(cells, drift, 2), mean_delay(cells, drift)))
     w("  %.1f s. Against the dedicated residuals (one per sensor) the bank pays a few seconds to"
-      % mean(drift, iso_delay))
+      % mean_isolation_delay(runs, drift))
     w("  isolate, and gains an estimate of the plant that a single faulty sensor cannot corrupt:")
     w("  the observer without it.")
 

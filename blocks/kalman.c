@@ -276,6 +276,29 @@ static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
   return FDI_OK;
 }
 
+/* x- = A x + B u for the next scan; with correlated noise and the whole measurement, by the
+ * decorrelated model (A - J C, B - J D and the measured J y). 0 when it went non-finite (an
+ * absurd input): the estimate has then started again from x0, P0. */
+static int predict_state(kalman_state *s, const double *x, const double *u, const fdi_signal *Y,
+                         int full) {
+  int n = s->n, m = s->m, q = s->p;
+  const double *Ap = full ? s->Af : s->A, *Bp = full ? s->Bf : s->B;
+  for (int i = 0; i < n; i++) {
+    double v = 0.0;
+    for (int k = 0; k < n; k++) v += Ap[i * n + k] * x[k];
+    for (int j = 0; j < m; j++) v += Bp[i * m + j] * u[j];
+    for (int j = 0; full && s->correlated && j < q; j++)
+      v += s->J[i * q + j] * (Y[j].v - s->y_op[j]);
+    s->xp[i] = v;
+  }
+  for (int i = 0; i < n; i++)
+    if (!isfinite(s->xp[i])) {
+      kalman_reset_estimate(s);
+      return 0;
+    }
+  return 1;
+}
+
 /* steady_state with every input and measurement usable and within the gate, the common case:
  * the same arithmetic as kalman_step's general path without its bookkeeping. 0: not this
  * case (nothing changed), the general path runs. */
@@ -319,17 +342,7 @@ static int steady_scan(kalman_state *s, const fdi_io *io) {
   }
   for (int i = 0; i < q * q; i++) fdi_set(&io->out[OUT_S][i], s->S[i], in_q);
   fdi_set(&io->out[OUT_NIS][0], nis, x_q);
-  for (int i = 0; i < n; i++) {
-    double v = 0.0;
-    for (int k = 0; k < n; k++) v += s->Af[i * n + k] * x[k];
-    for (int j = 0; j < m; j++) v += s->Bf[i * m + j] * u[j];
-    for (int j = 0; s->correlated && j < q; j++) v += s->J[i * q + j] * (Y[j].v - s->y_op[j]);
-    if (!isfinite(v)) { /* an absurd input: start again (the general path's rule) */
-      kalman_reset_estimate(s);
-      return 1;
-    }
-    s->xp[i] = v;
-  }
+  predict_state(s, x, u, Y, 1);
   return 1;
 }
 
@@ -481,35 +494,20 @@ static void kalman_step(void *state, const fdi_io *io) {
     kalman_reset_estimate(s);
     return;
   }
-  /* the prediction for the next scan; with correlated noise and the whole measurement, by the
-   * decorrelated model (A - J C, B - J D, J y, Q'), else by the model itself */
+  /* the prediction for the next scan: by the decorrelated model with the whole measurement
+   * (predict_state), and P- = A P A' + Q (Q' then), its upper triangle mirrored */
   int full = nu == q && update;
-  const double *Ap = full ? s->Af : s->A, *Bp = full ? s->Bf : s->B, *Qp = full ? s->Qf : s->Q;
-  for (int i = 0; i < n; i++) {
-    double v = 0.0;
-    for (int k = 0; k < n; k++) v += Ap[i * n + k] * x[k];
-    for (int j = 0; j < m; j++) v += Bp[i * m + j] * s->u[j];
-    for (int j = 0; full && s->correlated && j < q; j++)
-      v += s->J[i * q + j] * (Y[j].v - s->y_op[j]);
-    s->xp[i] = v;
-  }
-  if (!s->steady) { /* P- = A P A' + Q, its upper triangle mirrored */
-    double *AP = s->w.AP;
-    fdi_mat_mul(Ap, P, AP, n, n, n);
-    for (int i = 0; i < n; i++)
-      for (int j = i; j < n; j++) {
-        double v = Qp[i * n + j];
-        for (int k = 0; k < n; k++) v += AP[i * n + k] * Ap[j * n + k];
-        s->Pp[i * n + j] = s->Pp[j * n + i] = v;
-      }
-  }
-  /* a state gone non-finite (an absurd input) would poison every later scan: start again */
+  if (!predict_state(s, x, s->u, Y, full) || s->steady) return;
+  const double *Ap = full ? s->Af : s->A, *Qp = full ? s->Qf : s->Q;
+  double *AP = s->w.AP;
+  fdi_mat_mul(Ap, P, AP, n, n, n);
   for (int i = 0; i < n; i++)
-    if (!isfinite(s->xp[i])) {
-      kalman_reset_estimate(s);
-      break;
+    for (int j = i; j < n; j++) {
+      double v = Qp[i * n + j];
+      for (int k = 0; k < n; k++) v += AP[i * n + k] * Ap[j * n + k];
+      s->Pp[i * n + j] = s->Pp[j * n + i] = v;
     }
-  for (int i = 0; i < n * n && !s->steady; i++)
+  for (int i = 0; i < n * n; i++) /* an absurd input would poison every later scan */
     if (!isfinite(s->Pp[i])) {
       kalman_reset_estimate(s);
       break;

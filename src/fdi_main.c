@@ -231,7 +231,7 @@ done:
   return rc;
 }
 
-static int cmd_blocks(int argc, char **argv) {
+static fdi_exit cmd_blocks(int argc, char **argv) {
   blocks_opts o = {0};
   return cli_main(&blocks_spec, argc, argv, &o, run_blocks);
 }
@@ -286,7 +286,7 @@ static fdi_exit run_check(void *opts, char **args, int n_args) {
   return FDI_EXIT_OK;
 }
 
-static int cmd_check(int argc, char **argv) {
+static fdi_exit cmd_check(int argc, char **argv) {
   check_opts o = {0};
   return cli_main(&check_spec, argc, argv, &o, run_check);
 }
@@ -345,7 +345,7 @@ static const cli_spec sim_spec = {
 
 static fdi_exit run_sim(void *opts, char **args, int n_args);
 
-static int cmd_sim(int argc, char **argv) {
+static fdi_exit cmd_sim(int argc, char **argv) {
   sim_opts o = {.onset = NAN};
   return cli_main(&sim_spec, argc, argv, &o, run_sim);
 }
@@ -549,7 +549,7 @@ static const cli_spec linearize_spec = {
 
 static fdi_exit run_linearize(void *opts, char **args, int n_args);
 
-static int cmd_linearize(int argc, char **argv) {
+static fdi_exit cmd_linearize(int argc, char **argv) {
   linearize_opts o = {0};
   return cli_main(&linearize_spec, argc, argv, &o, run_linearize);
 }
@@ -851,7 +851,7 @@ done:
   return rc;
 }
 
-static int cmd_live(int argc, char **argv, int is_plant) {
+static fdi_exit cmd_live(int argc, char **argv, int is_plant) {
   /* the view is the diagram's; a plant shows it only when asked (two on one terminal clash) */
   live_opts o = {
       .lo = {.speed = 1.0, .view = is_plant ? 0 : -1}, .is_plant = is_plant, .period = 1.0};
@@ -942,7 +942,7 @@ static fdi_exit run_alarm(void *opts, char **args, int n_args) {
                   err);
 }
 
-static int cmd_alarm(int argc, char **argv) {
+static fdi_exit cmd_alarm(int argc, char **argv) {
   alarm_opts o = {0};
   return cli_main(&alarm_spec, argc, argv, &o, run_alarm);
 }
@@ -961,7 +961,7 @@ static const cli_spec keygen_spec = {
     .max_args = -1,
 };
 
-static int cmd_keygen(int argc, char **argv) {
+static fdi_exit cmd_keygen(int argc, char **argv) {
   char **args, err[FDI_ERR_LEN];
   int n_args;
   fdi_exit rc;
@@ -1045,25 +1045,21 @@ static fdi_exit run_mc(void *opts, char **args, int n_args) {
   return fdi_mc_main(&o->mc);
 }
 
-static int cmd_mc(int argc, char **argv) {
+static fdi_exit cmd_mc(int argc, char **argv) {
   mc_opts o = {0};
   return cli_main(&mc_spec, argc, argv, &o, run_mc);
 }
 
-static int cmd_plant(int argc, char **argv) { return cmd_live(argc, argv, 1); }
-static int cmd_run(int argc, char **argv) { return cmd_live(argc, argv, 0); }
+static fdi_exit cmd_plant(int argc, char **argv) { return cmd_live(argc, argv, 1); }
+static fdi_exit cmd_run(int argc, char **argv) { return cmd_live(argc, argv, 0); }
 
 /* ---- main ----------------------------------------------------------------------------------- */
 
 typedef struct {
   const char *name;
-  int (*run)(int, char **);
+  fdi_exit (*run)(int, char **);
   const cli_spec *spec; /* its usage: fdi help NAME, the man page */
 } command;
-
-static int cmd_identify(int argc, char **argv) { return fdi_identify_main(argc, argv); }
-static int cmd_fmea(int argc, char **argv) { return fdi_fmea_main(argc, argv); }
-static int cmd_tree(int argc, char **argv) { return fdi_tree_main(argc, argv); }
 
 static const command commands[] = {
     {"blocks", cmd_blocks, &blocks_spec},
@@ -1075,9 +1071,9 @@ static const command commands[] = {
     {"alarm", cmd_alarm, &alarm_spec},
     {"keygen", cmd_keygen, &keygen_spec},
     {"mc", cmd_mc, &mc_spec},
-    {"identify", cmd_identify, &fdi_identify_ts_spec},
-    {"fmea", cmd_fmea, &fdi_fmea_spec},
-    {"tree", cmd_tree, &fdi_tree_spec},
+    {"identify", fdi_identify_main, &fdi_identify_ts_spec},
+    {"fmea", fdi_fmea_main, &fdi_fmea_spec},
+    {"tree", fdi_tree_main, &fdi_tree_spec},
 };
 
 static const char *command_at(const void *ctx, int i) {

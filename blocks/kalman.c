@@ -46,7 +46,14 @@ enum {
   P_GAIN,
   P_CROSS
 };
-enum { MAX = FDI_LINALG_MAX };
+enum { MAX = FDI_LINALG_MAX, SM = 4 /* small_scan's bound on n and p */ };
+/* small_scan inlined into each size it is instantiated for (below): a hint where the compiler
+ * takes one, plain static elsewhere */
+#if defined(__GNUC__)
+#define FDI_KALMAN_INLINE inline __attribute__((always_inline))
+#else
+#define FDI_KALMAN_INLINE inline
+#endif
 enum { IN_U, IN_Y };
 #define GATE 1e6 /* innovations beyond GATE standard deviations are not used (below) */
 enum { OUT_X, OUT_YHAT, OUT_E, OUT_S, OUT_Z, OUT_NIS };
@@ -123,7 +130,12 @@ typedef struct {
   /* correlated noise (cross = E[w v']): the filter predicts with A - J C, B - J D, J y and
    * Q - J cross', J = cross R^-1; without it these are A, B, 0 and Q */
   double Af[MAX * MAX], Bf[MAX * MAX], Qf[MAX * MAX], J[MAX * MAX];
-  int correlated;   /* cross given: J != 0 */
+  int correlated; /* cross given: J != 0 */
+  int small;      /* n, p <= SM: small_scan with the model below */
+  struct {
+    double A[SM][SM], C[SM][SM], J[SM][SM], Q[SM][SM], R[SM][SM], K[SM][SM], Li[SM][SM];
+    double B[SM][MAX], D[SM][MAX];
+  } sm;
   double gate[MAX]; /* steady_state: GATE sqrt(S_ii), the largest innovation used */
   /* the scan's work space (here, not on the stack: a controller's stack is small) */
   struct {
@@ -132,7 +144,6 @@ typedef struct {
   } w;
 } kalman_state;
 
-/* A matrix parameter of rows x cols, row-major; the empty one (one 0) when allowed. */
 /* steady_state: K = P C' S^-1 with S = C P C' + R for the a priori P. */
 static int gain_from(kalman_state *s, const double *P) {
   int n = s->n, p = s->p;
@@ -178,7 +189,6 @@ static fdi_status given_gain(kalman_state *s, fdi_init_ctx *ctx) {
   return FDI_OK;
 }
 
-/* Back to the first prediction x0, P0 (keeping the last good input). */
 /* cross = E[w v'] given: w = J v + w' with J = cross R^-1 and w' uncorrelated with v, so the
  * filter predicts with A - J C, B - J D and the measured J y, and Q' = Q - J cross'. */
 static fdi_status correlated_noise(kalman_state *s, fdi_init_ctx *ctx) {
@@ -222,6 +232,7 @@ static fdi_status correlated_noise(kalman_state *s, fdi_init_ctx *ctx) {
   return FDI_OK;
 }
 
+/* Back to the first prediction x0, P0 (keeping the last good input). */
 static void kalman_reset_estimate(kalman_state *s) {
   memcpy(s->xp, s->x0, sizeof s->xp);
   memcpy(s->Pp, s->P0, sizeof s->Pp);
@@ -231,6 +242,225 @@ static void kalman_reset(void *state) {
   kalman_state *s = state;
   kalman_reset_estimate(s);
   memset(s->u, 0, sizeof s->u);
+}
+
+/* The fixed-size scan, for n and p up to SM: the model in SM x SM arrays (a constant stride),
+ * and small_scan_at instantiates the scan for the common sizes with n and p as constants, so the
+ * compiler unrolls every loop. It covers the common scan (every input and measurement usable,
+ * none gated, S positive definite) and returns 0, having changed nothing, for any other:
+ * kalman_step's general path then runs, with the same arithmetic. */
+static void small_model(kalman_state *s) {
+  int n = s->n, m = s->m, q = s->p;
+  s->small = n <= SM && q <= SM;
+  if (!s->small) return;
+  memset(&s->sm, 0, sizeof s->sm);
+  for (int i = 0; i < n; i++) {
+    for (int k = 0; k < n; k++) s->sm.A[i][k] = s->Af[i * n + k], s->sm.Q[i][k] = s->Qf[i * n + k];
+    for (int j = 0; j < m; j++) s->sm.B[i][j] = s->Bf[i * m + j];
+    for (int j = 0; j < q; j++) s->sm.J[i][j] = s->J[i * q + j], s->sm.K[i][j] = s->K[i * q + j];
+  }
+  for (int i = 0; i < q; i++) {
+    for (int k = 0; k < n; k++) s->sm.C[i][k] = s->C[i * n + k];
+    for (int j = 0; j < m; j++) s->sm.D[i][j] = s->D[i * m + j];
+    for (int j = 0; j < q; j++) s->sm.R[i][j] = s->R[i * q + j];
+  }
+  if (s->steady) { /* Li = L^-1, column by column, so that z = Li e is one product */
+    for (int j = 0; j < q; j++) {
+      double c[MAX] = {0};
+      c[j] = 1.0;
+      fdi_chol_forward(s->L, c, q);
+      for (int i = 0; i < q; i++) s->sm.Li[i][j] = c[i];
+    }
+  }
+}
+
+/* L L' = S over the first Q rows; 0 when S is not positive definite (the rule of fdi_chol). */
+static FDI_KALMAN_INLINE int small_chol(double S[SM][SM], double L[SM][SM], const int Q) {
+  for (int i = 0; i < Q; i++)
+    for (int k = 0; k <= i; k++) {
+      double sum = S[i][k];
+      for (int j = 0; j < k; j++) sum -= L[i][j] * L[k][j];
+      if (k == i) {
+        if (!(sum > 1e-14 * fabs(S[i][i])) || !(sum > 0.0)) return 0;
+        L[i][i] = sqrt(sum);
+      } else {
+        L[i][k] = sum / L[k][k];
+      }
+    }
+  return 1;
+}
+
+/* The scan at N states and Q outputs (constants where small_scan_at instantiates it). */
+static FDI_KALMAN_INLINE int small_scan(kalman_state *s, const fdi_io *io, const int N,
+                                        const int Q) {
+  const int m = s->m, steady = s->steady, correlated = s->correlated;
+  const fdi_signal *U = io->in[IN_U], *Y = io->in[IN_Y];
+  double u[MAX], dy[SM], yhat[SM], e[SM], x[SM], z[SM], L[SM][SM], Ld[SM] = {0};
+  double P[SM][SM] = {{0}}, S[SM][SM], CP[SM][SM], K[SM][SM];
+  uint8_t in_q = FDI_GOOD, y_q = FDI_GOOD;
+  for (int j = 0; j < m; j++) u[j] = s->u[j];
+  if (io->in_connected[IN_U])
+    for (int j = 0; j < m; j++) {
+      if (!fdi_usable(&U[j])) return 0;
+      u[j] = U[j].v - s->u_op[j];
+      in_q = fdi_worst(in_q, U[j].q);
+    }
+  for (int i = 0; i < Q; i++) {
+    if (!fdi_usable(&Y[i])) return 0;
+    dy[i] = Y[i].v - s->y_op[i];
+    y_q = fdi_worst(y_q, Y[i].q);
+  }
+  const double *xp = s->xp;
+  for (int i = 0; i < Q; i++) { /* e = (Y - y_op) - (C x- + D u) */
+    double v = 0.0;
+    for (int k = 0; k < N; k++) v += s->sm.C[i][k] * xp[k];
+    for (int j = 0; j < m; j++) v += s->sm.D[i][j] * u[j];
+    yhat[i] = v, e[i] = dy[i] - v;
+  }
+  if (steady) {
+    for (int i = 0; i < Q; i++)
+      if (!(fabs(e[i]) <= s->gate[i])) return 0;
+    for (int i = 0; i < N; i++)
+      for (int a = 0; a < Q; a++) K[i][a] = s->sm.K[i][a];
+  } else {
+    for (int i = 0; i < N; i++)
+      for (int k = 0; k < N; k++) P[i][k] = s->Pp[i * N + k];
+    for (int i = 0; i < Q; i++) /* S = C P- C' + R */
+      for (int k = 0; k < N; k++) {
+        double v = 0.0;
+        for (int j = 0; j < N; j++) v += s->sm.C[i][j] * P[j][k];
+        CP[i][k] = v;
+      }
+    for (int i = 0; i < Q; i++)
+      for (int k = i; k < Q; k++) {
+        double v = s->sm.R[i][k];
+        for (int j = 0; j < N; j++) v += CP[i][j] * s->sm.C[k][j];
+        S[i][k] = S[k][i] = v;
+      }
+    for (int i = 0; i < Q; i++)
+      if (!(fabs(e[i]) <= GATE * sqrt(S[i][i]))) return 0;
+    if (!small_chol(S, L, Q)) return 0;
+    for (int a = 0; a < Q; a++) Ld[a] = 1.0 / L[a][a];
+    for (int i = 0; i < N; i++) { /* row i of K = S^-1 (column i of C P-) */
+      double r[SM];
+      for (int a = 0; a < Q; a++) {
+        double v = CP[a][i];
+        for (int b = 0; b < a; b++) v -= L[a][b] * r[b];
+        r[a] = v * Ld[a];
+      }
+      for (int a = Q - 1; a >= 0; a--) {
+        double v = r[a];
+        for (int b = a + 1; b < Q; b++) v -= L[b][a] * r[b];
+        r[a] = v * Ld[a];
+      }
+      for (int a = 0; a < Q; a++) K[i][a] = r[a];
+    }
+  }
+  for (int i = 0; i < N; i++) {
+    double v = xp[i];
+    for (int a = 0; a < Q; a++) v += K[i][a] * e[a];
+    x[i] = v;
+  }
+  if (steady) {
+    for (int i = 0; i < Q; i++) {
+      double v = 0.0;
+      for (int a = 0; a <= i; a++) v += s->sm.Li[i][a] * e[a];
+      z[i] = v;
+    }
+  } else {
+    for (int a = 0; a < Q; a++) {
+      double v = e[a];
+      for (int b = 0; b < a; b++) v -= L[a][b] * z[b];
+      z[a] = v * Ld[a];
+    }
+    /* the Joseph form as in the general path: T = P- - K C P-, G = K R - T C', P = T + G K' */
+    double T[SM][SM], G[SM][SM];
+    for (int i = 0; i < N; i++)
+      for (int k = 0; k < N; k++) {
+        double v = P[i][k];
+        for (int a = 0; a < Q; a++) v -= K[i][a] * CP[a][k];
+        T[i][k] = v;
+      }
+    for (int i = 0; i < N; i++)
+      for (int a = 0; a < Q; a++) {
+        double tc = 0.0, kr = 0.0;
+        for (int k = 0; k < N; k++) tc += T[i][k] * s->sm.C[a][k];
+        for (int b = 0; b < Q; b++) kr += K[i][b] * s->sm.R[b][a];
+        G[i][a] = kr - tc;
+      }
+    for (int i = 0; i < N; i++)
+      for (int j = i; j < N; j++) {
+        double gi = 0.0, gj = 0.0;
+        for (int a = 0; a < Q; a++) gi += G[i][a] * K[j][a], gj += G[j][a] * K[i][a];
+        P[i][j] = P[j][i] = 0.5 * (T[i][j] + gi + T[j][i] + gj);
+      }
+  }
+  /* the prediction for the next scan, by the decorrelated model with the measurement */
+  double xn[SM], Pn[SM][SM], AP[SM][SM];
+  int finite = 1;
+  for (int i = 0; i < N; i++) {
+    double v = 0.0;
+    for (int k = 0; k < N; k++) v += s->sm.A[i][k] * x[k];
+    for (int k = 0; correlated && k < Q; k++) v += s->sm.J[i][k] * dy[k];
+    for (int j = 0; j < m; j++) v += s->sm.B[i][j] * u[j];
+    xn[i] = v;
+    finite &= isfinite(v);
+  }
+  if (!steady) {
+    for (int i = 0; i < N; i++)
+      for (int k = 0; k < N; k++) {
+        double v = 0.0;
+        for (int j = 0; j < N; j++) v += s->sm.A[i][j] * P[j][k];
+        AP[i][k] = v;
+      }
+    for (int i = 0; i < N; i++)
+      for (int j = i; j < N; j++) {
+        double v = s->sm.Q[i][j];
+        for (int k = 0; k < N; k++) v += AP[i][k] * s->sm.A[j][k];
+        Pn[i][j] = Pn[j][i] = v;
+        finite &= isfinite(v);
+      }
+  }
+  /* outputs */
+  uint8_t x_q = fdi_worst(in_q, y_q);
+  double nis = 0.0;
+  for (int i = 0; i < N; i++) fdi_set(&io->out[OUT_X][i], x[i], x_q);
+  for (int i = 0; i < Q; i++) {
+    nis += z[i] * z[i];
+    fdi_set(&io->out[OUT_YHAT][i], s->y_op[i] + yhat[i], in_q);
+    fdi_set(&io->out[OUT_E][i], e[i], fdi_worst(in_q, Y[i].q));
+    fdi_set(&io->out[OUT_Z][i], z[i], fdi_worst(in_q, Y[i].q));
+  }
+  for (int i = 0; i < Q; i++)
+    for (int k = 0; k < Q; k++)
+      fdi_set(&io->out[OUT_S][i * Q + k], steady ? s->S[i * Q + k] : S[i][k], in_q);
+  fdi_set(&io->out[OUT_NIS][0], nis, x_q);
+  for (int j = 0; j < m; j++) s->u[j] = u[j];
+  if (!finite) { /* an absurd input would poison every later scan: start again from x0, P0 */
+    kalman_reset_estimate(s);
+    return 1;
+  }
+  for (int i = 0; i < N; i++) s->xp[i] = xn[i];
+  if (!steady)
+    for (int i = 0; i < N; i++)
+      for (int k = 0; k < N; k++) s->Pp[i * N + k] = Pn[i][k];
+  return 1;
+}
+
+/* small_scan with n and p as constants, so that every loop is unrolled, for the common sizes;
+ * the others with them as variables. */
+static int small_scan_at(kalman_state *s, const fdi_io *io) {
+  switch (s->n * SM + s->p) {
+  case 1 * SM + 1: return small_scan(s, io, 1, 1);
+  case 2 * SM + 1: return small_scan(s, io, 2, 1);
+  case 2 * SM + 2: return small_scan(s, io, 2, 2);
+  case 3 * SM + 1: return small_scan(s, io, 3, 1);
+  case 3 * SM + 2: return small_scan(s, io, 3, 2);
+  case 3 * SM + 3: return small_scan(s, io, 3, 3);
+  case 4 * SM + 1: return small_scan(s, io, 4, 1);
+  case 4 * SM + 2: return small_scan(s, io, 4, 2);
+  default: return small_scan(s, io, s->n, s->p);
+  }
 }
 
 static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
@@ -272,6 +502,7 @@ static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_GAIN, "is for mode = \"steady_state\"");
   }
   for (int i = 0; i < s->p; i++) s->gate[i] = GATE * sqrt(s->S[i * s->p + i]);
+  small_model(s);
   kalman_reset(s);
   return FDI_OK;
 }
@@ -299,56 +530,9 @@ static int predict_state(kalman_state *s, const double *x, const double *u, cons
   return 1;
 }
 
-/* steady_state with every input and measurement usable and within the gate, the common case:
- * the same arithmetic as kalman_step's general path without its bookkeeping. 0: not this
- * case (nothing changed), the general path runs. */
-static int steady_scan(kalman_state *s, const fdi_io *io) {
-  int n = s->n, m = s->m, q = s->p;
-  const fdi_signal *U = io->in[IN_U], *Y = io->in[IN_Y];
-  double u[MAX], e[MAX], yhat[MAX], x[MAX], z[MAX];
-  uint8_t in_q = FDI_GOOD, y_q = FDI_GOOD;
-  memcpy(u, s->u, (size_t)m * sizeof *u);
-  if (io->in_connected[IN_U])
-    for (int j = 0; j < m; j++) {
-      if (!fdi_usable(&U[j])) return 0;
-      u[j] = U[j].v - s->u_op[j];
-      in_q = fdi_worst(in_q, U[j].q);
-    }
-  for (int i = 0; i < q; i++) {
-    if (!fdi_usable(&Y[i])) return 0;
-    double y = s->y_op[i];
-    for (int k = 0; k < n; k++) y += s->C[i * n + k] * s->xp[k];
-    for (int j = 0; j < m; j++) y += s->D[i * m + j] * u[j];
-    yhat[i] = y, e[i] = Y[i].v - y;
-    if (!(fabs(e[i]) <= s->gate[i])) return 0;
-    y_q = fdi_worst(y_q, Y[i].q);
-  }
-  memcpy(s->u, u, (size_t)m * sizeof *u);
-  for (int i = 0; i < n; i++) {
-    double v = s->xp[i];
-    for (int a = 0; a < q; a++) v += s->K[i * q + a] * e[a];
-    x[i] = v;
-  }
-  memcpy(z, e, (size_t)q * sizeof *z);
-  fdi_chol_forward(s->L, z, q);
-  double nis = 0.0;
-  uint8_t x_q = fdi_worst(in_q, y_q);
-  for (int i = 0; i < n; i++) fdi_set(&io->out[OUT_X][i], x[i], x_q);
-  for (int i = 0; i < q; i++) {
-    nis += z[i] * z[i];
-    fdi_set(&io->out[OUT_YHAT][i], yhat[i], in_q);
-    fdi_set(&io->out[OUT_E][i], e[i], fdi_worst(in_q, Y[i].q));
-    fdi_set(&io->out[OUT_Z][i], z[i], fdi_worst(in_q, Y[i].q));
-  }
-  for (int i = 0; i < q * q; i++) fdi_set(&io->out[OUT_S][i], s->S[i], in_q);
-  fdi_set(&io->out[OUT_NIS][0], nis, x_q);
-  predict_state(s, x, u, Y, 1);
-  return 1;
-}
-
 static void kalman_step(void *state, const fdi_io *io) {
   kalman_state *s = state;
-  if (s->steady && steady_scan(s, io)) return;
+  if (s->small && small_scan_at(s, io)) return;
   int n = s->n, m = s->m, q = s->p;
   const fdi_signal *U = io->in[IN_U], *Y = io->in[IN_Y];
   uint8_t in_q = FDI_GOOD;

@@ -209,6 +209,66 @@ static void test_steady_state_is_the_limit_of_the_time_varying_filter(void **sta
   for (int i = 0; i < 4; i++) assert_near(S2[i], S[i], 1e-9 * fabs(S[0]));
 }
 
+/* The block computes by one of three paths: the size instantiated with constants (3 states,
+ * 2 outputs), the fixed-size one with the sizes as variables (4 states, 3 outputs) and the
+ * general one (5 states). The 3-state filter with extra states that nothing drives and only an
+ * extra output sees is the same filter on the first three states (P stays block-diagonal, so
+ * their gains are zero): the three paths must agree, in both modes, with noise (cross) too. */
+static void test_its_three_paths_agree(void **state) {
+  (void)state;
+  const char *a4 = "A = [0.8, 0.2, 0.0, 0.0,  -0.1, 0.9, 0.1, 0.0,  0.0, 0.05, 0.95, 0.0,  0.0, "
+                   "0.0, 0.0, 0.5]; B = [1.0, 0.0, 0.5, 0.0]; C = [1.0, 0.0, 0.0, 0.0,  0.0, "
+                   "0.0, 1.0, 0.0,  0.0, 0.0, 0.0, 1.0]; Q = [0.1, 0.2, 0.05, 0.0]; R = [0.5, 0.3, "
+                   "0.7]; P0 = [2.0, 2.0, 2.0, 1.5]; cross = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, "
+                   "0.02, 0.0, 0.0, 0.0, 0.0];";
+  const char *a5 = "A = [0.8, 0.2, 0.0, 0.0, 0.0,  -0.1, 0.9, 0.1, 0.0, 0.0,  0.0, 0.05, 0.95, "
+                   "0.0, 0.0,  0.0, 0.0, 0.0, 0.5, 0.1,  0.0, 0.0, 0.0, 0.0, 0.3]; B = [1.0, 0.0, "
+                   "0.5, 0.0, 0.0]; C = [1.0, 0.0, 0.0, 0.0, 0.0,  0.0, 0.0, 1.0, 0.0, 0.0]; "
+                   "Q = [0.1, 0.2, 0.05, 0.0, 0.0]; R = [0.5, 0.3]; P0 = [2.0, 2.0, 2.0, 1.0, "
+                   "3.0]; cross = [0.05, 0.0, 0.0, 0.0, 0.0, 0.02, 0.0, 0.0, 0.0, 0.0];";
+  const char *a3 = "A = [0.8, 0.2, 0.0, -0.1, 0.9, 0.1, 0.0, 0.05, 0.95]; B = [1.0, 0.0, 0.5]; "
+                   "C = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]; Q = [0.1, 0.2, 0.05]; R = [0.5, 0.3]; "
+                   "P0 = 2.0; cross = [0.05, 0.0, 0.0, 0.0, 0.0, 0.02];";
+  for (int steady = 0; steady < 2; steady++) {
+    const char *mode = steady ? "mode = \"steady_state\";" : "mode = \"time_varying\";";
+    char p3[1024], p4[1024], p5[1024];
+    snprintf(p3, sizeof p3, "states = 3; inputs = 1; %s %s", a3, mode);
+    snprintf(p4, sizeof p4, "states = 4; inputs = 1; %s %s", a4, mode);
+    snprintf(p5, sizeof p5, "states = 5; inputs = 1; %s %s", a5, mode);
+    fdi_engine *e[3] = {load_filter(p3, 2), load_filter(p4, 3), load_filter(p5, 2)};
+    double x[3] = {1.0, -2.0, 0.5}, worst = 0.0, largest = 0.0;
+    fdi_rng rng;
+    fdi_rng_seed(&rng, 11);
+    for (int k = 0; k < 300; k++) {
+      double u = sin(0.05 * k), y[2];
+      plant_step(x, u, &rng, y);
+      for (int f = 0; f < 3; f++) {
+        put(e[f], "u.OUT", u, FDI_GOOD);
+        put(e[f], "y.OUT[0]", y[0], FDI_GOOD);
+        put(e[f], "y.OUT[1]", y[1], FDI_GOOD);
+        if (f == 1) put(e[f], "y.OUT[2]", cos(0.3 * k), FDI_GOOD);
+        assert_int_equal(fdi_engine_tick(e[f]), FDI_OK);
+      }
+      for (int i = 0; i < 3; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "kf.X[%d]", i);
+        double ref = value_of(e[0], name);
+        largest = fmax(largest, fabs(ref));
+        for (int f = 1; f < 3; f++) worst = fmax(worst, fabs(value_of(e[f], name) - ref));
+      }
+      for (int i = 0; i < 2; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "kf.Z[%d]", i);
+        for (int f = 1; f < 3; f++)
+          worst = fmax(worst, fabs(value_of(e[f], name) - value_of(e[0], name)));
+      }
+    }
+    assert_true(largest > 1.0); /* the estimates moved */
+    assert_true(worst < 1e-9);
+    for (int f = 0; f < 3; f++) fdi_engine_free(e[f]);
+  }
+}
+
 /* Correlated noise, E[w v] = c: the filter is the one for the decorrelated model a' = a - c / r,
  * q' = q - c^2 / r, whose Riccati equation has the scalar closed form; and fault-free its
  * innovations on data with that correlation are white with the S it reports. */
@@ -497,6 +557,7 @@ int main(void) {
       cmocka_unit_test(test_scalar_steady_state_is_the_closed_form),
       cmocka_unit_test(test_time_varying_agrees_with_the_textbook_recursion),
       cmocka_unit_test(test_steady_state_is_the_limit_of_the_time_varying_filter),
+      cmocka_unit_test(test_its_three_paths_agree),
       cmocka_unit_test(test_correlated_noise_is_the_decorrelated_filter),
       cmocka_unit_test(test_parity_observer_form_is_the_kalman_predictor),
       cmocka_unit_test(test_fault_free_innovations_are_white_with_covariance_s),

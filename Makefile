@@ -71,7 +71,7 @@ SHARED_LIB := $(BUILD)/libfdi.so
 FDI := $(BUILD)/fdi
 PUBLIC_LINK_CHECK := $(BUILD)/fdi-public-api
 
-.PHONY: all deps test check valgrind bench run spy demo study docs plots format format-check install clean lcm-bindings fuzz
+.PHONY: all deps test check valgrind bench run spy demo study fuzzy-search docs plots format format-check install clean lcm-bindings fuzz
 
 all: $(STATIC_LIB) $(SHARED_LIB) $(SIM_LIB) $(SIM_SHARED) $(LCM_LIB) $(LCM_SHARED) $(FDI) $(PUBLIC_LINK_CHECK) $(MAN_PAGE) $(TEST_BIN) $(PLUGIN_SO) $(EXAMPLE_BIN) lcm-bindings
 
@@ -307,6 +307,12 @@ study: $(FDI)
 	  --ylabel "e1 = y1 - yhat1 (mm)" --ylabel "r'1 = 1 - lambda1" \
 	  --ylabel "CUSUM / h" --title "h1 residuals, -4 mm bias from sample 10 (seed 1) and fault-free"
 	@echo "wrote docs/results.md and docs/images/study_residuals.png"
+
+# Seed 000's fuzzy column: the search of the set-ups the paper leaves open (about 10 minutes on
+# 2 cores), docs/results-fuzzy-search.md from it.
+fuzzy-search: $(FDI)
+	scripts/fuzzy_search.py $(FDI) > $(BUILD)/results-fuzzy-search.md
+	mv $(BUILD)/results-fuzzy-search.md docs/results-fuzzy-search.md
 
 # The figures in docs/ (matplotlib).
 plots: $(FDI)

@@ -77,11 +77,16 @@ enum {
   P_SIGN,
   P_WINDOW,
   P_LSTART,
+  P_ETA_UNIT,
+  P_CALIB,
+  P_NOISE_RATE,
   P_MODE, /* and on: the observer switch, per output */
   N_PARAMS = P_MODE + FDI_OBSERVER_SWITCH_N_PARAMS
 };
 
 static const char *const forgetting[] = {"constant", "exponential", "fuzzy", 0};
+static const char *const eta_units[] = {"absolute", "noise", 0};
+#define NOISE_GATE 4.0 /* noise_rate: a d_eps beyond 4 sigma is a change, not noise */
 enum { F_CONST, F_EXP, F_FUZZY };
 static const double one_delay[] = {1.0}, zero[] = {0.0}, one[] = {1.0};
 
@@ -167,6 +172,17 @@ static const fdi_param_desc params[N_PARAMS] = {
                    "exponential and fuzzy: lambda(0) (0: lambda0); exponential then rises as 1 - "
                    "(1 - lambda(0)) lambda0^k",
                    .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0.0, .max = 1.0),
+    FDI_ENUM_PARAM(P_ETA_UNIT, "eta_unit", "absolute", eta_units,
+                   "fuzzy: eta_min and eta_max in the error's units (absolute), or in standard "
+                   "deviations of d_eps measured over the first `calibrate` samples (noise)"),
+    FDI_INT_PARAM(P_CALIB, "calibrate", 50,
+                  "fuzzy: samples of d_eps whose RMS is its noise (NOISE); eta_unit = noise holds "
+                  "lambda until then",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 2, .max = 1000000),
+    FDI_REAL_PARAM(P_NOISE_RATE, "noise_rate", 0.0,
+                   "fuzzy: after calibration, NOISE^2 follows d_eps^2 at this rate (samples within "
+                   "4 NOISE only; 0: held)",
+                   .limits = FDI_HAS_MIN | FDI_HAS_MAX | FDI_MAX_OPEN, .min = 0.0, .max = 1.0),
     FDI_OBSERVER_SWITCH_PARAMS(P_MODE),
 };
 
@@ -202,7 +218,11 @@ static const fdi_port_desc outputs[] = {
      .width_param = "outputs",
      .description = "trace of P (covariance wind-up shows here)"},
     FDI_OBSERVER_SWITCH_OUTPUTS_OF("outputs"),
+    {.name = "NOISE",
+     .width_param = "outputs",
+     .description = "fuzzy: the noise of d_eps (RMS; UNCERTAIN while calibrating)"},
 };
+enum { OUT_NOISE = 10 };
 
 typedef struct {
   int ny, nu, nyd, nud, cst, nth, forget, window, batch, batch_left, depth;
@@ -227,6 +247,9 @@ typedef struct {
   double last_reset;
   int batch_failed; /* the batch fit was singular: theta0 kept, outputs UNCERTAIN */
   fdi_observer_switch sw[MAX_Y];
+  /* the noise of d_eps per output: sum of squares and samples while calibrating, then its RMS */
+  int eta_noise, calib, noise_n[MAX_Y];
+  double noise_rate, noise_sum[MAX_Y], noise[MAX_Y];
 } rls_state;
 
 /* Doubles of extra memory: per output theta, theta0, U, D, errors, r; and R once. */
@@ -274,6 +297,7 @@ static void rls_reset(void *state) {
     reset_covariance(s, j);
     s->lambda[j] = s->forget != F_CONST && s->lambda_start > 0.0 ? s->lambda_start : s->lambda0;
     s->memo[j] = (fdi_fis_memo){.valid = 0};
+    s->noise_n[j] = 0, s->noise_sum[j] = s->noise[j] = 0.0;
   }
   memset(s->hy, 0, sizeof s->hy);
   memset(s->hu, 0, sizeof s->hu);
@@ -326,6 +350,9 @@ static fdi_status rls_init(void *state, fdi_init_ctx *ctx) {
   s->sign = p[P_SIGN].real >= 0.0 ? 1.0 : -1.0;
   s->window = (int)p[P_WINDOW].integer;
   s->batch = (int)p[P_BATCH].integer;
+  s->eta_noise = p[P_ETA_UNIT].integer == 1;
+  s->calib = (int)p[P_CALIB].integer;
+  s->noise_rate = p[P_NOISE_RATE].real;
   const int sized[] = {P_UMAX, P_YN};
   const int want[] = {s->nu, s->ny};
   for (int a = 0; a < 2; a++) {
@@ -509,6 +536,25 @@ static int update_channel(rls_state *s, int j, double e, double *restrict K) {
   return 1;
 }
 
+/* The noise of d_eps: the RMS of its first `calibrate` values (a calibration that saw no noise
+ * at all starts again: there is nothing to scale by), then, with noise_rate, an exponential
+ * mean of d_eps^2 over the samples within NOISE_GATE of it. 1 once calibrated. */
+static int measure_noise(rls_state *s, int j, double de) {
+  if (s->noise_n[j] < s->calib) {
+    s->noise_sum[j] += de * de;
+    if (++s->noise_n[j] < s->calib) return 0;
+    s->noise[j] = sqrt(s->noise_sum[j] / s->calib);
+    if (!(s->noise[j] > 0.0) || !isfinite(s->noise[j])) {
+      s->noise_n[j] = 0, s->noise_sum[j] = s->noise[j] = 0.0;
+      return 0;
+    }
+    return 1;
+  }
+  if (s->noise_rate > 0.0 && fabs(de) < NOISE_GATE * s->noise[j])
+    s->noise[j] = sqrt((1.0 - s->noise_rate) * s->noise[j] * s->noise[j] + s->noise_rate * de * de);
+  return 1;
+}
+
 static double next_lambda(rls_state *s, int j, double e) {
   double l = s->lambda[j];
   switch (s->forget) {
@@ -519,7 +565,13 @@ static double next_lambda(rls_state *s, int j, double e) {
     int N = s->window, pos = s->ecount % (N + 1);
     s->ering[j][pos] = e;
     double de = 0.0;
-    if (s->ecount >= N) de = s->sign * (e - s->ering[j][(pos + 1) % (N + 1)]) / N;
+    if (s->ecount >= N) {
+      de = s->sign * (e - s->ering[j][(pos + 1) % (N + 1)]) / N;
+      if (!measure_noise(s, j, de) && s->eta_noise) return l; /* calibrating: lambda held */
+    } else if (s->eta_noise) {
+      return l;
+    }
+    if (s->eta_noise) de /= s->noise[j];
     return fdi_fis_centroid_memo(&s->fis, &s->memo[j], de, l);
   }
   }
@@ -529,8 +581,10 @@ static double next_lambda(rls_state *s, int j, double e) {
 static void outputs_bad(const rls_state *s, const fdi_io *io) {
   for (int p = 0; p < 8; p++)
     for (int i = 0; i < io->out_width[p]; i++) io->out[p][i].q = FDI_BAD;
-  for (int j = 0; j < s->ny; j++)
+  for (int j = 0; j < s->ny; j++) {
     fdi_observer_switch_hold(&s->sw[j], &io->out[8][j], &io->out[9][j]);
+    io->out[OUT_NOISE][j].q = FDI_BAD;
+  }
 }
 
 static void rls_step(void *state, const fdi_io *io) {
@@ -604,8 +658,15 @@ static void rls_step(void *state, const fdi_io *io) {
       io->out[0][j] = (fdi_signal){.v = 0.0, .q = FDI_BAD};
       io->out[1][j] = (fdi_signal){.v = 0.0, .q = FDI_BAD};
     }
-    io->out[2][j] = (fdi_signal){.v = s->lambda[j], .q = q};
-    io->out[3][j] = (fdi_signal){.v = 1.0 - s->lambda[j], .q = q};
+    /* with eta in noise units, lambda means nothing until the noise is known */
+    int calibrating = s->noise_n[j] < s->calib;
+    uint8_t ql = s->eta_noise && calibrating ? fdi_worst(q, FDI_UNCERTAIN) : q;
+    io->out[2][j] = (fdi_signal){.v = s->lambda[j], .q = ql};
+    io->out[3][j] = (fdi_signal){.v = 1.0 - s->lambda[j], .q = ql};
+    if (s->forget == F_FUZZY)
+      io->out[OUT_NOISE][j] = (fdi_signal){.v = s->noise[j], .q = calibrating ? FDI_UNCERTAIN : q};
+    else
+      io->out[OUT_NOISE][j] = (fdi_signal){.v = 0.0, .q = FDI_BAD};
     io->out[5][j] = (fdi_signal){.v = m, .q = q};
     fdi_set(&io->out[6][j], s->trace[j], q);
   }

@@ -443,6 +443,76 @@ def gos_section(fdi, study_dir, w):
     w("  the observer without it.")
 
 
+def noise_section(fdi, study_dir, w):
+    """Section 4.4's question: the fuzzy test as the sensor noise changes, with the breakpoints
+    fixed in mm and set from the noise (rls eta_unit = noise)."""
+    study = os.path.join(study_dir, "three_tank_noise.study")
+    t0 = time.time()
+    table, runs = run_mc(fdi, study, [])
+    seconds = time.time() - t0
+    cells = {}  # (sigma, units, method) -> scenario/value -> [runs, detected, false alarms]
+    for r in runs:
+        sigma = float(r["setting"].split(" ")[0].split("=")[1])
+        units = "noise" if "eta_unit" in r["setting"] else "mm"
+        key = "none" if r["fault"] == "0" else (r["scenario"], abs(float(r["value"])))
+        c = cells.setdefault((sigma, units, r["method"]), {}).setdefault(key, [0, 0, 0])
+        c[0] += 1
+        c[1] += int(r["detected"])
+        c[2] += int(r["false_alarm"])
+    faults = [("bias", 4.0), ("bias", 6.0), ("bias", 8.0), ("calibration", 0.98),
+              ("calibration", 0.96)]
+
+    def rate(c, col):
+        return 100.0 * c[col] / c[0]
+
+    w("\n## The sensor noise changes: breakpoints fixed or set from the noise\n")
+    w("Seed 000's section 4.4 asks what the fuzzy test does when the noise changes, and its")
+    w("conclusion proposes eta_min and eta_max set from the sensor noise. The rls block's")
+    w("`eta_unit = \"noise\"` reads them in standard deviations of d_eps, its RMS over the first")
+    w("`calibrate` samples (here 50; lambda is held and UNCERTAIN until then; NOISE shows it), so")
+    w("the test stays where its false-alarm rate was set. `configs/study/three_tank_noise.study`")
+    w("(%.0f s): the shipped study with N(0, sigma^2) on every level sensor, sigma = 0.5 to 3 mm," % seconds)
+    w("each sigma twice: the shipped breakpoints in mm (1.25 and 4, tuned at 1 mm) and in noise units")
+    w("(1.5 and 4.7: the same at 1 mm, where d_eps's RMS is 0.85 mm); the fault from sample 60, after")
+    w("the calibration, 100 samples after it, so a fault-free run is watched for 160 samples.")
+    w("Detection in percent, the mean of the three sensors; the classical test (t = 5.5 mm) beside")
+    w("it on the same runs:\n")
+    w("| sigma (mm) | method | breakpoints | false alarms %% | %s | mean detected %% |" %
+      " | ".join(("bias %g" if k[0] == "bias" else "gamma %g") % k[1] for k in faults))
+    w("|---|---|---|---|%s---|" % ("---|" * len(faults)))
+    fa_of = {}
+    for (sigma, units, method) in sorted(cells, key=lambda k: (k[0], k[2], k[1])):
+        if method == "classical" and units == "noise":
+            continue  # the classical test does not read the breakpoints: the same runs twice
+        c = cells[(sigma, units, method)]
+        per = []
+        for f in faults:
+            hit = [v for k, v in c.items() if k == f]
+            per.append(rate(hit[0], 1) if hit else float("nan"))
+        det = [rate(v, 1) for k, v in c.items() if k != "none"]
+        fa_of[(sigma, units, method)] = rate(c["none"], 2)
+        w("| %g | %s | %s | %.0f | %s | %.1f |" % (
+            sigma, method, "-" if method == "classical" else ("noise units" if units == "noise"
+                                                               else "mm"),
+            rate(c["none"], 2), " | ".join("%.0f" % x for x in per), sum(det) / len(det)))
+    sigmas = sorted({k[0] for k in cells})
+    w("")
+    w("- Breakpoints in mm: false alarms %s %% at sigma = %s mm. In noise units: %s %%." % (
+        ", ".join("%.0f" % fa_of[(x, "mm", "fuzzy")] for x in sigmas),
+        ", ".join("%g" % x for x in sigmas),
+        ", ".join("%.0f" % fa_of[(x, "noise", "fuzzy")] for x in sigmas)))
+    w("  Set from the noise, the test keeps its false-alarm rate (within the 1-2 % a 50-sample")
+    w("  calibration's 10 % error on the RMS costs) while the noise grows six-fold; fixed in mm it")
+    w("  fires on the noise itself from 2 mm on, as the classical test with its fixed t does.")
+    w("- What a fault of a given size leaves to detect falls with the noise either way: the")
+    w("  detection rates at 2 and 3 mm are those of faults of 4-8 mm in 2-3 mm of noise, no longer")
+    w("  a tuning matter. Below the tuning noise (0.5 mm) the noise units gain most: the same")
+    w("  breakpoints in mm are too wide for the smaller d_eps.")
+    w("")
+    w("The grid as `fdi mc` prints it:\n")
+    w(table.strip())
+
+
 def main():
     fdi, study = sys.argv[1], sys.argv[2]
     t0 = time.time()
@@ -580,6 +650,7 @@ def main():
     parity_section(fdi, os.path.dirname(study), rows, w)
     kalman_section(fdi, os.path.dirname(study), w)
     gos_section(fdi, os.path.dirname(study), w)
+    noise_section(fdi, os.path.dirname(study), w)
     print("\n".join(out))
 
 

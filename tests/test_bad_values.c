@@ -48,6 +48,8 @@ static const struct {
     {"threshold", "method = \"cusum\"; learn = 0;"},
     {"threshold", "method = \"fixed\"; t = 0.5; n_on = 2;"},
     {"rls", "outputs = 1; inputs = 1; forgetting = \"fuzzy\"; batch = 20;"},
+    {"rls", "outputs = 1; inputs = 1; forgetting = \"fuzzy\"; eta_unit = \"noise\"; "
+            "calibrate = 10; noise_rate = 0.05;"},
     {"rls", "outputs = 1; inputs = 1; forgetting = \"constant\";"},
     {"kalman", "states = 2; outputs = 2; A = [0.9, 0.1, 0.0, 0.8]; B = [1.0, 0.5];"
                " C = [1.0, 0.0, 0.0, 1.0]; Q = 0.1; R = 1.0; mode = \"steady_state\";"},

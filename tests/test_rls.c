@@ -326,6 +326,118 @@ static void test_fuzzy_forgetting_tracks_a_jump_faster_than_constant(void **stat
   assert_true(2 * fuzzy <= constant); /* at least twice as fast */
 }
 
+/* ---- Breakpoints from the noise (eta_unit = noise) ----------------------------------------- */
+
+/* The two-output plant of settle_after_jump driven with noise of amplitude `noise`, every value
+ * multiplied by `scale`; per scan, LAMBDA[0], its quality, NOISE[0] and E[0]. */
+typedef struct {
+  double lambda, noise, e;
+  int q_lambda, q_noise, q_e;
+} rls_trace;
+
+static void run_scaled(const char *params, double scale, double noise, int n, rls_trace *t) {
+  fdi_engine *e = rls_engine(params);
+  unsigned long seed = 3;
+  double y[2] = {0.0, 0.0};
+  for (int k = 0; k < n; k++) {
+    double u = uniform(&seed) * 20.0;
+    fdi_engine_write(e, ref_of(e, "y.OUT[0]"), scale * y[0], FDI_GOOD);
+    fdi_engine_write(e, ref_of(e, "y.OUT[1]"), scale * y[1], FDI_GOOD);
+    fdi_engine_write(e, ref_of(e, "u.OUT"), scale * u, FDI_GOOD);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    fdi_signal l = fdi_engine_read(e, ref_of(e, "est.LAMBDA[0]"));
+    fdi_signal z = fdi_engine_read(e, ref_of(e, "est.NOISE[0]"));
+    fdi_signal r = fdi_engine_read(e, ref_of(e, "est.E[0]"));
+    t[k] = (rls_trace){l.v, z.v, r.v, l.q, z.q, r.q};
+    if (k == n / 2) y[0] += 3.0 * noise; /* a step the box must see */
+    double n0 = TA[0][0] * y[0] + TA[0][1] * y[1] + TB[0] * u + noise * uniform(&seed);
+    double n1 = TA[1][0] * y[0] + TA[1][1] * y[1] + TB[1] * u + noise * uniform(&seed);
+    y[0] = n0, y[1] = n1;
+  }
+  fdi_engine_free(e);
+}
+
+/* NOISE is the RMS of the first `calibrate` d_eps = (e(k) - e(k-N)) / N, computed here from the
+ * block's own E; lambda is held (UNCERTAIN) until then. */
+static void test_noise_is_the_rms_of_the_calibration_window(void **state) {
+  (void)state;
+  enum { K = 40, N = 3, SCANS = 300 };
+  char params[256];
+  snprintf(params, sizeof params,
+           "forgetting = \"fuzzy\"; G = 10.0; window = %d; eta_unit = \"noise\"; calibrate = %d;",
+           N, K);
+  static rls_trace t[SCANS];
+  run_scaled(params, 1.0, 0.1, SCANS, t);
+  double e[SCANS], sum = 0.0;
+  int n = 0, done = -1;
+  for (int k = 0; k < SCANS; k++)
+    if (t[k].q_e == FDI_GOOD) e[n++] = t[k].e;
+  for (int i = N; i < N + K; i++) sum += pow((e[i] - e[i - N]) / N, 2);
+  double rms = sqrt(sum / K);
+  for (int k = 0; k < SCANS && done < 0; k++)
+    if (t[k].q_noise == FDI_GOOD) done = k;
+  assert_true(done > 0);
+  assert_near(t[done].noise, rms, 1e-12 * rms);
+  assert_true(rms > 0.0);
+  for (int k = 0; k < done; k++) {
+    assert_int_equal(t[k].q_lambda, FDI_UNCERTAIN);
+    assert_near(t[k].lambda, 0.96, 0.0); /* lambda(0), held */
+  }
+  assert_int_equal(t[done].q_lambda, FDI_GOOD);
+  for (int k = done; k < SCANS; k++) assert_near(t[k].noise, rms, 0.0); /* noise_rate 0: held */
+}
+
+/* With the breakpoints in noise units the forgetting factor does not depend on the signals'
+ * scale: every value times 4 (exact in binary) and P(0) / 16 give the same lambda to the bit;
+ * with the breakpoints in the error's units they do not. */
+static void test_noise_units_make_lambda_scale_free(void **state) {
+  (void)state;
+  enum { SCANS = 400 };
+  static rls_trace a[SCANS], b[SCANS];
+  const char *noise = "forgetting = \"fuzzy\"; window = 2; eta_unit = \"noise\"; calibrate = 50; "
+                      "eta_min = 1.25; eta_max = 4.0; noise_rate = 0.02;";
+  char p1[512], p2[512];
+  snprintf(p1, sizeof p1, "%s G = 16.0;", noise);
+  snprintf(p2, sizeof p2, "%s G = 1.0;", noise);
+  run_scaled(p1, 1.0, 1.0, SCANS, a);
+  run_scaled(p2, 4.0, 1.0, SCANS, b);
+  int moved = 0;
+  for (int k = 0; k < SCANS; k++) {
+    assert_true(a[k].lambda == b[k].lambda);
+    assert_true(b[k].noise == 4.0 * a[k].noise);
+    moved += a[k].lambda < 0.95;
+  }
+  assert_true(moved > 0); /* the step at SCANS / 2 moved it */
+  const char *absolute = "forgetting = \"fuzzy\"; window = 2; eta_min = 1.25; eta_max = 4.0;";
+  snprintf(p1, sizeof p1, "%s G = 16.0;", absolute);
+  snprintf(p2, sizeof p2, "%s G = 1.0;", absolute);
+  run_scaled(p1, 1.0, 1.0, SCANS, a);
+  run_scaled(p2, 4.0, 1.0, SCANS, b);
+  int differ = 0;
+  for (int k = 0; k < SCANS; k++) differ += a[k].lambda != b[k].lambda;
+  assert_true(differ > 0);
+}
+
+/* Noise-free data: there is no noise to scale by, so the calibration starts again and lambda stays
+ * UNCERTAIN (no division by zero, no decision). */
+static void test_noise_free_data_never_calibrate(void **state) {
+  (void)state;
+  enum { SCANS = 200 };
+  static rls_trace t[SCANS];
+  /* theta0 the plant's own parameters: the error is exactly 0 */
+  char params[512];
+  snprintf(params, sizeof params,
+           "forgetting = \"fuzzy\"; eta_unit = \"noise\"; calibrate = 20; "
+           "theta0 = [%.17e, %.17e, %.17e, %.17e, %.17e, %.17e];",
+           TA[0][0], TA[0][1], TB[0], TA[1][0], TA[1][1], TB[1]);
+  run_scaled(params, 1.0, 0.0, SCANS / 2, t);
+  for (int k = 0; k < SCANS / 2; k++) {
+    assert_int_equal(t[k].q_lambda, FDI_UNCERTAIN);
+    assert_true(t[k].q_noise != FDI_GOOD);
+    assert_true(isfinite(t[k].lambda));
+  }
+}
+
 /* ---- Numerical safety --------------------------------------------------------------------- */
 
 static int under_valgrind(void) {
@@ -577,6 +689,9 @@ int main(void) {
       cmocka_unit_test(test_constant_forgetting_equals_weighted_batch_least_squares),
       cmocka_unit_test(test_every_model_size_equals_weighted_batch_least_squares),
       cmocka_unit_test(test_fuzzy_forgetting_tracks_a_jump_faster_than_constant),
+      cmocka_unit_test(test_noise_is_the_rms_of_the_calibration_window),
+      cmocka_unit_test(test_noise_units_make_lambda_scale_free),
+      cmocka_unit_test(test_noise_free_data_never_calibrate),
       cmocka_unit_test(test_covariance_stays_positive_definite_and_bounded),
       cmocka_unit_test(test_bad_sample_freezes_the_update),
       cmocka_unit_test(test_sensor_bias_lowers_only_its_own_lambda),

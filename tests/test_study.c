@@ -379,6 +379,63 @@ static void test_parity_study_agrees_with_its_page(void **state) {
                          "configs/study/three_tank_parity.study", 60, 22, rows);
 }
 
+/* Parses the table `fdi mc` prints for a grid study: "| setting | method | false alarms % |
+ * detected % (mean over fault cells) | isolated % |", keyed "setting method". */
+static int parse_grid(const char *text, row *rows) {
+  int n = 0;
+  for (const char *p = text; p && *p && n < MAX_ROWS; p = strchr(p, '\n'), p = p ? p + 1 : NULL) {
+    const char *end = strchr(p, '\n');
+    char line[512], *f[6];
+    int nf = 0;
+    snprintf(line, sizeof line, "%.*s", (int)(end ? end - p : (long)strlen(p)), p);
+    if (line[0] != '|') continue;
+    for (char *t = strtok(line + 1, "|"); t && nf < 6; t = strtok(NULL, "|")) {
+      while (*t == ' ') t++;
+      for (char *e = t + strlen(t); e > t && e[-1] == ' ';) *--e = '\0';
+      f[nf++] = t;
+    }
+    char *e1, *e2, *e3;
+    double fa = nf == 5 ? strtod(f[2], &e1) : 0, det = nf == 5 ? strtod(f[3], &e2) : 0,
+           iso = nf == 5 ? strtod(f[4], &e3) : 0;
+    if (nf != 5 || e1 == f[2] || e2 == f[3] || e3 == f[4]) continue;
+    snprintf(rows[n].key, sizeof rows[n].key, "%s %s", f[0], f[1]);
+    rows[n].false_alarms = fa / 100.0, rows[n].detected = det / 100.0;
+    rows[n].isolated = iso / 100.0;
+    n++;
+  }
+  return n;
+}
+
+/* The noise study (docs/results.md: sigma 0.5 to 3 mm, breakpoints in mm or in noise units, 100
+ * runs a cell) against 20 runs; and its reading: at 3 mm of noise the breakpoints in mm fire in
+ * most fault-free runs, those set from the noise in almost none. */
+static void test_noise_study_agrees_with_its_page(void **state) {
+  (void)state;
+  char *page = read_text("docs/results.md");
+  const char *start = strstr(page, "## The sensor noise changes");
+  assert_non_null(start);
+  static char out[1 << 16];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/three_tank_noise.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
+  int n = parse_grid(out, rows), np = parse_grid(start, published_rows);
+  assert_int_equal(n, 16); /* 4 noise levels x 2 breakpoint units x 2 methods */
+  assert_rows_agree(rows, n, published_rows, np, 20.0, "docs/results.md (noise study)");
+  int checked = 0;
+  for (int i = 0; i < n; i++) {
+    if (!strstr(rows[i].key, "noise3.sigma=3 ") || !strstr(rows[i].key, " fuzzy")) continue;
+    if (strstr(rows[i].key, "eta_unit"))
+      assert_true(rows[i].false_alarms <= 0.1);
+    else
+      assert_true(rows[i].false_alarms >= 0.8);
+    checked++;
+  }
+  assert_int_equal(checked, 2);
+  free(page);
+}
+
 /* The Kalman-innovation study (docs/results.md, 1000 runs a cell) against 60 runs; and the
  * page's reading of Q: a filter with Q = 0.01 follows a 2 mm bias and misses it in most runs,
  * one with Q = 1e-6 (near the parallel model) finds it in every run. */
@@ -965,6 +1022,7 @@ int main(void) {
       cmocka_unit_test(test_mc_alarm_load_per_run_and_per_cell),
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
       cmocka_unit_test(test_kalman_study_agrees_with_its_page),
+      cmocka_unit_test(test_noise_study_agrees_with_its_page),
       cmocka_unit_test(test_gos_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),

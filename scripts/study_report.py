@@ -296,6 +296,8 @@ def fidelity_section(fdi, study_dir, rows, fa, w):
           % g[best_fz][("fuzzy", "bias")])
         w("  the paper's 64-86 % at beta 4 needs a residual that reacts to a 4 mm step in 1.4 mm")
         w("  noise far more often than either test here does without false alarms.")
+        w("- [results-fuzzy-search.md](results-fuzzy-search.md) searches these choices and five more")
+        w("  together (about a thousand set-ups, `make fuzzy-search`) and bounds what any of them gives.")
 
 
 def parity_section(fdi, study_dir, rows, w):
@@ -513,6 +515,107 @@ def noise_section(fdi, study_dir, w):
     w(table.strip())
 
 
+E_SPREAD = 1.1  # mm: the one-step error's standard deviation, fault-free (sigma = 1.1 above)
+
+
+def actuator_section(fdi, study_dir, w):
+    """Pump faults beside sensor faults: what each test detects, and which sensor it names."""
+    study = os.path.join(study_dir, "three_tank_actuator.study")
+    t0 = time.time()
+    table, runs = run_mc(fdi, study, [])
+    seconds = time.time() - t0
+    cells = tally(runs)  # (scenario, block, value, method) -> runs, detected, isolated, fa, delays
+    fired = {}  # pump cells: the fuzzy residuals raised, per pattern
+    for r in runs:
+        if r["method"] == "fuzzy" and r["scenario"].startswith("pump"):
+            raised = tuple(i for i in (1, 2, 3) if r.get("symptom_%d" % i) == "1")
+            k = (r["scenario"], r["value"])
+            fired.setdefault(k, {})
+            fired[k][raised] = fired[k].get(raised, 0) + 1
+
+    def cell(scen, block, value, method):
+        n, det, iso, fa, dsum = cells[(scen, block, value, method)]
+        return 100.0 * det / n, 100.0 * iso / n, dsum / det if det else float("nan")
+
+    # the one-step error the pump's loss leaves: its mean over the 100 samples after the onset,
+    # 20 seeds, against the fault-free runs of the same seeds
+    cfg = os.path.join(study_dir, "three_tank_study.cfg")
+
+    def mean_error(sets, j):
+        total, n = 0.0, 0
+        for seed in range(1, 21):
+            out = subprocess.run([fdi, "sim", "--seed", str(seed), "--ticks", "110"] +
+                                 [x for s in sets for x in ("--set", s)] + [cfg, "est.E[%d]" % j],
+                                 check=True, capture_output=True, text=True).stdout.split("\n")
+            for line in out[12:]:
+                if line:
+                    total += float(line.split(",")[1])
+                    n += 1
+        return total / n
+    shift1 = mean_error(["pump1.gamma=0.7"], 0) - mean_error([], 0)
+    w("\n## Actuator faults: the pumps losing efficiency\n")
+    w("Seed 000's conclusion proposes the fuzzy forgetting factor for actuator faults. In")
+    w("`configs/study/three_tank_actuator.study` (%.0f s, 100 runs a cell) pump 1 or pump 2 delivers" % seconds)
+    w("gamma times its command from sample 10 (the `pump1`, `pump2` fault blocks between the LQ servo")
+    w("and the tanks; the estimators read the command, as a DCS would), beside a -6 mm bias on each")
+    w("sensor; the three decisions of the shipped study on the same runs. \"Named\" is the share of")
+    w("runs whose first decision names the sensor of the tank the pump fills (h1 for pump 1, h3 for")
+    w("pump 2): a pump fault taken for that sensor's fault.\n")
+    w("| fault | fuzzy: detected % | named % | classical: detected % | CUSUM: detected % | named % | "
+      "its mean delay (s) |")
+    w("|---|---|---|---|---|---|---|")
+    for scen, block, values in (("pump1", "pump1", ["0.9", "0.8", "0.7", "0.5"]),
+                                ("pump2", "pump2", ["0.9", "0.8", "0.7", "0.5"]),
+                                ("bias", "bias1", ["-6"]), ("bias", "bias2", ["-6"]),
+                                ("bias", "bias3", ["-6"])):
+        for v in values:
+            fd, fn, _ = cell(scen, block, v, "fuzzy")
+            cd, _, _ = cell(scen, block, v, "classical")
+            ud, un, ut = cell(scen, block, v, "cusum")
+            label = "%s gamma %s" % (block, v) if scen != "bias" else "%s %s mm" % (block, v)
+            w("| %s | %.0f | %.0f | %.0f | %.0f | %.0f | %.2f |" % (label, fd, fn, cd, ud, un, ut))
+    fa = {m: 100.0 * cells[("none", "-", "-", m)][3] / cells[("none", "-", "-", m)][0]
+          for m in ("fuzzy", "classical", "cusum")}
+    w("")
+    w("False alarms in the 100 fault-free runs: fuzzy %.0f %%, classical %.0f %%, CUSUM %.0f %%." % (
+        fa["fuzzy"], fa["classical"], fa["cusum"]))
+    worst_fz = max(cell(s, s, v, "fuzzy")[0] for s in ("pump1", "pump2")
+                   for v in ("0.9", "0.8", "0.7", "0.5"))
+    cusum_min = min(cell(s, s, v, "cusum")[0] for s in ("pump1", "pump2")
+                    for v in ("0.9", "0.8", "0.7", "0.5"))
+    pumps = [(sc, v) for sc in ("pump1", "pump2") for v in ("0.9", "0.8", "0.7", "0.5")]
+    det_n = sum(cells[(sc, sc, v, m)][1] for sc, v in pumps for m in ("fuzzy", "classical", "cusum"))
+    named_n = sum(cells[(sc, sc, v, m)][2] for sc, v in pumps for m in ("fuzzy", "classical",
+                                                                          "cusum"))
+    pump_delay = [cell(sc, sc, v, "cusum")[2] for sc, v in pumps]
+    bias_delay = [cell("bias", b, "-6", "cusum")[2] for b in ("bias1", "bias2", "bias3")]
+    pats = {}
+    for k, d in fired.items():
+        for p, n in d.items():
+            if p:
+                pats[p] = pats.get(p, 0) + n
+    w("")
+    w("- The fuzzy test detects at most %.0f %% of any pump cell, even at half the flow; the" % worst_fz)
+    w("  CUSUM of the same one-step errors at least %.0f %%. A pump's loss is no step in the" % cusum_min)
+    w("  error: the LQ servo's integral action raises the command until the level is back, and the")
+    w("  estimator of the pump's tank sees a flow that no longer gives the level it learnt. At gamma")
+    w("  0.7 on pump 1 the mean one-step error of h1 over the 100 samples after the onset moves by")
+    w("  %.2f mm (20 seeds, against the same seeds fault-free), %.2f of the one-step error's %.1f mm" %
+      (shift1, abs(shift1) / E_SPREAD, E_SPREAD))
+    w("  spread: a small persistent shift, which d_eps (a difference of errors N samples apart)")
+    w("  cancels, and which a CUSUM accumulates (its mean delays %.0f to %.0f s on the pumps, %.1f to" %
+      (min(pump_delay), max(pump_delay), min(bias_delay)))
+    w("  %.1f s on the sensor steps)." % max(bias_delay))
+    w("- Where any test fires on a pump fault it names the sensor of the pump's tank (%d of the %d" %
+      (named_n, det_n))
+    w("  detections of the three tests; fuzzy residuals raised: %s): each pump feeds one tank, so its" %
+      (", ".join("%s in %d runs" % (" + ".join("r'%d" % i for i in p), n)
+                 for p, n in sorted(pats.items())) or "none"))
+    w("  fault shows in that tank's residual alone, the signature of that level sensor's fault. The")
+    w("  per-output lambdas cannot separate them; what differs is the time course (a step at the")
+    w("  onset against a slow shift), which a residual of the pump itself, a flow measurement or the")
+    w("  mass balance of the totalisers, would have to provide.")
+
 def main():
     fdi, study = sys.argv[1], sys.argv[2]
     t0 = time.time()
@@ -651,6 +754,7 @@ def main():
     kalman_section(fdi, os.path.dirname(study), w)
     gos_section(fdi, os.path.dirname(study), w)
     noise_section(fdi, os.path.dirname(study), w)
+    actuator_section(fdi, os.path.dirname(study), w)
     print("\n".join(out))
 
 

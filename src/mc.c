@@ -56,7 +56,7 @@ enum {
   MAX_CELLS = FDI_MC_MAX_CELLS,
   MAX_WORKERS = 64,
   MAX_SYMPTOMS = 64,
-  MAX_SETS = 16, /* settings per grid entry, or in `set` */
+  MAX_SETS = 32, /* settings per grid entry, or in `set` */
   MAX_GRID = 64  /* grid entries */
 };
 
@@ -722,8 +722,15 @@ static int sweep(study *s, const fdi_mc_options *o, const char *label) {
     count_rows(s, rows, nrows, k);
     count_alarms(s, rows, nrows, a);
     for (long i = 0; csv && i < nrows; i++) {
-      fprintf(csv, "%d,\"", g); /* the setting quoted: an array value has commas */
-      for (int j = 0; j < s->grid_n[g]; j++) fprintf(csv, "%s%s", j ? " " : "", s->grid[g][j]);
+      /* the setting quoted (an array value has commas), a quote in it doubled (RFC 4180) */
+      fprintf(csv, "%d,\"", g);
+      for (int j = 0; j < s->grid_n[g]; j++) {
+        if (j) fputc(' ', csv);
+        for (const char *c = s->grid[g][j]; *c; c++) {
+          if (*c == '"') fputc('"', csv);
+          fputc(*c, csv);
+        }
+      }
       fprintf(csv, "\",%s", rows[i].text);
     }
     free_rows(rows, nrows);

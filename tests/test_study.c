@@ -282,6 +282,42 @@ static void sim_alarm_load(const char *set, int seed, double *n, double *floods,
   assert_int_equal(sscanf(p, ", %lf chattering", chatter), 1);
 }
 
+/* A grid setting with a string value: the CSV quotes the setting and doubles its quotes, so a
+ * CSV reader gets the setting back whole (Python's csv module reads it in study_report.py). */
+static void test_mc_csv_quotes_a_string_setting(void **state) {
+  (void)state;
+  static char out[1 << 14];
+  char cmd[512], csv[256];
+  snprintf(csv, sizeof csv, "%s/tests/quoted_grid_runs.csv", build_dir());
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -o %s tests/data/quoted_grid.study 2>/dev/null", build_dir(),
+           csv);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  char *text = read_text(csv);
+  assert_non_null(text);
+  int rows = 0;
+  for (const char *p = strchr(text, '\n') + 1; *p; p = strchr(p, '\n') + 1, rows++) {
+    /* field 2, read by RFC 4180: between quotes, "" is one quote */
+    const char *q = strchr(p, ',') + 1;
+    assert_int_equal(*q, '"');
+    char field[256];
+    size_t n = 0;
+    for (q++; !(q[0] == '"' && q[1] != '"'); q++) {
+      if (q[0] == '"') q++; /* the second of a doubled quote */
+      field[n++] = *q;
+    }
+    field[n] = '\0';
+    assert_int_equal(q[1], ',');
+    int g = atoi(p);
+    assert_string_equal(field,
+                        g == 0 ? "high.method=\"fixed\" high.t=2.5" : "isolate.matrix=[1.0]");
+    int commas = 0; /* the rest: the same fields as any row */
+    for (const char *r = q + 1; *r && *r != '\n'; r++) commas += *r == ',';
+    assert_int_equal(commas, 13);
+  }
+  assert_int_equal(rows, 4); /* 2 entries x 2 runs */
+  free(text);
+}
+
 /* `alarms = "board"`: the board's load per run in the CSV, each run's figures those fdi sim's
  * summary gives for the same seed and settings, and the table's per-cell figures the means of
  * the CSV's (annunciations per run and per 10 minutes, runs with a flood and with a chattering
@@ -377,6 +413,15 @@ static void test_parity_study_agrees_with_its_page(void **state) {
   static row rows[MAX_ROWS];
   study_agrees_with_page("docs/results.md", "## The parallel-model parity residual", NULL,
                          "configs/study/three_tank_parity.study", 60, 22, rows);
+}
+
+/* Seed 000's fuzzy column searched (docs/results-fuzzy-search.md): the best set-up's study, shipped
+ * as a variant study the search writes, against 20 runs a cell. */
+static void test_fuzzy_search_best_study_agrees_with_its_page(void **state) {
+  (void)state;
+  static row rows[MAX_ROWS];
+  study_agrees_with_page("docs/results-fuzzy-search.md", "## The best set-up as `fdi mc`", NULL,
+                         "configs/study/three_tank_fuzzy_best.study", 20, 56, rows);
 }
 
 /* Parses the table `fdi mc` prints for a grid study: "| setting | method | false alarms % |
@@ -1023,6 +1068,8 @@ int main(void) {
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
       cmocka_unit_test(test_kalman_study_agrees_with_its_page),
       cmocka_unit_test(test_noise_study_agrees_with_its_page),
+      cmocka_unit_test(test_fuzzy_search_best_study_agrees_with_its_page),
+      cmocka_unit_test(test_mc_csv_quotes_a_string_setting),
       cmocka_unit_test(test_gos_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),

@@ -66,6 +66,21 @@ def base_sets(c):
                 "noise%d.sigma=%g" % (i, c["noise"]) for i in (1, 2, 3))
 
 
+def all_sets(c):
+    """The --set strings of a set-up, stage-2 choices included."""
+    return base_sets(c) + ("est.G=%g" % c["G"], "est.lambda_points=%s" % LAMBDA_POINTS[c["lambda"]],
+                           'est.mode="%s"' % RESIDUAL[c["residual"]]) + tuple(SWITCH[c["switch"]])
+
+
+def fine_grid(c, quick):
+    """Stage 3's values around a set-up: the noise, N and the breakpoints a step either side."""
+    def around(v, steps):
+        return sorted({round(v * f, 4) for f in steps})
+    return (around(c["noise"], (0.8, 1.0, 1.2)),
+            sorted({max(1, c["N"] + d) for d in ((0,) if quick else (-1, 0, 1, 3))}),
+            around(c["eta_min"], (0.6, 1.0, 1.4)), around(c["eta_max"], (0.75, 1.0, 1.25)))
+
+
 def fz(r):
     return r[1]["fuzzy"]
 
@@ -166,6 +181,22 @@ def chi2(rates, paper):
     return total
 
 
+CHI2_54 = 72.2  # the 95 % point of chi-square with 54 degrees of freedom
+
+
+def chi2_sf(x, k):
+    """P(X > x) for X chi-square with k degrees of freedom (the series of the lower incomplete
+    gamma function)."""
+    a, t = k / 2.0, x / 2.0
+    term = total = 1.0 / a
+    n = 1
+    while term > 1e-15 * total:
+        term *= t / (a + n)
+        total += term
+        n += 1
+    return max(0.0, 1.0 - math.exp(a * math.log(t) - t - math.lgamma(a)) * total)
+
+
 def mean_gap(rates, paper):
     return 100.0 * sum(abs(rates[k] - p) for k, p in paper.items()) / len(paper)
 
@@ -200,12 +231,23 @@ def main():
             choice = dict(base, G=g, switch=sw, residual=res, onset=on, **{"lambda": lam})
             if choice == base:
                 continue  # stage 1 ran it
-            sets = base_sets(choice) + ("est.G=%g" % g,
-                                        "est.lambda_points=%s" % LAMBDA_POINTS[lam],
-                                        'est.mode="%s"' % RESIDUAL[res]) + tuple(SWITCH[sw])
-            stage2.setdefault(on, []).append((choice, sets))
+            stage2.setdefault(on, []).append((choice, all_sets(choice)))
     for on, entries in stage2.items():
         rates = run_grid(fdi, [s for _, s in entries], "stage2_%d" % on, on)
+        results += [(c, rates[s]) for c, s in entries]
+
+    # stage 3: a finer grid of the box's reading and the noise around the two best so far
+    ranked = sorted((r for r in results if admissible(r)), key=lambda r: chi2(fz(r), paper))
+    seen = [r[0] for r in results]
+    stage3 = {}
+    for base, _ in ranked[:1 if quick else 2]:
+        for sigma, n, lo, hi in itertools.product(*fine_grid(base, quick)):
+            choice = dict(base, noise=sigma, N=n, eta_min=lo, eta_max=hi)
+            if lo < hi and choice not in seen:
+                seen.append(choice)
+                stage3.setdefault(choice["onset"], []).append((choice, all_sets(choice)))
+    for on, entries in stage3.items():
+        rates = run_grid(fdi, [s for _, s in entries], "stage3_%d" % on, on)
         results += [(c, rates[s]) for c, s in entries]
 
     # a quick run (a check of this script) leaves the shipped study alone
@@ -224,8 +266,7 @@ def cell_name(k):
 
 def study_of(c, config):
     """A set-up as a variant study of the shipped one (@include and its settings)."""
-    sets = base_sets(c) + ("est.G=%g" % c["G"], "est.lambda_points=%s" % LAMBDA_POINTS[c["lambda"]],
-                           'est.mode="%s"' % RESIDUAL[c["residual"]]) + tuple(SWITCH[c["switch"]])
+    sets = all_sets(c)
     head = ("# Written by scripts/fuzzy_search.py (make fuzzy-search): the set-up of seed 000's open\n"
             "# choices whose fuzzy column comes closest to the paper's tables 3 and 4\n"
             "# (docs/results-fuzzy-search.md): %s.\n" % describe(c))
@@ -355,26 +396,36 @@ def report(fdi, results, paper, paper_cl, best_study):
 
     b4 = [100 * best["fuzzy"][("bias", 4.0, s)] for s in (1, 2, 3)]
     t4 = [100 * fz(top)[("bias", 4.0, s)] for s in (1, 2, 3)]
-    close = chi2(best["fuzzy"], paper) <= 40
+    x2, x2_stated = chi2(best["fuzzy"], paper), chi2(fz(stated[0]), paper)
+    best_wins = sum(best["fuzzy"][k] > best["classical"][k] for k in paper)
+    best_ties = sum(best["fuzzy"][k] == best["classical"][k] for k in paper)
+    ranked_choices = [key for _, key, _, _ in sorted(profiles, reverse=True)]
     w("\n## Reading\n\n")
-    w("- The best admissible set-up scores a fuzzy chi2 of %.0f over 27 cells (%.1f points of mean "
-      "gap; classical chi2 %.0f), the shipped one %.0f (%.1f points; classical %.0f). %s\n" % (
-          chi2(best["fuzzy"], paper), mean_gap(best["fuzzy"], paper),
-          chi2(best["classical"], paper_cl), chi2(fz(shipped), paper), mean_gap(fz(shipped), paper),
-          chi2(cl(shipped), paper_cl),
-          "That is within the paper's binomial error." if close else
-          "No set-up of the %d comes within the paper's binomial error (40 at the 5 %% level): the "
-          "fuzzy column as published is not reproduced by any reading of the open choices searched "
-          "here." % len(results)))
-    w("- At the smallest bias (4 mm) the best set-up detects %s %% on h1, h2, h3, the paper "
-      "64, 76, 86 %%. The fuzzy test at its best at the stated noise detects %s %% there and "
-      "beats the classical test on the same runs in %d of 27 cells.\n" % (
-          ", ".join("%.0f" % x for x in b4), ", ".join("%.0f" % x for x in t4), wins))
-    w("- Why, as far as these runs show: in the one-step error of an adaptive ARX model a sensor "
-      "fault is a single-sample step at its onset (the model absorbs the rest), so d_eps is "
-      "Positive for at most one sample in a row, while table 1 needs two (Great -> Mean -> Small) "
-      "to take lambda below 0.9; noise supplies the second one only sometimes. Breakpoints narrow "
-      "enough to let noise do it more often fire without a fault.\n")
+    w("- The best admissible set-up scores a fuzzy chi2 of %.0f over 27 cells (P = %.3f that two "
+      "studies of the same set-up differ as much; %.1f points of mean gap), %s. Its classical "
+      "column scores %.0f; the best set-up for both columns %.0f + %.0f over 54 cells (%.0f at the "
+      "5 %% level).\n" % (
+          x2, chi2_sf(x2, 27), mean_gap(best["fuzzy"], paper),
+          "within the paper's binomial error (40 at the 5 % level)" if x2 <= 40.1 else
+          "just outside the paper's binomial error (40 at the 5 % level)" if x2 <= 60 else
+          "far outside the paper's binomial error (40 at the 5 % level)",
+          chi2(best["classical"], paper_cl), chi2(fz(joint), paper), chi2(cl(joint), paper_cl),
+          CHI2_54))
+    w("- It needs a sensor noise of %g mm. At the stated N(0, 1) the best admissible set-up is "
+      "%s, chi2 %.0f (%.1f points): there the fuzzy column is not reproduced; at its best there "
+      "(the table above) the fuzzy test detects %s %% of the 4 mm biases (the paper 64, 76, 86 %%) "
+      "and beats the classical test on the same runs in %d of the 27 cells. At %g mm the fuzzy "
+      "test beats the classical one in %d cells and ties in %d, as the paper reports.\n" % (
+          best_c["noise"], "the shipped one" if stated[0] is shipped else describe(stated[0][0]),
+          x2_stated, mean_gap(fz(stated[0]), paper), ", ".join("%.0f" % x for x in t4), wins,
+          best_c["noise"], best_wins, best_ties))
+    w("- The paper's classical column follows P(beta + N(0, 1) > 5.5), a one-step error of unit "
+      "spread (results.md), where our loop's one-step error at 1 mm of sensor noise spreads 1.1 to "
+      "1.4 mm: the paper's noise reached its estimator smaller than ours, by about the factor the "
+      "search finds. The noise and the breakpoints relative to it matter most here (%s, in that "
+      "order); the rest moves chi2 by less.\n" % ", ".join(ranked_choices[:3]))
+    w("- At the smallest bias (4 mm) the best set-up detects %s %% on h1, h2, h3, the paper 64, 76, "
+      "86 %%.\n" % ", ".join("%.0f" % x for x in b4))
     w("- `configs/study/three_tank_fuzzy_best.study` is the rank-1 set-up as a variant of the "
       "shipped study; test_study checks the table below against a smaller run of it.\n")
     w("\n## The best set-up as `fdi mc` prints it\n\n")

@@ -513,6 +513,63 @@ def noise_section(fdi, study_dir, w):
     w("")
     w("The grid as `fdi mc` prints it:\n")
     w(table.strip())
+    noise_step(fdi, study_dir, w)
+
+
+def noise_step(fdi, study_dir, w):
+    """The noise doubling during a run: the breakpoints in mm, calibrated once, or following it."""
+    study = os.path.join(study_dir, "three_tank_noise_step.study")
+    t0 = time.time()
+    table, runs = run_mc(fdi, study, [])
+    seconds = time.time() - t0
+    c = {}  # (setting, method) -> [fault-free runs, false alarms, fault runs, detected]
+    for r in runs:
+        k = c.setdefault((r["setting"], r["method"]), [0, 0, 0, 0])
+        if r["fault"] == "0":
+            k[0] += 1
+            k[1] += int(r["false_alarm"])
+        else:
+            k[2] += 1
+            k[3] += int(r["detected"])
+
+    def label(setting):
+        if "eta_unit" not in setting:
+            return "mm (1.25, 4)"
+        rate = [x.split("=")[1] for x in setting.split(" ") if x.startswith("est.noise_rate=")]
+        return "noise units, " + ("calibrated once" if not rate else "noise_rate " + rate[0])
+    w("\n### The noise grows during a run\n")
+    w("`configs/study/three_tank_noise_step.study` (%.0f s, 100 runs a cell): from sample 60 a" % seconds)
+    w("second noise source (the `more_noise` blocks, sigma sqrt(3) mm) takes every level sensor from")
+    w("1 to 2 mm; a -8 mm bias from sample 160 tests what detection is left, and every decision")
+    w("before it is a false alarm. The breakpoints in noise units either keep the calibration of the")
+    w("first 50 samples or follow the noise (`noise_rate`, the exponential mean of d_eps^2 over the")
+    w("samples within 4 NOISE):\n")
+    w("| method | breakpoints | false alarms % (260 samples, the noise doubled at 60) | -8 mm bias "
+      "from 160: detected % (mean of h1, h2, h3) |")
+    w("|---|---|---|---|")
+    fa_of = {}
+    for (setting, method), (nf, fa, nd, det) in sorted(c.items(), key=lambda x: (x[0][1], x[0][0])):
+        if method == "classical" and "eta_unit" in setting:
+            continue  # the classical test does not read the breakpoints
+        fa_of[(label(setting), method)] = 100.0 * fa / nf
+        w("| %s | %s | %.0f | %.0f |" % (method, "-" if method == "classical" else label(setting),
+                                        100.0 * fa / nf, 100.0 * det / nd))
+    w("")
+    w("- Calibrated once, the breakpoints in noise units are the breakpoints in mm of the")
+    w("  calibration's noise: when the noise doubles they fire as those do (%.0f %% and %.0f %%)." % (
+        fa_of[("noise units, calibrated once", "fuzzy")], fa_of[("mm (1.25, 4)", "fuzzy")]))
+    w("- Following the noise, they cut the false alarms to %.0f %%, %.0f %% and %.0f %% (noise_rate" % (
+        fa_of[("noise units, noise_rate 0.02", "fuzzy")], fa_of[("noise units, noise_rate 0.1", "fuzzy")],
+        fa_of[("noise units, noise_rate 0.3", "fuzzy")]))
+    w("  0.02, 0.1, 0.3), not to the 0-2 % of a calibration at the right noise (the table above):")
+    w("  until the estimate has caught up, the doubled noise reaches the box as a change, and a")
+    w("  faster rate makes the estimate itself noisy. A sudden doubling of a sensor's noise is a")
+    w("  change of the sensor, and the test reports it in a quarter of the runs at best; what the")
+    w("  breakpoints in noise units hold is the false-alarm rate of a noise they were calibrated on,")
+    w("  whatever its level.")
+    w("")
+    w("As `fdi mc` prints it:\n")
+    w(table.strip())
 
 
 E_SPREAD = 1.1  # mm: the one-step error's standard deviation, fault-free (sigma = 1.1 above)
@@ -615,6 +672,9 @@ def actuator_section(fdi, study_dir, w):
     w("  per-output lambdas cannot separate them; what differs is the time course (a step at the")
     w("  onset against a slow shift), which a residual of the pump itself, a flow measurement or the")
     w("  mass balance of the totalisers, would have to provide.")
+    w("")
+    w("The study as `fdi mc` prints it:\n")
+    w(table.strip())
 
 def main():
     fdi, study = sys.argv[1], sys.argv[2]

@@ -282,18 +282,24 @@ static void sim_alarm_load(const char *set, int seed, double *n, double *floods,
   assert_int_equal(sscanf(p, ", %lf chattering", chatter), 1);
 }
 
+/* `fdi mc -o` of a study: its per-run CSV (build/tests/NAME), read whole; what it printed in
+ * out. */
+static char *mc_runs_csv(const char *study, const char *name, char *out, size_t len) {
+  char cmd[512], csv[256];
+  snprintf(csv, sizeof csv, "%s/tests/%s", build_dir(), name);
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -o %s %s 2>/dev/null", build_dir(), csv, study);
+  assert_int_equal(run_command(cmd, out, len), 0);
+  char *text = read_text(csv);
+  assert_non_null(text);
+  return text;
+}
+
 /* A grid setting with a string value: the CSV quotes the setting and doubles its quotes, so a
  * CSV reader gets the setting back whole (Python's csv module reads it in study_report.py). */
 static void test_mc_csv_quotes_a_string_setting(void **state) {
   (void)state;
   static char out[1 << 14];
-  char cmd[512], csv[256];
-  snprintf(csv, sizeof csv, "%s/tests/quoted_grid_runs.csv", build_dir());
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -o %s tests/data/quoted_grid.study 2>/dev/null", build_dir(),
-           csv);
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  char *text = read_text(csv);
-  assert_non_null(text);
+  char *text = mc_runs_csv("tests/data/quoted_grid.study", "quoted_grid_runs.csv", out, sizeof out);
   int rows = 0;
   for (const char *p = strchr(text, '\n') + 1; *p; p = strchr(p, '\n') + 1, rows++) {
     /* field 2, read by RFC 4180: between quotes, "" is one quote */
@@ -326,13 +332,8 @@ static void test_mc_csv_quotes_a_string_setting(void **state) {
 static void test_mc_alarm_load_per_run_and_per_cell(void **state) {
   (void)state;
   static char out[1 << 14];
-  char cmd[512], csv[256];
-  snprintf(csv, sizeof csv, "%s/tests/alarm_load_runs.csv", build_dir());
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -o %s tests/data/alarm_load.study 2>/dev/null", build_dir(),
-           csv);
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  char *text = read_text(csv);
-  assert_non_null(text);
+  char cmd[512];
+  char *text = mc_runs_csv("tests/data/alarm_load.study", "alarm_load_runs.csv", out, sizeof out);
   assert_non_null(strstr(text, ",alarms_annunciated,alarms_duration,alarms_floods,"
                                "alarms_chattering,alarms_standing_max\n"));
   /* per cell: sums over its 12 runs */
@@ -415,6 +416,24 @@ static void test_parity_study_agrees_with_its_page(void **state) {
                          "configs/study/three_tank_parity.study", 60, 22, rows);
 }
 
+/* The pumps' faults beside the sensors' (docs/results.md, 100 runs a cell) against 20 runs; and
+ * the page's reading: a CUSUM finds pump 1 at half its flow in every run and names h1, while the
+ * fuzzy test misses it in most runs. */
+static void test_actuator_study_agrees_with_its_page(void **state) {
+  (void)state;
+  static row rows[MAX_ROWS];
+  int n = study_agrees_with_page("docs/results.md", "## Actuator faults", NULL,
+                                 "configs/study/three_tank_actuator.study", 20, 36, rows);
+  int checked = 0;
+  for (int i = 0; i < n; i++) {
+    if (!strcmp(rows[i].key, "pump1 pump1 0.5 cusum"))
+      assert_true(rows[i].detected >= 0.9 && rows[i].isolated >= 0.9), checked++;
+    if (!strcmp(rows[i].key, "pump1 pump1 0.5 fuzzy"))
+      assert_true(rows[i].detected <= 0.4), checked++;
+  }
+  assert_int_equal(checked, 2);
+}
+
 /* Seed 000's fuzzy column searched (docs/results-fuzzy-search.md): the best set-up's study, shipped
  * as a variant study the search writes, against 20 runs a cell. */
 static void test_fuzzy_search_best_study_agrees_with_its_page(void **state) {
@@ -453,7 +472,8 @@ static int parse_grid(const char *text, row *rows) {
 
 /* The noise study (docs/results.md: sigma 0.5 to 3 mm, breakpoints in mm or in noise units, 100
  * runs a cell) against 20 runs; and its reading: at 3 mm of noise the breakpoints in mm fire in
- * most fault-free runs, those set from the noise in almost none. */
+ * most fault-free runs, those set from the noise in almost none. Then the noise doubling during
+ * a run, against 20 runs. */
 static void test_noise_study_agrees_with_its_page(void **state) {
   (void)state;
   char *page = read_text("docs/results.md");
@@ -478,6 +498,15 @@ static void test_noise_study_agrees_with_its_page(void **state) {
     checked++;
   }
   assert_int_equal(checked, 2);
+  /* the noise doubling during a run (its subsection): 5 entries x 2 methods */
+  const char *step = strstr(start, "### The noise grows during a run");
+  assert_non_null(step);
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/three_tank_noise_step.study 2>/dev/null",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  n = parse_grid(out, rows), np = parse_grid(step, published_rows);
+  assert_int_equal(n, 10);
+  assert_rows_agree(rows, n, published_rows, np, 20.0, "docs/results.md (noise step)");
   free(page);
 }
 
@@ -1068,6 +1097,7 @@ int main(void) {
       cmocka_unit_test(test_parity_study_agrees_with_its_page),
       cmocka_unit_test(test_kalman_study_agrees_with_its_page),
       cmocka_unit_test(test_noise_study_agrees_with_its_page),
+      cmocka_unit_test(test_actuator_study_agrees_with_its_page),
       cmocka_unit_test(test_fuzzy_search_best_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_csv_quotes_a_string_setting),
       cmocka_unit_test(test_gos_study_agrees_with_its_page),

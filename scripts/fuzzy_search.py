@@ -16,7 +16,7 @@ Stage 1 is the full grid over the fuzzy box's reading of the error (window N, br
 and eta_max, the error's sign, the paper's or the symmetric rule table) and the sensor noise;
 stage 2 varies, around the five best of stage 1, the choices that change the estimator or the
 run (P(0) = G I, the universe of lambda, the adaptation switch, the error the box reads, the
-fault's onset). The sensitivity of a choice is the spread of its profile: for each value, the
+fault's onset); stage 3 refines the noise, N and the breakpoints around the two best so far. The sensitivity of a choice is the spread of its profile: for each value, the
 best admissible score with that value. Studies already run by the same build/fdi are read back
 from their CSVs in $FDI_SEARCH_DIR (default build/search), not run again.
 Standard library only.
@@ -318,7 +318,9 @@ def report(fdi, results, paper, paper_cl, best_study):
       "more samples to settle; 100 after it either way) | 2 |\n")
     w("| t', lambda(0) | 0.1, 0.96 | held as given | - |\n\n")
     w("Stage 1 is the full grid (%d set-ups); stage 2 varies its choices around the five best "
-      "admissible set-ups of stage 1. How a run counts (its first decision after the onset, within "
+      "admissible set-ups of stage 1; stage 3 refines the noise, N and the breakpoints a step either "
+      "side of the two best so far (noise x 0.8, 1, 1.2; N - 1, N, N + 1, N + 3; eta_min x 0.6, 1, "
+      "1.4; eta_max x 0.75, 1, 1.25). How a run counts (its first decision after the onset, within "
       "the 100 samples) is held: with no false alarm in the fault-free runs a decision before the "
       "onset is rare enough not to move a rate.\n\n" %
       (len(NOISE) * len(WINDOWS) * len(ETA) * len(SIGNS) * len(RULES)))

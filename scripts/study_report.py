@@ -297,7 +297,9 @@ def fidelity_section(fdi, study_dir, rows, fa, w):
         w("  the paper's 64-86 % at beta 4 needs a residual that reacts to a 4 mm step in 1.4 mm")
         w("  noise far more often than either test here does without false alarms.")
         w("- [results-fuzzy-search.md](results-fuzzy-search.md) searches these choices and five more")
-        w("  together (about a thousand set-ups, `make fuzzy-search`) and bounds what any of them gives.")
+        w("  together (about 1300 set-ups, `make fuzzy-search`): the paper's fuzzy column comes back")
+        w("  within its binomial error with the sensor noise at 0.4 mm, a window N = 5 and breakpoints")
+        w("  of 0.15 and 1 mm, and with no reading at the stated 1 mm.")
 
 
 def parity_section(fdi, study_dir, rows, w):

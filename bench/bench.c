@@ -477,8 +477,8 @@ static void bench_auth(void) {
 
 /* The Kalman filter at the size of the issue's target: 3 states, 2 outputs, 1 input; beside the
  * scan overhead of the same diagram, measured in the same run. */
-static void bench_kalman(void) {
-  bench_block("scan.overhead", "", "");
+static void bench_kalman(int with_overhead) {
+  if (with_overhead) bench_block("scan.overhead", "", ""); /* the full run prints it once, first */
   for (int steady = 1; steady >= 0; steady--) {
     char cfg[1024];
     snprintf(cfg, sizeof cfg,
@@ -499,7 +499,7 @@ int main(int argc, char **argv) {
       return 0;
     }
     if (strcmp(argv[1], "kalman") == 0) {
-      bench_kalman();
+      bench_kalman(1);
       return 0;
     }
     if (strcmp(argv[1], "auth") == 0) {
@@ -537,7 +537,7 @@ int main(int argc, char **argv) {
       "{ name = \"b\"; type = \"parity_space\"; states = 2; inputs = 1; outputs = 2; s = 2; "
       "residuals = 4; A = [0.9, 0.1, 0.0, 0.8]; B = [0.5, 1.0]; C = [1.0, 0.0, 0.0, 1.0]; }",
       "\"src.OUT -> b.U\", \"src.OUT -> b.Y[0]\", \"src.OUT -> b.Y[1]\"");
-  bench_kalman();
+  bench_kalman(0);
   bench_block("block.threshold.stat(3)",
               "{ name = \"b\"; type = \"threshold\"; width = 3; learn = 0; n_on = 3; }",
               "\"src.OUT -> b.R[0]\", \"src.OUT -> b.R[1]\", \"src.OUT -> b.R[2]\"");

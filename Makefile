@@ -308,7 +308,7 @@ study: $(FDI)
 	  --ylabel "CUSUM / h" --title "h1 residuals, -4 mm bias from sample 10 (seed 1) and fault-free"
 	@echo "wrote docs/results.md and docs/images/study_residuals.png"
 
-# Seed 000's fuzzy column: the search of the set-ups the paper leaves open (about 10 minutes on
+# Seed 000's fuzzy column: the search of the set-ups the paper leaves open (about 35 minutes on
 # 2 cores), docs/results-fuzzy-search.md from it.
 fuzzy-search: $(FDI)
 	scripts/fuzzy_search.py $(FDI) > $(BUILD)/results-fuzzy-search.md

@@ -62,16 +62,8 @@ typedef struct {
   double *theta; /* K x (p + 1) */
 } model;
 
-static fdi_exit fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static fdi_exit fail(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  fputs("fdi identify: ", stderr);
-  vfprintf(stderr, fmt, ap);
-  fputc('\n', stderr);
-  va_end(ap);
-  return FDI_EXIT_CONFIG;
-}
+/* A refusal of the data or the arguments: "fdi identify: ..." on standard error, exit 3. */
+#define fail(...) cli_fail(&fdi_identify_ts_spec, FDI_EXIT_CONFIG, __VA_ARGS__)
 
 /* Reads the output and input columns of a CSV; drops rows before `skip` seconds. */
 static fdi_exit read_csv(dataset *ds, const char *path, const char *ycol, char **ucol, int m,

@@ -67,16 +67,8 @@ typedef struct {
   double *y; /* N: measured outputs */
 } fuzzy_data;
 
-static fdi_exit fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static fdi_exit fail(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  fputs("fdi identify frm: ", stderr);
-  vfprintf(stderr, fmt, ap);
-  fputc('\n', stderr);
-  va_end(ap);
-  return FDI_EXIT_CONFIG;
-}
+/* A refusal of the data or the arguments: "fdi identify frm: ..." on standard error, exit 3. */
+#define fail(...) cli_fail(&fdi_identify_frm_spec, FDI_EXIT_CONFIG, __VA_ARGS__)
 
 static const double *column(const dataset *ds, int sig) { return ds->cols + (long)sig * ds->n; }
 

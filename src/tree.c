@@ -31,16 +31,8 @@ typedef struct {
   double *cols; /* (3 + ns) x n: job, fault, seed, symptoms */
 } runs;
 
-static fdi_exit fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-static fdi_exit fail(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  fputs("fdi tree: ", stderr);
-  vfprintf(stderr, fmt, ap);
-  fputc('\n', stderr);
-  va_end(ap);
-  return FDI_EXIT_CONFIG;
-}
+/* A refusal of the data or the arguments: "fdi tree: ..." on standard error, exit 3. */
+#define fail(...) cli_fail(&fdi_tree_spec, FDI_EXIT_CONFIG, __VA_ARGS__)
 
 /* The symptom columns the header names, counted. */
 static int count_symptoms(const char *path) {

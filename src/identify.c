@@ -179,6 +179,55 @@ static int eig_floor(double *F, double *lam, int d) {
 
 /* GK on the standardised data Z (N x d, row-major; d the clustered dimensions). Writes U (K x N),
  * the centres V (K x d) and the fuzzy covariances F (K x d x d). */
+/* Prototypes that coincide: the distance of v_i and v_j in the metric of their clusters' mean
+ * covariance, d_ij^2 = (v_i - v_j)' ((F_i + F_j) / 2)^-1 (v_i - v_j). Below COINCIDE the two rules
+ * cover the same region (their prototypes within a quarter of a standard deviation of their
+ * clusters): warned, with the number of distinct regions (the groups of rules linked by such
+ * pairs). Otherwise the closest pair is reported. */
+#define COINCIDE 0.25
+static void coinciding_prototypes(const double *V, const double *F, int K, int d) {
+  int group[MAX_RULES], pairs = 0;
+  double closest = INFINITY;
+  int ci = 0, cj = 0;
+  double *S = malloc((size_t)d * d * sizeof *S);
+  if (!S) return; /* a check, not the identification: without memory it is skipped */
+  for (int i = 0; i < K; i++) group[i] = i;
+  for (int i = 0; i < K; i++)
+    for (int j = i + 1; j < K; j++) {
+      double x[MAX_ORDER * (MAX_INPUTS + 1) + 1], dv[MAX_ORDER * (MAX_INPUTS + 1) + 1];
+      for (int a = 0; a < d * d; a++)
+        S[a] = 0.5 * (F[(size_t)i * d * d + a] + F[(size_t)j * d * d + a]);
+      for (int a = 0; a < d; a++) x[a] = dv[a] = V[i * d + a] - V[j * d + a];
+      if (LAPACKE_dposv(LAPACK_ROW_MAJOR, 'U', d, 1, S, d, x, 1)) continue;
+      double q = 0.0;
+      for (int a = 0; a < d; a++) q += dv[a] * x[a];
+      double dist = sqrt(fmax(q, 0.0));
+      if (dist < closest) closest = dist, ci = i, cj = j;
+      if (dist >= COINCIDE) continue;
+      pairs++;
+      fprintf(stderr,
+              "fdi identify: warning: rules %d and %d coincide: their prototypes are %.2f cluster "
+              "standard deviations apart\n",
+              i + 1, j + 1, dist);
+      int gi = group[i], gj = group[j]; /* merge the two groups */
+      for (int k = 0; k < K; k++)
+        if (group[k] == gj) group[k] = gi;
+    }
+  free(S);
+  int regions = 0;
+  for (int i = 0; i < K; i++) regions += group[i] == i;
+  if (pairs)
+    fprintf(stderr,
+            "fdi identify: warning: %d rules cover %d distinct regions: fewer rules "
+            "(--rules %d) may do as well with fewer parameters\n",
+            K, regions, regions);
+  else if (K > 1)
+    fprintf(stderr,
+            "fdi identify: prototypes: the closest, rules %d and %d, %.2f cluster "
+            "standard deviations apart\n",
+            ci + 1, cj + 1, closest);
+}
+
 static int gk(const model *md, const double *Z, long N, int d, double *U, double *V, double *F) {
   const int K = md->K;
   /* Initial partition from k-means++ prototypes (seeded) and Euclidean distances: a random
@@ -545,6 +594,7 @@ static fdi_exit identify(model *md, const dataset *ds) {
   int gk_rc = gk(md, Zc, N, dc, U, V, F);
   free(Zc);
   if (gk_rc) goto out;
+  coinciding_prototypes(V, F, K, dc);
   /* Antecedents in x, original units; an unclustered delay gets a spread so wide (1e30 of its
    * standard deviation) that it does not act on the membership. */
   for (int i = 0; i < K; i++) {

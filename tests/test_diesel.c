@@ -224,6 +224,39 @@ static void test_ts_rejects_wrong_shapes(void **state) {
   assert_non_null(strstr(msg, "rules x p = 2 x 9 needs 18"));
 }
 
+/* fdi identify ts names rules whose prototypes coincide (seed 002 issue: the shipped r1 has rules
+ * 4 and 7 on one point): r1's identification from the estimation record warns of them and counts
+ * the distinct regions; with 5 rules none coincide and the closest pair is reported. */
+static void test_identify_names_coinciding_prototypes(void **state) {
+  (void)state;
+  static char out[1 << 16];
+  char cmd[2048];
+  const char *dir = build_dir();
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi sim --seed 11 -n 64500 configs/diesel/diesel_record.cfg > %s/coincide.csv && "
+           "%s/fdi identify ts --output y.OUT --inputs u1.OUT,u2.OUT,u3.OUT,u5.OUT --order 3 "
+           "--rules 7 --skip 20 --ridge 0.001 -o /dev/null %s/coincide.csv 2>&1",
+           dir, dir, dir, dir);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  const char *w = strstr(out, "rules 4 and 7 coincide: their prototypes are ");
+  assert_non_null(w);
+  double dist = atof(w + strlen("rules 4 and 7 coincide: their prototypes are "));
+  assert_true(dist < 0.25);
+  assert_non_null(strstr(out, "rules 2 and 3 coincide"));
+  assert_non_null(strstr(out, "7 rules cover 5 distinct regions"));
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi identify ts --output y.OUT --inputs u1.OUT,u2.OUT,u3.OUT,u5.OUT --order 3 "
+           "--rules 5 --skip 20 --ridge 0.001 -o /dev/null %s/coincide.csv 2>&1",
+           dir, dir);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  assert_null(strstr(out, "coincide"));
+  const char *c = strstr(out, "prototypes: the closest, rules ");
+  assert_non_null(c);
+  const char *apart = strstr(c + strlen("prototypes: the closest, rules "), ", ");
+  assert_non_null(apart);
+  assert_true(atof(apart + 2) >= 0.25);
+}
+
 /* fdi identify ts on a first-order lag sampled with zero-order hold: one rule, order 1, no
  * noise, recovers a = exp(-Ts/T) and b = K (1 - a) of the exact discretisation. */
 static void test_identify_recovers_a_known_model(void **state) {
@@ -520,6 +553,7 @@ int main(void) {
       cmocka_unit_test(test_ts_simulation_and_bad_input),
       cmocka_unit_test(test_ts_rejects_wrong_shapes),
       cmocka_unit_test(test_identify_recovers_a_known_model),
+      cmocka_unit_test(test_identify_names_coinciding_prototypes),
       cmocka_unit_test(test_identify_finds_two_regimes),
       cmocka_unit_test(test_identify_frisch_recovers_noise_and_removes_bias),
       cmocka_unit_test(test_identify_and_block_agree),

@@ -58,11 +58,40 @@ static void assert_rows_agree(const row *rows, int n, const row *published_rows,
   }
 }
 
+/* Parses the table `fdi mc` prints for a grid study: "| setting | method | false alarms % |
+ * detected % (mean over fault cells) | isolated % |", keyed "setting method". */
+static int parse_grid(const char *text, row *rows) {
+  int n = 0;
+  for (const char *p = text; p && *p && n < MAX_ROWS; p = strchr(p, '\n'), p = p ? p + 1 : NULL) {
+    const char *end = strchr(p, '\n');
+    char line[512], *f[6];
+    int nf = 0;
+    snprintf(line, sizeof line, "%.*s", (int)(end ? end - p : (long)strlen(p)), p);
+    if (line[0] != '|') continue;
+    for (char *t = strtok(line + 1, "|"); t && nf < 6; t = strtok(NULL, "|")) {
+      while (*t == ' ') t++;
+      for (char *e = t + strlen(t); e > t && e[-1] == ' ';) *--e = '\0';
+      f[nf++] = t;
+    }
+    char *e1, *e2, *e3;
+    double fa = nf == 5 ? strtod(f[2], &e1) : 0, det = nf == 5 ? strtod(f[3], &e2) : 0,
+           iso = nf == 5 ? strtod(f[4], &e3) : 0;
+    if (nf != 5 || e1 == f[2] || e2 == f[3] || e3 == f[4]) continue;
+    snprintf(rows[n].key, sizeof rows[n].key, "%s %s", f[0], f[1]);
+    rows[n].false_alarms = fa / 100.0, rows[n].detected = det / 100.0;
+    rows[n].isolated = iso / 100.0;
+    n++;
+  }
+  return n;
+}
+
 /* `fdi mc -n runs STUDY` against the rows its page publishes between `heading` and `until` (NULL:
- * the next "## " heading): want_rows rows, each within 4 binomial standard errors of its
- * published rates. Leaves the small study's rows in rows[] (MAX_ROWS) and returns their count. */
-static int study_agrees_with_page(const char *page_path, const char *heading, const char *until,
-                                  const char *study, int runs, int want_rows, row *rows) {
+ * the next "## " heading), both read by `parse` (parse_mc: a study's table; parse_grid: a grid
+ * study's): want_rows rows, each within 4 binomial standard errors of its published rates.
+ * Leaves the small study's rows in rows[] (MAX_ROWS) and returns their count. */
+static int page_agrees(const char *page_path, const char *heading, const char *until,
+                       const char *study, int runs, int want_rows, row *rows,
+                       int (*parse)(const char *, row *)) {
   char *page = read_text(page_path);
   const char *start = strstr(page, heading);
   if (!start) fail_msg("%s: no section '%s'", page_path, heading);
@@ -73,13 +102,18 @@ static int study_agrees_with_page(const char *page_path, const char *heading, co
   snprintf(cmd, sizeof cmd, "%s/fdi mc -n %d %s 2>/dev/null", build_dir(), runs, study);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   static row published_rows[MAX_ROWS];
-  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
+  int n = parse(out, rows), np = parse(section, published_rows);
   assert_int_equal(n, want_rows);
   char where[256];
   snprintf(where, sizeof where, "%s (%s)", page_path, heading);
   assert_rows_agree(rows, n, published_rows, np, (double)runs, where);
   free(page);
   return n;
+}
+
+static int study_agrees_with_page(const char *page_path, const char *heading, const char *until,
+                                  const char *study, int runs, int want_rows, row *rows) {
+  return page_agrees(page_path, heading, until, study, runs, want_rows, rows, parse_mc);
 }
 
 /* The published figures: "paper / **ours** (isolated, delay)" cells of docs/results.md. */
@@ -443,51 +477,16 @@ static void test_fuzzy_search_best_study_agrees_with_its_page(void **state) {
                          "configs/study/three_tank_fuzzy_best.study", 20, 56, rows);
 }
 
-/* Parses the table `fdi mc` prints for a grid study: "| setting | method | false alarms % |
- * detected % (mean over fault cells) | isolated % |", keyed "setting method". */
-static int parse_grid(const char *text, row *rows) {
-  int n = 0;
-  for (const char *p = text; p && *p && n < MAX_ROWS; p = strchr(p, '\n'), p = p ? p + 1 : NULL) {
-    const char *end = strchr(p, '\n');
-    char line[512], *f[6];
-    int nf = 0;
-    snprintf(line, sizeof line, "%.*s", (int)(end ? end - p : (long)strlen(p)), p);
-    if (line[0] != '|') continue;
-    for (char *t = strtok(line + 1, "|"); t && nf < 6; t = strtok(NULL, "|")) {
-      while (*t == ' ') t++;
-      for (char *e = t + strlen(t); e > t && e[-1] == ' ';) *--e = '\0';
-      f[nf++] = t;
-    }
-    char *e1, *e2, *e3;
-    double fa = nf == 5 ? strtod(f[2], &e1) : 0, det = nf == 5 ? strtod(f[3], &e2) : 0,
-           iso = nf == 5 ? strtod(f[4], &e3) : 0;
-    if (nf != 5 || e1 == f[2] || e2 == f[3] || e3 == f[4]) continue;
-    snprintf(rows[n].key, sizeof rows[n].key, "%s %s", f[0], f[1]);
-    rows[n].false_alarms = fa / 100.0, rows[n].detected = det / 100.0;
-    rows[n].isolated = iso / 100.0;
-    n++;
-  }
-  return n;
-}
-
 /* The noise study (docs/results.md: sigma 0.5 to 3 mm, breakpoints in mm or in noise units, 100
  * runs a cell) against 20 runs; and its reading: at 3 mm of noise the breakpoints in mm fire in
  * most fault-free runs, those set from the noise in almost none. Then the noise doubling during
  * a run, against 20 runs. */
 static void test_noise_study_agrees_with_its_page(void **state) {
   (void)state;
-  char *page = read_text("docs/results.md");
-  const char *start = strstr(page, "## The sensor noise changes");
-  assert_non_null(start);
-  static char out[1 << 16];
-  char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/three_tank_noise.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
-  int n = parse_grid(out, rows), np = parse_grid(start, published_rows);
-  assert_int_equal(n, 16); /* 4 noise levels x 2 breakpoint units x 2 methods */
-  assert_rows_agree(rows, n, published_rows, np, 20.0, "docs/results.md (noise study)");
+  static row rows[MAX_ROWS];
+  /* 4 noise levels x 2 breakpoint units x 2 methods, up to the subsection */
+  int n = page_agrees("docs/results.md", "## The sensor noise changes", "### The noise grows",
+                      "configs/study/three_tank_noise.study", 20, 16, rows, parse_grid);
   int checked = 0;
   for (int i = 0; i < n; i++) {
     if (!strstr(rows[i].key, "noise3.sigma=3 ") || !strstr(rows[i].key, " fuzzy")) continue;
@@ -499,15 +498,8 @@ static void test_noise_study_agrees_with_its_page(void **state) {
   }
   assert_int_equal(checked, 2);
   /* the noise doubling during a run (its subsection): 5 entries x 2 methods */
-  const char *step = strstr(start, "### The noise grows during a run");
-  assert_non_null(step);
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 20 configs/study/three_tank_noise_step.study 2>/dev/null",
-           build_dir());
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  n = parse_grid(out, rows), np = parse_grid(step, published_rows);
-  assert_int_equal(n, 10);
-  assert_rows_agree(rows, n, published_rows, np, 20.0, "docs/results.md (noise step)");
-  free(page);
+  page_agrees("docs/results.md", "### The noise grows during a run", NULL,
+              "configs/study/three_tank_noise_step.study", 20, 10, rows, parse_grid);
 }
 
 /* The Kalman-innovation study (docs/results.md, 1000 runs a cell) against 60 runs; and the

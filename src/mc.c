@@ -27,8 +27,9 @@
  * detection, with a delay from the onset. The isolation is the first fault the output names
  * after the onset (a positive value: -1 ambiguous and -2 unknown patterns are not decisions, so
  * a ramp whose symptoms appear one after the other is isolated when its pattern is complete);
- * it is correct when it names the cell's fault, with its own delay. Missed: a fault run not
- * detected, with no event at all or only one before the onset.
+ * it is correct when it names the cell's fault, with its own delay (the CSV's `named`: the first
+ * fault named after the onset, 0 none). Missed: a fault run not detected, with no event at all
+ * or only one before the onset. --table8 adds seed 002's table 8 (print_tables).
  *
  * A study with `@include "other.study"` takes the other's keys (paths relative to the study's
  * folder) and adds its own: a variant of a study in three lines.
@@ -341,11 +342,11 @@ static void free_rows(mc_row *rows, long n) {
 }
 
 /* The columns every row has, before the symptoms and the alarm load (csv_header). */
-enum { RUN_COLUMNS = 13 };
+enum { RUN_COLUMNS = 14 };
 
 static void csv_header(const study *s, FILE *f) {
   fprintf(f, "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
-             "delay,isolation_delay");
+             "delay,isolation_delay,named");
   for (int i = 0; i < s->n_symptoms; i++) fprintf(f, ",symptom_%d", i + 1);
   if (s->alarm_block[0])
     fprintf(f, ",alarms_annunciated,alarms_duration,alarms_floods,alarms_chattering,"
@@ -402,10 +403,10 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
         for (int m = 0; m < s->n_methods; m++) {
           int fa = v[m] && (c->fault == 0 || t[m] < s->onset - 1e-9);
           int det = v[m] && !fa, iso = det && vi[m] == c->fault;
-          fprintf(f, "%ld,%s,%s,%.6g,%d,%d,%s,%d,%d,%d,%.6g,%.6g,%.6g", j, c->scenario,
+          fprintf(f, "%ld,%s,%s,%.6g,%d,%d,%s,%d,%d,%d,%.6g,%.6g,%.6g,%d", j, c->scenario,
                   c->block[0] ? c->block : "-", c->fault ? c->value : 0.0, c->fault, seed,
                   s->method_name[m], det, iso, fa, v[m] ? t[m] : -1.0, det ? t[m] - s->onset : -1.0,
-                  iso ? ti[m] - s->onset : -1.0);
+                  iso ? ti[m] - s->onset : -1.0, ti[m] >= 0.0 ? vi[m] : 0);
           for (int i = 0; i < s->n_symptoms; i++) fprintf(f, ",%d", sy[i]);
           if (s->alarm_block[0])
             fprintf(f, ",%.0f,%.6g,%.0f,%.0f,%.0f", al.annunciated, al.duration, al.floods,
@@ -548,24 +549,27 @@ fail:
   return NULL;
 }
 
-/* Per cell and method: detected, isolated, false alarms, and the delays' sums. */
+/* Per cell and method: detected, isolated, false alarms, and the delays' sums; for table 8 the
+ * detections that named another fault than the cell's. */
 typedef struct {
-  long det, iso, fa, niso;
+  long det, iso, fa, niso, other;
   double delay, idelay;
 } mc_count;
 
 static void count_rows(const study *s, const mc_row *rows, long nrows, mc_count (*k)[MAX_METHODS]) {
   memset(k, 0, sizeof(mc_count) * MAX_CELLS * MAX_METHODS);
   for (long i = 0; i < nrows; i++) {
-    int d, is, f;
+    int d, is, f, named;
     double te, dl, il = -1.0;
     /* after job,scenario,block,value,fault,seed,method: detected,isolated,false_alarm,t,delay,
-     * isolation_delay */
+     * isolation_delay,named */
     const char *p = rows[i].text;
     for (int skip = 0; skip < 7; skip++) p = strchr(p, ',') + 1;
-    if (sscanf(p, "%d,%d,%d,%lf,%lf,%lf", &d, &is, &f, &te, &dl, &il) != 6) continue;
-    mc_count *c = &k[rows[i].job / s->runs][rows[i].method];
+    if (sscanf(p, "%d,%d,%d,%lf,%lf,%lf,%d", &d, &is, &f, &te, &dl, &il, &named) != 7) continue;
+    int cell_index = (int)(rows[i].job / s->runs);
+    mc_count *c = &k[cell_index][rows[i].method];
     c->det += d, c->iso += is, c->fa += f;
+    c->other += d && named > 0 && named != s->cells[cell_index].fault;
     if (d) c->delay += dl;
     if (il >= 0.0) c->idelay += il, c->niso++;
   }
@@ -655,24 +659,34 @@ static void print_tables(const study *s, const fdi_mc_options *o, mc_count (*k)[
              il, ci[0][0], ci[0][1], ci[1][0], ci[1][1], ci[2][0], ci[2][1]);
     }
   if (!o->table8) return;
-  /* Seed 002's table 8: r_fa from the fault-free cell (when the study has one, else the cell's
-   * own alarms before the onset), r_mf, r_td, r_ti per fault cell, delays in s */
+  /* Seed 002's table 8 (section 6.5), per fault cell: r_fa the wrongly detected faults over the
+   * cell's runs (an alarm before the onset, or a detection whose first named fault is another
+   * case's), r_td the runs correctly detected (an alarm after the onset that named no other
+   * fault), r_mf = 1 - r_td, r_ti the runs isolated; the mean delays after the onset. The last
+   * columns split r_fa and give the fault-free cells' false-alarm rate (when the study has them).
+   */
+  long ff_fa[MAX_METHODS] = {0}, ff_runs = 0;
+  for (int z = 0; z < s->n_cells; z++)
+    if (!s->cells[z].fault) {
+      ff_runs += s->runs;
+      for (int m = 0; m < s->n_methods; m++) ff_fa[m] += k[z][m].fa;
+    }
   printf("\n| scenario | block | value | method | r_fa | r_mf | r_td | r_ti | tau_md (s) | "
-         "tau_mi (s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+         "tau_mi (s) | wrong: before the onset | wrong: another fault named | r_fa of the "
+         "fault-free cells |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int c = 0; c < s->n_cells; c++) {
     const cell *x = &s->cells[c];
     if (!x->fault) continue;
     for (int m = 0; m < s->n_methods; m++) {
       const mc_count *n = &k[c][m];
-      double rfa = (double)n->fa / s->runs;
-      for (int z = 0; z < s->n_cells; z++)
-        if (!s->cells[z].fault) rfa = (double)k[z][m].fa / s->runs;
-      char md[32] = "-", mi[32] = "-";
+      double runs = s->runs, rtd = (n->det - n->other) / runs;
+      char md[32] = "-", mi[32] = "-", ff[32] = "-";
       if (n->det) snprintf(md, sizeof md, "%.2f", n->delay / n->det);
       if (n->niso) snprintf(mi, sizeof mi, "%.2f", n->idelay / n->niso);
-      printf("| %s | %s | %g | %s | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", x->scenario, x->block,
-             x->value, s->method_name[m], rfa, (double)(s->runs - n->det - n->fa) / s->runs,
-             (double)n->det / s->runs, (double)n->iso / s->runs, md, mi);
+      if (ff_runs) snprintf(ff, sizeof ff, "%.3f", (double)ff_fa[m] / ff_runs);
+      printf("| %s | %s | %g | %s | %.3f | %.3f | %.3f | %.3f | %s | %s | %.3f | %.3f | %s |\n",
+             x->scenario, x->block, x->value, s->method_name[m], (n->fa + n->other) / runs,
+             1.0 - rtd, rtd, n->iso / runs, md, mi, n->fa / runs, n->other / runs, ff);
     }
   }
 }

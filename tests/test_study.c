@@ -352,7 +352,7 @@ static void test_mc_csv_quotes_a_string_setting(void **state) {
                         g == 0 ? "high.method=\"fixed\" high.t=2.5" : "isolate.matrix=[1.0]");
     int commas = 0; /* the rest: the same fields as any row */
     for (const char *r = q + 1; *r && *r != '\n'; r++) commas += *r == ',';
-    assert_int_equal(commas, 13);
+    assert_int_equal(commas, 14);
   }
   assert_int_equal(rows, 4); /* 2 entries x 2 runs */
   free(text);
@@ -380,7 +380,7 @@ static void test_mc_alarm_load_per_run_and_per_cell(void **state) {
     double v[5];
     assert_int_equal(sscanf(p, "%ld,%31[^,],%*[^,],%*[^,],%*d,%d,", &job, scen, &seed), 3);
     const char *q = p;
-    for (int c = 0; c < 13; c++) q = strchr(q, ',') + 1;
+    for (int c = 0; c < 14; c++) q = strchr(q, ',') + 1;
     assert_int_equal(sscanf(q, "%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4]), 5);
     int cell = strcmp(scen, "none") != 0;
     for (int i = 0; i < 5; i++) sum[cell][i] += v[i];
@@ -539,8 +539,10 @@ static void test_gos_study_agrees_with_its_page(void **state) {
     if (strncmp(rows[i].key, "none", 4) != 0) assert_true(rows[i].isolated > 0.9);
 }
 
-/* --table8: seed 002's metrics per fault cell, the same runs as the summary: r_fa the fault-free
- * cell's false-alarm rate, r_td and r_ti the detection and isolation rates, r_mf the missed. */
+/* --table8: seed 002's metrics per fault cell, the same runs as the summary: r_fa at least the
+ * cell's alarms before the onset (and those plus the wrongly named detections), r_td at most its
+ * detection rate, r_mf = 1 - r_td, r_ti its isolation rate, the fault-free cell's rate in the
+ * last column. */
 static void test_mc_table8_matches_the_summary(void **state) {
   (void)state;
   static char out[1 << 16];
@@ -562,9 +564,11 @@ static void test_mc_table8_matches_the_summary(void **state) {
   int checked = 0;
   for (const char *p = strchr(t8, '\n'); p && p[1]; p = strchr(p + 1, '\n')) {
     char scen[32], block[32], value[32], method[32];
-    double rfa, rmf, rtd, rti;
-    if (sscanf(p + 1, "| %31s | %31s | %31s | %31s | %lf | %lf | %lf | %lf |", scen, block, value,
-               method, &rfa, &rmf, &rtd, &rti) != 8)
+    double rfa, rmf, rtd, rti, before, other, ff;
+    if (sscanf(
+            p + 1,
+            "| %31s | %31s | %31s | %31s | %lf | %lf | %lf | %lf | %*s | %*s | %lf | %lf | %lf |",
+            scen, block, value, method, &rfa, &rmf, &rtd, &rti, &before, &other, &ff) != 11)
       continue;
     char key[160];
     snprintf(key, sizeof key, "%s %s %s %s", scen, block, value, method);
@@ -572,9 +576,12 @@ static void test_mc_table8_matches_the_summary(void **state) {
     for (int i = 0; i < n; i++)
       if (!strcmp(rows[i].key, key)) r = &rows[i];
     if (!r) fail_msg("%s: in table 8, not in the summary", key);
-    assert_near(rfa, fa_none, 0.0006);
-    assert_near(rtd, r->detected, 0.0006);
-    assert_near(rmf, 1.0 - r->detected - r->false_alarms, 0.0006);
+    assert_near(ff, fa_none, 0.0006);
+    assert_near(before, r->false_alarms, 0.0006);
+    assert_near(rfa, before + other, 0.0011);
+    assert_near(rtd, r->detected - other, 0.0011);
+    assert_near(rmf, 1.0 - rtd, 0.0006);
+    assert_near(rti, r->isolated, 0.0006);
     checked++;
   }
   assert_int_equal(checked, 21);
@@ -727,14 +734,55 @@ static void test_missed_counts_a_run_whose_only_alarm_was_before_the_onset(void 
    * silent */
   write_text(rows, "%s",
              "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
-             "delay,isolation_delay\n"
-             "0,bias,bias1,-8,1,1,fuzzy,1,1,0,6.8,0,0\n"
-             "1,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1\n"
-             "2,bias,bias1,-8,1,3,fuzzy,0,0,0,-1,-1,-1\n");
+             "delay,isolation_delay,named\n"
+             "0,bias,bias1,-8,1,1,fuzzy,1,1,0,6.8,0,0,1\n"
+             "1,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1,0\n"
+             "2,bias,bias1,-8,1,3,fuzzy,0,0,0,-1,-1,-1,0\n");
   snprintf(cmd, sizeof cmd, "%s/fdi mc --merge %s %s 2>&1", b, study, rows);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   /* detected 1 of 3, false alarms 1 of 3, missed 2 of 3 */
   if (!strstr(out, "| bias | bias1 | -8 | fuzzy | 33.3 | 33.3 | 33.3 | 66.7 |"))
+    fail_msg("%s", out);
+}
+
+/* Table 8 as seed 002 section 6.5 defines it, on hand-made rows: five runs of one fault case
+ * (detected and named right; an alarm before the onset only; detected but another fault named;
+ * detected, nothing named yet; silent) and five fault-free runs, one of them alarmed. */
+static void test_table8_counts_wrong_detections_per_case(void **state) {
+  (void)state;
+  const char *b = build_dir();
+  static char out[1 << 14];
+  char cwd[2048], cfg[4096], study[512], rows[512], cmd[2048];
+  assert_non_null(getcwd(cwd, sizeof cwd));
+  snprintf(cfg, sizeof cfg, "%s/configs/study/three_tank_study.cfg", cwd);
+  snprintf(study, sizeof study, "%s/tests/table8.study", b);
+  snprintf(rows, sizeof rows, "%s/tests/table8_rows.csv", b);
+  write_text(study,
+             "config = \"%s\";\nruns = 5;\nticks = 20;\nonset = 6.8;\n"
+             "methods = ( { name = \"fuzzy\"; fault = \"isolate.FAULT\"; } );\n"
+             "scenarios = ( { name = \"none\"; }, { name = \"bias\"; blocks = [\"bias1\"]; "
+             "param = \"bias\"; values = [-8.0]; } );\n",
+             cfg);
+  write_text(rows, "%s",
+             "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
+             "delay,isolation_delay,named\n"
+             "0,none,-,0,0,1,fuzzy,0,0,0,-1,-1,-1,0\n"
+             "1,none,-,0,0,2,fuzzy,0,0,1,9.1,-1,-1,0\n"
+             "2,none,-,0,0,3,fuzzy,0,0,0,-1,-1,-1,0\n"
+             "3,none,-,0,0,4,fuzzy,0,0,0,-1,-1,-1,0\n"
+             "4,none,-,0,0,5,fuzzy,0,0,0,-1,-1,-1,0\n"
+             "5,bias,bias1,-8,1,1,fuzzy,1,1,0,7.8,1,2,1\n"
+             "6,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1,0\n"
+             "7,bias,bias1,-8,1,3,fuzzy,1,0,0,8.8,2,-1,2\n"
+             "8,bias,bias1,-8,1,4,fuzzy,1,0,0,9.8,3,-1,0\n"
+             "9,bias,bias1,-8,1,5,fuzzy,0,0,0,-1,-1,-1,0\n");
+  snprintf(cmd, sizeof cmd, "%s/fdi mc --merge --table8 %s %s 2>&1", b, study, rows);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  /* r_fa 2/5 (one before the onset, one naming case 2), r_mf 3/5, r_td 2/5 (runs 1 and 4), r_ti
+   * 1/5; delays over the three detections (2 s) and the one isolation (2 s); the fault-free
+   * cells' 1 of 5 */
+  if (!strstr(out, "| bias | bias1 | -8 | fuzzy | 0.400 | 0.600 | 0.400 | 0.200 | 2.00 | 2.00 | "
+                   "0.200 | 0.200 | 0.200 |"))
     fail_msg("%s", out);
 }
 
@@ -1094,6 +1142,7 @@ int main(void) {
       cmocka_unit_test(test_mc_csv_quotes_a_string_setting),
       cmocka_unit_test(test_gos_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_table8_matches_the_summary),
+      cmocka_unit_test(test_table8_counts_wrong_detections_per_case),
       cmocka_unit_test(test_mc_roc_rows_are_the_studies),
       cmocka_unit_test(test_model_error_study_agrees_with_its_page),
       cmocka_unit_test(test_mc_shards_merge_to_the_whole_run),

@@ -22,13 +22,13 @@ static const char *write_runs(const char *name) {
   FILE *f = fopen(path, "w");
   assert_non_null(f);
   fprintf(f, "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
-             "delay,isolation_delay,symptom_1,symptom_2,symptom_3\n");
+             "delay,isolation_delay,named,symptom_1,symptom_2,symptom_3\n");
   const int rows[][5] = {{1, 1, 1, 1, 0}, {1, 2, 1, 1, 0}, {1, 3, 1, 0, 0},
                          {1, 4, 1, 0, 1}, {2, 1, 0, 1, 1}, {2, 2, 0, 1, 1},
                          {2, 3, 0, 1, 1}, {2, 4, 0, 0, 0}, {0, 1, 0, 0, 1}};
   for (int r = 0; r < 9; r++)
     for (int m = 0; m < 2; m++)
-      fprintf(f, "%d,s,b,1,%d,%d,m%d,1,1,0,1,1,1,%d,%d,%d\n", r, rows[r][0], rows[r][1], m,
+      fprintf(f, "%d,s,b,1,%d,%d,m%d,1,1,0,1,1,1,1,%d,%d,%d\n", r, rows[r][0], rows[r][1], m,
               rows[r][2], rows[r][3], rows[r][4]);
   fclose(f);
   return path;
@@ -131,13 +131,13 @@ static void test_mc_records_symptoms(void **state) {
            "%s/tree_small.csv",
            dir, dir, path, dir);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  assert_non_null(strstr(out, ",isolation_delay,symptom_1,symptom_2,symptom_3\n"));
+  assert_non_null(strstr(out, ",isolation_delay,named,symptom_1,symptom_2,symptom_3\n"));
   /* a 20 mm bias on h1: its symptom in every run */
   int rows = 0;
   for (char *line = strchr(out, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
     int s1 = -1;
     const char *last = line + 1;
-    for (int c = 0; c < 13; c++) last = strchr(last, ',') + 1;
+    for (int c = 0; c < 14; c++) last = strchr(last, ',') + 1;
     assert_int_equal(sscanf(last, "%d", &s1), 1);
     assert_int_equal(s1, 1);
     rows++;

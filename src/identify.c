@@ -47,6 +47,7 @@ typedef struct {
 typedef struct {
   int m, n, K, p, d, gaussian, max_iter;
   double fuzz, skip;
+  int fuzz_auto; /* fuzz not given: lowered from 2 while prototypes coincide */
   uint64_t seed;
   int refine;                   /* instrumental-variable refinement passes */
   int oe;                       /* output-error (Levenberg-Marquardt) iterations */
@@ -185,12 +186,12 @@ static int eig_floor(double *F, double *lam, int d) {
  * clusters): warned, with the number of distinct regions (the groups of rules linked by such
  * pairs). Otherwise the closest pair is reported. */
 #define COINCIDE 0.25
-static void coinciding_prototypes(const double *V, const double *F, int K, int d) {
+static int coinciding_prototypes(const double *V, const double *F, int K, int d, int quiet) {
   int group[MAX_RULES], pairs = 0;
   double closest = INFINITY;
   int ci = 0, cj = 0;
   double *S = malloc((size_t)d * d * sizeof *S);
-  if (!S) return; /* a check, not the identification: without memory it is skipped */
+  if (!S) return K; /* a check, not the identification: without memory it is skipped */
   for (int i = 0; i < K; i++) group[i] = i;
   for (int i = 0; i < K; i++)
     for (int j = i + 1; j < K; j++) {
@@ -205,10 +206,12 @@ static void coinciding_prototypes(const double *V, const double *F, int K, int d
       if (dist < closest) closest = dist, ci = i, cj = j;
       if (dist >= COINCIDE) continue;
       pairs++;
-      fprintf(stderr,
-              "fdi identify: warning: rules %d and %d coincide: their prototypes are %.2f cluster "
-              "standard deviations apart\n",
-              i + 1, j + 1, dist);
+      if (!quiet)
+        fprintf(
+            stderr,
+            "fdi identify: warning: rules %d and %d coincide: their prototypes are %.2f cluster "
+            "standard deviations apart\n",
+            i + 1, j + 1, dist);
       int gi = group[i], gj = group[j]; /* merge the two groups */
       for (int k = 0; k < K; k++)
         if (group[k] == gj) group[k] = gi;
@@ -216,6 +219,7 @@ static void coinciding_prototypes(const double *V, const double *F, int K, int d
   free(S);
   int regions = 0;
   for (int i = 0; i < K; i++) regions += group[i] == i;
+  if (quiet) return regions;
   if (pairs)
     fprintf(stderr,
             "fdi identify: warning: %d rules cover %d distinct regions: fewer rules "
@@ -226,6 +230,7 @@ static void coinciding_prototypes(const double *V, const double *F, int K, int d
             "fdi identify: prototypes: the closest, rules %d and %d, %.2f cluster "
             "standard deviations apart\n",
             ci + 1, cj + 1, closest);
+  return regions;
 }
 
 static int gk(const model *md, const double *Z, long N, int d, double *U, double *V, double *F) {
@@ -591,10 +596,26 @@ static fdi_exit identify(model *md, const dataset *ds) {
   for (long k = 0; k < N; k++)
     for (int a = 0; a <= p; a++)
       if (cl[a] >= 0) Zc[k * dc + cl[a]] = Z[k * d + a];
-  int gk_rc = gk(md, Zc, N, dc, U, V, F);
+  /* Coinciding prototypes are a fixed point of a too fuzzy partition: at m = 2 two prototypes
+   * of these data settle on one working point, whatever the seed, and split it without
+   * separating (Yu, Cheng and Huang 2004, IEEE TSMC-B 34(1): above a bound set by the data's
+   * spread, coincident prototypes are stable). Unless --fuzziness was given, m is lowered step
+   * by step until the K prototypes are distinct. */
+  static const double lower[] = {1.8, 1.6, 1.5, 1.4, 1.3, 1.2};
+  int gk_rc = gk(md, Zc, N, dc, U, V, F),
+      regions = gk_rc ? 0 : coinciding_prototypes(V, F, K, dc, 1);
+  for (size_t t = 0; !gk_rc && md->fuzz_auto && regions < K && t < FDI_COUNT(lower); t++) {
+    if (lower[t] >= md->fuzz) continue;
+    fprintf(stderr, "fdi identify: fuzziness %g: %d rules cover %d distinct regions; trying %g\n",
+            md->fuzz, K, regions, lower[t]);
+    md->fuzz = lower[t];
+    gk_rc = gk(md, Zc, N, dc, U, V, F);
+    if (!gk_rc) regions = coinciding_prototypes(V, F, K, dc, 1);
+  }
   free(Zc);
   if (gk_rc) goto out;
-  coinciding_prototypes(V, F, K, dc);
+  if (md->fuzz_auto) fprintf(stderr, "fdi identify: fuzziness %g\n", md->fuzz);
+  coinciding_prototypes(V, F, K, dc, 0);
   /* Antecedents in x, original units; an unclustered delay gets a spread so wide (1e30 of its
    * standard deviation) that it does not act on the membership. */
   for (int i = 0; i < K; i++) {
@@ -782,8 +803,11 @@ static const cli_option ts_options[] = {
     CLI_OPT("rules", 'K', CLI_INT, ts_opts, K, "K", "clusters / rules (default 7)",
             .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_RULES,
             .wants = "an integer from 1 to 32"),
-    CLI_OPT("fuzziness", 'm', CLI_REAL, ts_opts, fuzz, "M", "GK fuzziness exponent (default 2)",
-            .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .lo = 1, .wants = "a number above 1"),
+    CLI_OPT(
+        "fuzziness", 'm', CLI_REAL, ts_opts, fuzz, "M",
+        "GK fuzziness exponent (default 2, lowered to as little as 1.2 while prototypes coincide; "
+        "given: kept)",
+        .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .lo = 1, .wants = "a number above 1"),
     CLI_OPT("membership", 0, CLI_ENUM, ts_opts, membership, "MF",
             "gaussian (default) or inverse_distance", .values = membership_names),
     CLI_OPT("cluster-lags", 0, CLI_INT, ts_opts, cluster_lags, "L",
@@ -847,7 +871,7 @@ fdi_exit fdi_identify_main(int argc, char **argv) {
     return help ? FDI_EXIT_OK : FDI_EXIT_USAGE;
   }
   ts_opts o = {
-      .n = 3, .K = 7, .fuzz = 2.0, .seed = 1, .max_iter = 100, .ridge = 0.01, .cluster_lags = 1};
+      .n = 3, .K = 7, .fuzz = 0.0, .seed = 1, .max_iter = 100, .ridge = 0.01, .cluster_lags = 1};
   return cli_main(&fdi_identify_ts_spec, argc - 1, argv + 1, &o, run_identify_ts);
 }
 
@@ -857,7 +881,8 @@ static fdi_exit run_identify_ts(void *opts, char **args, int n_args) {
   (void)n_args;
   model md = {.n = o->n,
               .K = o->K,
-              .fuzz = o->fuzz,
+              .fuzz = o->fuzz > 0.0 ? o->fuzz : 2.0,
+              .fuzz_auto = !(o->fuzz > 0.0),
               .gaussian = o->membership == 0,
               .skip = o->skip,
               .seed = o->seed,

@@ -224,18 +224,20 @@ static void test_ts_rejects_wrong_shapes(void **state) {
   assert_non_null(strstr(msg, "rules x p = 2 x 9 needs 18"));
 }
 
-/* fdi identify ts names rules whose prototypes coincide (seed 002 issue: the shipped r1 has rules
- * 4 and 7 on one point): r1's identification from the estimation record warns of them and counts
- * the distinct regions; with 5 rules none coincide and the closest pair is reported. */
+/* fdi identify ts names rules whose prototypes coincide (the first shipped r1, from the TVA
+ * open-loop data, had rules 4 and 7 on one point): at a given fuzziness 2 it warns of them and
+ * counts the distinct regions; left to choose, it lowers the fuzziness until the prototypes are
+ * distinct (1.8 here) and reports the closest pair. */
 static void test_identify_names_coinciding_prototypes(void **state) {
   (void)state;
   static char out[1 << 16];
   char cmd[2048];
   const char *dir = build_dir();
   snprintf(cmd, sizeof cmd,
-           "%s/fdi sim --seed 11 -n 64500 configs/diesel/diesel_record.cfg > %s/coincide.csv && "
+           "%s/fdi sim --seed 11 -n 64500 configs/diesel/open_loop/diesel_record.cfg > "
+           "%s/coincide.csv && "
            "%s/fdi identify ts --output y.OUT --inputs u1.OUT,u2.OUT,u3.OUT,u5.OUT --order 3 "
-           "--rules 7 --skip 20 --ridge 0.001 -o /dev/null %s/coincide.csv 2>&1",
+           "--rules 7 --skip 20 --ridge 0.001 --fuzziness 2 -o /dev/null %s/coincide.csv 2>&1",
            dir, dir, dir, dir);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   const char *w = strstr(out, "rules 4 and 7 coincide: their prototypes are ");
@@ -246,9 +248,11 @@ static void test_identify_names_coinciding_prototypes(void **state) {
   assert_non_null(strstr(out, "7 rules cover 5 distinct regions"));
   snprintf(cmd, sizeof cmd,
            "%s/fdi identify ts --output y.OUT --inputs u1.OUT,u2.OUT,u3.OUT,u5.OUT --order 3 "
-           "--rules 5 --skip 20 --ridge 0.001 -o /dev/null %s/coincide.csv 2>&1",
+           "--rules 7 --skip 20 --ridge 0.001 -o /dev/null %s/coincide.csv 2>&1",
            dir, dir);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  assert_non_null(strstr(out, "fuzziness 2: 7 rules cover 5 distinct regions; trying 1.8"));
+  assert_non_null(strstr(out, "fdi identify: fuzziness 1.8\n"));
   assert_null(strstr(out, "coincide"));
   const char *c = strstr(out, "prototypes: the closest, rules ");
   assert_non_null(c);
@@ -498,6 +502,54 @@ static void test_fmea_closed_form(void **state) {
   assert_non_null(strstr(out, "pair runs of the same length"));
 }
 
+/* scripts/detectability.py against closed forms: a drift of rate rho from 50 s in noise. The
+ * best test for a known ramp within n samples needs d = z(1 - alpha) + z(1 - beta), d^2 = sum_k
+ * e_k^2 / s^2 of the whitened signature: in white noise of sigma 1, e_k = rho Ts k; in the same
+ * noise through a lag of 1 s (AR(1): a = exp(-Ts / T), innovations (1 - a) sigma), e_k = rho Ts
+ * (k - a (k - 1)). The second noise is 4.4 times smaller in standard deviation, yet the bound is
+ * about the first's: a test of the plain standard deviation would be 4.4 times too hopeful. */
+static double detectability_rate(const char *cfg_text, const char *name, double horizon) {
+  char cfg[512], cmd[2048];
+  static char out[8192];
+  snprintf(cfg, sizeof cfg, "%s/detect_%s.cfg", build_dir(), name);
+  write_text(cfg, "%s", cfg_text);
+  snprintf(cmd, sizeof cmd,
+           "scripts/detectability.py --fdi %s/fdi --config %s --residuals r.OUT --onset 50 "
+           "--case ramp:r.rate=0.003 --horizon %g --cycles 20 --order 5 --skip 0 2>&1",
+           build_dir(), cfg, horizon);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  double T, rate;
+  const char *row = strstr(out, "| ramp |");
+  if (!row || sscanf(row, "| ramp | %lf | %lf |", &T, &rate) != 2) fail_msg("%s", out);
+  return rate;
+}
+
+static void test_detectability_bound_closed_form(void **state) {
+  (void)state;
+  if (system("/usr/bin/python3 -c 'import numpy, scipy' 2> /dev/null") != 0) skip();
+  const double z = 2.8781617 + 2.7477814; /* z(0.998) + z(0.997) */
+  const double ts = 0.1, horizon = 60.0, a = exp(-ts / 1.0);
+  const int n = 600;
+  double white = 0.0, ar1 = 0.0;
+  for (int k = 1; k < n; k++)
+    white += (ts * k) * (ts * k), ar1 += (ts * (k - a * (k - 1))) * (ts * (k - a * (k - 1)));
+  const char *tail = "connections = [ \"zero.OUT -> n.IN\", %s ];\n"
+                     "tasks = ( { name = \"t\"; period = 0.1; blocks = [\"zero\", \"n\", %s"
+                     "\"r\"]; } );\nsim = { duration = 150.0; };\n";
+  char text[2048], fmt[1024];
+  snprintf(fmt, sizeof fmt,
+           "blocks = ( { name = \"zero\"; type = \"constant\"; value = 0.0; },\n"
+           "  { name = \"n\"; type = \"fault.noise\"; sigma = 1.0; },\n%%s"
+           "  { name = \"r\"; type = \"fault.drift\"; rate = 0.0; t_start = 50.0; } );\n%s",
+           tail);
+  snprintf(text, sizeof text, fmt, "", "\"n.OUT -> r.IN\"", "");
+  assert_near(detectability_rate(text, "white", horizon), z / sqrt(white), 0.04 * z / sqrt(white));
+  snprintf(text, sizeof text, fmt, "  { name = \"lag\"; type = \"lag\"; T = 1.0; },\n",
+           "\"n.OUT -> lag.IN\", \"lag.OUT -> r.IN\"", "\"lag\", ");
+  double want = z * (1.0 - a) / sqrt(ar1);
+  assert_near(detectability_rate(text, "ar1", horizon), want, 0.04 * want);
+}
+
 /* signature with confirm: a pattern is named once it has held `confirm` seconds; meanwhile -3,
  * or the last fault named. */
 static void test_signature_confirm(void **state) {
@@ -558,6 +610,7 @@ int main(void) {
       cmocka_unit_test(test_identify_frisch_recovers_noise_and_removes_bias),
       cmocka_unit_test(test_identify_and_block_agree),
       cmocka_unit_test(test_fmea_closed_form),
+      cmocka_unit_test(test_detectability_bound_closed_form),
       cmocka_unit_test(test_signature_confirm),
       cmocka_unit_test(test_threshold_holds_uncertain),
   };

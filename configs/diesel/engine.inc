@@ -23,6 +23,10 @@
   { name = "fouling"; type = "fault.ramp_rel"; rate = 0.0; t_start = 850.0; },
   # fault case 3: the TVA slows down, its time constant grows by `rate` %/h
   { name = "tva_wear"; type = "fault.ramp_rel"; rate = 0.0; t_start = 850.0; },
+  # The ECU's position loop on the throttle valve actuator, `tva_ecu` (a pid block), from
+  # tva_ecu.inc in the folder of the config that includes this file: configs/diesel/ closes the
+  # loop (the paper's engine), configs/diesel/open_loop/ runs the TVA open loop.
+@include "tva_ecu.inc"
   # a warm engine (oil at 90 degC), as diagnosis monitors are enabled only when warm
   { name = "eng"; type = "plant.diesel_air"; n0 = 800.0; fuel0 = 8.0; egr0 = 50.0; tva0 = 60.0;
     T_oil0 = 90.0;

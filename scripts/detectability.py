@@ -170,26 +170,33 @@ for spec in a.case:
         die("--case %r is not NAME:BLOCK.PARAM=RATE" % spec)
     name, setting = spec.split(":", 1)
     param, value = setting.split("=", 1)
-    rate = float(value)
-    # measure the signature where the bound lies: at the first rate, then again at the bound
-    # found, until the two agree within a factor of 1.5 (the signature is close to linear in the
-    # rate there; its departure from linearity is measured at twice the rate)
-    for _ in range(4):
-        faulty = runs([(s, ["%s=%.17g" % (param, rate)]) for s in seeds])
-        d, before = d_per_cycle(faulty)
-        found = [smallest_rate(d[:, h], rate) for h in range(len(horizons))]
-        target = found[-1]
-        if not math.isfinite(target) or 1 / 1.5 < target / rate < 1.5:
-            break
-        rate = float("%.3g" % target)
-    double = runs([(s, ["%s=%.17g" % (param, 2 * rate)]) for s in seeds[:3]])
-    dev = 0.0
-    for (_, rh), (_, r1), (_, r2) in zip(healthy, faulty, double):
-        m1, m2 = r1 - rh, r2 - rh
-        dev = max(dev, float(np.max(np.abs(m2 - 2 * m1)) / max(np.max(np.abs(m2)), 1e-300)))
+    first = float(value)
+    cache = {}
+
+    def measured(rate):
+        if rate not in cache:
+            cache[rate] = d_per_cycle(runs([(s, ["%s=%.17g" % (param, rate)]) for s in seeds]))
+        return cache[rate]
+    # per horizon, measure the signature where the bound lies: at the first rate, then again at
+    # the bound found, until the two agree within a factor of 1.5 (the signature is close to
+    # linear in the rate there; its departure from linearity is measured at twice the rate)
     for h, T in enumerate(horizons):
+        rate = first
+        for _ in range(4):
+            d, before = measured(rate)
+            found = smallest_rate(d[:, h], rate)
+            if not math.isfinite(found) or 1 / 1.5 < found / rate < 1.5:
+                break
+            rate = float("%.3g" % found)
+        double = runs([(s, ["%s=%.17g" % (param, 2 * rate)]) for s in seeds[:3]])
+        faulty = runs([(s, ["%s=%.17g" % (param, rate)]) for s in seeds[:3]])
+        dev = 0.0
+        for (_, rh), (_, r1), (_, r2) in zip(healthy, faulty, double):
+            m1, m2 = r1 - rh, r2 - rh
+            dev = max(dev, float(np.max(np.abs(m2 - 2 * m1)) / max(np.max(np.abs(m2)), 1e-300)))
         print("| %s | %g | %.3g | %.3g | %.1f %% | %.3g | %.2g |"
-              % (name, T, found[h], rate, 100 * dev, float(np.median(d[:, h])), before))
+              % (name, T, found, rate, 100 * dev, float(np.median(d[:, h])), before))
+        sys.stdout.flush()
 print("\n%d drive cycles, residuals %s, noise: a vector autoregression of order %d on %d "
       "fault-free samples; alpha %g, beta %g (z = %.3f + %.3f)."
       % (len(seeds), ", ".join(signals), p, count, a.alpha, a.beta, za, norm.ppf(1 - a.beta)))

@@ -133,6 +133,10 @@ static int store(const cli_spec *spec, const cli_option *o, const char *text, vo
   case CLI_INT: {
     double v;
     char *end;
+    if (o->word && !strcmp(text, o->word)) {
+      *(int *)dst = o->word_value;
+      return 1;
+    }
     errno = 0;
     long l = strtol(text, &end, 10);
     if (end == text || *end || errno || l < -2147483647L || l > 2147483647L) break;

@@ -60,6 +60,8 @@ typedef struct {
   const char *wants;         /* the error's words: "--pace wants <wants>, not 'x'" */
   const char *const *values; /* CLI_ENUM */
   size_t given;              /* offset + 1 of an int set to 1 when given; 0: none */
+  const char *word;          /* CLI_INT: a word also taken ("auto"), stored as word_value */
+  int word_value;
 } cli_option;
 
 #define CLI_GIVEN(type, field) (offsetof(type, field) + 1)

@@ -36,7 +36,7 @@
 #include "cli.h"
 #include "identify.h"
 
-enum { MAX_INPUTS = 16, MAX_ORDER = 8, MAX_RULES = 32 };
+enum { MAX_INPUTS = 16, MAX_ORDER = 8, MAX_RULES = 32, AUTO_RULES = 10, AUTO_ORDER = 4 };
 
 typedef struct {
   const char *path;
@@ -48,6 +48,7 @@ typedef struct {
   int m, n, K, p, d, gaussian, max_iter;
   double fuzz, skip;
   int fuzz_auto; /* fuzz not given: lowered from 2 while prototypes coincide */
+  int K_auto;    /* --rules auto: K from 2 to AUTO_RULES by the Xie-Beni index */
   uint64_t seed;
   int refine;                   /* instrumental-variable refinement passes */
   int oe;                       /* output-error (Levenberg-Marquardt) iterations */
@@ -543,13 +544,58 @@ out:
   return rc;
 }
 
+/* Section 6.1's "optimal number of clusters" from the data: GK for K = 2 .. AUTO_RULES at the
+ * fuzziness given (2 by default), each partition scored by Bezdek's partition coefficient PC =
+ * sum u^2 / N and entropy PE = -sum u ln u / N (printed) and the Xie-Beni index
+ *   XB = sum_i sum_k u_ik^m |z_k - v_i|^2 / (N min_{i != j} |v_i - v_j|^2),
+ * compactness over separation on the standardised clustering space (chosen: the least). Two
+ * coinciding prototypes make the separation 0 and XB large: such a K is not chosen. Returns K,
+ * -1 when a clustering failed (the message printed). */
+static int choose_clusters(model *md, const double *Zc, long N, int dc, double *U, double *V,
+                           double *F) {
+  int best = -1;
+  double best_xb = INFINITY;
+  fprintf(stderr,
+          "fdi identify: clusters from the data (fuzziness %g):\n"
+          "fdi identify:   K   partition coefficient   partition entropy   Xie-Beni   "
+          "distinct regions\n",
+          md->fuzz);
+  for (int K = 2; K <= AUTO_RULES; K++) {
+    md->K = K;
+    if (gk(md, Zc, N, dc, U, V, F)) return -1;
+    double pc = 0.0, pe = 0.0, jm = 0.0, sep = INFINITY;
+    for (int i = 0; i < K; i++)
+      for (long k = 0; k < N; k++) {
+        double u = U[i * N + k], q = 0.0;
+        for (int a = 0; a < dc; a++)
+          q += (Zc[k * dc + a] - V[i * dc + a]) * (Zc[k * dc + a] - V[i * dc + a]);
+        pc += u * u, pe -= u > 0.0 ? u * log(u) : 0.0, jm += pow(u, md->fuzz) * q;
+      }
+    for (int i = 0; i < K; i++)
+      for (int j = i + 1; j < K; j++) {
+        double q = 0.0;
+        for (int a = 0; a < dc; a++)
+          q += (V[i * dc + a] - V[j * dc + a]) * (V[i * dc + a] - V[j * dc + a]);
+        sep = fmin(sep, q);
+      }
+    double xb = jm / ((double)N * fmax(sep, 1e-300));
+    int regions = coinciding_prototypes(V, F, K, dc, 1);
+    fprintf(stderr, "fdi identify:  %2d   %21.4f   %17.4f   %8.4g   %16d\n", K, pc / (double)N,
+            pe / (double)N, xb, regions);
+    if (xb < best_xb) best_xb = xb, best = K;
+  }
+  fprintf(stderr, "fdi identify: %d clusters (the least Xie-Beni index)\n", best);
+  return best;
+}
+
 static fdi_exit identify(model *md, const dataset *ds) {
-  const int p = md->p, d = md->d, K = md->K;
+  const int p = md->p, d = md->d;
+  int K = md->K_auto ? AUTO_RULES : md->K; /* the arrays' size; K chosen below when auto */
   long N = ds->n - md->n;
-  if (N < 10L * K * (p + 1))
+  if (N < 10L * (md->K_auto ? 2 : K) * (p + 1))
     return fail("%s: %ld usable samples; %d rules of %d parameters need at least %ld (10 per "
                 "parameter)",
-                ds->path, N, K, p + 1, 10L * K * (p + 1));
+                ds->path, N, md->K_auto ? 2 : K, p + 1, 10L * (md->K_auto ? 2 : K) * (p + 1));
   double *Z = malloc((size_t)N * d * sizeof *Z), *U = malloc((size_t)K * N * sizeof *U);
   double *V = malloc((size_t)K * d * sizeof *V), *F = malloc((size_t)K * d * d * sizeof *F);
   double *mean = calloc((size_t)d, sizeof *mean), *sd = calloc((size_t)d, sizeof *sd);
@@ -602,6 +648,15 @@ static fdi_exit identify(model *md, const dataset *ds) {
    * spread, coincident prototypes are stable). Unless --fuzziness was given, m is lowered step
    * by step until the K prototypes are distinct. */
   static const double lower[] = {1.8, 1.6, 1.5, 1.4, 1.3, 1.2};
+  if (md->K_auto) {
+    int best = choose_clusters(md, Zc, N, dc, U, V, F);
+    if (best < 0) {
+      free(Zc);
+      goto out;
+    }
+    K = md->K = best;
+    md->K_auto = 0;
+  }
   int gk_rc = gk(md, Zc, N, dc, U, V, F),
       regions = gk_rc ? 0 : coinciding_prototypes(V, F, K, dc, 1);
   for (size_t t = 0; !gk_rc && md->fuzz_auto && regions < K && t < FDI_COUNT(lower); t++) {
@@ -796,13 +851,18 @@ static const char *const membership_names[] = {"gaussian", "inverse_distance", N
 static const cli_option ts_options[] = {
     CLI_OPT("output", 'y', CLI_STRING, ts_opts, ycol, "COL", "the modelled output column"),
     CLI_OPT("inputs", 'u', CLI_STRING, ts_opts, ulist, "A,B,..", "input columns (1 to 16)"),
-    CLI_OPT("order", 'n', CLI_INT, ts_opts, n, "N",
-            "delays of the output and of each input (default 3)",
+    CLI_OPT("order", 'n', CLI_INT, ts_opts, n, "N|auto",
+            "delays of the output and of each input (default 3); auto: the\n"
+            "order of 1 to 4 that simulates the validation data best (needs --validate)",
             .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_ORDER,
-            .wants = "an integer from 1 to 8"),
-    CLI_OPT("rules", 'K', CLI_INT, ts_opts, K, "K", "clusters / rules (default 7)",
+            .wants = "an integer from 1 to 8 or auto", .word = "auto", .word_value = 0),
+    CLI_OPT("rules", 'K', CLI_INT, ts_opts, K, "K|auto",
+            "clusters / rules (default 7); auto: 2 to 10 by the Xie-Beni index",
             .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_RULES,
-            .wants = "an integer from 1 to 32"),
+            .wants = "an integer from 1 to 32 or auto", .word = "auto", .word_value = 0),
+    CLI_OPT("clusters", 0, CLI_INT, ts_opts, K, "K|auto", "the same as --rules",
+            .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_RULES,
+            .wants = "an integer from 1 to 32 or auto", .word = "auto", .word_value = 0),
     CLI_OPT(
         "fuzziness", 'm', CLI_REAL, ts_opts, fuzz, "M",
         "GK fuzziness exponent (default 2, lowered to as little as 1.2 while prototypes coincide; "
@@ -861,6 +921,39 @@ const cli_spec fdi_identify_ts_spec = {
 
 static fdi_exit run_identify_ts(void *opts, char **args, int n_args);
 
+/* --order auto: the consequents' order from the data. Orders 1 to AUTO_ORDER identified (the
+ * clusters and the fuzziness found at the first, no output-error steps), each scored by its
+ * one-step PPCRE on the estimation and validation data and its simulation PPCRE on the
+ * validation data, the bank's mode; chosen: the lowest order within 5 % of the best simulation
+ * PPCRE (a higher order that gains less is fitting the noise). Sets md->n, p, d. */
+static fdi_exit choose_order(model *md, const dataset *est, const dataset *val) {
+  double sim[AUTO_ORDER + 1], one[AUTO_ORDER + 1], fit[AUTO_ORDER + 1], best = INFINITY;
+  for (int n = 1; n <= AUTO_ORDER; n++) {
+    model t = *md;
+    t.n = n, t.p = n * (md->m + 1), t.d = t.p + 1, t.refine = 0, t.oe = 0;
+    fdi_exit rc = identify(&t, est);
+    if (rc) return rc;
+    md->K = t.K, md->K_auto = t.K_auto, md->fuzz = t.fuzz; /* found once */
+    fit[n] = ppcre(&t, est, 0), one[n] = ppcre(&t, val, 0), sim[n] = ppcre(&t, val, 1);
+    if (sim[n] < best) best = sim[n];
+  }
+  int chosen = AUTO_ORDER;
+  fprintf(stderr,
+          "fdi identify: order from the data (%d rules, fuzziness %g), PPCRE %%:\n"
+          "fdi identify:   n   parameters   estimation one step   validation one step   "
+          "validation simulation\n",
+          md->K, md->fuzz);
+  for (int n = AUTO_ORDER; n >= 1; n--)
+    if (sim[n] <= 1.05 * best) chosen = n;
+  for (int n = 1; n <= AUTO_ORDER; n++)
+    fprintf(stderr, "fdi identify:  %2d   %10d   %19.4f   %19.4f   %21.4f\n", n,
+            md->K * (n * (md->m + 1) + 1), fit[n], one[n], sim[n]);
+  fprintf(stderr, "fdi identify: order %d (the lowest within 5 %% of the best simulation)\n",
+          chosen);
+  md->n = chosen, md->p = chosen * (md->m + 1), md->d = md->p + 1;
+  return FDI_EXIT_OK;
+}
+
 fdi_exit fdi_identify_main(int argc, char **argv) {
   if (argc >= 2 && !strcmp(argv[1], "frm")) return fdi_identify_frm_main(argc - 1, argv + 1);
   if (argc >= 2 && !strcmp(argv[1], "ss")) return fdi_identify_ss_main(argc - 1, argv + 1);
@@ -879,8 +972,9 @@ static fdi_exit run_identify_ts(void *opts, char **args, int n_args) {
   const ts_opts *o = opts;
   const char *estimation = args[0];
   (void)n_args;
-  model md = {.n = o->n,
-              .K = o->K,
+  model md = {.n = o->n ? o->n : 3,
+              .K = o->K ? o->K : AUTO_RULES,
+              .K_auto = o->K == 0,
               .fuzz = o->fuzz > 0.0 ? o->fuzz : 2.0,
               .fuzz_auto = !(o->fuzz > 0.0),
               .gaussian = o->membership == 0,
@@ -920,10 +1014,12 @@ static fdi_exit run_identify_ts(void *opts, char **args, int n_args) {
   fdi_exit rc = read_csv(&est, estimation, ycol, ucol, md.m, md.skip);
   if (!rc && val) rc = read_csv(&sets[0], val, ycol, ucol, md.m, md.skip);
   if (!rc && test) rc = read_csv(&sets[1], test, ycol, ucol, md.m, md.skip);
-  md.v = calloc((size_t)md.K * md.p, sizeof *md.v);
-  md.s = calloc((size_t)md.K * md.p, sizeof *md.s);
-  md.A = md.gaussian ? NULL : calloc((size_t)md.K * md.p * md.p, sizeof *md.A);
-  md.theta = calloc((size_t)md.K * (md.p + 1), sizeof *md.theta);
+  /* room for the largest model tried (--rules auto, --order auto) */
+  size_t pcap = (size_t)(o->n ? md.n : (md.n > AUTO_ORDER ? md.n : AUTO_ORDER)) * (md.m + 1);
+  md.v = calloc((size_t)md.K * pcap, sizeof *md.v);
+  md.s = calloc((size_t)md.K * pcap, sizeof *md.s);
+  md.A = md.gaussian ? NULL : calloc((size_t)md.K * pcap * pcap, sizeof *md.A);
+  md.theta = calloc((size_t)md.K * (pcap + 1), sizeof *md.theta);
   if (!rc && (!md.v || !md.s || !md.theta || (!md.gaussian && !md.A))) rc = fail("out of memory");
   for (int i = 0; !rc && i < 2; i++) {
     if (sets[i].path && sets[i].n <= 2L * md.n)
@@ -935,6 +1031,10 @@ static fdi_exit run_identify_ts(void *opts, char **args, int n_args) {
       rc = fail("%s: %s is constant: its PPCRE (relative to its variance) is undefined",
                 sets[i].path, ycol);
   }
+  if (!rc && o->n == 0 && !val)
+    rc = fail("--order auto chooses the order by the validation data's simulation PPCRE: give "
+              "--validate FILE");
+  if (!rc && o->n == 0) rc = choose_order(&md, &est, &sets[0]);
   if (!rc) rc = identify(&md, &est);
   for (long i = 0; !rc && i < (long)md.K * (md.p + 1); i++)
     if (!isfinite(md.theta[i]) ||

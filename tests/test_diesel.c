@@ -502,6 +502,60 @@ static void test_fmea_closed_form(void **state) {
   assert_non_null(strstr(out, "pair runs of the same length"));
 }
 
+/* --rules auto and --order auto (seed 002 section 6.1) on three regimes scheduled by the input,
+ * one of them second order: y(k) = 0.8 y(k-1) + 0.5 u + 1 (u < -0.75), 1.2 y(k-1) - 0.5 y(k-2) + u
+ * (|u| <= 0.75), 0.3 y(k-1) + 2 u - 1 (u > 0.75). The Xie-Beni index must choose 3 clusters and
+ * the validation simulation order 2; their tables printed. */
+static void write_three_regimes(const char *path, uint64_t r) {
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "t,u,y\n");
+  double y1 = 0.0, y2 = 0.0, u = 0.0;
+  for (int k = 0; k < 6000; k++) {
+    if (k % 80 == 0) u = 1.5 * (double)((int)(3.0 * lcg_uniform(&r)) - 1);
+    double un = u + 0.3 * (lcg_uniform(&r) - 0.5);
+    fprintf(f, "%d,%.17g,%.17g\n", k, un, y1 + 0.01 * lcg_gauss(&r));
+    double y = un < -0.75  ? 0.8 * y1 + 0.5 * un + 1.0
+               : un < 0.75 ? 1.2 * y1 - 0.5 * y2 + un
+                           : 0.3 * y1 + 2.0 * un - 1.0;
+    y2 = y1, y1 = y;
+  }
+  fclose(f);
+}
+
+static void test_identify_chooses_clusters_and_order(void **state) {
+  (void)state;
+  char est[512], val[512], cmd[2048];
+  static char out[1 << 14];
+  snprintf(est, sizeof est, "%s/three_regimes_est.csv", build_dir());
+  snprintf(val, sizeof val, "%s/three_regimes_val.csv", build_dir());
+  write_three_regimes(est, 7);
+  write_three_regimes(val, 8);
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi identify ts -y y -u u --order auto --clusters auto --validate %s -o /dev/null "
+           "%s 2>&1",
+           build_dir(), val, est);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  if (!strstr(out, "fdi identify: 3 clusters (the least Xie-Beni index)")) fail_msg("%s", out);
+  if (!strstr(out, "fdi identify: order 2 (the lowest")) fail_msg("%s", out);
+  assert_non_null(strstr(out, "partition coefficient   partition entropy   Xie-Beni"));
+  /* at the chosen K the partition is crisp: PC near 1 */
+  const char *row = strstr(out, "fdi identify:   3 ");
+  assert_non_null(row);
+  int k;
+  double pc;
+  assert_int_equal(sscanf(row, "fdi identify: %d %lf", &k, &pc), 2);
+  assert_true(pc > 0.95);
+  /* --order auto without validation data is refused, named */
+  snprintf(cmd, sizeof cmd, "%s/fdi identify ts -y y -u u --order auto -o /dev/null %s 2>&1",
+           build_dir(), est);
+  assert_int_equal(run_command(cmd, out, sizeof out), 3);
+  assert_non_null(strstr(out, "give --validate FILE"));
+  snprintf(cmd, sizeof cmd, "%s/fdi identify ts -y y -u u --rules many %s 2>&1", build_dir(), est);
+  assert_int_equal(run_command(cmd, out, sizeof out), 2);
+  assert_non_null(strstr(out, "--rules wants an integer from 1 to 32 or auto, not 'many'"));
+}
+
 /* scripts/detectability.py against closed forms: a drift of rate rho from 50 s in noise. The
  * best test for a known ramp within n samples needs d = z(1 - alpha) + z(1 - beta), d^2 = sum_k
  * e_k^2 / s^2 of the whitened signature: in white noise of sigma 1, e_k = rho Ts k; in the same
@@ -610,6 +664,7 @@ int main(void) {
       cmocka_unit_test(test_identify_frisch_recovers_noise_and_removes_bias),
       cmocka_unit_test(test_identify_and_block_agree),
       cmocka_unit_test(test_fmea_closed_form),
+      cmocka_unit_test(test_identify_chooses_clusters_and_order),
       cmocka_unit_test(test_detectability_bound_closed_form),
       cmocka_unit_test(test_signature_confirm),
       cmocka_unit_test(test_threshold_holds_uncertain),

@@ -48,13 +48,13 @@ static void assert_rows_agree(const row *rows, int n, const row *published_rows,
     for (int j = 0; j < np; j++)
       if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
     if (!full) fail_msg("%s: not in %s", rows[i].key, page);
-    const double got[2] = {rows[i].detected, rows[i].false_alarms};
-    const double want[2] = {full->detected, full->false_alarms};
-    for (int k = 0; k < 2; k++)
+    const double got[3] = {rows[i].detected, rows[i].isolated, rows[i].false_alarms};
+    const double want[3] = {full->detected, full->isolated, full->false_alarms};
+    static const char *const what[3] = {"detected", "isolated", "false alarms"};
+    for (int k = 0; k < 3; k++)
       if (fabs(got[k] - want[k]) > 4.0 * binomial_se(want[k], runs))
         fail_msg("%s: %s %.1f %% in %g runs, %.1f %% published in %s (stale page? make study)",
-                 rows[i].key, k ? "false alarms" : "detected", 100 * got[k], runs, 100 * want[k],
-                 page);
+                 rows[i].key, what[k], 100 * got[k], runs, 100 * want[k], page);
   }
 }
 
@@ -1087,6 +1087,50 @@ static void test_variant_studies_agree_with_the_page(void **state) {
   assert_int_equal(checked, 5 * 30);
 }
 
+/* Seed 002's table 1 (docs/results-diesel.md): scripts/diesel-fmea.sh's rows are on the page as
+ * it prints them, for the TVA loop closed and open; closed, the table is the paper's row by row
+ * (case 1 on y, case 2 on u4, case 3 on u6), open, case 3 falls on y instead. */
+static void diesel_table1(const char *variant, const char *page_table, const int want[7][3]) {
+  static char out[1 << 13];
+  char cmd[1024];
+  snprintf(cmd, sizeof cmd, "scripts/diesel-fmea.sh %s %s/fdi 2>&1", variant, build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  static const char *const names[7] = {"u1", "u2", "u3", "u4", "u5", "u6", "y"};
+  for (int i = 0; i < 7; i++) {
+    char start[32];
+    snprintf(start, sizeof start, "| %s.OUT |", names[i]);
+    const char *line = strstr(out, start);
+    if (!line) fail_msg("%s: no row %s in\n%s", variant, start, out);
+    char text[256];
+    snprintf(text, sizeof text, "%.*s", (int)(strchr(line, '\n') - line), line);
+    if (!strstr(page_table, text)) fail_msg("%s: '%s' is not on the page", variant, text);
+    int bit[3];
+    if (sscanf(text, "| %*s | %*s | %d | %*s | %d | %*s | %d |", &bit[0], &bit[1], &bit[2]) != 3)
+      fail_msg("%s", text);
+    for (int c = 0; c < 3; c++)
+      if (bit[c] != want[i][c])
+        fail_msg("%s: %s, case %d: %d, want %d", variant, names[i], c + 1, bit[c], want[i][c]);
+  }
+}
+
+static void test_diesel_table1_agrees_with_the_page_and_the_paper(void **state) {
+  (void)state;
+  char *page = read_text("docs/results-diesel.md");
+  const char *table = strstr(page, "## Table 1");
+  assert_non_null(table);
+  const char *end = strstr(table + 3, "\n## ");
+  static char section[1 << 14];
+  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
+  /* the paper's table 1: rows u1..u6, y; columns cases 1..3 */
+  static const int paper[7][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 1, 0},
+                                  {0, 0, 0}, {0, 0, 1}, {1, 0, 0}};
+  static const int open[7][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 1, 0},
+                                 {0, 0, 0}, {0, 0, 0}, {1, 0, 1}};
+  diesel_table1("", section, paper);
+  diesel_table1("--variant open_loop", section, open);
+  free(page);
+}
+
 /* The rate sweep of docs/results-diesel.md (40 drive cycles a cell) against 8 cycles: detected,
  * isolated and false alarms within 4 binomial standard errors in every cell. */
 static void test_diesel_rate_sweep_agrees_with_its_page(void **state) {
@@ -1153,6 +1197,7 @@ int main(void) {
       cmocka_unit_test(test_drift_study_agrees_with_the_parity_page),
       cmocka_unit_test(test_variant_studies_agree_with_the_page),
       cmocka_unit_test(test_diesel_rate_sweep_agrees_with_its_page),
+      cmocka_unit_test(test_diesel_table1_agrees_with_the_page_and_the_paper),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

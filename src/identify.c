@@ -57,6 +57,7 @@ typedef struct {
   int eiv;                      /* 0 plain WLS, 1 Frisch scheme, 2 known noise (--noise) */
   double noise[1 + MAX_INPUTS]; /* --noise: sigma of y and of each input, original units */
   double nz_y, nz_u;            /* Frisch: noise variances of y and u, standardised units */
+  double nz[1 + MAX_INPUTS];    /* per signal (y, then each input), refined per cluster */
   /* the model, in original units */
   double *v;     /* K x p antecedent centres */
   double *s;     /* K x p sigmas (gaussian) */
@@ -412,8 +413,13 @@ static int frisch(model *md, const dataset *ds) {
     double crit = fabs(ev[0]) + fabs(ev[1]);
     if (crit < best) best = crit, md->nz_y = sy, md->nz_u = su;
   }
-  if (!isfinite(best)) {
-    fail("%s: the Frisch scheme found no admissible noise point (no positive locus)", ds->path);
+  if (!isfinite(best)) { /* noise-free data, say: the per-signal scheme still runs */
+    fprintf(stderr,
+            "fdi identify: %s: the common-noise Frisch search found no admissible point (no "
+            "positive locus)\n",
+            ds->path);
+    md->nz_y = md->nz_u = 0.0;
+    rc = 0;
     goto out;
   }
   fprintf(stderr,
@@ -423,6 +429,114 @@ static int frisch(model *md, const dataset *ds) {
   rc = 0;
 out:
   free(S1), free(S2), free(M), free(ev), free(y1), free(y2);
+  return rc;
+}
+
+/* The Frisch scheme with a noise variance per signal (seed 002 eq. 11 and Table 5: the noise is
+ * common to all regions). In region i the noise-free relation theta_i = [1, -a, -b] makes the
+ * covariance of psi = [y(k), x(k)] singular once its noise D is taken away, (Sigma^(i) - D)
+ * theta_i = 0 (eq. 12), so that for each entry a of signal g(a):
+ *   theta_ia s_g(a) = (Sigma^(i) theta_i)_a.
+ * The double-singularity selection of the common-noise search leaves a flat valley when each
+ * signal has its own variance (measured: two inputs at 5 and 15 % came out 0 and 14 %), so the
+ * relation is taken from the extended equations instead: theta_i by instrumental variables,
+ * the instruments the signals' delays n + 1 .. 2n (older than any noise in the regressor, as
+ * the noise is white), weighted by the cluster's memberships. The entries of all clusters give
+ * each s_g by least squares, weighted by the clusters' shares; a signal whose entries are all
+ * near zero (the relation hardly involves it) is not determined, and said so. Signals
+ * standardised by their own standard deviations; writes md->nz. */
+static int frisch_per_signal(model *md, const dataset *ds, const double *U, long N) {
+  const int m = md->m, n = md->n, K = md->K, G = m + 1, q = n * G, d1 = 1 + q;
+  double mean[1 + MAX_INPUTS], sd[1 + MAX_INPUTS];
+  for (int g = 0; g <= m; g++) {
+    double s1 = 0.0, s2 = 0.0;
+    for (long k = 0; k < ds->n; k++) s1 += ds->cols[g * ds->n + k];
+    mean[g] = s1 / ds->n;
+    for (long k = 0; k < ds->n; k++)
+      s2 += (ds->cols[g * ds->n + k] - mean[g]) * (ds->cols[g * ds->n + k] - mean[g]);
+    sd[g] = sqrt(s2 / ds->n);
+  }
+  double *A = malloc((size_t)(q + 1) * (q + 1) * sizeof *A),
+         *b = malloc((size_t)(q + 1) * sizeof *b);
+  double *S = malloc((size_t)d1 * d1 * sizeof *S), *psi = malloc((size_t)d1 * sizeof *psi);
+  double *mu = malloc((size_t)d1 * sizeof *mu), *z = malloc((size_t)(q + 1) * sizeof *z);
+  lapack_int *ipiv = malloc((size_t)(q + 1) * sizeof *ipiv);
+  double num[1 + MAX_INPUTS] = {0}, den[1 + MAX_INPUTS] = {0};
+  int grp[MAX_ORDER * (MAX_INPUTS + 1) + 1], rc = -1;
+  if (!A || !b || !S || !psi || !mu || !z || !ipiv) {
+    fail("out of memory");
+    goto out;
+  }
+  for (int a = 0; a < d1; a++) grp[a] = a == 0 ? 0 : (a - 1) / n;
+    /* psi(k) = [y(k), y(k-1..k-n), u_1(k-1..k-n), ..]; z(k) the same signals at k-n-1 .. k-2n */
+#define SIG(g, row) ((ds->cols[(g)*ds->n + (row)] - mean[g]) / sd[g])
+  for (int i = 0; i < K; i++) {
+    double wsum = 0.0;
+    for (int a = 0; a < (q + 1) * (q + 1); a++) A[a] = 0.0;
+    for (int a = 0; a <= q; a++) b[a] = 0.0;
+    for (int a = 0; a < d1; a++) mu[a] = 0.0;
+    for (int a = 0; a < d1 * d1; a++) S[a] = 0.0;
+    for (int pass = 0; pass < 2; pass++) {
+      for (long k = n; k < N; k++) { /* sample k of U is data row k + n, row - 2n >= 0 */
+        long row = k + n;
+        double w = U[(size_t)i * N + k];
+        psi[0] = SIG(0, row);
+        for (int a = 1; a < d1; a++) psi[a] = SIG(grp[a], row - 1 - (a - 1) % n);
+        if (pass == 0) {
+          for (int a = 0; a < q; a++) z[a] = SIG(a / n, row - n - 1 - a % n);
+          z[q] = 1.0;
+          for (int a = 0; a <= q; a++) {
+            b[a] += w * z[a] * psi[0];
+            for (int c = 0; c < q; c++) A[a * (q + 1) + c] += w * z[a] * psi[1 + c];
+            A[a * (q + 1) + q] += w * z[a];
+          }
+          for (int a = 0; a < d1; a++) mu[a] += w * psi[a];
+          wsum += w;
+        } else {
+          for (int a = 0; a < d1; a++)
+            for (int c = 0; c < d1; c++)
+              S[a * d1 + c] += w * (psi[a] - mu[a]) * (psi[c] - mu[c]) / wsum;
+        }
+      }
+      if (pass == 0)
+        for (int a = 0; a < d1; a++) mu[a] /= wsum;
+    }
+    if (!(wsum > (double)(q + 1))) continue; /* a cluster with too little data says nothing */
+    if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, q + 1, 1, A, q + 1, ipiv, b, 1)) continue;
+    double th[MAX_ORDER * (MAX_INPUTS + 1) + 1], share = wsum / (double)(N - n);
+    th[0] = 1.0;
+    for (int a = 0; a < q; a++) th[1 + a] = -b[a];
+    for (int a = 0; a < d1; a++) {
+      double v = 0.0;
+      for (int c = 0; c < d1; c++) v += S[a * d1 + c] * th[c];
+      num[grp[a]] += share * th[a] * v, den[grp[a]] += share * th[a] * th[a];
+    }
+  }
+#undef SIG
+  double top = 0.0;
+  for (int g = 0; g < G; g++) top = fmax(top, den[g]);
+  if (!(top > 0.0)) {
+    fail("%s: the Frisch scheme per signal: no cluster gave a relation", ds->path);
+    goto out;
+  }
+  fprintf(stderr,
+          "fdi identify: Frisch scheme per signal (%d clusters), noise in %% of each signal's "
+          "standard deviation:",
+          K);
+  for (int g = 0; g < G; g++) {
+    double v = den[g] > 0.0 ? num[g] / den[g] : 0.0;
+    md->nz[g] = fmax(v, 0.0);
+    char label[32] = "output";
+    if (g) snprintf(label, sizeof label, "input %d", g);
+    fprintf(stderr, "%s %s %.2f%s", g ? "," : "", label, 100.0 * sqrt(md->nz[g]),
+            v < 0.0               ? " (negative variance: taken as 0)"
+            : den[g] < 1e-6 * top ? " (not determined)"
+                                  : "");
+  }
+  fputc('\n', stderr);
+  rc = 0;
+out:
+  free(A), free(b), free(S), free(psi), free(mu), free(z), free(ipiv);
   return rc;
 }
 
@@ -671,6 +785,7 @@ static fdi_exit identify(model *md, const dataset *ds) {
   if (gk_rc) goto out;
   if (md->fuzz_auto) fprintf(stderr, "fdi identify: fuzziness %g\n", md->fuzz);
   coinciding_prototypes(V, F, K, dc, 0);
+  if (md->eiv == 1 && frisch_per_signal(md, ds, U, N)) goto out; /* the message printed */
   /* Antecedents in x, original units; an unclustered delay gets a spread so wide (1e30 of its
    * standard deviation) that it does not act on the membership. */
   for (int i = 0; i < K; i++) {
@@ -783,8 +898,7 @@ static fdi_exit identify(model *md, const dataset *ds) {
         }
         for (int a = 0; pass == 0 && a < p; a++) {
           int g = a / md->n;
-          double nz = md->eiv == 1 ? (g == 0 ? md->nz_y : md->nz_u)
-                                   : md->noise[g] * md->noise[g] / (sd[a] * sd[a]);
+          double nz = md->eiv == 1 ? md->nz[g] : md->noise[g] * md->noise[g] / (sd[a] * sd[a]);
           G[a * (p + 1) + a] -= wsum * nz;
         }
         lapack_int info = LAPACKE_dgesv(LAPACK_ROW_MAJOR, p + 1, 1, G, p + 1, ipiv, c2, 1);

@@ -502,6 +502,59 @@ static void test_fmea_closed_form(void **state) {
   assert_non_null(strstr(out, "pair runs of the same length"));
 }
 
+/* --frisch with a noise variance per signal: y(k) = 0.8 y(k-1) + 0.5 u1(k-1) - 0.3 u2(k-1), the
+ * inputs held for 20 and 27 samples, white noise of 10 % on y, 5 % on u1 and 15 % on u2 (of each
+ * signal's standard deviation); the scheme must find each within its tolerance, where the
+ * common-noise search gives the two inputs one figure. */
+static void test_identify_frisch_per_signal(void **state) {
+  (void)state;
+  enum { N = 40000 };
+  static double u1[N], u2[N], ys[N];
+  uint64_t r = 2024;
+  double l1 = 0.0, l2 = 0.0, m[3] = {0}, s2[3] = {0};
+  for (int k = 0; k < N; k++) {
+    if (k % 20 == 0) l1 = lcg_gauss(&r);
+    if (k % 27 == 0) l2 = lcg_gauss(&r);
+    u1[k] = l1, u2[k] = l2;
+    ys[k] = k ? 0.8 * ys[k - 1] + 0.5 * u1[k - 1] - 0.3 * u2[k - 1] : 0.0;
+    m[0] += ys[k] / N, m[1] += u1[k] / N, m[2] += u2[k] / N;
+  }
+  for (int k = 0; k < N; k++)
+    s2[0] += (ys[k] - m[0]) * (ys[k] - m[0]) / N, s2[1] += (u1[k] - m[1]) * (u1[k] - m[1]) / N,
+        s2[2] += (u2[k] - m[2]) * (u2[k] - m[2]) / N;
+  char path[512], cmd[2048];
+  static char out[1 << 14];
+  snprintf(path, sizeof path, "%s/frisch2.csv", build_dir());
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "t,u1,u2,y\n");
+  for (int k = 0; k < N; k++)
+    fprintf(f, "%d,%.17g,%.17g,%.17g\n", k, u1[k] + 0.05 * sqrt(s2[1]) * lcg_gauss(&r),
+            u2[k] + 0.15 * sqrt(s2[2]) * lcg_gauss(&r), ys[k] + 0.10 * sqrt(s2[0]) * lcg_gauss(&r));
+  fclose(f);
+  snprintf(cmd, sizeof cmd, "%s/fdi identify ts -y y -u u1,u2 -n 1 -K 1 --frisch -o %s.ts %s 2>&1",
+           build_dir(), path, path);
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  const char *at = strstr(out, "standard deviation: output ");
+  if (!at) fail_msg("%s", out);
+  double ny, n1, n2;
+  assert_int_equal(
+      sscanf(at, "standard deviation: output %lf, input 1 %lf, input 2 %lf", &ny, &n1, &n2), 3);
+  assert_near(ny, 10.0, 0.5); /* measured 9.95, 4.77, 14.78 */
+  assert_near(n1, 5.0, 1.0);
+  assert_near(n2, 15.0, 1.0);
+  snprintf(cmd, sizeof cmd, "%s.ts", path);
+  char *text = read_text(cmd);
+  const char *th = strstr(text, "theta = [");
+  assert_non_null(th);
+  double a, b1, b2;
+  assert_int_equal(sscanf(th, "theta = [ %lf, %lf, %lf", &a, &b1, &b2), 3);
+  assert_near(a, 0.8, 0.005);
+  assert_near(b1, 0.5, 0.01);
+  assert_near(b2, -0.3, 0.01);
+  free(text);
+}
+
 /* --rules auto and --order auto (seed 002 section 6.1) on three regimes scheduled by the input,
  * one of them second order: y(k) = 0.8 y(k-1) + 0.5 u + 1 (u < -0.75), 1.2 y(k-1) - 0.5 y(k-2) + u
  * (|u| <= 0.75), 0.3 y(k-1) + 2 u - 1 (u > 0.75). The Xie-Beni index must choose 3 clusters and
@@ -664,6 +717,7 @@ int main(void) {
       cmocka_unit_test(test_identify_frisch_recovers_noise_and_removes_bias),
       cmocka_unit_test(test_identify_and_block_agree),
       cmocka_unit_test(test_fmea_closed_form),
+      cmocka_unit_test(test_identify_frisch_per_signal),
       cmocka_unit_test(test_identify_chooses_clusters_and_order),
       cmocka_unit_test(test_detectability_bound_closed_form),
       cmocka_unit_test(test_signature_confirm),

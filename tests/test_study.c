@@ -192,9 +192,11 @@ static void test_small_study_agrees_with_the_published_one(void **state) {
 static void test_diesel_study_agrees_with_its_page(void **state) {
   (void)state;
   static row rows[MAX_ROWS];
-  /* table 8 only, not the sweep after it */
+  /* table 8 only, not the sweep after it; then the TVA open-loop bank's */
   study_agrees_with_page("docs/results-diesel.md", "## Table 8:", NULL,
                          "configs/study/diesel_bank.study", 12, 4, rows);
+  study_agrees_with_page("docs/results-diesel.md", "## Table 8 with the TVA open loop", NULL,
+                         "configs/study/diesel_bank_open_loop.study", 12, 4, rows);
 }
 
 /* Seed 002's table 7 (docs/results-diesel.md: the linear Kalman bank, 40 cycles a cell) against
@@ -1131,42 +1133,55 @@ static void test_diesel_table1_agrees_with_the_page_and_the_paper(void **state) 
   free(page);
 }
 
-/* The rate sweep of docs/results-diesel.md (40 drive cycles a cell) against 8 cycles: detected,
- * isolated and false alarms within 4 binomial standard errors in every cell. */
-static void test_diesel_rate_sweep_agrees_with_its_page(void **state) {
+/* Seed 002's table 5 (docs/results-diesel.md): scripts/diesel-frisch.py's rows, from cycles it
+ * records afresh, are on the page as it prints them; and the noise the scheme finds for the
+ * output and u1..u4 is within 1 point of the noise injected (u5 and u6 are the page's gap). */
+static void test_diesel_table5_agrees_with_the_page(void **state) {
   (void)state;
-  char *page = read_text("docs/results-diesel.md");
-  const char *table = strstr(page, "## How small a fault: the rate sweep");
-  assert_non_null(table);
-  static char out[1 << 16], section[1 << 14];
-  const char *end = strstr(table + 3, "\n## ");
-  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
+  static char out[1 << 13];
   char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n 8 configs/study/diesel_rates.study 2>/dev/null",
-           build_dir());
+  snprintf(cmd, sizeof cmd,
+           "rm -rf %s/tests/frisch_diesel && scripts/diesel-frisch.py --fdi %s/fdi --data "
+           "%s/tests/frisch_diesel 2>&1",
+           build_dir(), build_dir(), build_dir());
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
-  int n = parse_mc(out, rows), np = parse_mc(section, published_rows);
-  assert_int_equal(n, 11);
-  assert_int_equal(np, 11);
-  for (int i = 0; i < n; i++) {
-    const row *full = NULL;
-    for (int j = 0; j < np; j++)
-      if (!strcmp(published_rows[j].key, rows[i].key)) full = &published_rows[j];
-    if (!full) fail_msg("%s: not in docs/results-diesel.md's rate sweep", rows[i].key);
-    const double got[3] = {rows[i].detected, rows[i].isolated, rows[i].false_alarms};
-    const double want[3] = {full->detected, full->isolated, full->false_alarms};
-    for (int k = 0; k < 3; k++) {
-      double sd = binomial_se(want[k], 8.0);
-      if (fabs(got[k] - want[k]) > 4.0 * sd)
-        fail_msg("%s: %s %.0f %% in 8 cycles, %.1f %% published", rows[i].key,
-                 k == 0   ? "detected"
-                 : k == 1 ? "isolated"
-                          : "false alarms",
-                 100 * got[k], 100 * want[k]);
+  char *page = read_text("docs/results-diesel.md");
+  const char *table = strstr(page, "## Table 5");
+  assert_non_null(table);
+  int rows = 0;
+  for (const char *p = strstr(out, "\n| "); p; p = strstr(p + 1, "\n| ")) {
+    char text[512];
+    const char *e = strchr(p + 1, '\n');
+    snprintf(text, sizeof text, "%.*s", (int)(e ? e - p - 1 : (long)strlen(p + 1)), p + 1);
+    if (text[2] == '-') continue; /* the rule */
+    if (!strstr(table, text)) fail_msg("'%s' is not on the page's table 5", text);
+    char name[64];
+    double injected, r2 = -1.0, r3 = -1.0;
+    if (sscanf(text, "| %63[^|] | %*s %% | %lf |", name, &injected) == 2) {
+      const char *c = strchr(strchr(strchr(text + 1, '|') + 1, '|') + 1, '|') + 1;
+      sscanf(c, " %lf", &r2);
+      c = strchr(c, '|') + 1;
+      sscanf(c, " %lf", &r3);
+      double est = r2 >= 0.0 ? r2 : r3;
+      if (strncmp(name, "u5", 2) && strncmp(name, "u6", 2) && fabs(est - injected) > 1.0)
+        fail_msg("%s: %.2f %% estimated, %.2f %% injected", name, est, injected);
+      rows++;
     }
   }
+  assert_int_equal(rows, 7);
   free(page);
+}
+
+/* The rate sweeps of docs/results-diesel.md (40 drive cycles a cell), the TVA loop closed and
+ * open, against 8 cycles: detected, isolated and false alarms within 4 binomial standard errors
+ * in every cell. */
+static void test_diesel_rate_sweep_agrees_with_its_page(void **state) {
+  (void)state;
+  static row rows[MAX_ROWS];
+  study_agrees_with_page("docs/results-diesel.md", "## How small a fault: the rate sweep", NULL,
+                         "configs/study/diesel_rates.study", 8, 13, rows);
+  study_agrees_with_page("docs/results-diesel.md", "## The rate sweep with the TVA open loop", NULL,
+                         "configs/study/diesel_rates_open_loop.study", 8, 11, rows);
 }
 
 int main(void) {
@@ -1198,6 +1213,7 @@ int main(void) {
       cmocka_unit_test(test_variant_studies_agree_with_the_page),
       cmocka_unit_test(test_diesel_rate_sweep_agrees_with_its_page),
       cmocka_unit_test(test_diesel_table1_agrees_with_the_page_and_the_paper),
+      cmocka_unit_test(test_diesel_table5_agrees_with_the_page),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

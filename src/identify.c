@@ -374,13 +374,9 @@ static void frisch_cov(const model *md, const dataset *ds, int q, const double *
   free(row), free(mu);
 }
 
-/* The Frisch scheme's noise point: on the locus of (s_y, s_u) where Sigma_n - diag(s_y I, s_u I)
- * is singular (eq. 12), the point that leaves Sigma_{n+1} - diag(..) closest to singular twice
- * (the selection the seed describes after eq. 12), searched over the locus' direction. The
- * noise is taken common to all regions (eq. 11); the compensation is then applied per rule. */
-static int frisch(model *md, const dataset *ds) {
-  const int m = md->m, n = md->n, d1 = 1 + n * (m + 1), d2 = 1 + (n + 1) * (m + 1);
-  double mean[1 + MAX_INPUTS], sd[1 + MAX_INPUTS];
+/* Each signal's mean and standard deviation over the data (y, then the m inputs): the Frisch
+ * schemes standardise every signal by its own spread. */
+static void signal_moments(const dataset *ds, int m, double *mean, double *sd) {
   for (int g = 0; g <= m; g++) {
     double s1 = 0.0, s2 = 0.0;
     for (long k = 0; k < ds->n; k++) s1 += ds->cols[g * ds->n + k];
@@ -389,6 +385,16 @@ static int frisch(model *md, const dataset *ds) {
       s2 += (ds->cols[g * ds->n + k] - mean[g]) * (ds->cols[g * ds->n + k] - mean[g]);
     sd[g] = sqrt(s2 / ds->n);
   }
+}
+
+/* The Frisch scheme's noise point: on the locus of (s_y, s_u) where Sigma_n - diag(s_y I, s_u I)
+ * is singular (eq. 12), the point that leaves Sigma_{n+1} - diag(..) closest to singular twice
+ * (the selection the seed describes after eq. 12), searched over the locus' direction. The
+ * noise is taken common to all regions (eq. 11); the compensation is then applied per rule. */
+static int frisch(model *md, const dataset *ds) {
+  const int m = md->m, n = md->n, d1 = 1 + n * (m + 1), d2 = 1 + (n + 1) * (m + 1);
+  double mean[1 + MAX_INPUTS], sd[1 + MAX_INPUTS];
+  signal_moments(ds, m, mean, sd);
   double *S1 = malloc((size_t)d1 * d1 * sizeof *S1), *S2 = malloc((size_t)d2 * d2 * sizeof *S2);
   double *M = malloc((size_t)d2 * d2 * sizeof *M), *ev = malloc((size_t)d2 * sizeof *ev);
   int *y1 = malloc((size_t)d2 * sizeof *y1), *y2 = malloc((size_t)d2 * sizeof *y2), rc = -1;
@@ -448,14 +454,7 @@ out:
 static int frisch_per_signal(model *md, const dataset *ds, const double *U, long N) {
   const int m = md->m, n = md->n, K = md->K, G = m + 1, q = n * G, d1 = 1 + q;
   double mean[1 + MAX_INPUTS], sd[1 + MAX_INPUTS];
-  for (int g = 0; g <= m; g++) {
-    double s1 = 0.0, s2 = 0.0;
-    for (long k = 0; k < ds->n; k++) s1 += ds->cols[g * ds->n + k];
-    mean[g] = s1 / ds->n;
-    for (long k = 0; k < ds->n; k++)
-      s2 += (ds->cols[g * ds->n + k] - mean[g]) * (ds->cols[g * ds->n + k] - mean[g]);
-    sd[g] = sqrt(s2 / ds->n);
-  }
+  signal_moments(ds, m, mean, sd);
   double *A = malloc((size_t)(q + 1) * (q + 1) * sizeof *A),
          *b = malloc((size_t)(q + 1) * sizeof *b);
   double *S = malloc((size_t)d1 * d1 * sizeof *S), *psi = malloc((size_t)d1 * sizeof *psi);

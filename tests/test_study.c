@@ -715,33 +715,43 @@ static void test_mc_shards_merge_to_the_whole_run(void **state) {
   assert_non_null(strstr(out, "with -o FILE"));
 }
 
+/* `fdi mc --merge` of hand-made rows (the CSV's data lines) for a three-tank study of `runs`
+ * runs a cell and these `scenarios`; its output in out. */
+static void merge_hand_made_rows(const char *name, int runs, const char *scenarios,
+                                 const char *lines, const char *options, char *out, size_t len) {
+  const char *b = build_dir();
+  char cwd[2048], cfg[4096], study[512], rows[512], cmd[2048];
+  assert_non_null(getcwd(cwd, sizeof cwd));
+  snprintf(cfg, sizeof cfg, "%s/configs/study/three_tank_study.cfg", cwd);
+  snprintf(study, sizeof study, "%s/tests/%s.study", b, name);
+  snprintf(rows, sizeof rows, "%s/tests/%s_rows.csv", b, name);
+  write_text(study,
+             "config = \"%s\";\nruns = %d;\nticks = 20;\nonset = 6.8;\n"
+             "methods = ( { name = \"fuzzy\"; fault = \"isolate.FAULT\"; } );\n"
+             "scenarios = ( %s );\n",
+             cfg, runs, scenarios);
+  write_text(rows,
+             "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
+             "delay,isolation_delay,named\n%s",
+             lines);
+  snprintf(cmd, sizeof cmd, "%s/fdi mc --merge %s %s %s 2>&1", b, options, study, rows);
+  assert_int_equal(run_command(cmd, out, len), 0);
+}
+
 /* The summary's "missed" counts every fault run not detected: one whose only alarm came before
  * the onset is missed (it was neither detected nor missed before). Hand-made rows, merged. */
 static void test_missed_counts_a_run_whose_only_alarm_was_before_the_onset(void **state) {
   (void)state;
-  const char *b = build_dir();
   static char out[1 << 14];
-  char cwd[2048], cfg[4096], study[512], rows[512], cmd[2048];
-  assert_non_null(getcwd(cwd, sizeof cwd));
-  snprintf(cfg, sizeof cfg, "%s/configs/study/three_tank_study.cfg", cwd);
-  snprintf(study, sizeof study, "%s/tests/missed.study", b);
-  snprintf(rows, sizeof rows, "%s/tests/missed_rows.csv", b);
-  write_text(study,
-             "config = \"%s\";\nruns = 3;\nticks = 20;\nonset = 6.8;\n"
-             "methods = ( { name = \"fuzzy\"; fault = \"isolate.FAULT\"; } );\n"
-             "scenarios = ( { name = \"bias\"; blocks = [\"bias1\"]; param = \"bias\"; "
-             "values = [-8.0]; } );\n",
-             cfg);
   /* run 1 detected at the onset; run 2 alarmed at 3.4 s, before it, and never after; run 3
    * silent */
-  write_text(rows, "%s",
-             "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
-             "delay,isolation_delay,named\n"
-             "0,bias,bias1,-8,1,1,fuzzy,1,1,0,6.8,0,0,1\n"
-             "1,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1,0\n"
-             "2,bias,bias1,-8,1,3,fuzzy,0,0,0,-1,-1,-1,0\n");
-  snprintf(cmd, sizeof cmd, "%s/fdi mc --merge %s %s 2>&1", b, study, rows);
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  merge_hand_made_rows("missed", 3,
+                       "{ name = \"bias\"; blocks = [\"bias1\"]; param = \"bias\"; values = "
+                       "[-8.0]; }",
+                       "0,bias,bias1,-8,1,1,fuzzy,1,1,0,6.8,0,0,1\n"
+                       "1,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1,0\n"
+                       "2,bias,bias1,-8,1,3,fuzzy,0,0,0,-1,-1,-1,0\n",
+                       "", out, sizeof out);
   /* detected 1 of 3, false alarms 1 of 3, missed 2 of 3 */
   if (!strstr(out, "| bias | bias1 | -8 | fuzzy | 33.3 | 33.3 | 33.3 | 66.7 |"))
     fail_msg("%s", out);
@@ -752,34 +762,21 @@ static void test_missed_counts_a_run_whose_only_alarm_was_before_the_onset(void 
  * detected, nothing named yet; silent) and five fault-free runs, one of them alarmed. */
 static void test_table8_counts_wrong_detections_per_case(void **state) {
   (void)state;
-  const char *b = build_dir();
   static char out[1 << 14];
-  char cwd[2048], cfg[4096], study[512], rows[512], cmd[2048];
-  assert_non_null(getcwd(cwd, sizeof cwd));
-  snprintf(cfg, sizeof cfg, "%s/configs/study/three_tank_study.cfg", cwd);
-  snprintf(study, sizeof study, "%s/tests/table8.study", b);
-  snprintf(rows, sizeof rows, "%s/tests/table8_rows.csv", b);
-  write_text(study,
-             "config = \"%s\";\nruns = 5;\nticks = 20;\nonset = 6.8;\n"
-             "methods = ( { name = \"fuzzy\"; fault = \"isolate.FAULT\"; } );\n"
-             "scenarios = ( { name = \"none\"; }, { name = \"bias\"; blocks = [\"bias1\"]; "
-             "param = \"bias\"; values = [-8.0]; } );\n",
-             cfg);
-  write_text(rows, "%s",
-             "job,scenario,block,value,fault,seed,method,detected,isolated,false_alarm,t_event,"
-             "delay,isolation_delay,named\n"
-             "0,none,-,0,0,1,fuzzy,0,0,0,-1,-1,-1,0\n"
-             "1,none,-,0,0,2,fuzzy,0,0,1,9.1,-1,-1,0\n"
-             "2,none,-,0,0,3,fuzzy,0,0,0,-1,-1,-1,0\n"
-             "3,none,-,0,0,4,fuzzy,0,0,0,-1,-1,-1,0\n"
-             "4,none,-,0,0,5,fuzzy,0,0,0,-1,-1,-1,0\n"
-             "5,bias,bias1,-8,1,1,fuzzy,1,1,0,7.8,1,2,1\n"
-             "6,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1,0\n"
-             "7,bias,bias1,-8,1,3,fuzzy,1,0,0,8.8,2,-1,2\n"
-             "8,bias,bias1,-8,1,4,fuzzy,1,0,0,9.8,3,-1,0\n"
-             "9,bias,bias1,-8,1,5,fuzzy,0,0,0,-1,-1,-1,0\n");
-  snprintf(cmd, sizeof cmd, "%s/fdi mc --merge --table8 %s %s 2>&1", b, study, rows);
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  merge_hand_made_rows("table8", 5,
+                       "{ name = \"none\"; }, { name = \"bias\"; blocks = [\"bias1\"]; param = "
+                       "\"bias\"; values = [-8.0]; }",
+                       "0,none,-,0,0,1,fuzzy,0,0,0,-1,-1,-1,0\n"
+                       "1,none,-,0,0,2,fuzzy,0,0,1,9.1,-1,-1,0\n"
+                       "2,none,-,0,0,3,fuzzy,0,0,0,-1,-1,-1,0\n"
+                       "3,none,-,0,0,4,fuzzy,0,0,0,-1,-1,-1,0\n"
+                       "4,none,-,0,0,5,fuzzy,0,0,0,-1,-1,-1,0\n"
+                       "5,bias,bias1,-8,1,1,fuzzy,1,1,0,7.8,1,2,1\n"
+                       "6,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1,0\n"
+                       "7,bias,bias1,-8,1,3,fuzzy,1,0,0,8.8,2,-1,2\n"
+                       "8,bias,bias1,-8,1,4,fuzzy,1,0,0,9.8,3,-1,0\n"
+                       "9,bias,bias1,-8,1,5,fuzzy,0,0,0,-1,-1,-1,0\n",
+                       "--table8", out, sizeof out);
   /* r_fa 2/5 (one before the onset, one naming case 2), r_mf 3/5, r_td 2/5 (runs 1 and 4), r_ti
    * 1/5; delays over the three detections (2 s) and the one isolation (2 s); the fault-free
    * cells' 1 of 5 */

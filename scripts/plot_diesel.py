@@ -13,6 +13,7 @@ Figure 27 (the linear Kalman-filter bank of section 6.4, the same cycle and rate
 import argparse
 import csv
 import io
+import os
 import re
 import subprocess
 
@@ -47,7 +48,17 @@ def run(extra):
 inc = open(a.thresholds).read()
 mu = [float(x) for x in re.search(r"^mu = \[(.*)\];", inc, re.M).group(1).split(",")]
 sg = [float(x) for x in re.search(r"^sigma = \[(.*)\];", inc, re.M).group(1).split(",")]
-delta = float(re.search(r"delta = ([0-9.]+);", open(cfg).read()).group(1))
+def config_text(path, top_dir=None):
+    """the config with its @include files expanded (libconfig's: relative to the top file)"""
+    top_dir = top_dir or os.path.dirname(path)
+    out = []
+    for line in open(path):
+        m = re.match(r'\s*@include "([^"]+)"', line)
+        out.append(config_text(os.path.join(top_dir, m.group(1)), top_dir) if m else line)
+    return "".join(out)
+
+
+delta = float(re.search(r"delta = ([0-9.]+);", config_text(cfg)).group(1))
 t, healthy = run([])
 fig, axes = plt.subplots(3, 3, sharex=True, figsize=(11, 7.5))
 for i, (title, setting) in enumerate(cases):

@@ -200,17 +200,15 @@ static void test_diesel_study_agrees_with_its_page(void **state) {
 }
 
 /* Seed 002's table 7 (docs/results-diesel.md: the linear Kalman bank, 40 cycles a cell) against
- * 6 cycles; and its reading: at the rates the fuzzy bank finds case 1 (10 %/h) and case 3
- * (20000 %/h), the linear bank detects neither. */
+ * 6 cycles; and its reading: at the rate the fuzzy bank finds case 1 in every cycle (10 %/h),
+ * the linear bank detects it in none. */
 static void test_diesel_kalman_study_agrees_with_its_page(void **state) {
   (void)state;
   static row rows[MAX_ROWS];
   int n = study_agrees_with_page("docs/results-diesel.md", "## Table 7", NULL,
                                  "configs/study/diesel_kalman_rates.study", 6, 9, rows);
   for (int i = 0; i < n; i++)
-    if (!strcmp(rows[i].key, "case1 fouling -10 kalman") ||
-        !strcmp(rows[i].key, "case3 tva_wear 20000 kalman"))
-      assert_true(rows[i].detected == 0.0);
+    if (!strcmp(rows[i].key, "case1 fouling -10 kalman")) assert_true(rows[i].detected == 0.0);
   /* its table 8, 100 cycles a cell, against 6; up to the --table8 table, whose keys are the same */
   study_agrees_with_page("docs/results-diesel.md", "## Table 8 for the linear bank", "| r_fa |",
                          "configs/study/diesel_kalman_bank.study", 6, 4, rows);

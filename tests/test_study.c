@@ -1167,6 +1167,38 @@ static void test_diesel_table5_agrees_with_the_page(void **state) {
   free(page);
 }
 
+/* The detectability bound of docs/results-diesel.md (20 drive cycles) against 6: the smallest
+ * detectable rates of cases 1 and 3 by the run's end within 25 % of the page's (measured: 2.09
+ * against 1.93 %/h, 129 against 133 %/h). */
+static void test_diesel_bound_agrees_with_its_page(void **state) {
+  (void)state;
+  if (system("/usr/bin/python3 -c 'import numpy, scipy' 2> /dev/null") != 0) skip();
+  char *page = read_text("docs/results-diesel.md");
+  const char *section = strstr(page, "## The detectability bound");
+  assert_non_null(section);
+  static const char *const cases[2][2] = {{"case1", "case1:fouling.rate=-2"},
+                                          {"case3", "case3:tva_wear.rate=150"}};
+  for (int c = 0; c < 2; c++) {
+    char want[64], cmd[1024];
+    static char out[1 << 13];
+    snprintf(want, sizeof want, "| %s | 1300 | ", cases[c][0]);
+    const char *line = strstr(section, want);
+    assert_non_null(line);
+    double published = atof(line + strlen(want));
+    snprintf(cmd, sizeof cmd,
+             "scripts/detectability.py --fdi %s/fdi --config configs/diesel/diesel_bank.cfg "
+             "--residuals r1.R,r2.R,r3.R --onset 850 --case %s --horizon 1300 --cycles 6 2>&1",
+             build_dir(), cases[c][1]);
+    assert_int_equal(run_command(cmd, out, sizeof out), 0);
+    const char *got = strstr(out, want);
+    if (!got) fail_msg("%s", out);
+    double rate = atof(got + strlen(want));
+    if (fabs(rate - published) > 0.25 * fabs(published))
+      fail_msg("%s: %g in 6 cycles, %g on the page", cases[c][0], rate, published);
+  }
+  free(page);
+}
+
 /* The rate sweeps of docs/results-diesel.md (40 drive cycles a cell), the TVA loop closed and
  * open, against 8 cycles: detected, isolated and false alarms within 4 binomial standard errors
  * in every cell. */
@@ -1209,6 +1241,7 @@ int main(void) {
       cmocka_unit_test(test_diesel_rate_sweep_agrees_with_its_page),
       cmocka_unit_test(test_diesel_table1_agrees_with_the_page_and_the_paper),
       cmocka_unit_test(test_diesel_table5_agrees_with_the_page),
+      cmocka_unit_test(test_diesel_bound_agrees_with_its_page),
   };
   return cmocka_run_group_tests_name("study", tests, NULL, NULL);
 }

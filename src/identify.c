@@ -966,7 +966,7 @@ static const cli_option ts_options[] = {
     CLI_OPT("inputs", 'u', CLI_STRING, ts_opts, ulist, "A,B,..", "input columns (1 to 16)"),
     CLI_OPT("order", 'n', CLI_INT, ts_opts, n, "N|auto",
             "delays of the output and of each input (default 3); auto: the\n"
-            "order of 1 to 4 that simulates the validation data best (needs --validate)",
+            "order of 1 to 4 that simulates the validation data best\n(needs --validate)",
             .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_ORDER,
             .wants = "an integer from 1 to 8 or auto", .word = "auto", .word_value = 0),
     CLI_OPT("rules", 'K', CLI_INT, ts_opts, K, "K|auto",
@@ -976,11 +976,10 @@ static const cli_option ts_options[] = {
     CLI_OPT("clusters", 0, CLI_INT, ts_opts, K, "K|auto", "the same as --rules",
             .limits = FDI_HAS_MIN | FDI_HAS_MAX, .lo = 1, .hi = MAX_RULES,
             .wants = "an integer from 1 to 32 or auto", .word = "auto", .word_value = 0),
-    CLI_OPT(
-        "fuzziness", 'm', CLI_REAL, ts_opts, fuzz, "M",
-        "GK fuzziness exponent (default 2, lowered to as little as 1.2 while prototypes coincide; "
-        "given: kept)",
-        .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .lo = 1, .wants = "a number above 1"),
+    CLI_OPT("fuzziness", 'm', CLI_REAL, ts_opts, fuzz, "M",
+            "GK fuzziness exponent (default 2, lowered to as little as 1.2\n"
+            "while prototypes coincide; given: kept)",
+            .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .lo = 1, .wants = "a number above 1"),
     CLI_OPT("membership", 0, CLI_ENUM, ts_opts, membership, "MF",
             "gaussian (default) or inverse_distance", .values = membership_names),
     CLI_OPT("cluster-lags", 0, CLI_INT, ts_opts, cluster_lags, "L",

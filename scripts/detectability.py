@@ -173,10 +173,13 @@ for spec in a.case:
     first = float(value)
     cache = {}
 
-    def measured(rate):
+    def faulty_runs(rate):
         if rate not in cache:
-            cache[rate] = d_per_cycle(runs([(s, ["%s=%.17g" % (param, rate)]) for s in seeds]))
+            cache[rate] = runs([(s, ["%s=%.17g" % (param, rate)]) for s in seeds])
         return cache[rate]
+
+    def measured(rate):
+        return d_per_cycle(faulty_runs(rate))
     # per horizon, measure the signature where the bound lies: at the first rate, then again at
     # the bound found, until the two agree within a factor of 1.5 (the signature is close to
     # linear in the rate there; its departure from linearity is measured at twice the rate)
@@ -189,7 +192,7 @@ for spec in a.case:
                 break
             rate = float("%.3g" % found)
         double = runs([(s, ["%s=%.17g" % (param, 2 * rate)]) for s in seeds[:3]])
-        faulty = runs([(s, ["%s=%.17g" % (param, rate)]) for s in seeds[:3]])
+        faulty = faulty_runs(rate)[:3]
         dev = 0.0
         for (_, rh), (_, r1), (_, r2) in zip(healthy, faulty, double):
             m1, m2 = r1 - rh, r2 - rh

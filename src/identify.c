@@ -56,7 +56,6 @@ typedef struct {
   int cluster_lags;             /* delays of each signal in the clustering space */
   int eiv;                      /* 0 plain WLS, 1 Frisch scheme, 2 known noise (--noise) */
   double noise[1 + MAX_INPUTS]; /* --noise: sigma of y and of each input, original units */
-  double nz_y, nz_u;            /* Frisch: noise variances of y and u, standardised units */
   double nz[1 + MAX_INPUTS];    /* per signal (y, then each input), refined per cluster */
   /* the model, in original units */
   double *v;     /* K x p antecedent centres */
@@ -180,8 +179,6 @@ static int eig_floor(double *F, double *lam, int d) {
   return 0;
 }
 
-/* GK on the standardised data Z (N x d, row-major; d the clustered dimensions). Writes U (K x N),
- * the centres V (K x d) and the fuzzy covariances F (K x d x d). */
 /* Prototypes that coincide: the distance of v_i and v_j in the metric of their clusters' mean
  * covariance, d_ij^2 = (v_i - v_j)' ((F_i + F_j) / 2)^-1 (v_i - v_j). Below COINCIDE the two rules
  * cover the same region (their prototypes within a quarter of a standard deviation of their
@@ -235,6 +232,8 @@ static int coinciding_prototypes(const double *V, const double *F, int K, int d,
   return regions;
 }
 
+/* GK on the standardised data Z (N x d, row-major; d the clustered dimensions). Writes U (K x N),
+ * the centres V (K x d) and the fuzzy covariances F (K x d x d). */
 static int gk(const model *md, const double *Z, long N, int d, double *U, double *V, double *F) {
   const int K = md->K;
   /* Initial partition from k-means++ prototypes (seeded) and Euclidean distances: a random
@@ -387,10 +386,11 @@ static void signal_moments(const dataset *ds, int m, double *mean, double *sd) {
   }
 }
 
-/* The Frisch scheme's noise point: on the locus of (s_y, s_u) where Sigma_n - diag(s_y I, s_u I)
- * is singular (eq. 12), the point that leaves Sigma_{n+1} - diag(..) closest to singular twice
- * (the selection the seed describes after eq. 12), searched over the locus' direction. The
- * noise is taken common to all regions (eq. 11); the compensation is then applied per rule. */
+/* The Frisch scheme's common noise point, reported: on the locus of (s_y, s_u) where Sigma_n -
+ * diag(s_y I, s_u I) is singular (eq. 12), the point that leaves Sigma_{n+1} - diag(..) closest
+ * to singular twice (the selection the seed describes after eq. 12), searched over the locus'
+ * direction, one variance for all inputs (eq. 11). The compensation uses the per-signal
+ * variances of frisch_per_signal. */
 static int frisch(model *md, const dataset *ds) {
   const int m = md->m, n = md->n, d1 = 1 + n * (m + 1), d2 = 1 + (n + 1) * (m + 1);
   double mean[1 + MAX_INPUTS], sd[1 + MAX_INPUTS];
@@ -401,7 +401,7 @@ static int frisch(model *md, const dataset *ds) {
   if (!S1 || !S2 || !M || !ev || !y1 || !y2) goto out;
   frisch_cov(md, ds, n, mean, sd, S1, y1);
   frisch_cov(md, ds, n + 1, mean, sd, S2, y2);
-  double best = INFINITY;
+  double best = INFINITY, nz_y = 0.0, nz_u = 0.0;
   enum { STEPS = 400 };
   for (int s = 1; s < STEPS; s++) {
     double phi = 0.5 * 3.14159265358979323846 * s / STEPS, c = cos(phi), sn = sin(phi);
@@ -417,21 +417,20 @@ static int frisch(model *md, const dataset *ds) {
         M[a * d2 + b] = S2[a * d2 + b] - (a == b ? (y2[a] ? sy : su) : 0.0);
     if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'N', 'U', d2, M, d2, ev)) goto out;
     double crit = fabs(ev[0]) + fabs(ev[1]);
-    if (crit < best) best = crit, md->nz_y = sy, md->nz_u = su;
+    if (crit < best) best = crit, nz_y = sy, nz_u = su;
   }
   if (!isfinite(best)) { /* noise-free data, say: the per-signal scheme still runs */
     fprintf(stderr,
             "fdi identify: %s: the common-noise Frisch search found no admissible point (no "
             "positive locus)\n",
             ds->path);
-    md->nz_y = md->nz_u = 0.0;
     rc = 0;
     goto out;
   }
   fprintf(stderr,
           "fdi identify: Frisch scheme: noise of the output %.2f %% of its standard deviation, "
           "of the inputs %.2f %%\n",
-          100.0 * sqrt(md->nz_y), 100.0 * sqrt(md->nz_u));
+          100.0 * sqrt(nz_y), 100.0 * sqrt(nz_u));
   rc = 0;
 out:
   free(S1), free(S2), free(M), free(ev), free(y1), free(y2);
@@ -704,11 +703,12 @@ static int choose_clusters(model *md, const double *Zc, long N, int dc, double *
 static fdi_exit identify(model *md, const dataset *ds) {
   const int p = md->p, d = md->d;
   int K = md->K_auto ? AUTO_RULES : md->K; /* the arrays' size; K chosen below when auto */
+  const int fewest = md->K_auto ? 2 : K;   /* rules the data must support */
   long N = ds->n - md->n;
-  if (N < 10L * (md->K_auto ? 2 : K) * (p + 1))
+  if (N < 10L * fewest * (p + 1))
     return fail("%s: %ld usable samples; %d rules of %d parameters need at least %ld (10 per "
                 "parameter)",
-                ds->path, N, md->K_auto ? 2 : K, p + 1, 10L * (md->K_auto ? 2 : K) * (p + 1));
+                ds->path, N, fewest, p + 1, 10L * fewest * (p + 1));
   double *Z = malloc((size_t)N * d * sizeof *Z), *U = malloc((size_t)K * N * sizeof *U);
   double *V = malloc((size_t)K * d * sizeof *V), *F = malloc((size_t)K * d * d * sizeof *F);
   double *mean = calloc((size_t)d, sizeof *mean), *sd = calloc((size_t)d, sizeof *sd);

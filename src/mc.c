@@ -550,10 +550,10 @@ fail:
 }
 
 /* Per cell and method: detected, isolated, false alarms, and the delays' sums; for table 8 the
- * detections that named another fault than the cell's. */
+ * detections that named another fault than the cell's, and their delays' sum. */
 typedef struct {
   long det, iso, fa, niso, other;
-  double delay, idelay;
+  double delay, idelay, other_delay;
 } mc_count;
 
 static void count_rows(const study *s, const mc_row *rows, long nrows, mc_count (*k)[MAX_METHODS]) {
@@ -569,8 +569,10 @@ static void count_rows(const study *s, const mc_row *rows, long nrows, mc_count 
     int cell_index = (int)(rows[i].job / s->runs);
     mc_count *c = &k[cell_index][rows[i].method];
     c->det += d, c->iso += is, c->fa += f;
-    c->other += d && named > 0 && named != s->cells[cell_index].fault;
+    int other = d && named > 0 && named != s->cells[cell_index].fault;
+    c->other += other;
     if (d) c->delay += dl;
+    if (other) c->other_delay += dl;
     if (il >= 0.0) c->idelay += il, c->niso++;
   }
 }
@@ -662,7 +664,8 @@ static void print_tables(const study *s, const fdi_mc_options *o, mc_count (*k)[
   /* Seed 002's table 8 (section 6.5), per fault cell: r_fa the wrongly detected faults over the
    * cell's runs (an alarm before the onset, or a detection whose first named fault is another
    * case's), r_td the runs correctly detected (an alarm after the onset that named no other
-   * fault), r_mf = 1 - r_td, r_ti the runs isolated; the mean delays after the onset. The last
+   * fault), r_mf = 1 - r_td, r_ti the runs isolated; the mean delays after the onset of those
+   * correct detections (tau_md) and of the isolations (tau_mi). The last
    * columns split r_fa and give the fault-free cells' false-alarm rate (when the study has them).
    */
   long ff_fa[MAX_METHODS] = {0}, ff_runs = 0;
@@ -681,7 +684,8 @@ static void print_tables(const study *s, const fdi_mc_options *o, mc_count (*k)[
       const mc_count *n = &k[c][m];
       double runs = s->runs, rtd = (n->det - n->other) / runs;
       char md[32] = "-", mi[32] = "-", ff[32] = "-";
-      if (n->det) snprintf(md, sizeof md, "%.2f", n->delay / n->det);
+      if (n->det > n->other)
+        snprintf(md, sizeof md, "%.2f", (n->delay - n->other_delay) / (double)(n->det - n->other));
       if (n->niso) snprintf(mi, sizeof mi, "%.2f", n->idelay / n->niso);
       if (ff_runs) snprintf(ff, sizeof ff, "%.3f", (double)ff_fa[m] / ff_runs);
       printf("| %s | %s | %g | %s | %.3f | %.3f | %.3f | %.3f | %s | %s | %.3f | %.3f | %s |\n",

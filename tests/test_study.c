@@ -771,13 +771,13 @@ static void test_table8_counts_wrong_detections_per_case(void **state) {
                        "4,none,-,0,0,5,fuzzy,0,0,0,-1,-1,-1,0\n"
                        "5,bias,bias1,-8,1,1,fuzzy,1,1,0,7.8,1,2,1\n"
                        "6,bias,bias1,-8,1,2,fuzzy,0,0,1,3.4,-1,-1,0\n"
-                       "7,bias,bias1,-8,1,3,fuzzy,1,0,0,8.8,2,-1,2\n"
+                       "7,bias,bias1,-8,1,3,fuzzy,1,0,0,11.8,5,-1,2\n"
                        "8,bias,bias1,-8,1,4,fuzzy,1,0,0,9.8,3,-1,0\n"
                        "9,bias,bias1,-8,1,5,fuzzy,0,0,0,-1,-1,-1,0\n",
                        "--table8", out, sizeof out);
   /* r_fa 2/5 (one before the onset, one naming case 2), r_mf 3/5, r_td 2/5 (runs 1 and 4), r_ti
-   * 1/5; delays over the three detections (2 s) and the one isolation (2 s); the fault-free
-   * cells' 1 of 5 */
+   * 1/5; tau_md over the two correct detections (1 and 3 s: 2 s; the wrongly named one's 5 s
+   * left out), tau_mi over the one isolation (2 s); the fault-free cells' 1 of 5 */
   if (!strstr(out, "| bias | bias1 | -8 | fuzzy | 0.400 | 0.600 | 0.400 | 0.200 | 2.00 | 2.00 | "
                    "0.200 | 0.200 | 0.200 |"))
     fail_msg("%s", out);

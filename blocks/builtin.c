@@ -55,6 +55,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     &fdi_type_uio,
     &fdi_type_threshold,
     &fdi_type_signature,
+    &fdi_type_glr,
     &fdi_type_select,
     &fdi_type_voter,
     &fdi_type_symptom_tree,

@@ -35,6 +35,9 @@ import sys
 import numpy as np
 from scipy.stats import norm
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import var_noise  # noqa: E402
+
 ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
 ap.add_argument("--fdi", default="build/fdi")
 ap.add_argument("--config", required=True)
@@ -88,29 +91,10 @@ ts = t[1] - t[0]
 if not np.all(np.isfinite(np.concatenate([r for _, r in healthy]))):
     die("a fault-free residual is not finite")
 
-# The noise: a vector autoregression of order p on the fault-free residuals, by least squares
-# (normal equations summed over the cycles, no lag across two cycles).
+# The noise: a vector autoregression of order p on the fault-free residuals (var_noise.py).
 p = a.order
 k0 = int(round(a.skip / ts))
-xtx = np.zeros((q * p + 1, q * p + 1))
-xty = np.zeros((q * p + 1, q))
-for _, r in healthy:
-    z = r[k0:]
-    n = len(z) - p
-    x = np.hstack([z[p - j - 1:p - j - 1 + n] for j in range(p)] + [np.ones((n, 1))])
-    xtx += x.T @ x
-    xty += x.T @ z[p:]
-coef = np.linalg.solve(xtx, xty)
-A = [coef[j * q:(j + 1) * q].T for j in range(p)]  # z(k) = sum_j A_j z(k-1-j) + c + e(k)
-resid, count = np.zeros((q, q)), 0
-for _, r in healthy:
-    z = r[k0:]
-    n = len(z) - p
-    x = np.hstack([z[p - j - 1:p - j - 1 + n] for j in range(p)] + [np.ones((n, 1))])
-    e = z[p:] - x @ coef
-    resid += e.T @ e
-    count += n
-S = resid / count
+A, _, S, _ = var_noise.fit([r[k0:] for _, r in healthy], p)
 S_inv = np.linalg.inv(S)
 
 

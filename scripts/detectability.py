@@ -95,6 +95,7 @@ if not np.all(np.isfinite(np.concatenate([r for _, r in healthy]))):
 p = a.order
 k0 = int(round(a.skip / ts))
 A, _, S, _ = var_noise.fit([r[k0:] for _, r in healthy], p)
+count = sum(len(r) - k0 - p for _, r in healthy)  # the samples the fit explains
 S_inv = np.linalg.inv(S)
 
 

@@ -1,0 +1,10 @@
+  "u4.OUT -> u4_up.IN",
+  "y.OUT -> r2_u4.Y", "u1.OUT -> r2_u4.U[0]", "u2.OUT -> r2_u4.U[1]", "u3.OUT -> r2_u4.U[2]",
+  "u4_up.OUT -> r2_u4.U[3]", "u5.OUT -> r2_u4.U[4]",
+  "r2_u4.YHAT -> s2.IN[0]", "r2.YHAT -> s2.IN[1]",
+  "u6.OUT -> u6_lead.IN", "u6.OUT -> u6_slow.IN[0]", "u6_lead.OUT -> u6_slow.IN[1]",
+  "y.OUT -> r3_u6.Y", "u1.OUT -> r3_u6.U[0]", "u2.OUT -> r3_u6.U[1]", "u3.OUT -> r3_u6.U[2]",
+  "u5.OUT -> r3_u6.U[3]", "u6_slow.OUT -> r3_u6.U[4]",
+  "r3_u6.YHAT -> s3.IN[0]", "r3.YHAT -> s3.IN[1]",
+  "r1.R -> glr.R[0]", "r2.R -> glr.R[1]", "r3.R -> glr.R[2]",
+  "r1.YHAT -> glr.PHI[0]", "s2.OUT -> glr.PHI[1]", "s3.OUT -> glr.PHI[2]"

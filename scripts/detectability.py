@@ -22,7 +22,13 @@ the Gaussian model of it.
 
 Prints a Markdown table: per case and horizon, the smallest detectable rate (in the unit of the
 case's parameter), the rate its signature was measured at, the signature's departure from
-linearity, and the median d per cycle at the measured rate.
+linearity, the median d per cycle at the measured rate, and a check of the noise model where it
+matters: the matched statistic of each fault-free cycle (its whitened residuals against the
+whitened signature, over the same horizon) in units of its model standard deviation is N(0, 1)
+if the model holds; kappa, the mean of its square over the cycles, says how much more the
+fault-free residuals move along the fault's own signature than the model allows (a model error
+that looks like the fault), and the bound with that spread (d / sqrt(kappa), kappa below 1
+taken as 1) is the last column.
 """
 import argparse
 import concurrent.futures
@@ -94,7 +100,7 @@ if not np.all(np.isfinite(np.concatenate([r for _, r in healthy]))):
 # The noise: a vector autoregression of order p on the fault-free residuals (var_noise.py).
 p = a.order
 k0 = int(round(a.skip / ts))
-A, _, S, _ = var_noise.fit([r[k0:] for _, r in healthy], p)
+A, c0, S, _ = var_noise.fit([r[k0:] for _, r in healthy], p)
 count = sum(len(r) - k0 - p for _, r in healthy)  # the samples the fit explains
 S_inv = np.linalg.inv(S)
 
@@ -107,6 +113,16 @@ def whiten(m):
     return e
 
 
+def innovations(r):
+    """the fault-free residual's innovations under the model, zero for its first p samples"""
+    e = r - c0
+    for j in range(p):
+        e[j + 1:] -= r[:len(r) - j - 1] @ A[j].T
+    e[:p] = 0.0
+    return e
+
+
+innov = [innovations(r) for _, r in healthy]
 k_on = int(np.searchsorted(t, a.onset - 1e-9))
 horizons = [float(h) for h in a.horizon.split(",")] if a.horizon else [t[-1] + ts - a.onset]
 if k_on >= len(t):
@@ -114,16 +130,22 @@ if k_on >= len(t):
 
 
 def d_per_cycle(faulty):
-    """d per cycle and horizon, and the signature before the onset (should be 0)"""
+    """d per cycle and horizon, the matched statistic of the fault-free cycle in units of its
+    model standard deviation (N(0, 1) if the noise model holds), and the signature before the
+    onset (should be 0)"""
     d, before = np.zeros((len(seeds), len(horizons))), 0.0
+    tn = np.zeros_like(d)
     for i, ((_, rh), (_, rf)) in enumerate(zip(healthy, faulty)):
         m = rf - rh
         before = max(before, float(np.max(np.abs(m[:k_on]))) if k_on else 0.0)
-        c = np.einsum("ki,ij,kj->k", *(lambda e: (e, S_inv, e))(whiten(m)))
+        w = whiten(m) @ S_inv
+        c = np.einsum("ki,ki->k", w, whiten(m))
+        mt = np.einsum("ki,ki->k", w, innov[i])
         for h, T in enumerate(horizons):
             k1 = min(len(t), k_on + int(round(T / ts)))
             d[i, h] = math.sqrt(float(np.sum(c[k_on:k1])))
-    return d, before
+            tn[i, h] = float(np.sum(mt[k_on:k1])) / max(d[i, h], 1e-300)
+    return d, tn, before
 
 
 za = norm.ppf(1.0 - a.alpha)
@@ -148,8 +170,8 @@ def smallest_rate(d, rate):
 
 print("| case | horizon after the onset (s) | smallest detectable rate | signature measured at | "
       "departure from linearity | median d per cycle there | largest signature before the "
-      "onset |")
-print("|---|---|---|---|---|---|---|")
+      "onset | fault-free spread of the matched statistic (kappa) | the bound with that spread |")
+print("|---|---|---|---|---|---|---|---|---|")
 for spec in a.case:
     if ":" not in spec or "=" not in spec:
         die("--case %r is not NAME:BLOCK.PARAM=RATE" % spec)
@@ -171,7 +193,7 @@ for spec in a.case:
     for h, T in enumerate(horizons):
         rate = first
         for _ in range(4):
-            d, before = measured(rate)
+            d, tn, before = measured(rate)
             found = smallest_rate(d[:, h], rate)
             if not math.isfinite(found) or 1 / 1.5 < found / rate < 1.5:
                 break
@@ -182,8 +204,14 @@ for spec in a.case:
         for (_, rh), (_, r1), (_, r2) in zip(healthy, faulty, double):
             m1, m2 = r1 - rh, r2 - rh
             dev = max(dev, float(np.max(np.abs(m2 - 2 * m1)) / max(np.max(np.abs(m2)), 1e-300)))
-        print("| %s | %g | %.3g | %.3g | %.1f %% | %.3g | %.2g |"
-              % (name, T, found, rate, 100 * dev, float(np.median(d[:, h])), before))
+        # the matched statistic's measured fault-free spread: kappa = mean t^2, 1 if the noise
+        # model held; a model error that looks like the fault makes it larger, and the best
+        # test's bound then grows by sqrt(kappa)
+        kappa = float(np.mean(tn[:, h] ** 2))
+        spread = smallest_rate(d[:, h] / math.sqrt(max(kappa, 1.0)), rate)
+        print("| %s | %g | %.3g | %.3g | %.1f %% | %.3g | %.2g | %.2f | %.3g |"
+              % (name, T, found, rate, 100 * dev, float(np.median(d[:, h])), before, kappa,
+                 spread))
         sys.stdout.flush()
 print("\n%d drive cycles, residuals %s, noise: a vector autoregression of order %d on %d "
       "fault-free samples; alpha %g, beta %g (z = %.3f + %.3f)."

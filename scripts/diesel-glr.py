@@ -17,6 +17,7 @@ configs/diesel/glr_bank.inc), written as configs/diesel/glr.inc.
 
   scripts/diesel-glr.py [--config configs/diesel/diesel_glr.cfg] [--order 24] [--decimate 5]
       [--clip 2] [--fit 1:20] [--calibrate 1001:1100] [--alpha 0.002] [--out FILE]
+  scripts/diesel-glr.py --signatures      # the signature models' fit (after a calibration)
 """
 import argparse
 import concurrent.futures
@@ -48,6 +49,10 @@ ap.add_argument("--calibrate", default="1001:1100", help="fault-free seeds for h
 ap.add_argument("--alpha", type=float, default=0.002, help="false alarms per cycle")
 ap.add_argument("--save", default="build/diesel/glr_calibration.csv",
                 help="where the calibration cycles' largest G go ('' for nowhere)")
+ap.add_argument("--signatures", action="store_true",
+                help="print how well each case's signature model fits, and case 2's fault-free "
+                "look-alike, then stop")
+ap.add_argument("--signature-seeds", default="2001:2005", help="seeds for --signatures, A:B")
 ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
 a = ap.parse_args()
 out = a.out or os.path.join(os.path.dirname(a.config), "glr.inc")
@@ -79,6 +84,58 @@ def parallel(fn, items):
         return list(pool.map(fn, items))
 
 
+
+
+def r_squared(y, x):
+    """R^2 of y (samples x channels) fitted by x times one coefficient per channel"""
+    theta = (x @ y) / (x @ x)
+    return 1.0 - np.sum((y - np.outer(x, theta)) ** 2, 0) / np.sum(y ** 2, 0)
+
+
+def signatures():
+    """how well each case's signature model fits its measured signature, and the fault-free
+    look-alike of case 2 (docs/results-diesel.md, "Nearer the bound")"""
+    cases = [("case1", "fouling.rate=-2", [0, 1, 2], "r1.YHAT"),
+             ("case2", "oil_decal.rate=5", [1], "s2.OUT"),
+             ("case3", "tva_wear.rate=1000", [2], "s3.OUT")]
+    onset = 850.0
+    print("| case | rate | residuals | regressor | R^2, ramp x regressor | R^2, ramp alone |")
+    print("|---|---|---|---|---|---|")
+    for name, setting, channels, reg in cases:
+        fit_r, ramp_r = [], []
+        for seed in seeds(a.signature_seeds):
+            h = sim(seed, signals + [reg])
+            f = sim(seed, signals, ["%s" % setting])
+            t, m = h[:, 0], f[:, 1:1 + q][:, channels] - h[:, 1:1 + q][:, channels]
+            u = np.maximum(t - onset, 0.0)
+            fit_r.append(float(np.min(r_squared(m, u * h[:, 1 + q]))))
+            ramp_r.append(float(np.min(r_squared(m, u))))
+        print("| %s | %s | %s | %s | %.2f-%.2f | %.2f-%.2f |"
+              % (name, setting, " ".join(signals[c] for c in channels), reg, min(fit_r),
+                 max(fit_r), min(ramp_r), max(ramp_r)))
+    if not os.path.exists(a.save):
+        die("%s: run the calibration first (it names the cycles below)" % a.save)
+    cal = np.loadtxt(a.save, delimiter=",", skiprows=1, ndmin=2)
+    worst = cal[np.argsort(cal[:, 2])[-3:][::-1]]
+    print("\nFault-free cycles with the largest G_2 (case 2): r2 - r1 against s2 (u4 / mean u4 - 1),"
+          " 5 s means after 100 s\n")
+    print("| seed | largest G_2 | u4 range | coefficient | R^2 |")
+    print("|---|---|---|---|---|")
+    for row in worst:
+        x = sim(int(row[0]), ["r1.R", "r2.R", "s2.OUT", "u4.OUT"])[1000:, 1:]
+        n = len(x) // 50
+        x = x[:n * 50].reshape(n, 50, -1).mean(axis=1)
+        y, reg = x[:, 1] - x[:, 0], x[:, 2] * (x[:, 3] / np.mean(x[:, 3]) - 1.0)
+        theta = float(reg @ y / (reg @ reg))
+        r2 = 1.0 - float(np.sum((y - theta * reg) ** 2) / np.sum((y - y.mean()) ** 2))
+        print("| %d | %.1f | %.1f-%.1f | %.2f | %.2f |"
+              % (row[0], row[2], x[:, 3].min(), x[:, 3].max(), theta, r2))
+
+
+q = len(signals)
+if a.signatures:
+    signatures()
+    sys.exit(0)
 fit_runs = parallel(lambda s: sim(s, signals + regressors), seeds(a.fit))
 ts = fit_runs[0][1, 0] - fit_runs[0][0, 0]
 D, p, q = a.decimate, a.order, len(signals)

@@ -1196,6 +1196,23 @@ static void test_diesel_bound_agrees_with_its_page(void **state) {
     if (fabs(rate - published) > 0.25 * fabs(published))
       fail_msg("%s: %g in 6 cycles, %g on the page", cases[c][0], rate, published);
   }
+  /* Case 2's gap: fault-free, r2 moves along the fault's own signature far more than the noise
+   * model allows (kappa, the column after the signature before the onset: about 250 on the
+   * page, 1 if the model held). */
+  char cmd[1024];
+  static char out[1 << 13];
+  snprintf(cmd, sizeof cmd,
+           "scripts/detectability.py --fdi %s/fdi --config configs/diesel/diesel_bank.cfg "
+           "--residuals r1.R,r2.R,r3.R --onset 850 --case case2:oil_decal.rate=5 --horizon 1300 "
+           "--cycles 6 2>&1",
+           build_dir());
+  assert_int_equal(run_command(cmd, out, sizeof out), 0);
+  const char *line = strstr(out, "| case2 | 1300 | ");
+  if (!line) fail_msg("%s", out);
+  double col[9] = {0};
+  const char *p = line;
+  for (int i = 0; i < 9 && (p = strchr(p + 1, '|')) != NULL; i++) col[i] = atof(p + 1);
+  if (!(col[6] > 20.0)) fail_msg("case 2's kappa is %g in 6 cycles: %s", col[6], line);
   free(page);
 }
 
@@ -1209,6 +1226,19 @@ static void test_diesel_rate_sweep_agrees_with_its_page(void **state) {
                          "configs/study/diesel_rates.study", 8, 13, rows);
   study_agrees_with_page("docs/results-diesel.md", "## The rate sweep with the TVA open loop", NULL,
                          "configs/study/diesel_rates_open_loop.study", 8, 11, rows);
+}
+
+/* The likelihood-ratio test of docs/results-diesel.md beside the bank's level thresholds, in the
+ * same cycles: its rate sweep (40 cycles a cell) against 6 cycles and its table 8 (500 cycles a
+ * cell) against 12, detected, isolated and false alarms within 4 binomial standard errors in
+ * every cell of both methods. */
+static void test_diesel_glr_agrees_with_its_page(void **state) {
+  (void)state;
+  static row rows[MAX_ROWS];
+  study_agrees_with_page("docs/results-diesel.md", "## Nearer the bound", NULL,
+                         "configs/study/diesel_glr_rates.study", 6, 28, rows);
+  study_agrees_with_page("docs/results-diesel.md", "## Table 8 for the likelihood-ratio test",
+                         NULL, "configs/study/diesel_glr.study", 12, 8, rows);
 }
 
 int main(void) {
@@ -1239,6 +1269,7 @@ int main(void) {
       cmocka_unit_test(test_drift_study_agrees_with_the_parity_page),
       cmocka_unit_test(test_variant_studies_agree_with_the_page),
       cmocka_unit_test(test_diesel_rate_sweep_agrees_with_its_page),
+      cmocka_unit_test(test_diesel_glr_agrees_with_its_page),
       cmocka_unit_test(test_diesel_table1_agrees_with_the_page_and_the_paper),
       cmocka_unit_test(test_diesel_table5_agrees_with_the_page),
       cmocka_unit_test(test_diesel_bound_agrees_with_its_page),

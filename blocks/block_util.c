@@ -77,3 +77,14 @@ fdi_status fdi_take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n,
     return fdi_param_error(ctx, param, "is not positive %s", strict ? "definite" : "semidefinite");
   return FDI_OK;
 }
+
+double fdi_confirm(fdi_confirmation *c, double fault, double confirm, double t, double dt) {
+  if (confirm <= 0.0) return fault;
+  if (fault != c->pattern) c->pattern = fault, c->since = t;
+  if (t - c->since >= confirm - 1e-6 * dt)
+    c->named = fault;
+  else if (fault != 0.0 && c->named == 0.0)
+    fault = -3.0; /* symptoms, not yet confirmed */
+  if (c->named != 0.0 || fault == 0.0) fault = c->named;
+  return fault;
+}

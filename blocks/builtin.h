@@ -92,6 +92,14 @@ int fdi_cholesky_solve(const double *R, const double *r, double *x, int n, doubl
 fdi_status fdi_take_matrix(fdi_init_ctx *ctx, int param, double *dst, int rows, int cols,
                            int may_be_empty, const char *shape);
 
+/* A fault decision confirmed over time (the signature and glr blocks): a raw decision `fault`
+ * (0 none) stands once it has been the same for `confirm` s; until then -3 while nothing was
+ * confirmed yet, else the last confirmed one. The state is kept in c (zero it to start). */
+typedef struct {
+  double pattern, since, named;
+} fdi_confirmation;
+double fdi_confirm(fdi_confirmation *c, double fault, double confirm, double t, double dt);
+
 /* A covariance parameter (n <= FDI_LINALG_MAX): full (n x n, symmetric), diagonal (n values) or
  * one value times I; positive definite when strict, else semidefinite. The error names it. */
 fdi_status fdi_take_covariance(fdi_init_ctx *ctx, int param, double *dst, int n, int strict);

@@ -181,7 +181,7 @@ typedef struct {
   /* decision */
   int detect, outliers, reset_prev;
   double g[GLR_MAX_FAULTS], slope[GLR_MAX_FAULTS], best_onset[GLR_MAX_FAULTS]; /* age, s */
-  double pattern, since, named;
+  fdi_confirmation decision;
 } glr_state;
 
 static int glr_candidates(const fdi_param_value *p, double dt, int *stride) {
@@ -211,7 +211,7 @@ static void glr_reset(void *state) {
   for (int c = 0; c < s->nc; c++) s->onset[c] = -1;
   s->detect = s->outliers = s->reset_prev = 0;
   for (int f = 0; f < s->nf; f++) s->g[f] = s->slope[f] = 0.0, s->best_onset[f] = 0.0;
-  s->pattern = s->since = s->named = 0.0;
+  s->decision = (fdi_confirmation){0};
 }
 
 static fdi_status glr_init(void *state, fdi_init_ctx *ctx) {
@@ -294,14 +294,7 @@ static void glr_write(glr_state *s, const fdi_io *io, uint8_t q) {
   io->out[O_ONSET][0] = (fdi_signal){.v = onset, .q = q};
   io->out[O_DETECT][0] = (fdi_signal){.v = s->detect, .q = q};
   double fault = s->detect ? lead : 0.0;
-  if (s->confirm > 0.0) { /* as the signature block: a decision stands once it has held */
-    if (fault != s->pattern) s->pattern = fault, s->since = io->t;
-    if (io->t - s->since >= s->confirm - 1e-6 * io->dt)
-      s->named = fault;
-    else if (fault != 0.0 && s->named == 0.0)
-      fault = -3.0;
-    if (s->named != 0.0 || fault == 0.0) fault = s->named;
-  }
+  fault = fdi_confirm(&s->decision, fault, s->confirm, io->t, io->dt);
   io->out[O_FAULT][0] = (fdi_signal){.v = fault, .q = q};
   io->out[O_OUTLIERS][0] = (fdi_signal){.v = s->outliers, .q = q};
 }

@@ -57,8 +57,7 @@ typedef struct {
   int ns, nf;
   const double *m;
   double confirm;
-  double pattern, since; /* the current raw decision and when it began */
-  double named;          /* the last confirmed decision, 0 when none */
+  fdi_confirmation decision;
 } signature_state;
 
 static fdi_status signature_init(void *state, fdi_init_ctx *ctx) {
@@ -71,8 +70,7 @@ static fdi_status signature_init(void *state, fdi_init_ctx *ctx) {
                            len, s->ns, s->nf, s->ns * s->nf);
   s->m = ctx->params[P_MATRIX].array;
   s->confirm = ctx->params[P_CONFIRM].real;
-  s->pattern = s->named = 0.0;
-  s->since = 0.0;
+  s->decision = (fdi_confirmation){0};
   for (int i = 0; i < len; i++)
     if (s->m[i] != 0.0 && s->m[i] != 1.0 && s->m[i] != -1.0)
       return fdi_param_error(ctx, P_MATRIX, "entry %d is %g: use 1, 0 or -1", i, s->m[i]);
@@ -81,7 +79,7 @@ static fdi_status signature_init(void *state, fdi_init_ctx *ctx) {
 
 static void signature_reset(void *state) {
   signature_state *s = state;
-  s->pattern = s->named = s->since = 0.0;
+  s->decision = (fdi_confirmation){0};
 }
 
 static void signature_step(void *state, const fdi_io *io) {
@@ -106,15 +104,7 @@ static void signature_step(void *state, const fdi_io *io) {
     if (ok) matches++, which = j + 1;
   }
   double fault = active == 0 ? 0.0 : matches == 1 ? which : matches > 1 ? -1.0 : -2.0;
-  if (s->confirm > 0.0) {
-    /* Confirmation: a decision stands once the raw one has been the same for `confirm` s. */
-    if (fault != s->pattern) s->pattern = fault, s->since = io->t;
-    if (io->t - s->since >= s->confirm - 1e-6 * io->dt)
-      s->named = fault;
-    else if (fault != 0.0 && s->named == 0.0)
-      fault = -3.0; /* symptoms, not yet confirmed */
-    if (s->named != 0.0 || fault == 0.0) fault = s->named;
-  }
+  fault = fdi_confirm(&s->decision, fault, s->confirm, io->t, io->dt);
   io->out[0][0] = (fdi_signal){.v = fault, .q = q};
   io->out[2][0] = (fdi_signal){.v = active, .q = q};
 }

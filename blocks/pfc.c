@@ -7,9 +7,12 @@
  *   first_order   K / (T1 s + 1)                   ym(k+1) = a ym(k) + K (1 - a) MV(k)
  *   second_order  K / ((T1 s + 1)(T2 s + 1))       two such lags in series
  *   integrating   K / s                            ym(k+1) = ym(k) + K Ts MV(k)
+ *   transfer      (b1 q^-1 + .. + bm q^-m) / (1 + a1 q^-1 + .. + an q^-n), at the task period
+ *   state_space   x(k+1) = A x + B MV, ym = C x (up to 8 states)
  * with a dead time of d = round(dead_time / Ts) samples at its output. As a state-space model
- * x(k+1) = Ad x(k) + bd MV(k), ym = x2, over a horizon of h samples with MV held:
- *   ym(k+h) = (Ad^h x(k))_2 + S_h MV,    S_h = the model's step response at h samples
+ * x(k+1) = Ad x(k) + bd MV(k), ym = c x (the transfer function in observable canonical form),
+ * over a horizon of h samples with MV held:
+ *   ym(k+h) = c Ad^h x(k) + S_h MV,    S_h = the model's step response at h samples
  *
  * Reference trajectory: beta = exp(-Ts / tau_ref), tau_ref = CLTR / 3 (CLTR: closed-loop time to
  * 95 %). The error eps = SP - CV' uses the delay-free CV' = PV + ym(k) - ym(k - d) (dead-time
@@ -19,9 +22,15 @@
  *   MV(k) = mv0 + [ (1 - beta^h) eps(k) + ym(k) - (Ad^h x(k))_2 - ff(k) ] / S_h
  *
  * which for a first-order model is SPEC.md's MV = [(1 - beta^h) eps + (1 - a^h) ym] / [K (1 -
- * a^h)]. ff is the predicted effect of the measured disturbance DV over h (a first-order model,
- * gain dv_gain and lag dv_tau). MV is clamped to [mv_min, mv_max] and to mv_rate per second; the
- * model is fed the clamped value, so nothing winds up.
+ * a^h)]. With basis = "ramp" the MV over the horizon is mu0 + mu1 i (Richalet's polynomial
+ * basis, step and ramp) and the prediction meets the reference at two coincidence points h and
+ * h2, the setpoint extrapolated along its last change, SP(k + h) = SP(k) + h r:
+ *   S_hj mu0 + R_hj mu1 = (1 - beta^hj) eps + hj r + ym(k) - c Ad^hj x(k) - ff_j,   j = 1, 2
+ * (R_h the model's response to a unit ramp); MV(k) = mv0 + mu0. With it a ramping setpoint is
+ * followed without a lag once the reference has converged. ff is the predicted effect of the
+ * measured disturbance DV over h (a first-order model, gain dv_gain and lag dv_tau). MV is clamped
+ * to [mv_min, mv_max] and to mv_rate per second; the model is fed the clamped value, so nothing
+ * winds up.
  *
  * Modes (MODE input, else the `mode` parameter): 0 MAN - OUT = MAN_OUT (held when unwired), the
  * model tracks the applied MV and, with pv_tracking, SP follows PV, so that the switch to AUTO is
@@ -64,18 +73,30 @@ enum {
   P_SP_LO,
   P_SP_HI,
   P_DV_LO,
-  P_DV_HI
+  P_DV_HI,
+  P_NUM,
+  P_DEN,
+  P_A,
+  P_B,
+  P_C,
+  P_BASIS,
+  P_H2
 };
 enum { I_PV, I_SP, I_CAS, I_MODE, I_MAN, I_DV, I_BKCAL };
 enum { O_OUT, O_YM, O_RES, O_SP, O_MODE, O_BKCAL };
 enum { MAX_DEAD = 1 << 22 }; /* samples of dead time: 32 MB of history at most */
 
-static const char *const models[] = {"first_order", "second_order", "integrating", 0};
+static const char *const models[] = {"first_order", "second_order", "integrating",
+                                     "transfer",    "state_space",  0};
+static const char *const bases[] = {"step", "ramp", 0};
+enum { PFC_MAX_N = 8 }; /* states of the internal model */
+static const double one_default[1] = {1.0};
 
 static const fdi_param_desc params[] = {
     FDI_ENUM_PARAM(P_MODEL, "model", "first_order", models, "internal model structure"),
-    FDI_REAL_PARAM(P_K, "K", 0, "model gain (integrating: PV units per second per MV unit)",
-                   .required = 1),
+    FDI_REAL_PARAM(P_K, "K", 0,
+                   "model gain (integrating: PV units per second per MV unit); first_order, "
+                   "second_order and integrating"),
     FDI_REAL_PARAM(P_T1, "T1", 1.0, "model time constant (first lag)",
                    .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0, .unit = "s"),
     FDI_REAL_PARAM(P_T2, "T2", 1.0, "second lag (second_order)",
@@ -111,6 +132,27 @@ static const fdi_param_desc params[] = {
                    "DV engineering range, low end: a DV below it is not fed forward"),
     FDI_REAL_PARAM(P_DV_HI, "dv_hi", INFINITY,
                    "DV engineering range, high end: a DV above it is not fed forward"),
+    [P_NUM] = {.name = "num",
+               .kind = FDI_PARAM_REAL_ARRAY,
+               .min_len = 1,
+               .def_array = fdi_zero_default,
+               .def_array_len = 1,
+               .description = "transfer: b1 .. bm, the numerator's coefficients of q^-1 .. q^-m"},
+    [P_DEN] = {.name = "den",
+               .kind = FDI_PARAM_REAL_ARRAY,
+               .min_len = 1,
+               .def_array = one_default,
+               .def_array_len = 1,
+               .description =
+                   "transfer: 1, a1 .. an, the denominator's coefficients of q^0 .. q^-n"},
+    FDI_MATRIX_PARAM(P_A, "A", fdi_zero_default, "state_space: A, n x n row-major"),
+    FDI_MATRIX_PARAM(P_B, "B", fdi_zero_default, "state_space: B, n (its length sets n)"),
+    FDI_MATRIX_PARAM(P_C, "C", fdi_zero_default, "state_space: C, n (ym = C x)"),
+    FDI_ENUM_PARAM(P_BASIS, "basis", "step", bases,
+                   "MV over the horizon: step (one coincidence point, h) or ramp (step and ramp, "
+                   "coincidence points h and h2: a ramping setpoint without lag)"),
+    FDI_INT_PARAM(P_H2, "h2", 0, "second coincidence point, samples (ramp basis; 0: 2 h)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0, .max = 10000),
 };
 
 static const fdi_port_desc inputs[] = {
@@ -138,32 +180,89 @@ static const fdi_port_desc outputs[] = {
 };
 
 typedef struct {
-  double Ad[4], bd[2], Mh[4], Sh; /* model, Ad^h and the step response at h */
+  int n; /* model states */
+  double Ad[PFC_MAX_N * PFC_MAX_N], bd[PFC_MAX_N], c[PFC_MAX_N];
+  double Mh[PFC_MAX_N], Sh; /* c Ad^h and the step response at h */
   double beta_h, mv0, pv0;
-  double ad, kd, ffh;  /* disturbance model: lag, gain, its h-step factor */
-  double dv_lo, dv_hi; /* DV engineering range */
-  double dv_last;      /* the last DV fed forward (NAN before one) */
+  int ramp;                                  /* basis: step (0) or step and ramp (1) */
+  double Mh2[PFC_MAX_N], Sh2, beta_h2, ffh2; /* the second coincidence point h2 */
+  double g[2], h1, h2;                       /* mu0 = g . rhs; the two points, samples */
+  double dmu_dsp;                            /* d mu0 / d SP: the law's inverse (BKCAL_OUT) */
+  double sp_prev;                            /* the last SP used (NAN: none), for its slope */
+  double ad, kd, ffh;                        /* disturbance model: lag, gain, its h-step factor */
+  double dv_lo, dv_hi;                       /* DV engineering range */
+  double dv_last;                            /* the last DV fed forward (NAN before one) */
   int d;
-  double x[2], xd, mv; /* model states, applied MV */
-  double x_prev[2];    /* the states before the last update, to redo it (BKCAL_IN) */
-  double *hist;        /* ym history for the dead time: d + 1 slots of extra memory */
-  int head, stepped;   /* hist[head] is ym(k - d); the newest entry is the slot before it */
-  fdi_loop loop;       /* modes, setpoint, MV limits (shared with pid) */
+  double x[PFC_MAX_N], xd, mv; /* model states, applied MV */
+  double x_prev[PFC_MAX_N];    /* the states before the last update, to redo it (BKCAL_IN) */
+  double *hist;                /* ym history for the dead time: d + 1 slots of extra memory */
+  int head, stepped;           /* hist[head] is ym(k - d); the newest entry is the slot before it */
+  fdi_loop loop;               /* modes, setpoint, MV limits (shared with pid) */
 } pfc_state;
 
-static void mat2_mul(const double *a, const double *b, double *c) {
-  double r[4] = {a[0] * b[0] + a[1] * b[2], a[0] * b[1] + a[1] * b[3], a[2] * b[0] + a[3] * b[2],
-                 a[2] * b[1] + a[3] * b[3]};
-  memcpy(c, r, sizeof r);
+/* c = a b, n x n (c may alias a or b). */
+static void mat_mul(const double *a, const double *b, double *c, int n) {
+  double r[PFC_MAX_N * PFC_MAX_N];
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++) {
+      double sum = 0.0;
+      for (int k = 0; k < n; k++) sum += a[i * n + k] * b[k * n + j];
+      r[i * n + j] = sum;
+    }
+  memcpy(c, r, sizeof(double) * (size_t)(n * n));
+}
+
+/* y = Ad x + bd u, the model's step (y may not alias x). */
+static void model_step(const pfc_state *s, const double *x, double u, double *y) {
+  for (int i = 0; i < s->n; i++) {
+    double sum = 0.0;
+    for (int j = 0; j < s->n; j++) sum += s->Ad[i * s->n + j] * x[j];
+    y[i] = sum + s->bd[i] * u;
+  }
+}
+
+static double dot(const double *a, const double *b, int n) {
+  double sum = 0.0;
+  for (int i = 0; i < n; i++) sum += a[i] * b[i];
+  return sum;
+}
+
+/* c Ad^h (a row), and the responses at h to a unit step and a unit ramp (u(i) = i) from rest. */
+static void horizon(const pfc_state *s, int h, double *row, double *step, double *ramp) {
+  int n = s->n;
+  double M[PFC_MAX_N * PFC_MAX_N] = {0}, P[PFC_MAX_N * PFC_MAX_N];
+  for (int i = 0; i < n; i++) M[i * n + i] = 1.0;
+  memcpy(P, s->Ad, sizeof(double) * (size_t)(n * n));
+  for (int e = h; e > 0; e >>= 1) { /* Ad^h by squaring */
+    if (e & 1) mat_mul(M, P, M, n);
+    mat_mul(P, P, P, n);
+  }
+  for (int j = 0; j < n; j++) {
+    row[j] = 0.0;
+    for (int i = 0; i < n; i++) row[j] += s->c[i] * M[i * n + j];
+  }
+  /* step: sum_{i<h} c Ad^i bd; ramp: sum_{i<h} (h - 1 - i) c Ad^i bd */
+  double v[PFC_MAX_N], t[PFC_MAX_N], sum = 0.0, rsum = 0.0;
+  memcpy(v, s->bd, sizeof(double) * (size_t)n);
+  for (int i = 0; i < h; i++) {
+    double y = dot(s->c, v, n);
+    sum += y;
+    rsum += (double)(h - 1 - i) * y;
+    for (int r = 0; r < n; r++) t[r] = dot(&s->Ad[r * n], v, n);
+    memcpy(v, t, sizeof(double) * (size_t)n);
+  }
+  *step = sum;
+  *ramp = rsum;
 }
 
 /* Model at rest at the operating point: deviations zero, MV = mv0, and the delay line. */
 static void rest(pfc_state *s) {
   s->mv = s->mv0;
-  s->x[0] = s->x[1] = 0.0;
+  memset(s->x, 0, sizeof s->x);
   s->xd = 0.0;
   s->dv_last = NAN;
-  for (int i = 0; i <= s->d; i++) s->hist[i] = s->x[1];
+  s->sp_prev = NAN;
+  for (int i = 0; i <= s->d; i++) s->hist[i] = 0.0; /* ym at rest */
   s->head = s->stepped = 0;
   fdi_loop_reset(&s->loop);
 }
@@ -184,37 +283,58 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
   const fdi_param_value *p = ctx->params;
   double Ts = ctx->dt, K = p[P_K].real;
   memset(s, 0, sizeof *s);
-  if (K == 0.0) return fdi_param_error(ctx, P_K, "the model gain must not be 0");
   int model = (int)p[P_MODEL].integer;
-  double a1 = exp(-Ts / p[P_T1].real), a2 = exp(-Ts / p[P_T2].real);
-  switch (model) {
-  case 0: /* first order: x2 only */
-    s->Ad[3] = a1;
-    s->bd[1] = K * (1.0 - a1);
-    break;
-  case 1: /* x1 = first lag (gain K), x2 = second lag of x1 */
-    s->Ad[0] = a1, s->Ad[2] = 1.0 - a2, s->Ad[3] = a2;
-    s->bd[0] = K * (1.0 - a1);
-    break;
-  default: /* integrating */ s->Ad[3] = 1.0; s->bd[1] = K * Ts;
+  double scale = fabs(K); /* the size of the model's response, for the check on S_h */
+  if (model <= 2) {
+    if (K == 0.0) return fdi_param_error(ctx, P_K, "the model gain must not be 0");
+    double a1 = exp(-Ts / p[P_T1].real), a2 = exp(-Ts / p[P_T2].real);
+    s->n = 2, s->c[1] = 1.0; /* ym = x2 */
+    switch (model) {
+    case 0: /* first order: x2 only */
+      s->Ad[3] = a1;
+      s->bd[1] = K * (1.0 - a1);
+      break;
+    case 1: /* x1 = first lag (gain K), x2 = second lag of x1 */
+      s->Ad[0] = a1, s->Ad[2] = 1.0 - a2, s->Ad[3] = a2;
+      s->bd[0] = K * (1.0 - a1);
+      break;
+    default: /* integrating */ s->Ad[3] = 1.0; s->bd[1] = K * Ts;
+    }
+  } else if (model == 3) {
+    /* transfer: observable canonical form, x1(k+1) = -a1 x1 + x2 + b1 u, .., y = x1 */
+    const fdi_param_value *num = &p[P_NUM], *den = &p[P_DEN];
+    int n = den->len - 1 > num->len ? den->len - 1 : num->len;
+    if (den->array[0] != 1.0)
+      return fdi_param_error(ctx, P_DEN, "must start with 1 (the coefficient of q^0), not %g",
+                             den->array[0]);
+    if (n < 1 || n > PFC_MAX_N)
+      return fdi_param_error(ctx, n < 1 ? P_NUM : P_DEN,
+                             "gives a model of order %d: 1 to %d is supported", n, PFC_MAX_N);
+    s->n = n, s->c[0] = 1.0, scale = 0.0;
+    for (int i = 0; i < n; i++) {
+      s->Ad[i * n] = i + 1 < den->len ? -den->array[i + 1] : 0.0;
+      if (i + 1 < n) s->Ad[i * n + i + 1] = 1.0;
+      s->bd[i] = i < num->len ? num->array[i] : 0.0;
+      scale += fabs(s->bd[i]);
+    }
+    if (scale == 0.0) return fdi_param_error(ctx, P_NUM, "is zero: the model does not respond");
+  } else {
+    int n = p[P_B].len;
+    if (n > PFC_MAX_N)
+      return fdi_param_error(ctx, P_B, "has %d states: up to %d are supported", n, PFC_MAX_N);
+    s->n = n;
+    fdi_status st = fdi_take_matrix(ctx, P_A, s->Ad, n, n, 0, "n x n");
+    if (st == FDI_OK) st = fdi_take_matrix(ctx, P_C, s->c, 1, n, 0, "1 x n");
+    if (st != FDI_OK) return st;
+    memcpy(s->bd, p[P_B].array, sizeof(double) * (size_t)n);
+    scale = sqrt(dot(s->bd, s->bd, n) * dot(s->c, s->c, n));
+    if (scale == 0.0)
+      return fdi_param_error(ctx, P_B, "B or C is zero: the model does not respond");
   }
   int h = (int)p[P_H].integer;
-  /* Ad^h by squaring; S_h = c^T sum_{i<h} Ad^i bd by accumulation. */
-  double M[4] = {1.0, 0.0, 0.0, 1.0}, P[4];
-  memcpy(P, s->Ad, sizeof P);
-  for (int e = h; e > 0; e >>= 1) {
-    if (e & 1) mat2_mul(M, P, M);
-    mat2_mul(P, P, P);
-  }
-  memcpy(s->Mh, M, sizeof M);
-  double v[2] = {s->bd[0], s->bd[1]}, sum = 0.0;
-  for (int i = 0; i < h; i++) {
-    sum += v[1];
-    double n0 = s->Ad[0] * v[0] + s->Ad[1] * v[1], n1 = s->Ad[2] * v[0] + s->Ad[3] * v[1];
-    v[0] = n0, v[1] = n1;
-  }
-  s->Sh = sum;
-  if (!(fabs(s->Sh) > 1e-12 * fabs(K)))
+  double ramp_h;
+  horizon(s, h, s->Mh, &s->Sh, &ramp_h);
+  if (!(fabs(s->Sh) > 1e-12 * scale))
     return fdi_param_error(ctx, P_H, "the model barely responds within h = %d samples: raise h", h);
   double cltr = p[P_CLTR].real, tau_ref = p[P_TAU_REF].real;
   if (cltr > 0.0 && tau_ref > 0.0)
@@ -225,6 +345,25 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
                            "constant tau_ref");
   if (!(tau_ref > 0.0)) tau_ref = cltr / 3.0;
   s->beta_h = pow(exp(-Ts / tau_ref), h);
+  s->ramp = (int)p[P_BASIS].integer == 1;
+  if (s->ramp) {
+    /* two coincidence points: S_hj mu0 + R_hj mu1 = rhs_j; mu0 = g . rhs */
+    int h2 = p[P_H2].integer > 0 ? (int)p[P_H2].integer : 2 * h;
+    if (h2 == h)
+      return fdi_param_error(ctx, P_H2, "equals h: the ramp basis needs two coincidence points");
+    double ramp_h2;
+    horizon(s, h2, s->Mh2, &s->Sh2, &ramp_h2);
+    double det = s->Sh * ramp_h2 - s->Sh2 * ramp_h;
+    if (!(fabs(det) > 1e-9 * fabs(s->Sh * ramp_h2)))
+      return fdi_param_error(ctx, P_H2,
+                             "h = %d and h2 = %d give the step and the ramp the same shape: "
+                             "choose them further apart",
+                             h, h2);
+    s->g[0] = ramp_h2 / det, s->g[1] = -ramp_h / det;
+    s->h1 = h, s->h2 = h2;
+    s->beta_h2 = pow(exp(-Ts / tau_ref), h2);
+    s->dmu_dsp = s->g[0] * (1.0 - s->beta_h) + s->g[1] * (1.0 - s->beta_h2);
+  }
   if (!(p[P_MV_MAX].real > p[P_MV_MIN].real))
     return fdi_param_error(ctx, P_MV_MAX, "mv_max must exceed mv_min");
   fdi_loop_init(&s->loop, p[P_MODE].integer, p[P_PV_TRACK].integer, p[P_BAD_PV].integer,
@@ -248,6 +387,7 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
   s->ad = exp(-Ts / p[P_DV_TAU].real);
   s->kd = p[P_DV_GAIN].real;
   s->ffh = 1.0 - pow(s->ad, h);
+  if (s->ramp) s->ffh2 = 1.0 - pow(s->ad, s->h2);
   rest(s);
   ctx->out[O_OUT][0] = (fdi_signal){.v = s->mv, .q = FDI_GOOD};
   return FDI_OK;
@@ -264,6 +404,14 @@ static int dv_ok(const pfc_state *s, const fdi_signal *dv) {
   return fabs(s->kd * dv->v - s->xd) / fabs(s->Sh) <= FDI_LOOP_PLAUSIBLE_SPANS * span;
 }
 
+/* The ramp basis's mu0 (MV - mv0): the two coincidence points' equations solved (g, at init). */
+static double pfc_ramp_mu0(const pfc_state *s, double sp, double cv, double slope, double ym,
+                           double free, double ff, double free2, double ff2) {
+  double r1 = (1.0 - s->beta_h) * (sp - cv) + s->h1 * slope + ym - free - ff;
+  double r2 = (1.0 - s->beta_h2) * (sp - cv) + s->h2 * slope + ym - free2 - ff2;
+  return s->g[0] * r1 + s->g[1] * r2;
+}
+
 static void pfc_step(void *state, const fdi_io *io) {
   pfc_state *s = state;
   const fdi_signal *pv = &io->in[I_PV][0];
@@ -278,26 +426,31 @@ static void pfc_step(void *state, const fdi_io *io) {
   /* Back-calculation: when the previous OUT was not achieved downstream (a slave limited or in
    * MAN), redo the model's last step with what was, and move on from there: no windup. */
   if (s->stepped && bkcal && io->in[I_BKCAL][0].v != s->mv) {
-    double du = io->in[I_BKCAL][0].v - s->mv0;
-    double x0 = s->Ad[0] * s->x_prev[0] + s->Ad[1] * s->x_prev[1] + s->bd[0] * du;
-    double x1 = s->Ad[2] * s->x_prev[0] + s->Ad[3] * s->x_prev[1] + s->bd[1] * du;
-    if (isfinite(x0) && isfinite(x1)) {
-      s->x[0] = x0, s->x[1] = x1;
-      s->hist[(s->head + s->d) % (s->d + 1)] = x1; /* the newest entry */
+    double xn[PFC_MAX_N];
+    model_step(s, s->x_prev, io->in[I_BKCAL][0].v - s->mv0, xn);
+    double ym = dot(s->c, xn, s->n);
+    if (isfinite(ym)) {
+      memcpy(s->x, xn, sizeof xn);
+      s->hist[(s->head + s->d) % (s->d + 1)] = ym; /* the newest entry */
       s->mv = io->in[I_BKCAL][0].v;
     }
   }
-  double ym_now = s->x[1], ym_delayed = s->hist[s->head];
+  double ym_now = dot(s->c, s->x, s->n), ym_delayed = s->hist[s->head];
   double sp = fdi_loop_begin(l, io->in_connected[I_MODE] ? &io->in[I_MODE][0] : NULL,
                              io->in_connected[I_SP] ? &io->in[I_SP][0] : NULL,
                              io->in_connected[I_CAS] ? &io->in[I_CAS][0] : NULL, bkcal, pv, pv_ok);
   /* The prediction terms, whenever the PV allows them: the law in AUTO and CAS, its inverse
    * (BKCAL_OUT) in every mode. */
-  double cv = 0.0, free = 0.0, ff = 0.0;
+  double cv = 0.0, free = 0.0, ff = 0.0, free2 = 0.0, ff2 = 0.0, slope = 0.0;
   if (pv_ok) {
     cv = pv->v + ym_now - ym_delayed; /* dead-time correction (deviations cancel) */
-    free = s->Mh[2] * s->x[0] + s->Mh[3] * s->x[1];
+    free = dot(s->Mh, s->x, s->n);
     if (have_dv && s->kd != 0.0) ff = s->ffh * (s->kd * dv - s->xd);
+    if (s->ramp) {
+      free2 = dot(s->Mh2, s->x, s->n);
+      if (have_dv && s->kd != 0.0) ff2 = s->ffh2 * (s->kd * dv - s->xd);
+      if (isfinite(s->sp_prev)) slope = sp - s->sp_prev; /* per sample */
+    }
   }
   uint8_t q = FDI_GOOD;
   double mv = s->mv;
@@ -313,7 +466,8 @@ static void pfc_step(void *state, const fdi_io *io) {
   } else if (!pv_ok) {
     q = FDI_UNCERTAIN; /* hold: no MV from a bad measurement */
   } else {
-    double raw = s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh,
+    double raw = s->ramp ? s->mv0 + pfc_ramp_mu0(s, sp, cv, slope, ym_now, free, ff, free2, ff2)
+                         : s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh,
            span = l->out_max - l->out_min;
     if (fabs(raw - fdi_loop_clamp(l, raw)) <= FDI_LOOP_PLAUSIBLE_SPANS * span) {
       mv = fdi_loop_limit(l, s->mv, raw);
@@ -340,29 +494,37 @@ static void pfc_step(void *state, const fdi_io *io) {
   uint8_t qb = fdi_loop_bkcal_quality(l);
   if (pv_ok && unlimited)
     fdi_set(&io->out[O_BKCAL][0], sp, qb);
+  else if (pv_ok && s->ramp) /* mu0 is linear in SP: move SP by what the MV lacks */
+    fdi_set(&io->out[O_BKCAL][0],
+            sp + (mv - s->mv0 - pfc_ramp_mu0(s, sp, cv, slope, ym_now, free, ff, free2, ff2)) /
+                     s->dmu_dsp,
+            qb);
   else if (pv_ok)
     fdi_set(&io->out[O_BKCAL][0],
             cv + (s->Sh * (mv - s->mv0) - ym_now + free + ff) / (1.0 - s->beta_h), qb);
   else
     io->out[O_BKCAL][0].q = FDI_BAD;
-  double du = mv - s->mv0;
-  double x0 = s->Ad[0] * s->x[0] + s->Ad[1] * s->x[1] + s->bd[0] * du;
-  double x1 = s->Ad[2] * s->x[0] + s->Ad[3] * s->x[1] + s->bd[1] * du;
-  if (isfinite(x0) && isfinite(x1)) {
-    s->x_prev[0] = s->x[0], s->x_prev[1] = s->x[1];
-    s->x[0] = x0, s->x[1] = x1;
+  double xn[PFC_MAX_N];
+  model_step(s, s->x, mv - s->mv0, xn);
+  int finite = 1;
+  for (int i = 0; i < s->n; i++) finite &= isfinite(xn[i]);
+  if (finite) {
+    memcpy(s->x_prev, s->x, sizeof s->x);
+    memcpy(s->x, xn, sizeof xn);
   }
+  if (pv_ok) s->sp_prev = sp;
   if (have_dv) s->xd = s->ad * s->xd + (1.0 - s->ad) * s->kd * dv;
   /* Delay line: hist[head] is ym(k - d) at the next scan. */
-  s->hist[s->head] = s->x[1];
+  s->hist[s->head] = dot(s->c, s->x, s->n);
   s->head = (s->head + 1) % (s->d + 1);
   s->stepped = 1;
 }
 
 const fdi_block_type fdi_type_pfc = {
     .name = "pfc",
-    .summary = "Predictive functional control: first/second-order or integrating model, dead "
-               "time, MV limits and rate, MAN/AUTO/CAS",
+    .summary = "Predictive functional control: first/second-order, integrating, transfer-function "
+               "or state-space model, step or ramp basis, dead time, MV limits and rate, "
+               "MAN/AUTO/CAS",
     .inputs = inputs,
     .n_inputs = FDI_COUNT(inputs),
     .outputs = outputs,

@@ -619,7 +619,9 @@ static void test_long_dead_time_is_sized_from_the_period(void **state) {
   print_message("pfc instance: %zu bytes without dead time, %zu with 3000 samples\n", without,
                 with);
   assert_int_equal(with - without, (size_t)d * sizeof(double));
-  assert_true(without < 2560); /* about 2.1 kB: 24 parameter values of 48 bytes are most of it */
+  /* about 3.7 kB: the model's room for 8 states (Ad alone is 512 bytes) and 31 parameter values
+   * of 48 bytes */
+  assert_true(without < 4096);
 
   /* Beyond the history's bound the load fails and names the parameter. */
   snprintf(cfg, sizeof cfg, fmt, "1e9");
@@ -730,6 +732,132 @@ static void test_richalet_worked_example_is_reproduced(void **state) {
   assert_near(cv_ref[0][378], 100.0, 1e-3);
 }
 
+/* A model given as a transfer function in q^-1 at the task period: the first-order model
+ * written as K (1 - a) q^-1 / (1 - a q^-1) runs as `first_order` does (1e-12 at every scan);
+ * a third-order one against its own difference equation, the free and the step response over h
+ * simulated by it (not by the block's state space); the same model as a state space in another
+ * realisation (controllable canonical form) gives the same MV. */
+static void test_transfer_and_state_space_models(void **state) {
+  (void)state;
+  const double a = exp(-0.5 / 10.0);
+  char tf[256];
+  snprintf(tf, sizeof tf,
+           "model = \"transfer\"; num = [%.17g]; den = [1.0, %.17g]; cltr = 15.0; h = 2; "
+           "mv_min = -100.0; mv_max = 100.0;",
+           2.0 * (1.0 - a), -a);
+  fdi_engine *ref = loop(MATCHED, "K = 2.0; T = 10.0;", "", ", \"c.OUT -> p.U\"");
+  fdi_engine *e = loop(tf, "K = 2.0; T = 10.0;", "", ", \"c.OUT -> p.U\"");
+  for (int k = 0; k < 80; k++) {
+    fdi_engine_tick(ref), fdi_engine_tick(e);
+    assert_near(value_of(e, "c.OUT"), value_of(ref, "c.OUT"), 1e-12);
+  }
+  fdi_engine_free(ref), fdi_engine_free(e);
+
+  /* third order: y(k) = b1 u(k-1) + b2 u(k-2) + b3 u(k-3) - a1 y(k-1) - a2 y(k-2) - a3 y(k-3) */
+  const double b[3] = {0.05, 0.03, 0.01}, den[3] = {-1.6, 0.85, -0.2};
+  const int h = 5;
+  const double beta_h = pow(exp(-0.5 / (12.0 / 3.0)), h);
+  const char *forms[2] = {
+      "model = \"transfer\"; num = [0.05, 0.03, 0.01]; den = [1.0, -1.6, 0.85, -0.2];",
+      /* controllable canonical form of the same transfer function */
+      "model = \"state_space\"; A = [1.6, -0.85, 0.2, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];"
+      " B = [1.0, 0.0, 0.0]; C = [0.05, 0.03, 0.01];"};
+  double first[60];
+  for (int f = 0; f < 2; f++) {
+    char cfg[1024];
+    snprintf(cfg, sizeof cfg,
+             "base_tick = 0.5;\n"
+             "blocks = ( { name = \"pv\"; type = \"input\"; },\n"
+             "  { name = \"c\"; type = \"pfc\"; %s cltr = 12.0; h = %d; sp = 2.0; mv_min = -1e6;"
+             " mv_max = 1e6; } );\n"
+             "connections = [ \"pv.OUT -> c.PV\" ];\n",
+             forms[f], h);
+    e = load_ok(cfg);
+    double u[64] = {0}, y[64] = {0}; /* histories, index 3 + k is scan k */
+    for (int k = 0; k < 60; k++) {
+      double pv = 0.5 * sin(0.2 * k);
+      fdi_engine_write(e, ref_of(e, "pv.OUT"), pv, FDI_GOOD);
+      fdi_engine_tick(e);
+      /* the model's output now: y(k) from the past */
+      int n = 3 + k;
+      y[n] = b[0] * u[n - 1] + b[1] * u[n - 2] + b[2] * u[n - 3] - den[0] * y[n - 1] -
+             den[1] * y[n - 2] - den[2] * y[n - 3];
+      /* free response (u = 0 from now) and unit-step response from rest, h samples on */
+      double fu[16], fy[16], su[16] = {0}, sy[16] = {0};
+      for (int i = 0; i < 3; i++) fu[i] = u[n - 3 + i], fy[i] = y[n - 3 + i];
+      fy[3] = y[n];
+      for (int i = 3; i < 3 + h; i++) {
+        fu[i] = 0.0, su[i] = 1.0;
+        fy[i + 1] = b[0] * fu[i] + b[1] * fu[i - 1] + b[2] * fu[i - 2] - den[0] * fy[i] -
+                    den[1] * fy[i - 1] - den[2] * fy[i - 2];
+        sy[i + 1] = b[0] * su[i] + b[1] * su[i - 1] + b[2] * su[i - 2] - den[0] * sy[i] -
+                    den[1] * sy[i - 1] - den[2] * sy[i - 2];
+      }
+      double mv = ((1.0 - beta_h) * (2.0 - pv) + y[n] - fy[3 + h]) / sy[3 + h];
+      assert_near(value_of(e, "c.OUT"), mv, 1e-9 * fmax(1.0, fabs(mv)));
+      if (f == 0)
+        first[k] = mv;
+      else
+        assert_near(value_of(e, "c.OUT"), first[k], 1e-9 * fmax(1.0, fabs(mv)));
+      u[n] = mv;
+    }
+    fdi_engine_free(e);
+  }
+}
+
+/* Richalet's polynomial basis: with the step basis a setpoint ramp is followed with a constant
+ * lag; with the step and ramp basis (coincidence points h and h2) the lag goes to zero, on the
+ * matched first-order CVODE plant. */
+static void test_ramp_basis_follows_a_ramp_setpoint_without_lag(void **state) {
+  (void)state;
+  double lag[2];
+  for (int basis = 0; basis < 2; basis++) {
+    char cfg[2048];
+    snprintf(cfg, sizeof cfg,
+             "base_tick = 0.5;\n"
+             "blocks = ( { name = \"sp\"; type = \"source.ramp\"; t0 = 5.0; slope = 0.05; },\n"
+             "  { name = \"c\"; type = \"pfc\"; K = 2.0; T1 = 10.0; cltr = 15.0; h = 3; %s "
+             "mv_min = -100.0; mv_max = 100.0; },\n"
+             "  { name = \"p\"; type = \"plant.first_order\"; rtol = 1e-11; atol = 1e-13; "
+             "K = 2.0; T = 10.0; } );\n"
+             "connections = [ \"sp.OUT -> c.SP\", \"p.Y -> c.PV\", \"c.OUT -> p.U\" ];\n",
+             basis ? "basis = \"ramp\"; h2 = 8;" : "");
+    fdi_engine *e = load_ok(cfg);
+    for (int k = 0; k < 600; k++) fdi_engine_tick(e); /* 300 s: 20 tau_ref */
+    lag[basis] = value_of(e, "c.SP_USED") - value_of(e, "p.Y");
+    fdi_engine_free(e);
+  }
+  print_message("ramp setpoint 0.05/s: lag %.3g with the step basis, %.3g with the ramp basis\n",
+                lag[0], lag[1]);
+  assert_true(lag[0] > 0.1);        /* about tau_ref times the slope */
+  assert_true(fabs(lag[1]) < 1e-6); /* none */
+}
+
+static void test_general_models_refuse_bad_parameters_by_name(void **state) {
+  (void)state;
+  static const char *const bad[][2] = {
+      {"model = \"transfer\"; num = [1.0]; den = [2.0, -0.5];", "'den': must start with 1"},
+      {"model = \"transfer\"; num = [1.0]; den = [1.0, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, "
+       "0.1];",
+       "'den': gives a model of order 9"},
+      {"model = \"transfer\"; num = [0.0]; den = [1.0, -0.5];", "'num': is zero"},
+      {"model = \"state_space\"; A = [0.5, 0.0, 0.0, 0.5]; B = [1.0, 0.0]; C = [1.0];",
+       "'C': has 1 elements"},
+      {"K = 2.0; T1 = 10.0; basis = \"ramp\"; h2 = 2;", "'h2': equals h"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    char cfg[1024];
+    snprintf(cfg, sizeof cfg,
+             "base_tick = 0.5;\nblocks = ( { name = \"pv\"; type = \"input\"; },\n"
+             "  { name = \"c\"; type = \"pfc\"; %s cltr = 10.0; h = 2; } );\n"
+             "connections = [ \"pv.OUT -> c.PV\" ];\n",
+             bad[i][0]);
+    const char *msg = load_fails(cfg);
+    if (!strstr(msg, bad[i][1]) || !strstr(msg, "block 'c' (pfc)"))
+      fail_msg("%s: expected '%s' in: %s", bad[i][0], bad[i][1], msg);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_control_law_matches_the_closed_form),
@@ -751,6 +879,9 @@ int main(void) {
       cmocka_unit_test(test_dead_time_correction_is_needed),
       cmocka_unit_test(test_long_dead_time_is_sized_from_the_period),
       cmocka_unit_test(test_richalet_worked_example_is_reproduced),
+      cmocka_unit_test(test_transfer_and_state_space_models),
+      cmocka_unit_test(test_ramp_basis_follows_a_ramp_setpoint_without_lag),
+      cmocka_unit_test(test_general_models_refuse_bad_parameters_by_name),
   };
   return cmocka_run_group_tests_name("pfc", tests, NULL, NULL);
 }

@@ -1237,8 +1237,8 @@ static void test_diesel_glr_agrees_with_its_page(void **state) {
   static row rows[MAX_ROWS];
   study_agrees_with_page("docs/results-diesel.md", "## Nearer the bound", NULL,
                          "configs/study/diesel_glr_rates.study", 6, 28, rows);
-  study_agrees_with_page("docs/results-diesel.md", "## Table 8 for the likelihood-ratio test", NULL,
-                         "configs/study/diesel_glr.study", 12, 8, rows);
+  study_agrees_with_page("docs/results-diesel.md", "## Table 8 for the likelihood-ratio test",
+                         "In the paper's terms", "configs/study/diesel_glr.study", 12, 8, rows);
 }
 
 int main(void) {

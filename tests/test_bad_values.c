@@ -53,6 +53,14 @@ static const struct {
     {"rls", "outputs = 1; inputs = 1; forgetting = \"constant\";"},
     {"kalman", "states = 2; outputs = 2; A = [0.9, 0.1, 0.0, 0.8]; B = [1.0, 0.5];"
                " C = [1.0, 0.0, 0.0, 1.0]; Q = 0.1; R = 1.0; mode = \"steady_state\";"},
+    {"glr", "width = 2; faults = 2; order = 2; ar = [0.5, 0.1, 0.0, 0.4, 0.1, 0.0, 0.0, 0.1];"
+            " noise = [1.0, 0.2, 0.2, 1.0]; directions = [1.0, 0.0, 1.0, 1.0]; window = 30.0;"
+            " spacing = 2.0; h = [8.0, 9.0]; clip = 2.0; phi_gain = [0.1, 0.0, 0.0, 0.1];"
+            " decimate = 2; confirm = 3.0;"},
+    {"pfc", "model = \"transfer\"; num = [0.1, 0.05]; den = [1.0, -0.9, 0.1]; cltr = 10.0;"
+            " h = 3; basis = \"ramp\"; h2 = 7;"},
+    {"pfc", "model = \"state_space\"; A = [0.8, 0.1, 0.0, 0.9]; B = [0.5, 0.2];"
+            " C = [0.0, 1.0]; cltr = 10.0; h = 2;"},
 };
 
 /* The variant-th parameter set of a type: its entries in known[], else the generic fill (one

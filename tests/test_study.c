@@ -502,6 +502,34 @@ static void test_noise_study_agrees_with_its_page(void **state) {
               "configs/study/three_tank_noise_step.study", 20, 10, rows, parse_grid);
 }
 
+/* The lower limit of model quality (docs/results-seed003.md, 100 runs a cell) against 20 runs,
+ * and its reading: the fixed bound quiet at 0.5 % of outlet mismatch and alarming in most runs
+ * at 1 %, the tracked bound quiet up to 10 % and alarming in most runs at 30 %. */
+static void test_model_quality_study_agrees_with_its_page(void **state) {
+  (void)state;
+  static row rows[MAX_ROWS];
+  int n = page_agrees("docs/results-seed003.md", "## The lower limit of model quality", NULL,
+                      "configs/study/three_tank_model_quality.study", 20, 26, rows, parse_grid);
+  static const struct {
+    const char *key;
+    int quiet;
+  } reading[] = {{"tank.az3=0.678375 fixed_bound", 1},
+                 {"tank.az3=0.68175 fixed_bound", 0},
+                 {"tank.az3=0.7425 tracked_bound", 1},
+                 {"tank.az3=0.6075 tracked_bound", 1},
+                 {"tank.az3=0.8775 tracked_bound", 0}};
+  for (size_t r = 0; r < sizeof reading / sizeof reading[0]; r++) {
+    int found = 0;
+    for (int i = 0; i < n; i++) {
+      if (strcmp(rows[i].key, reading[r].key)) continue;
+      found = 1;
+      if (reading[r].quiet ? rows[i].false_alarms > 0.1 : rows[i].false_alarms < 0.8)
+        fail_msg("%s: false alarms %.0f %%", rows[i].key, 100 * rows[i].false_alarms);
+    }
+    if (!found) fail_msg("%s: not in the study's rows", reading[r].key);
+  }
+}
+
 /* The Kalman-innovation study (docs/results.md, 1000 runs a cell) against 60 runs; and the
  * page's reading of Q: a filter with Q = 0.01 follows a 2 mm bias and misses it in most runs,
  * one with Q = 1e-6 (near the parallel model) finds it in every run. */
@@ -1270,6 +1298,7 @@ int main(void) {
       cmocka_unit_test(test_variant_studies_agree_with_the_page),
       cmocka_unit_test(test_diesel_rate_sweep_agrees_with_its_page),
       cmocka_unit_test(test_diesel_glr_agrees_with_its_page),
+      cmocka_unit_test(test_model_quality_study_agrees_with_its_page),
       cmocka_unit_test(test_diesel_table1_agrees_with_the_page_and_the_paper),
       cmocka_unit_test(test_diesel_table5_agrees_with_the_page),
       cmocka_unit_test(test_diesel_bound_agrees_with_its_page),

@@ -148,10 +148,9 @@ static void test_statuses_are_named(void **state) {
  * 8 clean batches form the normal cluster; as the deposit grows the fast time constant rises far
  * more than the others move; the distance is above its limit for every batch from 16 to 32 and
  * below it for every batch after the maintenance. */
-static void test_forty_batches(void **state) {
-  (void)state;
-  fdi_engine *e = load_file_ok("configs/reactor_batches.cfg", NULL);
-  double th[41][3], dist[41];
+/* The 40 batches' estimates and distances of a batch config, by pe.COUNT. */
+static void run_batches(const char *config, double th[41][3], double dist[41]) {
+  fdi_engine *e = load_file_ok(config, NULL);
   int n = 0;
   while (n < 40) {
     assert_int_equal(fdi_engine_tick(e), FDI_OK);
@@ -165,6 +164,13 @@ static void test_forty_batches(void **state) {
       dist[n] = value_of(e, "pe.DIST");
     }
   }
+  fdi_engine_free(e);
+}
+
+static void test_forty_batches(void **state) {
+  (void)state;
+  double th[41][3], dist[41];
+  run_batches("configs/reactor_batches.cfg", th, dist);
   double limit = 7.5, clean[3] = {0, 0, 0};
   for (int b = 1; b <= 8; b++)
     for (int i = 0; i < 3; i++) clean[i] += th[b][i] / 8;
@@ -176,7 +182,30 @@ static void test_forty_batches(void **state) {
   assert_true(th[32][1] > 2.0 * clean[1]);
   assert_true(fabs(th[32][0] / clean[0] - 1.0) < 0.25);
   assert_true(fabs(th[32][2] / clean[2] - 1.0) < 0.25);
-  fdi_engine_free(e);
+}
+
+/* The same under the PFC loop (configs/reactor_batches_pfc.cfg: the valve is the controller's,
+ * the excitation its answer to setpoint steps): the clean batches' K and T_fast as in open loop
+ * (within 10 % of -0.5 and of the open loop's 136 s), the distance first above the limit no
+ * later than the open loop's batch 15 and above it through batch 32, below it after the cleaning.
+ */
+static void test_forty_batches_under_the_pfc_loop(void **state) {
+  (void)state;
+  double th[41][3], dist[41], clean[3] = {0, 0, 0};
+  run_batches("configs/reactor_batches_pfc.cfg", th, dist);
+  for (int b = 1; b <= 8; b++)
+    for (int i = 0; i < 3; i++) clean[i] += th[b][i] / 8;
+  assert_true(fabs(clean[0] / -0.5 - 1.0) < 0.1);
+  assert_true(fabs(clean[1] / 136.0 - 1.0) < 0.1);
+  int first = 0;
+  for (int b = 9; b <= 32 && !first; b++)
+    if (dist[b] > 7.5) first = b;
+  print_message("under the loop: the distance first above 7.5 at batch %d\n", first);
+  assert_true(first >= 9 && first <= 15);
+  for (int b = first; b <= 32; b++)
+    if (!(dist[b] > 7.5)) fail_msg("batch %d: distance %.2f, not above 7.5", b, dist[b]);
+  for (int b = 33; b <= 40; b++)
+    if (!(dist[b] < 7.5)) fail_msg("batch %d: distance %.2f after the cleaning", b, dist[b]);
 }
 
 int main(void) {
@@ -186,6 +215,7 @@ int main(void) {
       cmocka_unit_test(test_distance_is_the_formula),
       cmocka_unit_test(test_statuses_are_named),
       cmocka_unit_test(test_forty_batches),
+      cmocka_unit_test(test_forty_batches_under_the_pfc_loop),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

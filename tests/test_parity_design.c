@@ -86,12 +86,12 @@ static fdi_engine *load(void) {
 /* One plant step with actuator faults f and sensor noise (scaled by `noise`). */
 static void drive(fdi_engine *e, double x[3], const double u[2], const double f[2], double noise) {
   for (int i = 0; i < 2; i++) {
-    char name[16];
+    char name[32];
     snprintf(name, sizeof name, "u.OUT[%d]", i);
     fdi_engine_write(e, ref_of(e, name), u[i], FDI_GOOD);
   }
   for (int i = 0; i < 3; i++) {
-    char name[16];
+    char name[32];
     snprintf(name, sizeof name, "y.OUT[%d]", i);
     fdi_engine_write(e, ref_of(e, name), x[i] + noise * sqrt(RN[i]) * gauss(), FDI_GOOD);
   }

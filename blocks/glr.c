@@ -180,7 +180,7 @@ typedef struct {
   int next, until_next; /* the ring's next slot; samples until the next candidate */
   /* decision */
   int detect, outliers, reset_prev;
-  double g[GLR_MAX_FAULTS], slope[GLR_MAX_FAULTS], best_onset[GLR_MAX_FAULTS]; /* age, s */
+  double g[GLR_MAX_FAULTS], slope[GLR_MAX_FAULTS], best_onset[GLR_MAX_FAULTS]; /* onset, s */
   fdi_confirmation decision;
 } glr_state;
 
@@ -289,7 +289,7 @@ static void glr_write(glr_state *s, const fdi_io *io, uint8_t q) {
     io->out[O_G][f] = (fdi_signal){.v = s->g[f], .q = q};
     io->out[O_SLOPE][f] = (fdi_signal){.v = s->slope[f], .q = q};
     if (s->g[f] / s->h[f] > lead_ratio)
-      lead_ratio = s->g[f] / s->h[f], lead = f + 1, onset = io->t - s->best_onset[f];
+      lead_ratio = s->g[f] / s->h[f], lead = f + 1, onset = s->best_onset[f];
   }
   io->out[O_ONSET][0] = (fdi_signal){.v = onset, .q = q};
   io->out[O_DETECT][0] = (fdi_signal){.v = s->detect, .q = q};
@@ -390,7 +390,7 @@ static uint8_t glr_sample(glr_state *s, const double *z, const double *phi, doub
     }
     s->g[f] = best;
     s->slope[f] = best_slope;
-    s->best_onset[f] = best_onset * s->ts; /* its age, s */
+    s->best_onset[f] = t - best_onset * s->ts; /* the best candidate's onset, s */
   }
   double ratio = 0.0; /* the largest G_f / h_f */
   for (int f = 0; f < s->nf; f++) ratio = fmax(ratio, s->g[f] / s->h[f]);

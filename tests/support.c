@@ -124,3 +124,13 @@ void capture_stderr_end(stderr_capture c, char *out, size_t len) {
   out[got] = '\0';
   fclose(c.file);
 }
+
+static double uniform_draw(unsigned long long *x) {
+  *x ^= *x << 13, *x ^= *x >> 7, *x ^= *x << 17;
+  return ((double)(*x >> 11) + 0.5) / 9007199254740992.0;
+}
+
+double gauss_draw(unsigned long long *state) {
+  double u = uniform_draw(state);
+  return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * uniform_draw(state));
+}

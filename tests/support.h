@@ -45,6 +45,10 @@ typedef struct {
 stderr_capture capture_stderr_begin(void);
 void capture_stderr_end(stderr_capture c, char *out, size_t len);
 
+/* A standard normal sample from a xorshift64 generator (Box-Muller); *state is the generator's
+ * state (any nonzero seed), so that each test draws its own reproducible sequence. */
+double gauss_draw(unsigned long long *state);
+
 /* Runs a shell command, returns its exit status and its standard output in out. */
 int run_command(const char *cmd, char *out, size_t len);
 

@@ -103,14 +103,8 @@ static void test_whitened_signature_energy_under_a_var2(void **state) {
 }
 
 /* Gaussian samples from a xorshift generator (Box-Muller). */
-static uint64_t rng_state = 88172645463325252ull;
-static double uniform01(void) {
-  rng_state ^= rng_state << 13, rng_state ^= rng_state >> 7, rng_state ^= rng_state << 17;
-  return ((double)(rng_state >> 11) + 0.5) / 9007199254740992.0;
-}
-static double gauss(void) {
-  return sqrt(-2.0 * log(uniform01())) * cos(6.283185307179586 * uniform01());
-}
+static unsigned long long rng_state = 88172645463325252ull;
+static double gauss(void) { return gauss_draw(&rng_state); }
 
 /* Under the noise it is designed for (here AR(1), a = 0.8, innovations of variance 0.25), one
  * candidate's G is chi-square with one degree of freedom: P(G > 3.841) = 0.05, over 4000 runs

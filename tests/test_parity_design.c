@@ -16,14 +16,8 @@ static const double A[9] = {0.8, 0.1, 0.0, 0.0, 0.7, 0.2, 0.1, 0.0, 0.9};
 static const double B[6] = {1.0, 0.0, 0.0, 0.5, 0.3, 1.0};
 static const double RN[3] = {0.01, 1.0, 0.1}; /* sensor noise variances */
 
-static uint64_t rng = 0x9E3779B97F4A7C15ull;
-static double uniform01(void) {
-  rng ^= rng << 13, rng ^= rng >> 7, rng ^= rng << 17;
-  return ((double)(rng >> 11) + 0.5) / 9007199254740992.0;
-}
-static double gauss(void) {
-  return sqrt(-2.0 * log(uniform01())) * cos(6.283185307179586 * uniform01());
-}
+static unsigned long long rng = 0x9E3779B97F4A7C15ull;
+static double gauss(void) { return gauss_draw(&rng); }
 
 static char fragment[4096], blind[2048];
 static double predicted; /* the noise-blind choice's variance at the designed one's fault energy */

@@ -2,14 +2,13 @@
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-#include <math.h>
 
 #include "fdi/sim.h"
 

@@ -6,7 +6,8 @@
  * Each block is timed in a diagram of its own (source -> block), as the engine runs it,
  * so the figure includes the copy-in of its inputs; "scan.overhead" is the same diagram with
  * only the source. Median of 7 repeats of 50000 scans. docs/performance.md records results.
- * `bench lcm` prints only the LCM lockstep figures; `bench auth` only the authentication's.
+ * `bench lcm` prints only the LCM lockstep figures; `bench auth` only the authentication's;
+ * `bench glr` the glr block's beside the scan overhead.
  */
 #define _GNU_SOURCE /* sched_setaffinity */
 #include <sched.h>
@@ -89,6 +90,39 @@ static int read_file(const char *path, char *buf, size_t len) {
   fclose(f);
   buf[n] = '\0';
   return 1;
+}
+
+/* The glr block at the diesel bank's settings (configs/diesel/glr.inc: VARX of order 24 on 3
+ * residuals, 3 hypotheses, 140 candidate onsets, a test sample every 5 scans), and the same
+ * evaluated at every scan: the figure per scan. */
+static void bench_glr(void) {
+  static char inc[1 << 14], cfg[1 << 15];
+  if (!read_file("configs/diesel/glr.inc", inc, sizeof inc)) return;
+  for (int every = 0; every < 2; every++) {
+    char *d = strstr(inc, "decimate = ");
+    if (!d) {
+      fprintf(stderr, "bench: configs/diesel/glr.inc names no decimate\n");
+      return;
+    }
+    if (every) { /* decimate = N -> decimate = 1, blanks where N's other digits were */
+      char *n = d + strlen("decimate = ");
+      size_t digits = strspn(n, "0123456789");
+      if (digits == 0) return;
+      n[0] = '1';
+      memset(n + 1, ' ', digits - 1);
+    }
+    snprintf(
+        cfg, sizeof cfg,
+        "base_tick = 0.1;\n"
+        "blocks = ( { name = \"src\"; type = \"source.sine\"; frequency = 0.1; },\n"
+        "  { name = \"b\"; type = \"glr\"; width = 3; faults = 3;\n"
+        "    directions = [1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 0.0, 1.0];\n"
+        "    window = 1400.0; spacing = 10.0;\n%s } );\n"
+        "connections = [ \"src.OUT -> b.R[0]\", \"src.OUT -> b.R[1]\", \"src.OUT -> b.R[2]\" ];\n",
+        inc);
+    printf("bench %-24s %8.1f ns/scan\n", every ? "block.glr(diesel,every)" : "block.glr(diesel)",
+           ns_per_tick(cfg));
+  }
 }
 
 /* A whole config file, scans per second. */
@@ -502,6 +536,11 @@ int main(int argc, char **argv) {
       bench_kalman(1);
       return 0;
     }
+    if (strcmp(argv[1], "glr") == 0) {
+      bench_block("scan.overhead", "", "");
+      bench_glr();
+      return 0;
+    }
     if (strcmp(argv[1], "auth") == 0) {
       bench_auth();
       return 0;
@@ -553,6 +592,7 @@ int main(int argc, char **argv) {
 
   bench_ts();
   bench_frm();
+  bench_glr();
   /* param_estimate in moving mode, 300 samples fitted by output error every 300 scans: the
    * figure is the mean per scan (collecting, plus a fit's cost spread over its 300 scans) */
   bench_block("block.param_estimate(300)",

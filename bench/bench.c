@@ -657,6 +657,12 @@ int main(int argc, char **argv) {
               "T2 = 30.0; dead_time = 300.0; cltr = 60.0; h = 10; mv_min = -1e3; mv_max = 1e3; "
               "mv_rate = 5.0; sp = 1.0; }",
               "\"src.OUT -> b.PV\"");
+  /* a fourth-order transfer-function model with the step-and-ramp basis (two coincidence points) */
+  bench_block("block.pfc(tf n4,ramp)",
+              "{ name = \"b\"; type = \"pfc\"; model = \"transfer\"; num = [0.02, 0.03, 0.01]; "
+              "den = [1.0, -2.2, 1.8, -0.65, 0.09]; cltr = 60.0; h = 10; basis = \"ramp\"; "
+              "mv_min = -1e3; mv_max = 1e3; sp = 1.0; }",
+              "\"src.OUT -> b.PV\"");
 
   /* A plant alone, its inputs constant (CVODE continues without restarts), and with inputs
    * that change every sample (a restart per sample, the closed-loop case). */

@@ -65,8 +65,6 @@ enum {
   P_CLIP
 };
 
-static const double zero_default[1] = {0.0};
-
 static const fdi_param_desc params[] = {
     FDI_INT_PARAM(P_WIDTH, "width", 1, "residual channels", .limits = FDI_HAS_MIN | FDI_HAS_MAX,
                   .min = 1, .max = GLR_MAX_WIDTH),
@@ -74,20 +72,16 @@ static const fdi_param_desc params[] = {
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 1, .max = GLR_MAX_FAULTS),
     FDI_INT_PARAM(P_ORDER, "order", 0, "order p of the noise autoregression (0: white noise)",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0, .max = GLR_MAX_ORDER),
-    [P_AR] = {.name = "ar",
-              .kind = FDI_PARAM_REAL_ARRAY,
-              .min_len = 1,
-              .def_array = zero_default,
-              .def_array_len = 1,
-              .description = "A_1 .. A_p, each width x width row-major (A_j[i][l]: channel l, "
-                             "j samples back, in channel i); [0] when order = 0"},
+    FDI_MATRIX_PARAM(P_AR, "ar", fdi_zero_default,
+                     "A_1 .. A_p, each width x width row-major (A_j[i][l]: channel l, j samples "
+                     "back, in channel i); [0] when order = 0"),
     [P_NOISE] = {.name = "noise",
                  .kind = FDI_PARAM_REAL_ARRAY,
                  .min_len = 1,
                  .required = 1,
                  .description = "covariance S of the autoregression's innovations: width x "
                                 "width, its diagonal, or one variance"},
-    FDI_ONE_OR_N_PARAM(P_MU, "mu", zero_default, 0, 0.0, 0.0, NULL,
+    FDI_ONE_OR_N_PARAM(P_MU, "mu", fdi_zero_default, 0, 0.0, 0.0, NULL,
                        "fault-free mean of each residual"),
     [P_DIRECTIONS] = {.name = "directions",
                       .kind = FDI_PARAM_REAL_ARRAY,
@@ -112,13 +106,9 @@ static const fdi_param_desc params[] = {
     FDI_REAL_PARAM(P_CONFIRM, "confirm", 0.0,
                    "FAULT is named once DETECT has held this long (-3 until then)",
                    .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
-    [P_PHI_GAIN] = {.name = "phi_gain",
-                    .kind = FDI_PARAM_REAL_ARRAY,
-                    .min_len = 1,
-                    .def_array = zero_default,
-                    .def_array_len = 1,
-                    .description = "B, width x faults row-major: the fault-free share B PHI of "
-                                   "the residuals (an exogenous term of the autoregression)"},
+    FDI_MATRIX_PARAM(P_PHI_GAIN, "phi_gain", fdi_zero_default,
+                     "B, width x faults row-major: the fault-free share B PHI of the residuals "
+                     "(an exogenous term of the autoregression)"),
     FDI_REAL_PARAM(P_CLIP, "clip", 0.0,
                    "whitened innovations are clipped to +/- this many sigmas (Huber; 0: off)",
                    .limits = FDI_HAS_MIN, .min = 0.0),
@@ -166,8 +156,8 @@ typedef struct {
   double L[GLR_MAX_WIDTH * GLR_MAX_WIDTH];
   double mu[GLR_MAX_WIDTH];
   double v[GLR_MAX_FAULTS][GLR_MAX_WIDTH];
-  /* Av[f][j]: A_{j+1} v_f, so that alpha and gamma cost p q per fault */
-  double (*Av)[GLR_MAX_ORDER][GLR_MAX_WIDTH];
+  /* av[(f p + j) q + i]: (A_{j+1} v_f)_i, so that alpha and gamma cost p q per fault */
+  double *av;
   /* the decimation in progress */
   double acc_r[GLR_MAX_WIDTH], acc_phi[GLR_MAX_FAULTS];
   int acc_n, scan, bad_group;
@@ -197,7 +187,7 @@ static size_t glr_extra(const fdi_param_value *p, double dt) {
   int nc = glr_candidates(p, dt, NULL);
   if (nc > GLR_MAX_CANDIDATES) return 0; /* refused at init */
   return (size_t)nc * (sizeof(long long) + 2 * (size_t)p[P_FAULTS].integer * sizeof(double)) +
-         (size_t)p[P_FAULTS].integer * sizeof(double[GLR_MAX_ORDER][GLR_MAX_WIDTH]);
+         (size_t)(p[P_FAULTS].integer * p[P_ORDER].integer * p[P_WIDTH].integer) * sizeof(double);
 }
 
 static void glr_reset(void *state) {
@@ -251,13 +241,13 @@ static fdi_status glr_init(void *state, fdi_init_ctx *ctx) {
   if ((st = fdi_param_one_or_n(ctx, P_H, s->nf)) != FDI_OK) return st;
   for (int f = 0; f < s->nf; f++) s->h[f] = fdi_param_elem(&p[P_H], f);
   for (int i = 0; i < q; i++) s->mu[i] = fdi_param_elem(&p[P_MU], i);
-  if (p[P_DIRECTIONS].len != q * s->nf)
-    return fdi_param_error(ctx, P_DIRECTIONS, "has %d elements; width x faults = %d x %d needs %d",
-                           p[P_DIRECTIONS].len, q, s->nf, q * s->nf);
+  double dir[GLR_MAX_WIDTH * GLR_MAX_FAULTS];
+  if ((st = fdi_take_matrix(ctx, P_DIRECTIONS, dir, q, s->nf, 0, "width x faults")) != FDI_OK)
+    return st;
   for (int f = 0; f < s->nf; f++) {
     double norm = 0.0;
     for (int i = 0; i < q; i++) {
-      s->v[f][i] = p[P_DIRECTIONS].array[i * s->nf + f];
+      s->v[f][i] = dir[i * s->nf + f];
       norm += s->v[f][i] * s->v[f][i];
     }
     if (!(norm > 0.0))
@@ -270,13 +260,13 @@ static fdi_status glr_init(void *state, fdi_init_ctx *ctx) {
   s->onset = (long long *)extra;
   s->b = (double *)(extra + (size_t)s->nc * sizeof(long long));
   s->M = s->b + (size_t)s->nc * s->nf;
-  s->Av = (double(*)[GLR_MAX_ORDER][GLR_MAX_WIDTH])(s->M + (size_t)s->nc * s->nf);
+  s->av = s->M + (size_t)s->nc * s->nf;
   for (int f = 0; f < s->nf; f++)
     for (int j = 0; j < s->p; j++)
       for (int i = 0; i < q; i++) {
         double sum = 0.0;
         for (int l = 0; l < q; l++) sum += s->A[(j * q + i) * q + l] * s->v[f][l];
-        s->Av[f][j][i] = sum;
+        s->av[(f * s->p + j) * q + i] = sum;
       }
   glr_reset(s);
   return FDI_OK;
@@ -353,7 +343,7 @@ static uint8_t glr_sample(glr_state *s, const double *z, const double *phi, doub
     for (int j = 1; j <= p; j++)
       for (int i = 0; i < q; i++) {
         /* ph[0] is phi now, ph[j] j samples back */
-        double w = s->Av[f][j - 1][i] * s->ph[j][f];
+        double w = s->av[(f * p + j - 1) * q + i] * s->ph[j][f];
         wa[j][i] = wa[j - 1][i] + w;
         wc[j][i] = wc[j - 1][i] + j * w;
       }

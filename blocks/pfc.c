@@ -180,24 +180,24 @@ static const fdi_port_desc outputs[] = {
 };
 
 typedef struct {
-  int n; /* model states */
-  double Ad[PFC_MAX_N * PFC_MAX_N], bd[PFC_MAX_N], c[PFC_MAX_N];
-  double Mh[PFC_MAX_N], Sh; /* c Ad^h and the step response at h */
+  int n;               /* model states; the model's arrays are in the block's memory, sized by n */
+  double *Ad, *bd, *c; /* n x n, n, n */
+  double *Mh, Sh;      /* c Ad^h (n) and the step response at h */
   double beta_h, mv0, pv0;
-  int ramp;                                  /* basis: step (0) or step and ramp (1) */
-  double Mh2[PFC_MAX_N], Sh2, beta_h2, ffh2; /* the second coincidence point h2 */
-  double g[2], h1, h2;                       /* mu0 = g . rhs; the two points, samples */
-  double dmu_dsp;                            /* d mu0 / d SP: the law's inverse (BKCAL_OUT) */
-  double sp_prev;                            /* the last SP used (NAN: none), for its slope */
-  double ad, kd, ffh;                        /* disturbance model: lag, gain, its h-step factor */
-  double dv_lo, dv_hi;                       /* DV engineering range */
-  double dv_last;                            /* the last DV fed forward (NAN before one) */
+  int ramp;                        /* basis: step (0) or step and ramp (1) */
+  double *Mh2, Sh2, beta_h2, ffh2; /* the second coincidence point h2 */
+  double g[2], h1, h2;             /* mu0 = g . rhs; the two points, samples */
+  double dmu_dsp;                  /* d mu0 / d SP: the law's inverse (BKCAL_OUT) */
+  double sp_prev;                  /* the last SP used (NAN: none), for its slope */
+  double ad, kd, ffh;              /* disturbance model: lag, gain, its h-step factor */
+  double dv_lo, dv_hi;             /* DV engineering range */
+  double dv_last;                  /* the last DV fed forward (NAN before one) */
   int d;
-  double x[PFC_MAX_N], xd, mv; /* model states, applied MV */
-  double x_prev[PFC_MAX_N];    /* the states before the last update, to redo it (BKCAL_IN) */
-  double *hist;                /* ym history for the dead time: d + 1 slots of extra memory */
-  int head, stepped;           /* hist[head] is ym(k - d); the newest entry is the slot before it */
-  fdi_loop loop;               /* modes, setpoint, MV limits (shared with pid) */
+  double *x, xd, mv; /* model states (n), applied MV */
+  double *x_prev;    /* the states before the last update, to redo it (BKCAL_IN) */
+  double *hist;      /* ym history for the dead time: d + 1 slots of extra memory */
+  int head, stepped; /* hist[head] is ym(k - d); the newest entry is the slot before it */
+  fdi_loop loop;     /* modes, setpoint, MV limits (shared with pid) */
 } pfc_state;
 
 /* c = a b, n x n (c may alias a or b). */
@@ -258,7 +258,7 @@ static void horizon(const pfc_state *s, int h, double *row, double *step, double
 /* Model at rest at the operating point: deviations zero, MV = mv0, and the delay line. */
 static void rest(pfc_state *s) {
   s->mv = s->mv0;
-  memset(s->x, 0, sizeof s->x);
+  memset(s->x, 0, sizeof(double) * (size_t)s->n);
   s->xd = 0.0;
   s->dv_last = NAN;
   s->sp_prev = NAN;
@@ -273,9 +273,19 @@ static long dead_samples(const fdi_param_value *p, double dt) {
   return d > MAX_DEAD ? MAX_DEAD + 1L : (long)d;
 }
 
+/* The model's order as its parameters give it, within 1 .. PFC_MAX_N (init refuses others). */
+static int model_order(const fdi_param_value *p) {
+  int model = (int)p[P_MODEL].integer, n = 2;
+  if (model == 3) n = p[P_DEN].len - 1 > p[P_NUM].len ? p[P_DEN].len - 1 : p[P_NUM].len;
+  if (model == 4) n = p[P_B].len;
+  return n < 1 ? 1 : n > PFC_MAX_N ? PFC_MAX_N : n;
+}
+
+/* The memory: the dead time's ym history (d + 1), then Ad, bd, c, Mh, Mh2, x, x_prev. */
 static size_t pfc_extra(const fdi_param_value *p, double dt) {
   long d = dead_samples(p, dt);
-  return (size_t)(d > MAX_DEAD ? 1 : d + 1) * sizeof(double);
+  int n = model_order(p);
+  return ((size_t)(d > MAX_DEAD ? 1 : d + 1) + (size_t)(n * n + 6 * n)) * sizeof(double);
 }
 
 static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
@@ -283,6 +293,23 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
   const fdi_param_value *p = ctx->params;
   double Ts = ctx->dt, K = p[P_K].real;
   memset(s, 0, sizeof *s);
+  long d = dead_samples(p, Ts);
+  if (d > MAX_DEAD)
+    return fdi_param_error(ctx, P_DEAD,
+                           "dead time of %g s is more than %d samples of the %g s period",
+                           p[P_DEAD].real, MAX_DEAD, Ts);
+  s->d = (int)d;
+  int nmax = model_order(p);
+  double *mem = ctx->extra;
+  s->hist = mem, mem += s->d + 1;
+  memset(mem, 0, sizeof(double) * (size_t)(nmax * nmax + 6 * nmax));
+  s->Ad = mem, mem += nmax * nmax;
+  s->bd = mem, mem += nmax;
+  s->c = mem, mem += nmax;
+  s->Mh = mem, mem += nmax;
+  s->Mh2 = mem, mem += nmax;
+  s->x = mem, mem += nmax;
+  s->x_prev = mem;
   int model = (int)p[P_MODEL].integer;
   double scale = fabs(K); /* the size of the model's response, for the check on S_h */
   if (model <= 2) {
@@ -377,13 +404,6 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
   s->pv0 = p[P_PV0].real;
   if (s->mv0 < s->loop.out_min || s->mv0 > s->loop.out_max)
     return fdi_param_error(ctx, P_MV0, "mv0 = %g is outside [mv_min, mv_max]", s->mv0);
-  long d = dead_samples(p, Ts);
-  if (d > MAX_DEAD)
-    return fdi_param_error(ctx, P_DEAD,
-                           "dead time of %g s is more than %d samples of the %g s period",
-                           p[P_DEAD].real, MAX_DEAD, Ts);
-  s->d = (int)d;
-  s->hist = ctx->extra;
   s->ad = exp(-Ts / p[P_DV_TAU].real);
   s->kd = p[P_DV_GAIN].real;
   s->ffh = 1.0 - pow(s->ad, h);
@@ -430,7 +450,7 @@ static void pfc_step(void *state, const fdi_io *io) {
     model_step(s, s->x_prev, io->in[I_BKCAL][0].v - s->mv0, xn);
     double ym = dot(s->c, xn, s->n);
     if (isfinite(ym)) {
-      memcpy(s->x, xn, sizeof xn);
+      memcpy(s->x, xn, sizeof(double) * (size_t)s->n);
       s->hist[(s->head + s->d) % (s->d + 1)] = ym; /* the newest entry */
       s->mv = io->in[I_BKCAL][0].v;
     }
@@ -509,8 +529,8 @@ static void pfc_step(void *state, const fdi_io *io) {
   int finite = 1;
   for (int i = 0; i < s->n; i++) finite &= isfinite(xn[i]);
   if (finite) {
-    memcpy(s->x_prev, s->x, sizeof s->x);
-    memcpy(s->x, xn, sizeof xn);
+    memcpy(s->x_prev, s->x, sizeof(double) * (size_t)s->n);
+    memcpy(s->x, xn, sizeof(double) * (size_t)s->n);
   }
   if (pv_ok) s->sp_prev = sp;
   if (have_dv) s->xd = s->ad * s->xd + (1.0 - s->ad) * s->kd * dv;

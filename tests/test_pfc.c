@@ -619,9 +619,10 @@ static void test_long_dead_time_is_sized_from_the_period(void **state) {
   print_message("pfc instance: %zu bytes without dead time, %zu with 3000 samples\n", without,
                 with);
   assert_int_equal(with - without, (size_t)d * sizeof(double));
-  /* about 3.7 kB: the model's room for 8 states (Ad alone is 512 bytes) and 31 parameter values
-   * of 48 bytes */
-  assert_true(without < 4096);
+  /* about 2.9 kB, most of it 31 parameter values of 48 bytes (24 before the transfer-function
+   * and state-space models and the ramp basis: 2.1 kB); the model's arrays are sized by its
+   * order, 16 doubles for these two states */
+  assert_true(without < 3072);
 
   /* Beyond the history's bound the load fails and names the parameter. */
   snprintf(cfg, sizeof cfg, fmt, "1e9");

@@ -138,7 +138,7 @@ if a.signatures:
     sys.exit(0)
 fit_runs = parallel(lambda s: sim(s, signals + regressors), seeds(a.fit))
 ts = fit_runs[0][1, 0] - fit_runs[0][0, 0]
-D, p, q = a.decimate, a.order, len(signals)
+D, p = a.decimate, a.order
 
 
 def decimate(x):
@@ -162,10 +162,11 @@ def vec(x):
 
 def write(h, note):
     with open(out, "w") as f:
-        f.write("  # written by scripts/diesel-glr.py for %s: the noise of %s, %d samples of %g s "
-                "\n  # (the mean of %d scans) from fault-free drive cycles %s, a vector "
-                "autoregression of order %d\n  # with %s as exogenous inputs;\n" % (a.config, " ".join(signals), samples, ts * D,
-                                                   D, a.fit, p, " ".join(regressors) or "none"))
+        f.write("  # written by scripts/diesel-glr.py for %s: the noise of %s, %d samples\n"
+                "  # of %g s (the mean of %d scans) from fault-free drive cycles %s, a vector\n"
+                "  # autoregression of order %d with %s as exogenous inputs;\n"
+                % (a.config, " ".join(signals), samples, ts * D, D, a.fit, p,
+                   " ".join(regressors) or "none"))
         f.write("  # %s\n" % note)
         f.write("  decimate = %d; order = %d; clip = %g;\n" % (D, p, a.clip))
         if p:
@@ -177,9 +178,6 @@ def write(h, note):
 
 # the model, no threshold yet: the calibration cycles' largest G per hypothesis
 write([1e300], "thresholds: not yet calibrated")
-probe = subprocess.run([a.fdi, "check", a.config], capture_output=True, text=True)
-if probe.returncode:
-    die(probe.stderr.strip())
 cal = np.array(parallel(lambda s: sim(s, ["%s.G" % a.block]).max(axis=0)[1:],
                        seeds(a.calibrate)))
 if a.save:

@@ -1,6 +1,6 @@
-  # written by scripts/diesel-glr.py for configs/diesel/diesel_glr.cfg: the noise of r1.R r2.R r3.R, 82000 samples of 0.5 s 
-  # (the mean of 5 scans) from fault-free drive cycles 1:20, a vector autoregression of order 24
-  # with r1.YHAT s2.OUT s3.OUT as exogenous inputs;
+  # written by scripts/diesel-glr.py for configs/diesel/diesel_glr.cfg: the noise of r1.R r2.R r3.R, 82000 samples
+  # of 0.5 s (the mean of 5 scans) from fault-free drive cycles 1:20, a vector
+  # autoregression of order 24 with r1.YHAT s2.OUT s3.OUT as exogenous inputs;
   # h_f: the 1 - 0.002 / 3 quantile of the largest G_f of 100 fault-free cycles 1001:1100, the
   # larger of a Gumbel law's (33.4, 134.8, 71.2) and a generalised extreme-value law's (29.7, 506.7, 55.4) fitted to
   # them (the GEV's for a tail heavier than Gumbel's); their medians 15.6, 33.5, 25.5, largest 28.5, 295.5, 48.7;

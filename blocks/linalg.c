@@ -218,3 +218,31 @@ int fdi_dlyap(const double *F, const double *W, int n, double *P) {
   }
   return -1;
 }
+
+int fdi_expm(const double *M, double *E, int n) {
+  if (n < 1 || n > FDI_LINALG_MAX) return -1;
+  /* scale by 2^-s until the norm is at most 1/2, Taylor to order 18 (its remainder below
+   * 1e-22 there), square s times */
+  double norm = 0.0;
+  for (int i = 0; i < n; i++) {
+    double row = 0.0;
+    for (int j = 0; j < n; j++) row += fabs(M[i * n + j]);
+    if (!(row < 1e300)) return -1; /* NaN or inf: fmax below would drop a NaN */
+    norm = fmax(norm, row);
+  }
+  int s = 0;
+  while (norm > 0.5 && s < 1000) norm *= 0.5, s++;
+  double scale = ldexp(1.0, -s), A[FDI_LINALG_MAX * FDI_LINALG_MAX];
+  double T[FDI_LINALG_MAX * FDI_LINALG_MAX], U[FDI_LINALG_MAX * FDI_LINALG_MAX];
+  for (int i = 0; i < n * n; i++) A[i] = M[i] * scale, E[i] = 0.0, T[i] = 0.0;
+  for (int i = 0; i < n; i++) E[i * n + i] = T[i * n + i] = 1.0;
+  for (int k = 1; k <= 18; k++) { /* T = A^k / k! */
+    fdi_mat_mul(T, A, U, n, n, n);
+    for (int i = 0; i < n * n; i++) T[i] = U[i] / k, E[i] += T[i];
+  }
+  for (int k = 0; k < s; k++) {
+    fdi_mat_mul(E, E, U, n, n, n);
+    memcpy(E, U, (size_t)(n * n) * sizeof *E);
+  }
+  return 0;
+}

@@ -38,4 +38,9 @@ int fdi_dare_filter(const double *A, const double *C, const double *Q, const dou
  * doubling. -1: F is not stable (the sum does not converge). */
 int fdi_dlyap(const double *F, const double *W, int n, double *P);
 
+/* E = exp(M) (n x n) by scaling and squaring of a Taylor series, to working precision for the
+ * small, well-scaled matrices of a model's discretisation (the exact zero-order hold of
+ * x' = A x + B u is the top rows of exp([A B; 0 0] Ts)). -1: n out of range or M not finite. */
+int fdi_expm(const double *M, double *E, int n);
+
 #endif

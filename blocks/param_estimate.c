@@ -25,16 +25,29 @@
  * sqrt(sum (DTHETA_i / s_i)^2) ("weighted"), SYMPTOM = DIST > limit. theta0 and spread given as
  * parameters replace the learning.
  *
+ * Back to physical parameters (eq. 21): with `known_lag` > 0 (a lag the design knows, the
+ * jacket's), the same samples are also fitted by output error to the physical structure
+ *
+ *   G_p(s) = K e^(-s Td) / ((T_known s + 1) (T_a s + 1) (T_b s + 1)),
+ *
+ * PHYS = [K, T_slow, T_fast] of the two unknown lags (for the reactor: the holdup's lag, its
+ * heat capacity over the heat-transfer conductance, and the sensor's lag), DPHYS = PHYS - PHYS_0
+ * in those units. Theta = f(p) has no closed-form inverse when the second-order model is short
+ * of the plant's order, so eq. 21 is solved as the least squares of the data against G_p; the
+ * distance stays on Theta, as in the seed.
+ *
  * STATUS says what the last estimate did: 0 an estimate, 1 learning Theta_0, 2 no TRIGGER wired
  * (batch mode needs it), 3 no second-order lag fits (arx: no two real poles in (0, 1);
  * output_error: no convergence), 4 too few samples or no excitation, 5 the learnt spread is
- * singular, 6 the batch was longer than max_samples (its first max_samples used). A BAD or
+ * singular, 6 the batch was longer than max_samples (its first max_samples used), 7 THETA is
+ * new but the physical fit failed (PHYS the last one, UNCERTAIN). A BAD or
  * non-finite input ends the samples' continuity: what came before the gap is dropped.
  * The estimate runs on the scan that closes the batch: O(max_samples x iterations), bounded.
  */
 #include <string.h>
 
 #include "builtin.h"
+#include "linalg.h"
 
 enum { MAX_DEAD = 10000 };
 enum {
@@ -51,7 +64,9 @@ enum {
   P_THETA0,
   P_SPREAD,
   P_DISTANCE,
-  P_LIMIT
+  P_LIMIT,
+  P_KNOWN_LAG,
+  P_PHYS0
 };
 enum { MODE_BATCH, MODE_MOVING };
 enum { M_OE, M_ARX };
@@ -63,7 +78,8 @@ enum {
   ST_NOT_SECOND_ORDER,
   ST_SINGULAR,
   ST_SPREAD,
-  ST_TRUNCATED
+  ST_TRUNCATED,
+  ST_PHYS_FAILED
 };
 
 static const char *const modes[] = {"batch", "moving", 0};
@@ -118,6 +134,16 @@ static const fdi_param_desc params[] = {
                    "standard deviation)"),
     FDI_REAL_PARAM(P_LIMIT, "limit", 4.0, "DIST above which SYMPTOM is 1",
                    .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0),
+    FDI_REAL_PARAM(P_KNOWN_LAG, "known_lag", 0.0,
+                   "output_error: a lag known from design (> 0: also fit the physical "
+                   "third-order structure with it, PHYS; 0: no physical fit)",
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
+    [P_PHYS0] = {.name = "phys0",
+                 .kind = FDI_PARAM_REAL_ARRAY,
+                 .def_array = &zero,
+                 .def_array_len = 1,
+                 .description = "nominal [K, T_slow, T_fast] of the physical fit given instead "
+                                "of learnt"},
 };
 
 static const fdi_port_desc inputs[] = {
@@ -135,15 +161,19 @@ static const fdi_port_desc outputs[] = {
     {.name = "SYMPTOM", .description = "1 when DIST > limit"},
     {.name = "STATUS",
      .description = "0 ok, 1 learning, 2 no trigger, 3 no fit, 4 singular, "
-                    "5 singular spread, 6 batch truncated"},
+                    "5 singular spread, 6 batch truncated, 7 physical fit failed"},
     {.name = "COUNT", .description = "estimates so far"},
+    {.name = "PHYS",
+     .width = 3,
+     .description = "known_lag: physical [K, T_slow, T_fast] beside the known lag"},
+    {.name = "DPHYS", .width = 3, .description = "known_lag: PHYS - PHYS_0, in its units"},
 };
 
 typedef struct {
   int d, mode, method, cap, every, learn, metric, min_samples, iters, given;
   double limit, dt;
   /* samples: a ring of `cap` (u, y) pairs (extra memory), and the fit's work arrays */
-  double *su, *sy, *w; /* cap, cap, 9 cap */
+  double *su, *sy, *w; /* cap, cap, 10 cap */
   long pushed, since;
   int was_high, truncated;
   double guess[3], last[3]; /* where the next output-error fit starts: K, T1, T2 */
@@ -154,6 +184,9 @@ typedef struct {
   long estimates;
   double theta[3], dtheta[3], dist;
   int status, symptom;
+  /* the physical fit (known > 0): its nominal learnt like Theta_0's */
+  double known, phys[3], phys0[3], phys_sum[3], dphys[3];
+  int phys_given, phys_learnt, phys_have_ref, phys_estimates, phys_failed;
 } pe_state;
 
 static int dead_samples(const fdi_param_value *p, double dt) {
@@ -167,8 +200,8 @@ static int capacity(const fdi_param_value *p) {
 
 static size_t pe_extra(const fdi_param_value *p, double dt) {
   (void)dt;
-  /* the samples (2), the fit's work arrays (7) and an unrolled window (2) */
-  return (size_t)capacity(p) * 11 * sizeof(double);
+  /* the samples (2), the fit's work arrays (8) and an unrolled window (2) */
+  return (size_t)capacity(p) * 12 * sizeof(double);
 }
 
 /* Inverse of the symmetric 3 x 3 matrix S into Si; 0 when singular. */
@@ -194,6 +227,9 @@ static void pe_reset(void *state) {
   memset(s->sum, 0, sizeof s->sum);
   memset(s->sum2, 0, sizeof s->sum2);
   s->status = ST_LEARNING, s->symptom = 0, s->dist = 0.0;
+  s->phys_learnt = 0, s->phys_have_ref = s->phys_given, s->phys_estimates = 0;
+  s->phys_failed = 0;
+  memset(s->phys_sum, 0, sizeof s->phys_sum);
 }
 
 static fdi_status pe_init(void *state, fdi_init_ctx *ctx) {
@@ -241,6 +277,20 @@ static fdi_status pe_init(void *state, fdi_init_ctx *ctx) {
       s->theta0[i] = t0->array[i], s->sd[i] = sp->array[i];
       s->Sinv[i * 4] = 1.0 / (s->sd[i] * s->sd[i]);
     }
+  }
+  s->known = p[P_KNOWN_LAG].real;
+  if (s->known > 0.0 && s->method != M_OE)
+    return fdi_param_error(ctx, P_KNOWN_LAG,
+                           "is %g; the physical fit is by output error (method = \"arx\")",
+                           s->known);
+  const fdi_param_value *p0 = &p[P_PHYS0];
+  s->phys_given = !(p0->len == 1 && p0->array[0] == 0.0);
+  if (s->phys_given) {
+    if (p0->len != 3)
+      return fdi_param_error(ctx, P_PHYS0, "has %d values; [K, T_slow, T_fast] needs 3", p0->len);
+    if (!(s->known > 0.0))
+      return fdi_param_error(ctx, P_PHYS0, "is given but known_lag is 0 (no physical fit)");
+    memcpy(s->phys0, p0->array, sizeof s->phys0);
   }
   pe_reset(s);
   return FDI_OK;
@@ -316,21 +366,66 @@ static double project(const pe_state *s, const double *u, const double *y, long 
   return sse;
 }
 
-/* output_error: Levenberg-Marquardt on (ln T1, ln T2), the rest by projection. */
-static int fit_oe(pe_state *s, const double *u, const double *y, long n, double *theta) {
-  if (n < s->min_samples) return ST_SINGULAR;
-  const double *start = s->have_last ? s->last : s->guess;
-  double q[2] = {log(start[1]), log(start[2])}, lin[4];
-  double *r0 = s->w + 3 * s->cap, *r1 = s->w + 4 * s->cap, *r2 = s->w + 5 * s->cap;
-  double *rt = s->w + 6 * s->cap;
-  double sse = project(s, u, y, n, exp(q[0]), exp(q[1]), lin, r0);
+/* The physical structure's counterpart of project(): three lags in cascade, the known one first,
+ * then Ta and Tb, exactly discretised through the matrix exponential of the augmented system
+ * (no confluent special case needed), the output the last lag's state. The linear part is
+ * (y0, K, x1(0), x2(0), x3(0)); the free responses are the rows e3' Phi^k. */
+static double project3(const pe_state *s, const double *u, const double *y, long n, double Ta,
+                       double Tb, double *lin, double *r) {
+  const double T[3] = {s->known, Ta, Tb};
+  double M[16] = {0}, E[16];
+  for (int i = 0; i < 3; i++) {
+    M[i * 4 + i] = -s->dt / T[i];
+    if (i > 0) M[i * 4 + i - 1] = s->dt / T[i];
+  }
+  M[3] = s->dt / T[0];
+  if (fdi_expm(M, E, 4) != 0) return -1.0;
+  double *gu = s->w, *f0 = s->w + s->cap, *f1 = s->w + 2 * s->cap, *f2 = s->w + 3 * s->cap;
+  double x[3] = {0, 0, 0}, h[3] = {0, 0, 1}, N[25] = {0}, b[5] = {0};
+  const long m = n - s->d;
+  y += s->d;
+  for (long k = 0; k < m; k++) {
+    gu[k] = x[2], f0[k] = h[0], f1[k] = h[1], f2[k] = h[2];
+    const double basis[5] = {1.0, gu[k], f0[k], f1[k], f2[k]};
+    for (int i = 0; i < 5; i++) {
+      b[i] += basis[i] * y[k];
+      for (int j = 0; j < 5; j++) N[i * 5 + j] += basis[i] * basis[j];
+    }
+    double v = u[k] - u[0], xn[3], hn[3];
+    for (int i = 0; i < 3; i++) {
+      xn[i] = E[i * 4 + 3] * v, hn[i] = 0.0;
+      for (int j = 0; j < 3; j++) xn[i] += E[i * 4 + j] * x[j], hn[i] += h[j] * E[j * 4 + i];
+    }
+    memcpy(x, xn, sizeof x);
+    memcpy(h, hn, sizeof h);
+  }
+  double L[25];
+  if (fdi_cholesky_solve(N, b, lin, 5, L) != 0) return -1.0;
+  double sse = 0.0;
+  for (long k = 0; k < m; k++) {
+    r[k] = y[k] - lin[0] - lin[1] * gu[k] - lin[2] * f0[k] - lin[3] * f1[k] - lin[4] * f2[k];
+    sse += r[k] * r[k];
+  }
+  return sse;
+}
+
+typedef double (*project_fn)(const pe_state *, const double *, const double *, long, double, double,
+                             double *, double *);
+
+/* Levenberg-Marquardt on q = (ln Ta, ln Tb), the linear part (at most 5) by `proj`; q and lin
+ * are the minimum found. Returns ST_OK, or ST_SINGULAR when the linear part is. */
+static int levenberg(pe_state *s, project_fn proj, const double *u, const double *y, long n,
+                     double *q, double *lin) {
+  double *r0 = s->w + 4 * s->cap, *r1 = s->w + 5 * s->cap, *r2 = s->w + 6 * s->cap;
+  double *rt = s->w + 7 * s->cap;
+  double sse = proj(s, u, y, n, exp(q[0]), exp(q[1]), lin, r0);
   if (sse < 0.0) return ST_SINGULAR;
   double mu = 1e-3;
   const double h = 1e-6;
   for (int it = 0; it < s->iters; it++) {
-    double tmp[4];
-    if (project(s, u, y, n, exp(q[0] + h), exp(q[1]), tmp, r1) < 0.0 ||
-        project(s, u, y, n, exp(q[0]), exp(q[1] + h), tmp, r2) < 0.0)
+    double tmp[5] = {0};
+    if (proj(s, u, y, n, exp(q[0] + h), exp(q[1]), tmp, r1) < 0.0 ||
+        proj(s, u, y, n, exp(q[0]), exp(q[1] + h), tmp, r2) < 0.0)
       return ST_SINGULAR;
     double JJ[3] = {0, 0, 0}, Jr[2] = {0, 0}; /* J = -(dr/dq) */
     for (long k = 0; k < n - s->d; k++) {
@@ -347,12 +442,12 @@ static int fit_oe(pe_state *s, const double *u, const double *y, long n, double 
         continue;
       }
       double dq0 = (c * Jr[0] - bb * Jr[1]) / det, dq1 = (a * Jr[1] - bb * Jr[0]) / det;
-      double t0 = q[0] + dq0, t1 = q[1] + dq1, lt[4];
+      double t0 = q[0] + dq0, t1 = q[1] + dq1, lt[5] = {0};
       double st =
-          fabs(dq0) < 5.0 && fabs(dq1) < 5.0 ? project(s, u, y, n, exp(t0), exp(t1), lt, rt) : -1.0;
+          fabs(dq0) < 5.0 && fabs(dq1) < 5.0 ? proj(s, u, y, n, exp(t0), exp(t1), lt, rt) : -1.0;
       if (st >= 0.0 && st < sse) {
         q[0] = t0, q[1] = t1, sse = st;
-        memcpy(lin, lt, sizeof lin);
+        memcpy(lin, lt, sizeof lt);
         memcpy(r0, rt, (size_t)(n - s->d) * sizeof *r0);
         mu = fmax(mu * 0.3, 1e-9);
         improved = 1;
@@ -363,12 +458,34 @@ static int fit_oe(pe_state *s, const double *u, const double *y, long n, double 
     }
     if (!improved) break; /* no step lowers the error: a minimum */
   }
+  return ST_OK;
+}
+
+/* output_error: Levenberg-Marquardt on (ln T1, ln T2), the rest by projection. */
+static int fit_oe(pe_state *s, const double *u, const double *y, long n, double *theta) {
+  if (n < s->min_samples) return ST_SINGULAR;
+  const double *start = s->have_last ? s->last : s->guess;
+  double q[2] = {log(start[1]), log(start[2])}, lin[5];
+  int st = levenberg(s, project, u, y, n, q, lin);
+  if (st != ST_OK) return st;
   double T1 = exp(q[0]), T2 = exp(q[1]);
   if (!(isfinite(T1) && isfinite(T2) && isfinite(lin[1]))) return ST_NOT_SECOND_ORDER;
   theta[0] = lin[1];
   theta[1] = fmin(T1, T2), theta[2] = fmax(T1, T2);
   s->last[0] = lin[1], s->last[1] = T1, s->last[2] = T2, s->have_last = 1;
   return ST_OK;
+}
+
+/* The physical fit, started where the second-order estimate theta puts it: the slow lag the
+ * same, the fast one what is left of theta's fast lag beside the known one. */
+static int fit_physical(pe_state *s, const double *u, const double *y, long n, const double *theta,
+                        double *phys) {
+  double q[2] = {log(theta[2]), log(fmax(theta[1] - s->known, 0.5 * s->dt))}, lin[5];
+  if (levenberg(s, project3, u, y, n, q, lin) != ST_OK) return 0;
+  double Ta = exp(q[0]), Tb = exp(q[1]);
+  if (!(isfinite(Ta) && isfinite(Tb) && isfinite(lin[1]))) return 0;
+  phys[0] = lin[1], phys[1] = fmax(Ta, Tb), phys[2] = fmin(Ta, Tb);
+  return 1;
 }
 
 /* ---- Theta_0, the distance, the outputs ----------------------------------------------------- */
@@ -413,9 +530,23 @@ static void judge(pe_state *s, const double *theta) {
   s->status = ST_OK;
 }
 
+/* A physical estimate: PHYS_0 is the mean of the first `learn` (or phys0), DPHYS from it. */
+static void judge_physical(pe_state *s, const double *phys) {
+  memcpy(s->phys, phys, sizeof s->phys);
+  s->phys_estimates++;
+  if (!s->phys_have_ref) {
+    for (int i = 0; i < 3; i++) s->phys_sum[i] += phys[i];
+    if (++s->phys_learnt < s->learn) return;
+    for (int i = 0; i < 3; i++) s->phys0[i] = s->phys_sum[i] / s->learn;
+    s->phys_have_ref = 1;
+  }
+  for (int i = 0; i < 3; i++) s->dphys[i] = phys[i] - s->phys0[i];
+}
+
 static void publish(const pe_state *s, const fdi_io *io) {
   /* after a failed estimate the last good one stands, UNCERTAIN */
-  uint8_t failed = s->status >= ST_NO_TRIGGER ? FDI_UNCERTAIN : FDI_GOOD;
+  uint8_t failed =
+      s->status >= ST_NO_TRIGGER && s->status != ST_PHYS_FAILED ? FDI_UNCERTAIN : FDI_GOOD;
   uint8_t q = s->estimates > 0 ? failed : FDI_BAD;
   uint8_t qd = s->estimates > 0 && s->have_ref ? failed : FDI_BAD;
   for (int i = 0; i < 3; i++) {
@@ -426,6 +557,12 @@ static void publish(const pe_state *s, const fdi_io *io) {
   fdi_set(&io->out[3][0], s->symptom, qd);
   fdi_set(&io->out[4][0], s->status, FDI_GOOD);
   fdi_set(&io->out[5][0], (double)s->estimates, FDI_GOOD);
+  uint8_t pq = s->phys_estimates == 0 ? FDI_BAD : s->phys_failed ? FDI_UNCERTAIN : FDI_GOOD;
+  uint8_t pdq = s->phys_have_ref && s->phys_estimates > 0 ? pq : FDI_BAD;
+  for (int i = 0; i < 3; i++) {
+    fdi_set(&io->out[6][i], s->phys[i], pq);
+    fdi_set(&io->out[7][i], s->dphys[i], pdq);
+  }
 }
 
 /* Fits n samples u, y and judges the estimate. */
@@ -436,6 +573,14 @@ static void fit(pe_state *s, const double *u, const double *y, long n) {
     judge(s, theta);
   else
     s->status = st;
+  if (s->known > 0.0 && st == ST_OK) {
+    double phys[3];
+    s->phys_failed = !fit_physical(s, u, y, n, theta, phys);
+    if (!s->phys_failed)
+      judge_physical(s, phys);
+    else if (s->status <= ST_LEARNING)
+      s->status = ST_PHYS_FAILED;
+  }
 }
 
 static void pe_step(void *state, const fdi_io *io) {
@@ -471,7 +616,7 @@ static void pe_step(void *state, const fdi_io *io) {
   } else if (collect && ++s->since >= s->every && s->pushed >= s->min_samples) {
     /* the window, oldest first, into the work arrays */
     long n = s->pushed < s->cap ? s->pushed : s->cap, first = s->pushed - n;
-    double *uu = s->w + 7 * s->cap, *yy = s->w + 8 * s->cap;
+    double *uu = s->w + 8 * s->cap, *yy = s->w + 9 * s->cap;
     for (long k = 0; k < n; k++) {
       long at = (first + k) % s->cap;
       uu[k] = s->su[at], yy[k] = s->sy[at];

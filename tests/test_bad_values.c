@@ -34,6 +34,8 @@ static const struct {
     {"static_limits", "x_min = 0.0; x_max = 2.0; bins = 2; min_count = 2; learn = 6;"},
     {"param_estimate", "mode = \"moving\"; window = 30; every = 10; min_samples = 12;"},
     {"param_estimate", "mode = \"batch\"; method = \"arx\";"},
+    {"param_estimate", "mode = \"moving\"; window = 30; every = 10; min_samples = 12;"
+                       " known_lag = 2.0;"},
     {"source.profile", "columns = 2; points = [0.0, 1.0, 2.0, 3.0]; hold = 1.0; ramp = 0.5;"
                        " order = \"random\"; dither = 0.1;"},
     {"fault.ramp_rel", "rate = 5.0;"},

@@ -11,11 +11,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../blocks/linalg.h"
 #include "support.h"
 
-/* The reactor with a clean, noise-free sensor (its lag 1 ms) and batches of random valve steps;
- * the estimator in the same task. */
-static fdi_engine *reactor(const char *pe_params) {
+/* The reactor with a noise-free sensor of lag `tau` and batches of random valve steps; the
+ * estimator in the same task. */
+static fdi_engine *reactor_lag(double tau, const char *pe_params) {
   char cfg[4096];
   snprintf(
       cfg, sizeof cfg,
@@ -23,14 +24,17 @@ static fdi_engine *reactor(const char *pe_params) {
       "   points = [40.0, 1.0, 40.0, 0.0]; hold = 3000.0; ramp = 0.0; dither = [8.0, 0.0];"
       "   dither_period = 300.0; },"
       " { name = \"reactor\"; type = \"plant.jacket_reactor\"; K = -0.5; T1 = 120.0;"
-      "   T2 = 900.0; dead_time = 30.0; tau_sensor = 0.001; fouling_lag = 0.0; },"
+      "   T2 = 900.0; dead_time = 30.0; tau_sensor = %g; fouling_lag = 0.0; },"
       " { name = \"pe\"; type = \"param_estimate\"; dead_time = 30.0; %s } );"
       "connections = [ \"batch.OUT[0] -> reactor.VALVE\", \"batch.OUT[0] -> pe.U\","
       "  \"reactor.T_MEAS -> pe.Y\", \"batch.OUT[1] -> pe.TRIGGER\" ];"
       "tasks = ( { name = \"a\"; period = 10.0; blocks = [\"batch\", \"reactor\", \"pe\"]; } );",
-      pe_params);
+      tau, pe_params);
   return load_ok(cfg);
 }
+
+/* ... with a clean sensor (its lag 1 ms) */
+static fdi_engine *reactor(const char *pe_params) { return reactor_lag(0.001, pe_params); }
 
 static void recovers_exactly(const char *params, double tol) {
   fdi_engine *e = reactor(params);
@@ -55,6 +59,76 @@ static void test_recovers_k_t1_t2_exactly(void **state) {
   (void)state;
   recovers_exactly("", 1e-4);
   recovers_exactly("method = \"arx\";", 1e-5); /* the plant is integrated to 1e-6 */
+}
+
+/* fdi_expm, which the physical fit discretises with, against closed forms: a rotation
+ * exp([0 w; -w 0]) = [cos w, sin w; -sin w, cos w] at a large angle (many squarings), and the
+ * zero-order hold of one lag, exp([-h/T h/T; 0 0]) = [a, 1 - a; 0, 1], a = e^(-h/T). */
+static void test_matrix_exponential(void **state) {
+  (void)state;
+  const double w = 7.3, R[4] = {0.0, w, -w, 0.0};
+  double E[4];
+  assert_int_equal(fdi_expm(R, E, 2), 0);
+  assert_near(E[0], cos(w), 1e-13);
+  assert_near(E[1], sin(w), 1e-13);
+  assert_near(E[2], -sin(w), 1e-13);
+  assert_near(E[3], cos(w), 1e-13);
+  const double h = 10.0, T = 3.0, Z[4] = {-h / T, h / T, 0.0, 0.0};
+  assert_int_equal(fdi_expm(Z, E, 2), 0);
+  assert_near(E[0], exp(-h / T), 1e-15);
+  assert_near(E[1], 1.0 - exp(-h / T), 1e-15);
+  assert_near(E[2], 0.0, 0.0);
+  assert_near(E[3], 1.0, 1e-15);
+  const double nan_m[1] = {NAN};
+  assert_int_equal(fdi_expm(nan_m, E, 1), -1);
+}
+
+/* Eq. 21: with the jacket's lag known (120 s), the physical fit gives the reactor's lag and the
+ * sensor's (40 s here) back from noise-free batches, and DPHYS is PHYS against the mean of the
+ * learning batches (all equal here: 0). The second-order THETA is the same as without it. */
+static void test_physical_parameters_exactly(void **state) {
+  (void)state;
+  fdi_engine *e = reactor_lag(40.0, "known_lag = 120.0; learn = 2;");
+  fdi_engine *plain = reactor_lag(40.0, "learn = 2;");
+  int seen = 0;
+  for (int k = 0; k < 3 * 600; k++) {
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    assert_int_equal(fdi_engine_tick(plain), FDI_OK);
+    if (value_of(e, "pe.COUNT") > seen) {
+      seen = (int)value_of(e, "pe.COUNT");
+      assert_near(value_of(e, "pe.PHYS[0]"), -0.5, 0.5e-4);
+      assert_near(value_of(e, "pe.PHYS[1]"), 900.0, 900e-4);
+      assert_near(value_of(e, "pe.PHYS[2]"), 40.0, 40e-4);
+      for (int i = 0; i < 3; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "pe.THETA[%d]", i);
+        assert_true(value_of(e, name) == value_of(plain, name));
+      }
+      /* a 40 s sensor lag is not a second-order lag: THETA's fast lag carries it */
+      assert_true(value_of(e, "pe.THETA[1]") > 150.0);
+    }
+  }
+  assert_int_equal(seen, 3);
+  assert_int_equal(fdi_engine_read(e, ref_of(e, "pe.DPHYS[2]")).q, FDI_GOOD);
+  assert_near(value_of(e, "pe.DPHYS[2]"), 0.0, 40e-4);
+  assert_int_equal(fdi_engine_read(plain, ref_of(plain, "pe.PHYS[2]")).q, FDI_BAD);
+  fdi_engine_free(e);
+  fdi_engine_free(plain);
+  /* the physical fit is output error's; phys0 needs it and three values */
+  const char *head = "blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },"
+                     " { name = \"pe\"; type = \"param_estimate\"; ";
+  const char *tail = " } ); connections = [ \"c.OUT -> pe.U\", \"c.OUT -> pe.Y\","
+                     " \"c.OUT -> pe.TRIGGER\" ]; base_tick = 1.0;";
+  const char *bad[][2] = {
+      {"method = \"arx\"; known_lag = 120.0;", "physical fit is by output error"},
+      {"phys0 = [-0.5, 900.0, 10.0];", "known_lag is 0"},
+      {"known_lag = 120.0; phys0 = [1.0, 2.0];", "[K, T_slow, T_fast] needs 3"}};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    char cfg[1024];
+    snprintf(cfg, sizeof cfg, "%s%s%s", head, bad[i][0], tail);
+    const char *msg = load_fails(cfg);
+    if (!strstr(msg, bad[i][1])) fail_msg("%s: %s", bad[i][0], msg);
+  }
 }
 
 /* Moving mode: the last 300 samples (fewer at first), every 100 scans, no trigger wired. */
@@ -144,6 +218,29 @@ static void test_statuses_are_named(void **state) {
   fdi_engine_free(e);
 }
 
+/* Eq. 21 on the 40 batches (known_lag = 120 in both batch configs): the physical fit's sensor
+ * lag follows the plant's, 10 s clean and 10 + 3 (b - 8) s in batch b = 9..32 (within 4 s on
+ * average, 10 s at worst, against noise that moves THETA's fast lag by 20-60 s); K and the
+ * reactor's lag stay within 20 % of -0.5 and 900 s in every batch (measured: 10 % open loop,
+ * 15 % under the loop, the two moving together); DPHYS at batch 32 is more than 50 s. */
+static double phys[41][3], dphys[41]; /* run_batches' physical fits, by batch */
+static void sensor_lag_tracked(const char *which) {
+  double sum = 0.0, worst = 0.0;
+  for (int b = 1; b <= 32; b++) {
+    double err = fabs(phys[b][2] - (b <= 8 ? 10.0 : 10.0 + 3.0 * (b - 8)));
+    sum += err, worst = fmax(worst, err);
+  }
+  for (int b = 1; b <= 40; b++)
+    if (!(fabs(phys[b][0] / -0.5 - 1.0) < 0.2 && fabs(phys[b][1] / 900.0 - 1.0) < 0.2))
+      fail_msg("%s, batch %d: K %.4f, reactor lag %.1f s", which, b, phys[b][0], phys[b][1]);
+  print_message("%s: sensor lag within %.1f s on average, %.1f s at worst; batch 32: %.1f s,"
+                " DPHYS %.1f s\n",
+                which, sum / 32, worst, phys[32][2], dphys[32]);
+  assert_true(sum / 32 < 4.0);
+  assert_true(worst < 10.0);
+  assert_true(dphys[32] > 50.0);
+}
+
 /* Figures 7 and 8 (configs/reactor_batches.cfg, 40 batches, noise 0.05 K): the estimates of the
  * 8 clean batches form the normal cluster; as the deposit grows the fast time constant rises far
  * more than the others move; the distance is above its limit for every batch from 16 to 32 and
@@ -160,8 +257,11 @@ static void run_batches(const char *config, double th[41][3], double dist[41]) {
         char name[32];
         snprintf(name, sizeof name, "pe.THETA[%d]", i);
         th[n][i] = value_of(e, name);
+        snprintf(name, sizeof name, "pe.PHYS[%d]", i);
+        phys[n][i] = value_of(e, name);
       }
       dist[n] = value_of(e, "pe.DIST");
+      dphys[n] = value_of(e, "pe.DPHYS[2]");
     }
   }
   fdi_engine_free(e);
@@ -182,6 +282,7 @@ static void test_forty_batches(void **state) {
   assert_true(th[32][1] > 2.0 * clean[1]);
   assert_true(fabs(th[32][0] / clean[0] - 1.0) < 0.25);
   assert_true(fabs(th[32][2] / clean[2] - 1.0) < 0.25);
+  sensor_lag_tracked("open loop");
 }
 
 /* The same under the PFC loop (configs/reactor_batches_pfc.cfg: the valve is the controller's,
@@ -206,16 +307,39 @@ static void test_forty_batches_under_the_pfc_loop(void **state) {
     if (!(dist[b] > 7.5)) fail_msg("batch %d: distance %.2f, not above 7.5", b, dist[b]);
   for (int b = 33; b <= 40; b++)
     if (!(dist[b] < 7.5)) fail_msg("batch %d: distance %.2f after the cleaning", b, dist[b]);
+  sensor_lag_tracked("under the loop");
+}
+
+/* The block's physical fit against scipy's (scripts/reactor_physical.py: expm, lstsq and
+ * least_squares, none of the block's code) on both batch configs: K within 1e-4 relative, the
+ * lags within 1e-4 of the reactor's lag. */
+static void test_physical_fit_against_scipy(void **state) {
+  (void)state;
+  if (system("/usr/bin/python3 -c 'import numpy, scipy' 2> /dev/null") != 0) {
+    print_message("no numpy/scipy: the cross-check is skipped\n");
+    return;
+  }
+  const char *configs[] = {"configs/reactor_batches.cfg", "configs/reactor_batches_pfc.cfg"};
+  for (int i = 0; i < 2; i++) {
+    char cmd[512];
+    snprintf(cmd, sizeof cmd,
+             "scripts/reactor_physical.py --fdi %s/fdi --config %s --check 1e-4 > /dev/null",
+             build_dir(), configs[i]);
+    if (system(cmd) != 0) fail_msg("%s: the block and scipy differ (%s)", configs[i], cmd);
+  }
 }
 
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_recovers_k_t1_t2_exactly),
+      cmocka_unit_test(test_matrix_exponential),
+      cmocka_unit_test(test_physical_parameters_exactly),
       cmocka_unit_test(test_moving_window),
       cmocka_unit_test(test_distance_is_the_formula),
       cmocka_unit_test(test_statuses_are_named),
       cmocka_unit_test(test_forty_batches),
       cmocka_unit_test(test_forty_batches_under_the_pfc_loop),
+      cmocka_unit_test(test_physical_fit_against_scipy),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -343,6 +343,7 @@ plots: $(FDI)
 	scripts/plot_vehicle.py --fdi $(FDI)
 	scripts/plot_batches.py --fdi $(FDI)
 	scripts/plot_static_limits.py --fdi $(FDI)
+	scripts/reactor_static_limits.py --fdi $(FDI)
 	scripts/plot_model_error.py --fdi $(FDI)
 
 FORMATTED := $(wildcard include/fdi/*.h blocks/*.[ch] sim/*.[ch] engine/*.[ch] live/*.[ch] src/*.[ch] \

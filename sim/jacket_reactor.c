@@ -11,12 +11,32 @@
  * and the sensor adds a third lag whose time constant drifts with the FOULING input (a
  * dimensionless deposit thickness: wire a ramp, or a step per batch). The valve saturates to
  * [0, 100] %.
+ *
+ * The closed reactor's head-space pressure is the contents' vapour pressure at the true
+ * temperature over an inert blanket (figure 5's temperature-pressure relation),
+ *
+ *   PRESSURE = p_inert + 10^(A - B / (C + T_reactor))      (Antoine: bar, degC)
+ *
+ * water's constants by default (1-100 degC: 0.4727 bar at 80 degC, the steam tables' 0.4739).
  */
 #include "fdi/plant.h"
 #include "sim_types.h"
 
 enum { X_J, X_R, X_M, N_STATES };
-enum { P_K = FDI_PLANT_N_COMMON, P_T1, P_T2, P_V0, P_TOP, P_TJOP, P_TAU, P_FOUL };
+enum {
+  P_K = FDI_PLANT_N_COMMON,
+  P_T1,
+  P_T2,
+  P_V0,
+  P_TOP,
+  P_TJOP,
+  P_TAU,
+  P_FOUL,
+  P_ANT_A,
+  P_ANT_B,
+  P_ANT_C,
+  P_INERT
+};
 
 static const fdi_param_desc params[] = {
     FDI_PLANT_COMMON_PARAMS,
@@ -37,6 +57,13 @@ static const fdi_param_desc params[] = {
                    .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .unit = "s"),
     FDI_REAL_PARAM(P_FOUL, "fouling_lag", 30.0, "extra sensor lag per unit of FOULING",
                    .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
+    /* water: log10(p / mmHg) = 8.07131 - 1730.63 / (233.426 + T), here in bar */
+    FDI_REAL_PARAM(P_ANT_A, "antoine_A", 5.19621,
+                   "Antoine A of the contents: log10(p_vap / bar) = A - B / (C + T / degC)"),
+    FDI_REAL_PARAM(P_ANT_B, "antoine_B", 1730.63, "Antoine B", .unit = "degC"),
+    FDI_REAL_PARAM(P_ANT_C, "antoine_C", 233.426, "Antoine C", .unit = "degC"),
+    FDI_REAL_PARAM(P_INERT, "p_inert", 1.0, "inert gas blanket's partial pressure",
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "bar"),
 };
 
 static const fdi_port_desc inputs[] = {
@@ -48,12 +75,15 @@ static const fdi_port_desc outputs[] = {
     {.name = "T_REACTOR", .unit = "degC", .description = "true reactor temperature"},
     {.name = "T_JACKET", .unit = "degC", .description = "jacket temperature"},
     {.name = "TAU", .unit = "s", .description = "current sensor lag"},
+    {.name = "PRESSURE",
+     .unit = "bar",
+     .description = "head-space pressure: p_inert plus the vapour pressure at T_REACTOR"},
 };
 static const char *const state_names[] = {"x_jacket", "x_reactor", "T_meas"};
 static const char *const state_units[] = {"K", "K", "degC"};
 
 typedef struct {
-  double K, T1, T2, v0, T_op, Tj_op, tau, foul;
+  double K, T1, T2, v0, T_op, Tj_op, tau, foul, A, B, C, inert;
 } reactor_data;
 
 static fdi_status reactor_setup(void *data, double *x0, double *u0, fdi_init_ctx *ctx) {
@@ -66,7 +96,13 @@ static fdi_status reactor_setup(void *data, double *x0, double *u0, fdi_init_ctx
                       .T_op = p[P_TOP].real,
                       .Tj_op = p[P_TJOP].real,
                       .tau = p[P_TAU].real,
-                      .foul = p[P_FOUL].real};
+                      .foul = p[P_FOUL].real,
+                      .A = p[P_ANT_A].real,
+                      .B = p[P_ANT_B].real,
+                      .C = p[P_ANT_C].real,
+                      .inert = p[P_INERT].real};
+  if (!(d->C + d->T_op > 0.0))
+    return fdi_param_error(ctx, P_ANT_C, "is %g; C + T_op must be > 0 (%g)", d->C, d->C + d->T_op);
   x0[X_J] = x0[X_R] = 0.0;
   x0[X_M] = d->T_op;
   u0[0] = d->v0; /* at rest at the operating point; FOULING defaults to 0 (clean) */
@@ -106,6 +142,9 @@ static void reactor_output(double t, const double *x, const double *u, double *y
   y[1] = d->T_op + x[X_R];
   y[2] = d->Tj_op + x[X_J];
   y[3] = sensor_lag(d, u[1]);
+  double T = d->T_op + x[X_R];
+  /* below -C the Antoine form has no meaning: no vapour pressure */
+  y[4] = d->inert + (T + d->C > 0.0 ? pow(10.0, d->A - d->B / (d->C + T)) : 0.0);
 }
 
 static const fdi_plant_model jacket_reactor = {

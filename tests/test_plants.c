@@ -199,6 +199,15 @@ static void test_reactor_follows_the_second_order_transfer(void **state) {
   assert_true(worst < 1e-7);
   /* The fouled sensor lags: tau = 10 + 30 * 2 s, and it reads behind the true temperature. */
   assert_near(value_of(e, "r.TAU"), 70.0, 0.0);
+  /* the head-space pressure: the 1 bar blanket plus water's vapour pressure at T_REACTOR
+   * (Antoine in bar), and at the operating point the steam tables' 0.4739 bar at 80 degC */
+  double T = value_of(e, "r.T_REACTOR");
+  assert_near(value_of(e, "r.PRESSURE"), 1.0 + pow(10.0, 5.19621 - 1730.63 / (233.426 + T)), 1e-12);
+  fdi_engine_free(e);
+  e = load_ok("base_tick = 1.0;\n"
+              "blocks = ( { name = \"r\"; type = \"plant.jacket_reactor\"; p_inert = 0.0; } );\n");
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "r.PRESSURE"), 0.4739, 0.002);
   fdi_engine_free(e);
 }
 

@@ -7,6 +7,7 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "support.h"
@@ -175,12 +176,41 @@ static void test_three_tank_experiment(void **state) {
   assert_true(flo > lo && fhi < hi);
 }
 
+/* configs/reactor_static_limits.cfg, figure 5 on the reactor's temperature-pressure relation
+ * under the PFC loop: no settled normal point outside the band, at least 99 % of the settled
+ * points with the temperature sensor 1 K low outside; and scripts/reactor_static_limits.py
+ * --check: the same counts, and the swept biases' measured fractions within 0.1 of what the
+ * learnt band and the Antoine slope predict (the smallest bias the band sees, computed). */
+static void test_reactor_temperature_pressure(void **state) {
+  (void)state;
+  fdi_engine *e = load_file_ok("configs/reactor_static_limits.cfg", NULL);
+  long judged[2] = {0, 0}, out[2] = {0, 0};
+  for (long k = 0; k < 30000; k++) {
+    double t = fdi_engine_time(e);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    if (t < 150000.0 || !(value_of(e, "limits.SETTLED") > 0)) continue;
+    int faulty = t >= 200000.0;
+    judged[faulty]++;
+    out[faulty] += value_of(e, "limits.OUT") > 0;
+  }
+  fdi_engine_free(e);
+  print_message("normal %ld of %ld out, faulty %ld of %ld\n", out[0], judged[0], out[1], judged[1]);
+  assert_true(judged[0] > 1000 && judged[1] > 1000);
+  assert_int_equal(out[0], 0);
+  assert_true(out[1] >= 0.99 * judged[1]);
+  char cmd[256];
+  snprintf(cmd, sizeof cmd, "scripts/reactor_static_limits.py --fdi %s/fdi --check > /dev/null",
+           build_dir());
+  if (system(cmd) != 0) fail_msg("%s failed", cmd);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_band_is_the_closed_form),
       cmocka_unit_test(test_settling_and_missing_curves),
       cmocka_unit_test(test_settling_window_equals_the_plain_scan),
       cmocka_unit_test(test_three_tank_experiment),
+      cmocka_unit_test(test_reactor_temperature_pressure),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -27,7 +27,10 @@
  * h2, the setpoint extrapolated along its last change, SP(k + h) = SP(k) + h r:
  *   S_hj mu0 + R_hj mu1 = (1 - beta^hj) eps + hj r + ym(k) - c Ad^hj x(k) - ff_j,   j = 1, 2
  * (R_h the model's response to a unit ramp); MV(k) = mv0 + mu0. With it a ramping setpoint is
- * followed without a lag once the reference has converged. ff is the predicted effect of the
+ * followed without a lag once the reference has converged. basis = "parabola" adds mu2 i^2 and a
+ * third point h3, the setpoint extrapolated along its last two changes (r the last, a = r - the
+ * one before): SP(k + h) = SP(k) + h (r + a / 2) + h^2 a / 2, exact for a parabola, which is then
+ * followed without a lag. ff is the predicted effect of the
  * measured disturbance DV over h (a first-order model, gain dv_gain and lag dv_tau). MV is clamped
  * to [mv_min, mv_max] and to mv_rate per second; the model is fed the clamped value, so nothing
  * winds up.
@@ -46,6 +49,7 @@
 #include <string.h>
 
 #include "builtin.h"
+#include "linalg.h"
 #include "loop_mode.h"
 
 enum {
@@ -80,7 +84,8 @@ enum {
   P_B,
   P_C,
   P_BASIS,
-  P_H2
+  P_H2,
+  P_H3
 };
 enum { I_PV, I_SP, I_CAS, I_MODE, I_MAN, I_DV, I_BKCAL };
 enum { O_OUT, O_YM, O_RES, O_SP, O_MODE, O_BKCAL };
@@ -88,7 +93,7 @@ enum { MAX_DEAD = 1 << 22 }; /* samples of dead time: 32 MB of history at most *
 
 static const char *const models[] = {"first_order", "second_order", "integrating",
                                      "transfer",    "state_space",  0};
-static const char *const bases[] = {"step", "ramp", 0};
+static const char *const bases[] = {"step", "ramp", "parabola", 0};
 enum { PFC_MAX_N = 8 }; /* states of the internal model */
 static const double one_default[1] = {1.0};
 
@@ -149,9 +154,12 @@ static const fdi_param_desc params[] = {
     FDI_MATRIX_PARAM(P_B, "B", fdi_zero_default, "state_space: B, n (its length sets n)"),
     FDI_MATRIX_PARAM(P_C, "C", fdi_zero_default, "state_space: C, n (ym = C x)"),
     FDI_ENUM_PARAM(P_BASIS, "basis", "step", bases,
-                   "MV over the horizon: step (one coincidence point, h) or ramp (step and ramp, "
-                   "coincidence points h and h2: a ramping setpoint without lag)"),
-    FDI_INT_PARAM(P_H2, "h2", 0, "second coincidence point, samples (ramp basis; 0: 2 h)",
+                   "MV over the horizon: step (one coincidence point, h), ramp (step and ramp, "
+                   "points h and h2: a ramping setpoint without lag) or parabola (step, ramp and "
+                   "parabola, points h, h2, h3: a parabolic setpoint without lag)"),
+    FDI_INT_PARAM(P_H2, "h2", 0, "second coincidence point, samples (ramp, parabola; 0: 2 h)",
+                  .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0, .max = 10000),
+    FDI_INT_PARAM(P_H3, "h3", 0, "third coincidence point, samples (parabola; 0: 3 h)",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0, .max = 10000),
 };
 
@@ -184,14 +192,15 @@ typedef struct {
   double *Ad, *bd, *c; /* n x n, n, n */
   double *Mh, Sh;      /* c Ad^h (n) and the step response at h */
   double beta_h, mv0, pv0;
-  int ramp;                        /* basis: step (0) or step and ramp (1) */
-  double *Mh2, Sh2, beta_h2, ffh2; /* the second coincidence point h2 */
-  double g[2], h1, h2;             /* mu0 = g . rhs; the two points, samples */
-  double dmu_dsp;                  /* d mu0 / d SP: the law's inverse (BKCAL_OUT) */
-  double sp_prev;                  /* the last SP used (NAN: none), for its slope */
-  double ad, kd, ffh;              /* disturbance model: lag, gain, its h-step factor */
-  double dv_lo, dv_hi;             /* DV engineering range */
-  double dv_last;                  /* the last DV fed forward (NAN before one) */
+  int nb;                            /* basis functions: 1 step, 2 and ramp, 3 and parabola */
+  double *Mhj[3];                    /* c Ad^hj for the coincidence points (Mhj[0] = Mh) */
+  double beta_hj[3], ffhj[3], hj[3]; /* beta^hj, the DV's factor, hj in samples */
+  double g[3];    /* nb > 1: mu0 = g . rhs (the first row of the basis matrix's inverse) */
+  double dmu_dsp; /* d mu0 / d SP: the law's inverse (BKCAL_OUT) */
+  double sp_prev, dsp_prev; /* the last SP used and its last change (NAN: none) */
+  double ad, kd, ffh;       /* disturbance model: lag, gain, its h-step factor */
+  double dv_lo, dv_hi;      /* DV engineering range */
+  double dv_last;           /* the last DV fed forward (NAN before one) */
   int d;
   double *x, xd, mv; /* model states (n), applied MV */
   double *x_prev;    /* the states before the last update, to redo it (BKCAL_IN) */
@@ -227,8 +236,9 @@ static double dot(const double *a, const double *b, int n) {
   return sum;
 }
 
-/* c Ad^h (a row), and the responses at h to a unit step and a unit ramp (u(i) = i) from rest. */
-static void horizon(const pfc_state *s, int h, double *row, double *step, double *ramp) {
+/* c Ad^h (a row), and the responses at h to the basis functions from rest: resp[0] a unit step,
+ * resp[1] a unit ramp (u(i) = i), resp[2] a parabola (u(i) = i^2). */
+static void horizon(const pfc_state *s, int h, double *row, double *resp) {
   int n = s->n;
   double M[PFC_MAX_N * PFC_MAX_N] = {0}, P[PFC_MAX_N * PFC_MAX_N];
   for (int i = 0; i < n; i++) M[i * n + i] = 1.0;
@@ -241,18 +251,18 @@ static void horizon(const pfc_state *s, int h, double *row, double *step, double
     row[j] = 0.0;
     for (int i = 0; i < n; i++) row[j] += s->c[i] * M[i * n + j];
   }
-  /* step: sum_{i<h} c Ad^i bd; ramp: sum_{i<h} (h - 1 - i) c Ad^i bd */
-  double v[PFC_MAX_N], t[PFC_MAX_N], sum = 0.0, rsum = 0.0;
+  /* sum_{i<h} u(h - 1 - i) c Ad^i bd for u = 1, j, j^2 */
+  double v[PFC_MAX_N], t[PFC_MAX_N], sum = 0.0, rsum = 0.0, psum = 0.0;
   memcpy(v, s->bd, sizeof(double) * (size_t)n);
   for (int i = 0; i < h; i++) {
-    double y = dot(s->c, v, n);
+    double y = dot(s->c, v, n), j = (double)(h - 1 - i);
     sum += y;
-    rsum += (double)(h - 1 - i) * y;
+    rsum += j * y;
+    psum += j * j * y;
     for (int r = 0; r < n; r++) t[r] = dot(&s->Ad[r * n], v, n);
     memcpy(v, t, sizeof(double) * (size_t)n);
   }
-  *step = sum;
-  *ramp = rsum;
+  resp[0] = sum, resp[1] = rsum, resp[2] = psum;
 }
 
 /* Model at rest at the operating point: deviations zero, MV = mv0, and the delay line. */
@@ -261,7 +271,7 @@ static void rest(pfc_state *s) {
   memset(s->x, 0, sizeof(double) * (size_t)s->n);
   s->xd = 0.0;
   s->dv_last = NAN;
-  s->sp_prev = NAN;
+  s->sp_prev = s->dsp_prev = NAN;
   for (int i = 0; i <= s->d; i++) s->hist[i] = 0.0; /* ym at rest */
   s->head = s->stepped = 0;
   fdi_loop_reset(&s->loop);
@@ -281,11 +291,12 @@ static int model_order(const fdi_param_value *p) {
   return n < 1 ? 1 : n > PFC_MAX_N ? PFC_MAX_N : n;
 }
 
-/* The memory: the dead time's ym history (d + 1), then Ad, bd, c, Mh, Mh2, x, x_prev. */
+/* The memory: the dead time's ym history (d + 1), then Ad, bd, c, Mh, x, x_prev and a row
+ * c Ad^hj for each further coincidence point of the basis. */
 static size_t pfc_extra(const fdi_param_value *p, double dt) {
   long d = dead_samples(p, dt);
-  int n = model_order(p);
-  return ((size_t)(d > MAX_DEAD ? 1 : d + 1) + (size_t)(n * n + 6 * n)) * sizeof(double);
+  int n = model_order(p), rows = 5 + (int)p[P_BASIS].integer;
+  return ((size_t)(d > MAX_DEAD ? 1 : d + 1) + (size_t)(n * n + rows * n)) * sizeof(double);
 }
 
 static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
@@ -302,14 +313,16 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
   int nmax = model_order(p);
   double *mem = ctx->extra;
   s->hist = mem, mem += s->d + 1;
-  memset(mem, 0, sizeof(double) * (size_t)(nmax * nmax + 6 * nmax));
+  int rows = 5 + (int)p[P_BASIS].integer;
+  memset(mem, 0, sizeof(double) * (size_t)(nmax * nmax + rows * nmax));
   s->Ad = mem, mem += nmax * nmax;
   s->bd = mem, mem += nmax;
   s->c = mem, mem += nmax;
   s->Mh = mem, mem += nmax;
-  s->Mh2 = mem, mem += nmax;
   s->x = mem, mem += nmax;
-  s->x_prev = mem;
+  s->x_prev = mem, mem += nmax;
+  s->Mhj[0] = s->Mh;
+  for (int j = 1; j < rows - 4; j++) s->Mhj[j] = mem, mem += nmax;
   int model = (int)p[P_MODEL].integer;
   double scale = fabs(K); /* the size of the model's response, for the check on S_h */
   if (model <= 2) {
@@ -359,8 +372,9 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
       return fdi_param_error(ctx, P_B, "B or C is zero: the model does not respond");
   }
   int h = (int)p[P_H].integer;
-  double ramp_h;
-  horizon(s, h, s->Mh, &s->Sh, &ramp_h);
+  double resp[3][3]; /* resp[j][k]: basis k's response at the coincidence point j */
+  horizon(s, h, s->Mh, resp[0]);
+  s->Sh = resp[0][0];
   if (!(fabs(s->Sh) > 1e-12 * scale))
     return fdi_param_error(ctx, P_H, "the model barely responds within h = %d samples: raise h", h);
   double cltr = p[P_CLTR].real, tau_ref = p[P_TAU_REF].real;
@@ -372,24 +386,48 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
                            "constant tau_ref");
   if (!(tau_ref > 0.0)) tau_ref = cltr / 3.0;
   s->beta_h = pow(exp(-Ts / tau_ref), h);
-  s->ramp = (int)p[P_BASIS].integer == 1;
-  if (s->ramp) {
-    /* two coincidence points: S_hj mu0 + R_hj mu1 = rhs_j; mu0 = g . rhs */
-    int h2 = p[P_H2].integer > 0 ? (int)p[P_H2].integer : 2 * h;
-    if (h2 == h)
-      return fdi_param_error(ctx, P_H2, "equals h: the ramp basis needs two coincidence points");
-    double ramp_h2;
-    horizon(s, h2, s->Mh2, &s->Sh2, &ramp_h2);
-    double det = s->Sh * ramp_h2 - s->Sh2 * ramp_h;
-    if (!(fabs(det) > 1e-9 * fabs(s->Sh * ramp_h2)))
-      return fdi_param_error(ctx, P_H2,
-                             "h = %d and h2 = %d give the step and the ramp the same shape: "
-                             "choose them further apart",
-                             h, h2);
-    s->g[0] = ramp_h2 / det, s->g[1] = -ramp_h / det;
-    s->h1 = h, s->h2 = h2;
-    s->beta_h2 = pow(exp(-Ts / tau_ref), h2);
-    s->dmu_dsp = s->g[0] * (1.0 - s->beta_h) + s->g[1] * (1.0 - s->beta_h2);
+  s->nb = (int)p[P_BASIS].integer + 1;
+  if (s->nb > 1) {
+    /* nb coincidence points: sum_k resp[j][k] mu_k = rhs_j; mu0 = g . rhs */
+    int pts[3] = {h, p[P_H2].integer > 0 ? (int)p[P_H2].integer : 2 * h,
+                  p[P_H3].integer > 0 ? (int)p[P_H3].integer : 3 * h};
+    if (pts[1] == h)
+      return fdi_param_error(ctx, P_H2, "equals h: the %s basis needs distinct coincidence points",
+                             bases[s->nb - 1]);
+    if (s->nb == 3 && (pts[2] == h || pts[2] == pts[1]))
+      return fdi_param_error(ctx, P_H3,
+                             "is %d, as h or h2: the parabola basis needs three "
+                             "distinct coincidence points",
+                             pts[2]);
+    for (int j = 1; j < s->nb; j++) horizon(s, pts[j], s->Mhj[j], resp[j]);
+    int ok;
+    if (s->nb == 2) { /* the 2 x 2 inverse's first row */
+      double det = resp[0][0] * resp[1][1] - resp[1][0] * resp[0][1];
+      ok = fabs(det) > 1e-9 * fabs(resp[0][0] * resp[1][1]);
+      if (ok) s->g[0] = resp[1][1] / det, s->g[1] = -resp[0][1] / det;
+    } else { /* G' g = e1: g is the first row of G^-1 */
+      double Gt[9], e1[3] = {1.0, 0.0, 0.0};
+      for (int j = 0; j < 3; j++)
+        for (int k = 0; k < 3; k++) Gt[k * 3 + j] = resp[j][k];
+      ok = fdi_lu_solve(Gt, e1, 3, 1) == 0;
+      double check = 0.0; /* a nearly singular G leaves g huge against the step's 1 / S_h */
+      for (int j = 0; j < 3; j++) s->g[j] = e1[j], check += fabs(e1[j]);
+      ok = ok && check * fabs(s->Sh) < 1e9;
+    }
+    if (!ok)
+      return fdi_param_error(ctx, s->nb == 2 ? P_H2 : P_H3,
+                             "the coincidence points %d, %d%s give the basis functions the same "
+                             "shape: choose them further apart",
+                             pts[0], pts[1], s->nb == 3 ? " and h3" : "");
+    s->dmu_dsp = 0.0;
+    for (int j = 0; j < s->nb; j++) {
+      s->hj[j] = pts[j];
+      s->beta_hj[j] = pow(exp(-Ts / tau_ref), pts[j]);
+      /* through eps only: the setpoint's extrapolated change is held, so that at rest on a
+       * limit BKCAL_OUT is the PV the loop can hold, as with the step basis (a master reading
+       * a setpoint jump as a ramp would see its slave nearly keep up) */
+      s->dmu_dsp += s->g[j] * (1.0 - s->beta_hj[j]);
+    }
   }
   if (!(p[P_MV_MAX].real > p[P_MV_MIN].real))
     return fdi_param_error(ctx, P_MV_MAX, "mv_max must exceed mv_min");
@@ -407,7 +445,7 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
   s->ad = exp(-Ts / p[P_DV_TAU].real);
   s->kd = p[P_DV_GAIN].real;
   s->ffh = 1.0 - pow(s->ad, h);
-  if (s->ramp) s->ffh2 = 1.0 - pow(s->ad, s->h2);
+  for (int j = 0; j < s->nb && s->nb > 1; j++) s->ffhj[j] = 1.0 - pow(s->ad, s->hj[j]);
   rest(s);
   ctx->out[O_OUT][0] = (fdi_signal){.v = s->mv, .q = FDI_GOOD};
   return FDI_OK;
@@ -424,12 +462,21 @@ static int dv_ok(const pfc_state *s, const fdi_signal *dv) {
   return fabs(s->kd * dv->v - s->xd) / fabs(s->Sh) <= FDI_LOOP_PLAUSIBLE_SPANS * span;
 }
 
-/* The ramp basis's mu0 (MV - mv0): the two coincidence points' equations solved (g, at init). */
-static double pfc_ramp_mu0(const pfc_state *s, double sp, double cv, double slope, double ym,
-                           double free, double ff, double free2, double ff2) {
-  double r1 = (1.0 - s->beta_h) * (sp - cv) + s->h1 * slope + ym - free - ff;
-  double r2 = (1.0 - s->beta_h2) * (sp - cv) + s->h2 * slope + ym - free2 - ff2;
-  return s->g[0] * r1 + s->g[1] * r2;
+/* The polynomial basis's prediction terms at the coincidence points, and its mu0 (MV - mv0):
+ * their equations solved (g, at init). The setpoint's change over hj extrapolated from its last
+ * change r (ramp) and its last two (parabola: a = r - r_prev). */
+typedef struct {
+  double free[3], ff[3], r, a;
+} pfc_terms;
+
+static double pfc_poly_mu0(const pfc_state *s, const pfc_terms *t, double sp, double cv,
+                           double ym) {
+  double mu0 = 0.0;
+  for (int j = 0; j < s->nb; j++) {
+    double h = s->hj[j], inc = s->nb == 2 ? h * t->r : h * (t->r + 0.5 * t->a) + 0.5 * h * h * t->a;
+    mu0 += s->g[j] * ((1.0 - s->beta_hj[j]) * (sp - cv) + inc + ym - t->free[j] - t->ff[j]);
+  }
+  return mu0;
 }
 
 static void pfc_step(void *state, const fdi_io *io) {
@@ -461,16 +508,19 @@ static void pfc_step(void *state, const fdi_io *io) {
                              io->in_connected[I_CAS] ? &io->in[I_CAS][0] : NULL, bkcal, pv, pv_ok);
   /* The prediction terms, whenever the PV allows them: the law in AUTO and CAS, its inverse
    * (BKCAL_OUT) in every mode. */
-  double cv = 0.0, free = 0.0, ff = 0.0, free2 = 0.0, ff2 = 0.0, slope = 0.0;
+  double cv = 0.0, free = 0.0, ff = 0.0;
+  pfc_terms t;
+  memset(&t, 0, sizeof t);
   if (pv_ok) {
     cv = pv->v + ym_now - ym_delayed; /* dead-time correction (deviations cancel) */
     free = dot(s->Mh, s->x, s->n);
     if (have_dv && s->kd != 0.0) ff = s->ffh * (s->kd * dv - s->xd);
-    if (s->ramp) {
-      free2 = dot(s->Mh2, s->x, s->n);
-      if (have_dv && s->kd != 0.0) ff2 = s->ffh2 * (s->kd * dv - s->xd);
-      if (isfinite(s->sp_prev)) slope = sp - s->sp_prev; /* per sample */
+    for (int j = 0; j < s->nb && s->nb > 1; j++) {
+      t.free[j] = dot(s->Mhj[j], s->x, s->n);
+      if (have_dv && s->kd != 0.0) t.ff[j] = s->ffhj[j] * (s->kd * dv - s->xd);
     }
+    if (s->nb > 1 && isfinite(s->sp_prev)) t.r = sp - s->sp_prev; /* per sample */
+    if (s->nb > 2 && isfinite(s->dsp_prev)) t.a = t.r - s->dsp_prev;
   }
   uint8_t q = FDI_GOOD;
   double mv = s->mv;
@@ -486,8 +536,8 @@ static void pfc_step(void *state, const fdi_io *io) {
   } else if (!pv_ok) {
     q = FDI_UNCERTAIN; /* hold: no MV from a bad measurement */
   } else {
-    double raw = s->ramp ? s->mv0 + pfc_ramp_mu0(s, sp, cv, slope, ym_now, free, ff, free2, ff2)
-                         : s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh,
+    double raw = s->nb > 1 ? s->mv0 + pfc_poly_mu0(s, &t, sp, cv, ym_now)
+                           : s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh,
            span = l->out_max - l->out_min;
     if (fabs(raw - fdi_loop_clamp(l, raw)) <= FDI_LOOP_PLAUSIBLE_SPANS * span) {
       mv = fdi_loop_limit(l, s->mv, raw);
@@ -514,11 +564,9 @@ static void pfc_step(void *state, const fdi_io *io) {
   uint8_t qb = fdi_loop_bkcal_quality(l);
   if (pv_ok && unlimited)
     fdi_set(&io->out[O_BKCAL][0], sp, qb);
-  else if (pv_ok && s->ramp) /* mu0 is linear in SP: move SP by what the MV lacks */
+  else if (pv_ok && s->nb > 1) /* mu0 is linear in SP: move SP by what the MV lacks */
     fdi_set(&io->out[O_BKCAL][0],
-            sp + (mv - s->mv0 - pfc_ramp_mu0(s, sp, cv, slope, ym_now, free, ff, free2, ff2)) /
-                     s->dmu_dsp,
-            qb);
+            sp + (mv - s->mv0 - pfc_poly_mu0(s, &t, sp, cv, ym_now)) / s->dmu_dsp, qb);
   else if (pv_ok)
     fdi_set(&io->out[O_BKCAL][0],
             cv + (s->Sh * (mv - s->mv0) - ym_now + free + ff) / (1.0 - s->beta_h), qb);
@@ -532,7 +580,10 @@ static void pfc_step(void *state, const fdi_io *io) {
     memcpy(s->x_prev, s->x, sizeof(double) * (size_t)s->n);
     memcpy(s->x, xn, sizeof(double) * (size_t)s->n);
   }
-  if (pv_ok) s->sp_prev = sp;
+  if (pv_ok) {
+    s->dsp_prev = isfinite(s->sp_prev) ? sp - s->sp_prev : NAN;
+    s->sp_prev = sp;
+  }
   if (have_dv) s->xd = s->ad * s->xd + (1.0 - s->ad) * s->kd * dv;
   /* Delay line: hist[head] is ym(k - d) at the next scan. */
   s->hist[s->head] = dot(s->c, s->x, s->n);

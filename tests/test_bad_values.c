@@ -63,6 +63,7 @@ static const struct {
             " h = 3; basis = \"ramp\"; h2 = 7;"},
     {"pfc", "model = \"state_space\"; A = [0.8, 0.1, 0.0, 0.9]; B = [0.5, 0.2];"
             " C = [0.0, 1.0]; cltr = 10.0; h = 2;"},
+    {"pfc", "K = 1.0; T1 = 5.0; cltr = 10.0; h = 2; basis = \"parabola\"; h2 = 5; h3 = 9;"},
 };
 
 /* The variant-th parameter set of a type: its entries in known[], else the generic fill (one

@@ -409,6 +409,25 @@ static void test_bkcal_out_is_the_setpoint_the_applied_output_answers(void **sta
   fdi_engine_free(e);
 }
 
+/* ... and with the ramp and parabola bases: at rest on the limit, the same PV the loop can hold
+ * (the law solved for SP with the setpoint's extrapolated change held; the bases' first row of
+ * the inverse sums the step responses to 1, so the free response cancels the applied MV). */
+static void test_bkcal_out_of_the_polynomial_bases(void **state) {
+  (void)state;
+  static const char *const bases[2] = {"basis = \"ramp\"; h2 = 5;",
+                                       "basis = \"parabola\"; h2 = 5; h3 = 9;"};
+  for (int b = 0; b < 2; b++) {
+    char params[256];
+    snprintf(params, sizeof params,
+             "K = 2.0; T1 = 10.0; cltr = 15.0; h = 2; mv_min = -100.0; mv_max = 0.3; %s", bases[b]);
+    fdi_engine *e = loop(params, "K = 2.0; T = 10.0;", "", ", \"c.OUT -> p.U\"");
+    for (int k = 0; k < 400; k++) fdi_engine_tick(e);
+    assert_near(value_of(e, "c.OUT"), 0.3, 0.0);
+    assert_near(value_of(e, "c.BKCAL_OUT"), 0.6, 1e-6);
+    fdi_engine_free(e);
+  }
+}
+
 /* A cascade: a slow outer loop (K 2, T 60 s, 10 s dead time) sets the setpoint of a fast inner
  * one (K 0.5, T 20 s) whose valve stops at 120. A setpoint step of 100 drives the valve onto
  * its stop; without back-calculation the master's model assumes the inner loop followed and the
@@ -619,9 +638,9 @@ static void test_long_dead_time_is_sized_from_the_period(void **state) {
   print_message("pfc instance: %zu bytes without dead time, %zu with 3000 samples\n", without,
                 with);
   assert_int_equal(with - without, (size_t)d * sizeof(double));
-  /* about 2.9 kB, most of it 31 parameter values of 48 bytes (24 before the transfer-function
-   * and state-space models and the ramp basis: 2.1 kB); the model's arrays are sized by its
-   * order, 16 doubles for these two states */
+  /* about 3 kB, most of it 32 parameter values of 48 bytes (24 before the transfer-function
+   * and state-space models and the polynomial basis: 2.1 kB); the model's arrays are sized by
+   * its order and the basis, 16 doubles for these two states and the step basis */
   assert_true(without < 3072);
 
   /* Beyond the history's bound the load fails and names the parameter. */
@@ -834,6 +853,52 @@ static void test_ramp_basis_follows_a_ramp_setpoint_without_lag(void **state) {
   assert_true(fabs(lag[1]) < 1e-6); /* none */
 }
 
+/* The parabola basis (step, ramp and parabola, coincidence points h, h2, h3) on a parabolic
+ * setpoint SP = 0.0005 (t - 5)^2 (0.001/s^2), the matched first-order plant: the step basis's
+ * lag grows with the setpoint's slope (about tau_ref times it), the ramp basis's settles to a
+ * constant (the extrapolation misses the curvature by the same amount every scan), the parabola
+ * basis's goes to zero. */
+static void test_parabola_basis_follows_a_parabolic_setpoint_without_lag(void **state) {
+  (void)state;
+  static const char *const bases[3] = {"", "basis = \"ramp\"; h2 = 8;",
+                                       "basis = \"parabola\"; h2 = 8; h3 = 14;"};
+  double lag[3][2];
+  for (int b = 0; b < 3; b++) {
+    char cfg[2048];
+    snprintf(cfg, sizeof cfg,
+             "base_tick = 0.5;\n"
+             "blocks = ( { name = \"r\"; type = \"source.ramp\"; t0 = 5.0; slope = 1.0; },\n"
+             "  { name = \"sq\"; type = \"product\"; },\n"
+             "  { name = \"sp\"; type = \"gain\"; k = 0.0005; },\n"
+             "  { name = \"c\"; type = \"pfc\"; K = 2.0; T1 = 10.0; cltr = 15.0; h = 3; %s "
+             "mv_min = -100.0; mv_max = 100.0; },\n"
+             "  { name = \"p\"; type = \"plant.first_order\"; rtol = 1e-11; atol = 1e-13; "
+             "K = 2.0; T = 10.0; } );\n"
+             "connections = [ \"r.OUT -> sq.IN[0]\", \"r.OUT -> sq.IN[1]\", \"sq.OUT -> sp.IN\","
+             " \"sp.OUT -> c.SP\", \"p.Y -> c.PV\", \"c.OUT -> p.U\" ];\n",
+             bases[b]);
+    fdi_engine *e = load_ok(cfg);
+    for (int k = 0; k < 600; k++) {
+      fdi_engine_tick(e);
+      if (k == 399 || k == 599) /* 200 and 300 s */
+        lag[b][k == 599] = value_of(e, "c.SP_USED") - value_of(e, "p.Y");
+    }
+    fdi_engine_free(e);
+  }
+  print_message("parabolic setpoint, lag at 200 s and 300 s: step %.4g, %.4g; ramp %.4g, %.4g;"
+                " parabola %.3g, %.3g\n",
+                lag[0][0], lag[0][1], lag[1][0], lag[1][1], lag[2][0], lag[2][1]);
+  /* the step basis: the lag grows with the slope 0.001 (t - 5), by about tau_ref = 5 s times
+   * its growth of 0.1 from 200 to 300 s (measured 5.5 s) */
+  double per_slope = (lag[0][1] - lag[0][0]) / 0.1;
+  assert_true(per_slope > 4.0 && per_slope < 6.5);
+  /* the ramp basis: a constant lag, smaller */
+  assert_true(lag[1][1] > 1e-3 && lag[1][1] < lag[0][1] / 10);
+  assert_near(lag[1][1], lag[1][0], 1e-7);
+  /* the parabola basis: none */
+  assert_true(fabs(lag[2][0]) < 1e-6 && fabs(lag[2][1]) < 1e-6);
+}
+
 static void test_general_models_refuse_bad_parameters_by_name(void **state) {
   (void)state;
   static const char *const bad[][2] = {
@@ -845,6 +910,7 @@ static void test_general_models_refuse_bad_parameters_by_name(void **state) {
       {"model = \"state_space\"; A = [0.5, 0.0, 0.0, 0.5]; B = [1.0, 0.0]; C = [1.0];",
        "'C': has 1 elements"},
       {"K = 2.0; T1 = 10.0; basis = \"ramp\"; h2 = 2;", "'h2': equals h"},
+      {"K = 2.0; T1 = 10.0; basis = \"parabola\"; h2 = 5; h3 = 5;", "'h3': is 5, as h or h2"},
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     char cfg[1024];
@@ -874,6 +940,7 @@ int main(void) {
       cmocka_unit_test(test_cas_uses_the_remote_setpoint_and_sheds_when_it_is_bad),
       cmocka_unit_test(test_measured_disturbance_feedforward_cancels_it),
       cmocka_unit_test(test_bkcal_out_is_the_setpoint_the_applied_output_answers),
+      cmocka_unit_test(test_bkcal_out_of_the_polynomial_bases),
       cmocka_unit_test(test_cascade_back_calculation_stops_the_master_winding_up),
       cmocka_unit_test(test_cascade_master_tracks_a_slave_in_manual),
       cmocka_unit_test(test_reactor_cascade_rejects_a_jacket_disturbance),
@@ -882,6 +949,7 @@ int main(void) {
       cmocka_unit_test(test_richalet_worked_example_is_reproduced),
       cmocka_unit_test(test_transfer_and_state_space_models),
       cmocka_unit_test(test_ramp_basis_follows_a_ramp_setpoint_without_lag),
+      cmocka_unit_test(test_parabola_basis_follows_a_parabolic_setpoint_without_lag),
       cmocka_unit_test(test_general_models_refuse_bad_parameters_by_name),
   };
   return cmocka_run_group_tests_name("pfc", tests, NULL, NULL);

@@ -526,6 +526,41 @@ static void bench_kalman(int with_overhead) {
   }
 }
 
+/* Seed 003's estimator and controller: param_estimate with and without the physical fit,
+ * pfc with the step, ramp and parabola bases. */
+static void bench_seed003(void) {
+  /* param_estimate in moving mode, 300 samples fitted by output error every 300 scans: the
+   * figure is the mean per scan (collecting, plus a fit's cost spread over its 300 scans) */
+  bench_block("block.param_estimate(300)",
+              "{ name = \"g\"; type = \"lag\"; K = -0.5; T = 20.0; }, "
+              "{ name = \"b\"; type = \"param_estimate\"; mode = \"moving\"; window = 300; "
+              "every = 300; }",
+              "\"src.OUT -> g.IN\", \"src.OUT -> b.U\", \"g.OUT -> b.Y\"");
+  /* the same with the physical third-order fit beside it (known_lag): two fits a window */
+  bench_block("block.param_estimate(300,phys)",
+              "{ name = \"g\"; type = \"lag\"; K = -0.5; T = 20.0; }, "
+              "{ name = \"b\"; type = \"param_estimate\"; mode = \"moving\"; window = 300; "
+              "every = 300; known_lag = 5.0; }",
+              "\"src.OUT -> g.IN\", \"src.OUT -> b.U\", \"g.OUT -> b.Y\"");
+  bench_block("block.pfc(2nd order,d=3000)",
+              "{ name = \"b\"; type = \"pfc\"; model = \"second_order\"; K = 2.0; T1 = 10.0; "
+              "T2 = 30.0; dead_time = 300.0; cltr = 60.0; h = 10; mv_min = -1e3; mv_max = 1e3; "
+              "mv_rate = 5.0; sp = 1.0; }",
+              "\"src.OUT -> b.PV\"");
+  /* a fourth-order transfer-function model with the step-and-ramp basis (two coincidence points) */
+  bench_block("block.pfc(tf n4,ramp)",
+              "{ name = \"b\"; type = \"pfc\"; model = \"transfer\"; num = [0.02, 0.03, 0.01]; "
+              "den = [1.0, -2.2, 1.8, -0.65, 0.09]; cltr = 60.0; h = 10; basis = \"ramp\"; "
+              "mv_min = -1e3; mv_max = 1e3; sp = 1.0; }",
+              "\"src.OUT -> b.PV\"");
+  /* the same model with the parabola basis (three coincidence points) */
+  bench_block("block.pfc(tf n4,parabola)",
+              "{ name = \"b\"; type = \"pfc\"; model = \"transfer\"; num = [0.02, 0.03, 0.01]; "
+              "den = [1.0, -2.2, 1.8, -0.65, 0.09]; cltr = 60.0; h = 10; basis = \"parabola\"; "
+              "mv_min = -1e3; mv_max = 1e3; sp = 1.0; }",
+              "\"src.OUT -> b.PV\"");
+}
+
 int main(int argc, char **argv) {
   if (argc > 1) { /* one group of figures: `build/bench/bench lcm` */
     if (strcmp(argv[1], "lcm") == 0) {
@@ -545,7 +580,13 @@ int main(int argc, char **argv) {
       bench_auth();
       return 0;
     }
-    fprintf(stderr, "usage: bench [lcm | auth | kalman]  (no argument: every figure)\n");
+    if (strcmp(argv[1], "seed003") == 0) {
+      bench_block("scan.overhead", "", "");
+      bench_seed003();
+      return 0;
+    }
+    fprintf(stderr,
+            "usage: bench [lcm | auth | kalman | glr | seed003]  (no argument: every figure)\n");
     return 2;
   }
   bench_auth();
@@ -593,13 +634,7 @@ int main(int argc, char **argv) {
   bench_ts();
   bench_frm();
   bench_glr();
-  /* param_estimate in moving mode, 300 samples fitted by output error every 300 scans: the
-   * figure is the mean per scan (collecting, plus a fit's cost spread over its 300 scans) */
-  bench_block("block.param_estimate(300)",
-              "{ name = \"g\"; type = \"lag\"; K = -0.5; T = 20.0; }, "
-              "{ name = \"b\"; type = \"param_estimate\"; mode = \"moving\"; window = 300; "
-              "every = 300; }",
-              "\"src.OUT -> g.IN\", \"src.OUT -> b.U\", \"g.OUT -> b.Y\"");
+  bench_seed003();
   /* static_limits judging every sample against learnt curves (5 bins), with a 2 s settling
    * window (20 samples of X and one S) checked per scan */
   bench_block("block.static_limits(5,20)",
@@ -652,17 +687,6 @@ int main(int argc, char **argv) {
               "\"src.OUT -> g.IN\", \"src.OUT -> b.IN[0]\", \"g.OUT -> b.IN[1]\", "
               "\"src.OUT -> b.IN[2]\"");
   bench_block("block.ton", "{ name = \"b\"; type = \"ton\"; PT = 0.5; }", "\"src.OUT -> b.IN\"");
-  bench_block("block.pfc(2nd order,d=3000)",
-              "{ name = \"b\"; type = \"pfc\"; model = \"second_order\"; K = 2.0; T1 = 10.0; "
-              "T2 = 30.0; dead_time = 300.0; cltr = 60.0; h = 10; mv_min = -1e3; mv_max = 1e3; "
-              "mv_rate = 5.0; sp = 1.0; }",
-              "\"src.OUT -> b.PV\"");
-  /* a fourth-order transfer-function model with the step-and-ramp basis (two coincidence points) */
-  bench_block("block.pfc(tf n4,ramp)",
-              "{ name = \"b\"; type = \"pfc\"; model = \"transfer\"; num = [0.02, 0.03, 0.01]; "
-              "den = [1.0, -2.2, 1.8, -0.65, 0.09]; cltr = 60.0; h = 10; basis = \"ramp\"; "
-              "mv_min = -1e3; mv_max = 1e3; sp = 1.0; }",
-              "\"src.OUT -> b.PV\"");
 
   /* A plant alone, its inputs constant (CVODE continues without restarts), and with inputs
    * that change every sample (a restart per sample, the closed-loop case). */

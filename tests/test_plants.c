@@ -205,7 +205,9 @@ static void test_reactor_follows_the_second_order_transfer(void **state) {
   assert_near(value_of(e, "r.PRESSURE"), 1.0 + pow(10.0, 5.19621 - 1730.63 / (233.426 + T)), 1e-12);
   fdi_engine_free(e);
   e = load_ok("base_tick = 1.0;\n"
-              "blocks = ( { name = \"r\"; type = \"plant.jacket_reactor\"; p_inert = 0.0; } );\n");
+              "blocks = ( { name = \"v\"; type = \"constant\"; value = 40.0; },\n"
+              "  { name = \"r\"; type = \"plant.jacket_reactor\"; p_inert = 0.0; } );\n"
+              "connections = [ \"v.OUT -> r.VALVE\" ];\n");
   assert_int_equal(fdi_engine_tick(e), FDI_OK);
   assert_near(value_of(e, "r.PRESSURE"), 0.4739, 0.002);
   fdi_engine_free(e);

@@ -686,6 +686,11 @@ int main(int argc, char **argv) {
               "{ name = \"b\"; type = \"select\"; n = 3; }",
               "\"src.OUT -> g.IN\", \"src.OUT -> b.IN[0]\", \"g.OUT -> b.IN[1]\", "
               "\"src.OUT -> b.IN[2]\"");
+  /* calc: a 10-operation expression with a conditional and a function, run by its stack machine */
+  bench_block("block.calc(10 ops)",
+              "{ name = \"b\"; type = \"calc\"; n = 2; "
+              "expr = \"A > 0 ? (A - 32) / 1.8 + max(B, 0.5) : -A^2 + 1\"; }",
+              "\"src.OUT -> b.IN[0]\", \"src.OUT -> b.IN[1]\"");
   bench_block("block.ton", "{ name = \"b\"; type = \"ton\"; PT = 0.5; }", "\"src.OUT -> b.IN\"");
 
   /* A plant alone, its inputs constant (CVODE continues without restarts), and with inputs

@@ -26,6 +26,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     &fdi_type_max,
     &fdi_type_div,
     &fdi_type_sqrt,
+    &fdi_type_calc,
     /* sources */
     &fdi_type_source_step,
     &fdi_type_source_ramp,

@@ -45,6 +45,7 @@ extern const fdi_block_type fdi_type_min;
 extern const fdi_block_type fdi_type_max;
 extern const fdi_block_type fdi_type_div;
 extern const fdi_block_type fdi_type_sqrt;
+extern const fdi_block_type fdi_type_calc;
 extern const fdi_block_type fdi_type_parity;
 extern const fdi_block_type fdi_type_kalman;
 extern const fdi_block_type fdi_type_uio;

@@ -21,6 +21,8 @@ static const struct {
     {"parity_space", "states = 1; inputs = 1; outputs = 2; s = 1; residuals = 3; A = [0.9]; "
                      "B = [0.1]; C = [1.0, 1.0];"},
     {"signature", "faults = 1; symptoms = 1; matrix = [1.0];"},
+    {"calc", "n = 3; expr = \"A > 0 ? B * 2 : sqrt(C) + min(A, B, C)\";"},
+    {"calc", "expr = \"A && 1 || ln(A) ^ 2 / A\";"},
     {"ts", "inputs = 1; order = 1; rules = 2; centers = [0.0, 0.0, 1.0, 1.0];"
            " sigmas = [1.0, 1.0, 2.0, 2.0]; theta = [0.5, 0.2, 0.1, 0.3, 0.1, 0.0];"},
     {"ts", "inputs = 1; order = 2; rules = 2; membership = \"inverse_distance\";"

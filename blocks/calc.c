@@ -362,7 +362,8 @@ static void calc_step(void *state, const fdi_io *io) {
   const fdi_signal *in = io->in[0];
   for (int pc = 0; pc < s->len && ok; pc++) {
     const calc_insn *c = &s->prog[pc];
-    calc_value *a = top >= 1 ? &st[top - 1] : NULL, *b = &st[top];
+    /* the top two (an instruction that pops has them: the parser counted) */
+    calc_value *a = top >= 1 ? &st[top - 1] : st, *b = top >= 0 ? &st[top] : st;
     double r = 0.0;
     switch (c->op) {
     case OP_CONST: st[++top] = (calc_value){c->k, FDI_GOOD}; continue;

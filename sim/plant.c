@@ -385,6 +385,81 @@ void fdi_plant_update(void *state, const fdi_io *io) {
   p->t = t1;
 }
 
+/* ---- Snapshots ------------------------------------------------------------------------------ */
+
+/* What a snapshot needs beyond the engine's memory: the state vector, the inputs and their dead
+ * time's history, the time, and the solver's counters. The integrator's own history (BDF order,
+ * step) is not portable: a snapshot is a restart point, in the run that saves as in the one
+ * restored, so the two carry on identically (in closed loop the integrator restarts at every
+ * sample anyway). */
+typedef struct {
+  double t, h_last;
+  int32_t hist_head, failed, in_q, pad;
+  int64_t restarts, root_events;
+  fdi_plant_stats total;
+} plant_snap;
+
+static size_t snap_doubles(const fdi_plant *p) {
+  return (size_t)p->n + 2 * (size_t)p->nu + (size_t)p->nu * (size_t)p->hist_len;
+}
+
+static size_t plant_snap_size(const void *state) {
+  const fdi_plant *p = ((const fdi_plant_handle *)state)->p;
+  return sizeof(plant_snap) + snap_doubles(p) * sizeof(double);
+}
+
+static void plant_snap_save(void *state, void *buf) {
+  fdi_plant *p = ((fdi_plant_handle *)state)->p;
+  plant_snap h = {.t = p->t,
+                  .h_last = p->h_last,
+                  .hist_head = p->hist_head,
+                  .failed = p->failed,
+                  .in_q = p->in_q,
+                  .restarts = p->restarts,
+                  .root_events = p->root_events,
+                  .total = p->total};
+  unsigned char *c = buf;
+  memcpy(c, &h, sizeof h);
+  double *d = (double *)(void *)(c + sizeof h);
+  memcpy(d, N_VGetArrayPointer(p->xv), (size_t)p->n * sizeof(double)), d += p->n;
+  memcpy(d, p->u, (size_t)p->nu * sizeof(double)), d += p->nu;
+  memcpy(d, p->cmd, (size_t)p->nu * sizeof(double)), d += p->nu;
+  memcpy(d, p->hist, (size_t)(p->nu * p->hist_len) * sizeof(double));
+  p->need_reinit = 1; /* the restart point */
+}
+
+static fdi_status plant_snap_restore(void *state, const void *buf, size_t len, char *err,
+                                     size_t err_len) {
+  fdi_plant *p = ((fdi_plant_handle *)state)->p;
+  if (len != plant_snap_size(state)) {
+    snprintf(err, err_len,
+             "a plant's snapshot of %zu bytes where this model (%d states, %d inputs, %d samples "
+             "of dead time) takes %zu",
+             len, p->n, p->nu, p->delay_samples, plant_snap_size(state));
+    return FDI_ERR_CONFIG;
+  }
+  plant_snap h;
+  memcpy(&h, buf, sizeof h);
+  const double *d = (const double *)(const void *)((const unsigned char *)buf + sizeof h);
+  for (size_t i = 0; i < snap_doubles(p); i++)
+    if (!isfinite(d[i])) {
+      snprintf(err, err_len, "a plant's snapshot with a value that is not finite");
+      return FDI_ERR_CONFIG;
+    }
+  p->t = h.t, p->h_last = h.h_last, p->hist_head = h.hist_head, p->failed = h.failed;
+  p->in_q = (uint8_t)h.in_q, p->restarts = h.restarts, p->root_events = h.root_events;
+  p->total = h.total;
+  memcpy(N_VGetArrayPointer(p->xv), d, (size_t)p->n * sizeof(double)), d += p->n;
+  memcpy(p->u, d, (size_t)p->nu * sizeof(double)), d += p->nu;
+  memcpy(p->cmd, d, (size_t)p->nu * sizeof(double)), d += p->nu;
+  memcpy(p->hist, d, (size_t)(p->nu * p->hist_len) * sizeof(double));
+  p->need_reinit = 1;
+  return FDI_OK;
+}
+
+const fdi_snapshot_ops fdi_plant_snapshot = {
+    .size = plant_snap_size, .save = plant_snap_save, .restore = plant_snap_restore};
+
 /* ---- Analysis ------------------------------------------------------------------------------- */
 
 const fdi_plant_model *fdi_plant_model_of(const void *state) {

@@ -5,6 +5,7 @@
  * 3 an invalid config or plugin.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <errno.h>
 #include <signal.h>
 #include <unistd.h>
 #include <inttypes.h>
@@ -296,8 +297,8 @@ static fdi_exit cmd_check(int argc, char **argv) {
 typedef struct {
   uint64_t ticks, seed;
   int have_ticks, have_seed, quality, stats, verbose;
-  double speed, onset;
-  const char *output;
+  double speed, onset, snapshot_at, snapshot_every;
+  const char *output, *snapshot, *restore;
   cli_list sets;
 } sim_opts;
 
@@ -326,6 +327,17 @@ static const cli_option sim_options[] = {
             "a fault starts at S s: the alarm summary gives the delay after it\n"
             "and counts the alarms before it as false",
             .wants = "a time in seconds"),
+    CLI_OPT("snapshot", 0, CLI_STRING, sim_opts, snapshot, "FILE",
+            "write the run's state to FILE at the end (or as the next two say),\n"
+            "replacing it whole: a warm restart's starting point"),
+    CLI_OPT("snapshot-at", 0, CLI_REAL, sim_opts, snapshot_at, "S",
+            "with --snapshot: once, when the run reaches S s", .wants = "a time in seconds"),
+    CLI_OPT("snapshot-every", 0, CLI_REAL, sim_opts, snapshot_every, "S",
+            "with --snapshot: every S s of run time", .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
+            .wants = "a positive time in seconds"),
+    CLI_OPT("restore", 0, CLI_STRING, sim_opts, restore, "FILE",
+            "carry on from a snapshot of the same config: the run resumes at its\n"
+            "time, up to the same end (--ticks counts from the snapshot)"),
 };
 
 static const cli_spec sim_spec = {
@@ -346,8 +358,34 @@ static const cli_spec sim_spec = {
 static fdi_exit run_sim(void *opts, char **args, int n_args);
 
 static fdi_exit cmd_sim(int argc, char **argv) {
-  sim_opts o = {.onset = NAN};
+  sim_opts o = {.onset = NAN, .snapshot_at = NAN, .snapshot_every = NAN};
   return cli_main(&sim_spec, argc, argv, &o, run_sim);
+}
+
+/* The run's state to path, whole or not at all: written beside it, then renamed over it. */
+static int write_snapshot(fdi_engine *e, const char *path) {
+  char tmp[4096], err[FDI_ERR_LEN];
+  snprintf(tmp, sizeof tmp, "%s.part", path);
+  FILE *f = fopen(tmp, "wb");
+  if (!f) {
+    fprintf(stderr, "fdi sim: %s: %s\n", tmp, strerror(errno));
+    return -1;
+  }
+  fdi_status st = fdi_engine_snapshot(e, f, err, sizeof err);
+  if (fclose(f) != 0 && st == FDI_OK) {
+    snprintf(err, sizeof err, "%s", strerror(errno));
+    st = FDI_ERR_IO;
+  }
+  if (st == FDI_OK && rename(tmp, path) != 0) {
+    snprintf(err, sizeof err, "cannot rename the .part file over it: %s", strerror(errno));
+    st = FDI_ERR_IO;
+  }
+  if (st != FDI_OK) {
+    remove(tmp);
+    fprintf(stderr, "fdi sim: snapshot %s: %s\n", path, err);
+    return -1;
+  }
+  return 0;
 }
 
 static fdi_exit run_sim(void *opts, char **args, int n_args) {
@@ -420,6 +458,25 @@ static fdi_exit run_sim(void *opts, char **args, int n_args) {
     rc = FDI_EXIT_USAGE;
     goto done;
   }
+  if ((isfinite(o->snapshot_at) || isfinite(o->snapshot_every)) && !o->snapshot) {
+    fprintf(stderr, "fdi sim: --snapshot-at and --snapshot-every need --snapshot FILE\n");
+    rc = FDI_EXIT_USAGE;
+    goto done;
+  }
+  if (o->restore) {
+    FILE *f = fopen(o->restore, "rb");
+    fdi_status st = f ? fdi_engine_restore(e, f, err, sizeof err) : FDI_ERR_IO;
+    if (!f) snprintf(err, sizeof err, "%s", strerror(errno));
+    if (f) fclose(f);
+    if (st != FDI_OK) {
+      fprintf(stderr, "fdi sim: %s: %s\n", o->restore, err);
+      rc = FDI_EXIT_CONFIG;
+      goto done;
+    }
+    /* up to the same end: the config's length counts from the start */
+    uint64_t done_ticks = (uint64_t)llround(fdi_engine_time(e) / fdi_engine_base_tick(e));
+    if (!o->have_ticks) ticks = ticks > done_ticks ? ticks - done_ticks : 0;
+  }
   if (output && !(out = fdi_open_out(output))) {
     perror(output);
     rc = FDI_EXIT_RUN;
@@ -433,8 +490,19 @@ static fdi_exit run_sim(void *opts, char **args, int n_args) {
   }
   fputc('\n', out);
   watch = fdi_alarm_watch_new(e, onset);
+  double next_snapshot = isfinite(o->snapshot_at)      ? o->snapshot_at
+                         : isfinite(o->snapshot_every) ? fdi_engine_time(e) + o->snapshot_every
+                                                       : INFINITY;
   for (uint64_t k = 0; k < ticks; k++) {
     double t = fdi_engine_time(e);
+    /* between ticks, before the one at or after the time asked */
+    if (t >= next_snapshot - 1e-9 * fdi_engine_base_tick(e)) {
+      if (write_snapshot(e, o->snapshot) != 0) {
+        rc = FDI_EXIT_RUN;
+        break;
+      }
+      next_snapshot = isfinite(o->snapshot_every) ? next_snapshot + o->snapshot_every : INFINITY;
+    }
     fdi_status st = fdi_engine_run(e, 1, speed);
     if (st != FDI_OK) {
       fprintf(stderr, "fdi sim: %s\n", fdi_engine_error(e));
@@ -452,6 +520,9 @@ static fdi_exit run_sim(void *opts, char **args, int n_args) {
     }
     fputc('\n', out);
   }
+  if (rc == FDI_EXIT_OK && o->snapshot && !isfinite(o->snapshot_at) &&
+      !isfinite(o->snapshot_every) && write_snapshot(e, o->snapshot) != 0)
+    rc = FDI_EXIT_RUN;
   for (int b = 0; o->verbose && b < fdi_engine_block_count(e); b++) {
     /* the integrator's work per plant block: a cost that shows only here */
     const fdi_block_type *t = fdi_engine_block_type(e, b);

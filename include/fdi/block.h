@@ -34,8 +34,8 @@ extern "C" {
 #endif
 
 /* ABI version of this header; plugins are refused when theirs differs. 5: fdi_block_type has
- * the capability tables (alarm_board, host_input, plant). */
-#define FDI_ABI_VERSION 5u
+ * the capability tables (alarm_board, host_input, plant); 6: and snapshot. */
+#define FDI_ABI_VERSION 6u
 
 /* Status codes: success is 0, errors negative. One list gives the enum and the strings. */
 #define FDI_STATUS_LIST(X)                                                                         \
@@ -230,6 +230,18 @@ typedef struct fdi_plant_ops {
   fdi_status (*stats)(const void *state, struct fdi_plant_stats *st);
 } fdi_plant_ops;
 
+/* A block that keeps state outside the engine's memory (a plant's solver) saves and restores it
+ * for a snapshot (fdi_engine_snapshot). Everything in the block's state and extra memory is
+ * saved by the engine itself; a block without such state needs none of this. save may treat the
+ * snapshot as a restart point (a plant's integrator restarts there, in the run that saves as in
+ * the one restored); restore gets what save wrote, into a block just initialised from the same
+ * parameters, and says why it cannot take it. */
+typedef struct fdi_snapshot_ops {
+  size_t (*size)(const void *state);
+  void (*save)(void *state, void *buf);
+  fdi_status (*restore)(void *state, const void *buf, size_t len, char *err, size_t err_len);
+} fdi_snapshot_ops;
+
 typedef struct fdi_block_type {
   const char *name;    /* e.g. "lag"; plugins should prefix theirs ("acme.valve") */
   const char *summary; /* one line */
@@ -260,6 +272,7 @@ typedef struct fdi_block_type {
   const fdi_alarm_board_ops *alarm_board;
   const fdi_host_input_ops *host_input;
   const fdi_plant_ops *plant;
+  const fdi_snapshot_ops *snapshot;
 } fdi_block_type;
 
 #define FDI_COUNT(array) ((int)(sizeof(array) / sizeof((array)[0])))

@@ -125,6 +125,14 @@ FDI_API fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed)
 /* Back to the state after load: every block reset, time zero, statistics cleared. */
 FDI_API void fdi_engine_reset(fdi_engine *e);
 
+/* A warm restart (docs/engine.md, "Snapshots"): fdi_engine_snapshot writes the run's state (the
+ * tick, every block's state, memory and signals, a plant's integrator state) to f, between
+ * ticks; fdi_engine_restore reads it into an engine freshly loaded from the same config, which
+ * then carries on as the saved one would have. A snapshot of another config, of other builds of
+ * its blocks, or of another format is refused with the reason in err. */
+FDI_API fdi_status fdi_engine_snapshot(fdi_engine *e, FILE *f, char *err, size_t len);
+FDI_API fdi_status fdi_engine_restore(fdi_engine *e, FILE *f, char *err, size_t len);
+
 FDI_API double fdi_engine_time(const fdi_engine *e);      /* time of the next tick, s */
 FDI_API double fdi_engine_base_tick(const fdi_engine *e); /* s */
 FDI_API uint64_t fdi_engine_seed(const fdi_engine *e);

@@ -125,6 +125,7 @@ FDI_API void fdi_plant_destroy(void *state);
 
 /* The plant capability (fdi/block.h) every plant type has: model, data, state, input, stats. */
 FDI_API extern const fdi_plant_ops fdi_plant_capability;
+FDI_API extern const fdi_snapshot_ops fdi_plant_snapshot;
 
 /* The block state of a plant: a handle to memory the adapter allocates at init. */
 typedef struct fdi_plant fdi_plant;
@@ -151,7 +152,8 @@ typedef struct {
                                 .update = fdi_plant_update,                                        \
                                 .reset = fdi_plant_reset,                                          \
                                 .destroy = fdi_plant_destroy,                                      \
-                                .plant = &fdi_plant_capability}
+                                .plant = &fdi_plant_capability,                                    \
+                                .snapshot = &fdi_plant_snapshot}
 
 /* ---- Analysis of a loaded plant block (for design tools and tests) -------------------------- */
 

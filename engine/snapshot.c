@@ -18,6 +18,7 @@
  * snapshot's. So a block needs nothing for its state to be saved, provided it follows the rule
  * of docs/writing-blocks.md: pointers set by init only, into what the engine gave it.
  */
+#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -126,6 +127,34 @@ fdi_status fdi_engine_snapshot(fdi_engine *e, FILE *f, char *err, size_t len) {
     return FDI_ERR_IO;
   }
   return FDI_OK;
+}
+
+fdi_status fdi_engine_snapshot_file(fdi_engine *e, const char *path, char *err, size_t len) {
+  size_t n = strlen(path);
+  char *tmp = malloc(n + 6);
+  if (!tmp) {
+    fdi_fmt(err, len, "out of memory");
+    return FDI_ERR_NOMEM;
+  }
+  memcpy(tmp, path, n), memcpy(tmp + n, ".part", 6);
+  FILE *f = fopen(tmp, "wb");
+  fdi_status st = FDI_ERR_IO;
+  if (!f) {
+    fdi_fmt(err, len, "%s: %s", tmp, strerror(errno));
+  } else {
+    st = fdi_engine_snapshot(e, f, err, len);
+    if (fclose(f) != 0 && st == FDI_OK) {
+      fdi_fmt(err, len, "%s: %s", tmp, strerror(errno));
+      st = FDI_ERR_IO;
+    }
+    if (st == FDI_OK && rename(tmp, path) != 0) {
+      fdi_fmt(err, len, "cannot rename %s over %s: %s", tmp, path, strerror(errno));
+      st = FDI_ERR_IO;
+    }
+    if (st != FDI_OK) remove(tmp);
+  }
+  free(tmp);
+  return st;
 }
 
 /* ---- reading ------------------------------------------------------------------------------- */

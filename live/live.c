@@ -133,8 +133,13 @@ struct live {
   FILE *log;                 /* the terminal view's log pane while the view is up, else NULL */
   fdi_live_report_fn report; /* the host's, or NULL: standard error */
   void *report_user;
-  int64_t last_done; /* diagram: the last sample answered, -1 before */
-  int64_t current;   /* the sample of the scan under way */
+  int64_t last_done;    /* diagram: the last sample answered, -1 before */
+  int64_t current;      /* the sample of the scan under way */
+  int64_t first_seq;    /* diagram: the scan this process started at (a restored snapshot's tick) */
+  const char *snapshot; /* diagram: where its snapshots go, NULL none */
+  double snapshot_every, next_snapshot; /* s of run time; the next one due */
+  volatile sig_atomic_t *snapshot_request;
+  long snapshots;
   int is_plant;
   long overruns, not_sent;
   double worst_late;
@@ -664,7 +669,29 @@ static void rejoin(live *L, sub_link *k, int64_t peer_seq, int first) {
 static int64_t newest_possible(const live *L) {
   if (L->lockstep || L->anchor <= 0.0) return L->last_done + 1;
   double k = (wall() - L->anchor) / L->P;
-  return (int64_t)(k + 4.0 + 1e-3 * k);
+  return L->first_seq + (int64_t)(k + 4.0 + 1e-3 * k);
+}
+
+/* Diagram, between two scans: a snapshot when one is due or asked for. Written whole or not at
+ * all; a failure is said and the run goes on (the last good snapshot stays). */
+static void maybe_snapshot(live *L, int at_end) {
+  if (!L->snapshot) return;
+  int asked = L->snapshot_request && *L->snapshot_request;
+  double t = fdi_engine_time(L->e);
+  int due = L->snapshot_every > 0.0 && t >= L->next_snapshot - 1e-9 * fdi_engine_base_tick(L->e);
+  if (!asked && !due && !at_end) return;
+  if (asked) *L->snapshot_request = 0;
+  while (due && L->next_snapshot <= t + 1e-9 * fdi_engine_base_tick(L->e))
+    L->next_snapshot += L->snapshot_every;
+  char err[FDI_ERR_LEN];
+  if (fdi_engine_snapshot_file(L->e, L->snapshot, err, sizeof err) != FDI_OK) {
+    say(L, FDI_LIVE_ERROR, "t = %.2f s: snapshot %s not written: %s", t, L->snapshot, err);
+    return;
+  }
+  L->snapshots++;
+  if (asked || at_end)
+    say(L, FDI_LIVE_EVENT, "t = %.2f s: snapshot written to %s%s", t, L->snapshot,
+        asked ? " (asked for)" : "");
 }
 
 /* Raw handler: our own checked decoder (wire.c), so that no length field from the network is
@@ -1304,8 +1331,9 @@ static fdi_status run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, con
   fdi_rng loss_rng;
   fdi_rng_seed(&loss_rng, fdi_engine_seed(L->e) ^ 0x6c6f7373ull); /* "loss": its own stream */
   for (uint64_t k = 0; k < ticks && !*L->stop; k++) {
+    if (!is_plant) maybe_snapshot(L, 0);
     double t = fdi_engine_time(L->e);
-    int64_t seq = (int64_t)k;
+    int64_t seq = L->first_seq + (int64_t)k;
     L->current = seq;
     if (is_plant) {
       double release = wall();
@@ -1483,6 +1511,33 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
              eq ? (int)(eq - o->status[i]) : (int)strlen(sig), o->status[i]);
     L.n_status = i + 1;
   }
+  if ((o->restore || o->snapshot) && is_plant) {
+    say(&L, FDI_LIVE_ERROR,
+        "fdi plant: --snapshot and --restore are the diagram's (fdi run): a plant restarts from "
+        "its initial state");
+    rc = FDI_ERR_ARG;
+    goto done;
+  }
+  if (o->restore) {
+    FILE *f = fopen(o->restore, "rb");
+    fdi_status st = f ? fdi_engine_restore(L.e, f, err, sizeof err) : FDI_ERR_IO;
+    if (!f) snprintf(err, sizeof err, "%s", strerror(errno));
+    if (f) fclose(f);
+    if (st != FDI_OK) {
+      say(&L, FDI_LIVE_ERROR, "fdi run: %s: %s", o->restore, err);
+      rc = FDI_ERR_CONFIG;
+      goto done;
+    }
+    /* the restored tick is the next scan: the plant's next sample is mapped onto it (rejoin) */
+    L.first_seq = (int64_t)llround(fdi_engine_time(L.e) / fdi_engine_base_tick(L.e));
+    L.last_done = L.first_seq - 1;
+    say(&L, FDI_LIVE_EVENT, "t = %.2f s: restored from %s: carrying on from scan %lld",
+        fdi_engine_time(L.e), o->restore, (long long)L.first_seq);
+  }
+  L.snapshot = o->snapshot;
+  L.snapshot_every = o->snapshot_every;
+  L.next_snapshot = fdi_engine_time(L.e) + o->snapshot_every;
+  L.snapshot_request = o->snapshot_request;
   L.watch = fdi_alarm_watch_new(L.e, o->has_onset ? o->onset : NAN);
   if (!L.watch) {
     say(&L, FDI_LIVE_ERROR, "fdi: out of memory");
@@ -1570,7 +1625,11 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
   }
   uint64_t ticks = o->ticks ? o->ticks : fdi_engine_sim_ticks(L.e);
   if (!ticks) ticks = UINT64_MAX;
+  /* restored: up to the config's end (--ticks counts from the snapshot) */
+  if (!o->ticks && ticks != UINT64_MAX)
+    ticks = ticks > (uint64_t)L.first_seq ? ticks - (uint64_t)L.first_seq : 0;
   rc = run_loop(&L, is_plant, ticks, csv, rec, n_rec, o);
+  if (rc == FDI_OK && !is_plant) maybe_snapshot(&L, 1);
   if (L.view) {
     /* the view's log pane again below it, unless the host has had every line already */
     fdi_view_close(L.view, fdi_engine_time(L.e) - fdi_engine_base_tick(L.e),

@@ -362,30 +362,12 @@ static fdi_exit cmd_sim(int argc, char **argv) {
   return cli_main(&sim_spec, argc, argv, &o, run_sim);
 }
 
-/* The run's state to path, whole or not at all: written beside it, then renamed over it. */
+/* The run's state to path, whole or not at all (fdi_engine_snapshot_file). */
 static int write_snapshot(fdi_engine *e, const char *path) {
-  char tmp[4096], err[FDI_ERR_LEN];
-  snprintf(tmp, sizeof tmp, "%s.part", path);
-  FILE *f = fopen(tmp, "wb");
-  if (!f) {
-    fprintf(stderr, "fdi sim: %s: %s\n", tmp, strerror(errno));
-    return -1;
-  }
-  fdi_status st = fdi_engine_snapshot(e, f, err, sizeof err);
-  if (fclose(f) != 0 && st == FDI_OK) {
-    snprintf(err, sizeof err, "%s", strerror(errno));
-    st = FDI_ERR_IO;
-  }
-  if (st == FDI_OK && rename(tmp, path) != 0) {
-    snprintf(err, sizeof err, "cannot rename the .part file over it: %s", strerror(errno));
-    st = FDI_ERR_IO;
-  }
-  if (st != FDI_OK) {
-    remove(tmp);
-    fprintf(stderr, "fdi sim: snapshot %s: %s\n", path, err);
-    return -1;
-  }
-  return 0;
+  char err[FDI_ERR_LEN];
+  if (fdi_engine_snapshot_file(e, path, err, sizeof err) == FDI_OK) return 0;
+  fprintf(stderr, "fdi sim: snapshot %s: %s\n", path, err);
+  return -1;
 }
 
 static fdi_exit run_sim(void *opts, char **args, int n_args) {
@@ -776,6 +758,15 @@ static const cli_option live_options[] = {
     CLI_OPT("insecure", 0, CLI_FLAG, live_opts, lo.insecure, NULL,
             "without a key, take commands from the network anyway (a plant's\n"
             "actuator commands, a diagram's operator commands): a trusted network only"),
+    CLI_OPT("snapshot", 0, CLI_STRING, live_opts, lo.snapshot, "FILE",
+            "fdi run: write the diagram's state to FILE at the end, on SIGUSR1,\n"
+            "and with --snapshot-every; each replaces it whole (a warm restart)"),
+    CLI_OPT("snapshot-every", 0, CLI_REAL, live_opts, lo.snapshot_every, "S",
+            "fdi run, with --snapshot: every S s of run time", .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
+            .wants = "a positive time in seconds"),
+    CLI_OPT("restore", 0, CLI_STRING, live_opts, lo.restore, "FILE",
+            "fdi run: carry on from a snapshot of the same config; the plant's next\n"
+            "sample is its next scan (--ticks counts from the snapshot)"),
 };
 
 static const cli_spec plant_spec = {
@@ -856,11 +847,16 @@ static int plant_config_for(const char *model, double period, char *path, size_t
   return 0;
 }
 
-/* Ctrl-C and SIGTERM ask a live run to stop after its current sample (fdi_live_options.stop). */
-static volatile sig_atomic_t live_stop;
+/* Ctrl-C and SIGTERM ask a live run to stop after its current sample (fdi_live_options.stop);
+ * SIGUSR1 asks a diagram for a snapshot between two scans (fdi_live_options.snapshot_request). */
+static volatile sig_atomic_t live_stop, live_snapshot;
 static void on_stop_signal(int sig) {
   (void)sig;
   live_stop = 1;
+}
+static void on_snapshot_signal(int sig) {
+  (void)sig;
+  live_snapshot = 1;
 }
 
 static fdi_exit run_live(void *opts, char **args, int n_args) {
@@ -915,6 +911,17 @@ static fdi_exit run_live(void *opts, char **args, int n_args) {
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
   lo->stop = &live_stop;
+  if (lo->snapshot_every > 0.0 && !lo->snapshot) {
+    rc = cli_fail(spec, FDI_EXIT_USAGE, "--snapshot-every needs --snapshot FILE");
+    goto done;
+  }
+  if (lo->snapshot && !is_plant) {
+    struct sigaction su;
+    memset(&su, 0, sizeof su);
+    su.sa_handler = on_snapshot_signal;
+    sigaction(SIGUSR1, &su, NULL);
+    lo->snapshot_request = &live_snapshot;
+  }
   rc = fdi_exit_of(fdi_live_run(is_plant, lo));
 done:
   free(drop);

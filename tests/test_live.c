@@ -153,6 +153,85 @@ static void config_with_lcm_line(const char *from, const char *to, const char *l
 
 /* LCM's own receive thread (lcm.receiver = "lcm"), and sleeping at once for each message
  * (spin = 0), give the same run as the direct receiver polling first. */
+/* A warm restart in the middle of a live run: the diagram runs 200 samples and writes its
+ * snapshot as it ends, a new diagram process restores it and runs the other 300, the plant in
+ * lockstep waits for it meanwhile. Both diagrams' records together are the one-process run's,
+ * byte for byte, the diagnosis included: nothing re-learnt, nothing lost. */
+static void test_a_diagram_restarts_warm_from_its_snapshot(void **state) {
+  (void)state;
+  char url[128], cmd[2048], snap[512], part[512], joined[600];
+  const char *b = build_dir();
+  url_for(27, url, sizeof url);
+  snprintf(snap, sizeof snap, "%s/tests/live27.snap", b);
+  remove(snap);
+  snprintf(
+      cmd, sizeof cmd,
+      "exec %s/fdi plant --lcm '%s' --set fault1.bias=-8.0 -n 500 -o %s/tests/live27_plant.csv "
+      "%s 2> %s/tests/live27_plant.log",
+      b, url, b, plant_cfg, b);
+  pid_t plant = spawn(cmd);
+  for (int half = 0; half < 2; half++) {
+    snprintf(cmd, sizeof cmd,
+             "exec %s/fdi run --lcm '%s' --no-view %s %s -o %s/tests/live27_d%d.csv %s 2> "
+             "%s/tests/live27_d%d.log",
+             b, url, half ? "--restore" : "-n 200 --snapshot", snap, b, half, diagram_cfg, b, half);
+    assert_int_equal(wait_exit(spawn(cmd)), 0);
+  }
+  assert_int_equal(wait_exit(plant), 0);
+  /* the second record after the first's rows, as one run's record */
+  snprintf(
+      cmd, sizeof cmd,
+      "cd %s/tests && { cat live27_d0.csv; tail -n +2 live27_d1.csv; } > live27_diagram.csv && "
+      "cp live27_d1.log live27_diagram.log && grep -q 'carrying on from scan 200' "
+      "live27_d1.log",
+      b);
+  assert_int_equal(system(cmd), 0);
+  snprintf(part, sizeof part, "%s/tests/live27_d0.log", b);
+  char *log = read_text(part);
+  assert_non_null(strstr(log, "snapshot written to"));
+  free(log);
+  snprintf(joined, sizeof joined, "%s.part", snap);
+  assert_int_not_equal(access(joined, F_OK), 0); /* no half-written file left */
+  assert_lockstep_equals_one_process(27);
+}
+
+/* On request: SIGUSR1 to a running diagram writes a snapshot between two scans, said in its log,
+ * which a fresh engine of the same config restores. */
+static void test_sigusr1_asks_a_running_diagram_for_a_snapshot(void **state) {
+  (void)state;
+  char url[128], cmd[2048], snap[512], path[512];
+  const char *b = build_dir();
+  url_for(28, url, sizeof url);
+  snprintf(snap, sizeof snap, "%s/tests/live28.snap", b);
+  remove(snap);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi plant --lcm '%s' --pace 100 -n 500 %s 2> %s/tests/live28_plant.log", b, url,
+           plant_cfg, b);
+  pid_t plant = spawn(cmd);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi run --lcm '%s' --no-view --snapshot %s %s 2> %s/tests/live28_d.log", b, url,
+           snap, diagram_cfg, b);
+  pid_t diagram = spawn(cmd);
+  sleep_ms(1500); /* 500 samples of 0.68 s at 100 times real time: 3.4 s */
+  kill(diagram, SIGUSR1);
+  assert_int_equal(wait_exit(diagram), 0);
+  assert_int_equal(wait_exit(plant), 0);
+  snprintf(path, sizeof path, "%s/tests/live28_d.log", b);
+  char *log = read_text(path);
+  if (!strstr(log, "(asked for)")) fail_msg("no snapshot on SIGUSR1: %s", log);
+  free(log);
+  char err[FDI_ERR_LEN];
+  fdi_load_options lo = {.add_types = fdi_sim_add_types};
+  fdi_engine *e = fdi_engine_load(diagram_cfg, &lo, err, sizeof err);
+  assert_non_null(e);
+  FILE *f = fopen(snap, "rb");
+  assert_non_null(f);
+  if (fdi_engine_restore(e, f, err, sizeof err) != FDI_OK) fail_msg("%s", err);
+  fclose(f);
+  assert_true(fdi_engine_time(e) > 0.0);
+  fdi_engine_free(e);
+}
+
 static void test_lockstep_with_lcms_receive_thread_and_no_spin_is_the_same(void **state) {
   (void)state;
   char pcfg[512], dcfg[512];
@@ -1438,6 +1517,8 @@ int main(void) {
   make_keys();
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lockstep_over_udpm_is_bit_identical_to_one_process),
+      cmocka_unit_test(test_a_diagram_restarts_warm_from_its_snapshot),
+      cmocka_unit_test(test_sigusr1_asks_a_running_diagram_for_a_snapshot),
       cmocka_unit_test(test_lockstep_with_lcms_receive_thread_and_no_spin_is_the_same),
       cmocka_unit_test(test_alarm_lists_follow_the_wall_clock_in_lockstep),
       cmocka_unit_test(test_the_first_sample_is_repeated_within_milliseconds),

@@ -132,6 +132,9 @@ FDI_API void fdi_engine_reset(fdi_engine *e);
  * its blocks, or of another format is refused with the reason in err. */
 FDI_API fdi_status fdi_engine_snapshot(fdi_engine *e, FILE *f, char *err, size_t len);
 FDI_API fdi_status fdi_engine_restore(fdi_engine *e, FILE *f, char *err, size_t len);
+/* fdi_engine_snapshot into the file at path, whole or not at all: written to path + ".part",
+ * then renamed over path, so that a reader (a restart) never finds half a snapshot. */
+FDI_API fdi_status fdi_engine_snapshot_file(fdi_engine *e, const char *path, char *err, size_t len);
 
 FDI_API double fdi_engine_time(const fdi_engine *e);      /* time of the next tick, s */
 FDI_API double fdi_engine_base_tick(const fdi_engine *e); /* s */

@@ -69,6 +69,15 @@ typedef struct {
    * sets it) the run stops cleanly after the current sample. The library installs no signal
    * handler of its own. NULL: runs until done or the peer is lost. */
   const volatile sig_atomic_t *stop;
+  /* Warm restarts of a diagram (docs/live.md, "Warm restarts"): its state is written to
+   * `snapshot` every `snapshot_every` seconds of run time (0: not periodically), when
+   * *snapshot_request becomes non-zero (the host's SIGUSR1 handler sets it; the library clears
+   * it) and when the run ends; `restore` carries on from one (the plant's next sample is its
+   * next scan). A plant takes neither: it restarts from its initial state. */
+  const char *snapshot;
+  double snapshot_every;
+  const char *restore;
+  volatile sig_atomic_t *snapshot_request;
   /* Where the run's lines go (NULL: standard error); while the terminal view is up they also
    * show in its log pane. */
   fdi_live_report_fn report;

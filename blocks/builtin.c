@@ -56,6 +56,7 @@ const fdi_block_type *const fdi_builtin_types[] = {
     &fdi_type_uio,
     &fdi_type_threshold,
     &fdi_type_signature,
+    &fdi_type_diagnosis,
     &fdi_type_glr,
     &fdi_type_select,
     &fdi_type_voter,

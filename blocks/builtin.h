@@ -52,6 +52,7 @@ extern const fdi_block_type fdi_type_uio;
 extern const fdi_block_type fdi_type_parity_space;
 extern const fdi_block_type fdi_type_threshold;
 extern const fdi_block_type fdi_type_signature;
+extern const fdi_block_type fdi_type_diagnosis;
 extern const fdi_block_type fdi_type_glr;
 extern const fdi_block_type fdi_type_select;
 extern const fdi_block_type fdi_type_voter;

@@ -24,7 +24,6 @@
  * with no finite answer (a division by zero, sqrt(-1), an overflow) too: OUT then holds the last
  * good value, marked BAD, never a NaN or an infinity.
  */
-#include <stdlib.h>
 #include <string.h>
 
 #include "builtin.h"
@@ -143,6 +142,46 @@ static int emit(parser *ps, int op, int arg, double k, int stack_change) {
 
 static int parse_expr(parser *ps);
 
+/* A decimal number, digits [. digits] [e [+-] digits], without the C library's locale: the
+ * digits as an integer m and a power of ten, m 10^e. With m below 2^53 and |e| <= 22 both are
+ * exact doubles and one multiplication or division rounds correctly (Clinger's fast path): the
+ * numbers one writes in a diagram. Others are within an ulp or two. Returns the end, or NULL. */
+static const char *read_number(const char *p, double *v) {
+  static const double pow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  double m = 0.0;
+  int e = 0, digits = 0;
+  for (; *p >= '0' && *p <= '9'; p++, digits++) {
+    if (m < 9007199254740992.0 / 10.0)
+      m = 10.0 * m + (*p - '0');
+    else
+      e++; /* beyond 2^53: the digit's place only */
+  }
+  if (*p == '.')
+    for (p++; *p >= '0' && *p <= '9'; p++, digits++)
+      if (m < 9007199254740992.0 / 10.0) m = 10.0 * m + (*p - '0'), e--;
+  if (digits == 0) return NULL;
+  if (*p == 'e' || *p == 'E') {
+    const char *q = p + 1;
+    int sign = 1, x = 0, xd = 0;
+    if (*q == '+' || *q == '-') sign = *q++ == '-' ? -1 : 1;
+    for (; *q >= '0' && *q <= '9'; q++, xd++)
+      if (x < 100000) x = 10 * x + (*q - '0');
+    if (xd == 0) return NULL; /* "1e" is no number */
+    e += sign * x, p = q;
+  }
+  if (m == 0.0)
+    *v = 0.0;
+  else if (e >= 0 && e <= 22)
+    *v = m * pow10[e];
+  else if (e < 0 && e >= -22)
+    *v = m / pow10[-e];
+  else
+    *v = m * pow(10.0, e);
+  return p;
+}
+
 static int parse_primary(parser *ps) {
   skip(ps);
   const char *at = ps->p;
@@ -151,9 +190,10 @@ static int parse_primary(parser *ps) {
     return accept(ps, ")") || fail(ps, ps->p, "%s", "expected ')'");
   }
   if ((*at >= '0' && *at <= '9') || (*at == '.' && at[1] >= '0' && at[1] <= '9')) {
-    char *end;
-    double v = strtod(at, &end);
-    if (end == at || !isfinite(v)) return fail(ps, at, "%s", "a number that does not read");
+    double v;
+    const char *end = read_number(at, &v);
+    if (!end) return fail(ps, at, "%s", "a number that does not read");
+    if (!isfinite(v)) return fail(ps, at, "%s", "a number too large for a double");
     ps->p = end;
     if ((*end >= 'a' && *end <= 'z') || (*end >= 'A' && *end <= 'Z') || *end == '_')
       return fail(ps, end, "%s", "a number runs into a name");

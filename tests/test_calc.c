@@ -258,6 +258,32 @@ static void test_quality_follows_what_was_used(void **state) {
   fdi_engine_free(e);
 }
 
+/* Numbers are read without the C library (blocks use none of it but libm and strings): every
+ * decimal one writes in a diagram to the double the C compiler makes of it. */
+static void test_numbers_read_exactly(void **state) {
+  (void)state;
+  static const struct {
+    const char *text;
+    double v;
+  } nums[] = {{"0.1 + 0.2", 0.1 + 0.2},
+              {"1e-3", 1e-3},
+              {"123.456e2", 123.456e2},
+              {".5", .5},
+              {"2.5E+3", 2.5E+3},
+              {"1e22", 1e22},
+              {"9007199254740991", 9007199254740991.0},
+              {"0.000001234", 0.000001234},
+              {"3.14159265358979", 3.14159265358979}};
+  for (size_t i = 0; i < sizeof nums / sizeof nums[0]; i++) {
+    fdi_engine *e = calc_engine(nums[i].text, 1);
+    put(e, 0, 0.0, FDI_GOOD);
+    assert_int_equal(fdi_engine_tick(e), FDI_OK);
+    double got = value_of(e, "c.OUT");
+    if (got != nums[i].v) fail_msg("%s: %.17g, the compiler's %.17g", nums[i].text, got, nums[i].v);
+    fdi_engine_free(e);
+  }
+}
+
 /* Mistakes are refused at load, with the column of the mistake. */
 static void test_mistakes_name_their_column(void **state) {
   (void)state;
@@ -273,6 +299,7 @@ static void test_mistakes_name_their_column(void **state) {
       {"A = 2", "column 3: unexpected '='"},
       {"A & B", "column 3: unexpected '&'"},
       {"2A", "column 2: a number runs into a name"},
+      {"1e + A", "column 1: a number that does not read"},
       {"A ? B", "column 6: expected ':' of the conditional"},
       {"A B", "column 3: unexpected 'B'"},
       {"", "column 1: the expression ends early"},
@@ -306,6 +333,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_random_expressions_against_python),
       cmocka_unit_test(test_quality_follows_what_was_used),
+      cmocka_unit_test(test_numbers_read_exactly),
       cmocka_unit_test(test_mistakes_name_their_column),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -8,4 +8,11 @@
   },
   { name = "yaw_obs"; type = "frm"; mode = "switched"; gamma_f = 0.85; persist = 3;
 @include "yaw.frm"
-  }
+  },
+  # The two observers' flags combined: oversteer is diagnosed when both flag (either alone is
+  # a warning, FLAG), latched until the operator resets it; the alarm board annunciates it.
+  # docs/results-vehicle.md: on 1000 nominal laps this removes the false alarms either observer
+  # alone raises, at the lateral-acceleration observer's delay.
+  { name = "oversteer"; type = "diagnosis"; n = 2; weights = [1.0, 1.0]; need = 2.0;
+    policy = "latched"; },
+  { name = "board"; type = "alarm"; names = ["oversteer"]; priority = 1; }

@@ -215,26 +215,35 @@ static void test_diesel_kalman_study_agrees_with_its_page(void **state) {
 }
 
 /* Seed 001's oversteer and lap studies (docs/results-vehicle.md, 200 and 1000 runs) against 40
- * and 200 runs: detection and false-alarm rates within 4 binomial standard errors. */
-static void vehicle_study_agrees(const char *study, int runs, int want_rows) {
-  char *page = read_text("docs/results-vehicle.md");
-  const char *raw = strstr(page, "## The studies as `fdi mc` prints them");
-  assert_non_null(raw);
-  static char out[1 << 16];
-  char cmd[1024];
-  snprintf(cmd, sizeof cmd, "%s/fdi mc -n %d %s 2>/dev/null", build_dir(), runs, study);
-  assert_int_equal(run_command(cmd, out, sizeof out), 0);
-  static row rows[MAX_ROWS], published_rows[MAX_ROWS];
-  int n = parse_mc(out, rows), np = parse_mc(raw, published_rows);
-  assert_int_equal(n, want_rows);
-  assert_rows_agree(rows, n, published_rows, np, runs, "docs/results-vehicle.md");
-  free(page);
-}
-
+ * and 200 runs, the seed's own rule (persist 1) against 40, the laps per persist against 60:
+ * detection and false-alarm rates within 4 binomial standard errors; each observer and the two
+ * combined (the diagnosis block). And the reading: combined, no false alarm where each alone
+ * has some. */
 static void test_vehicle_studies_agree_with_their_page(void **state) {
   (void)state;
-  vehicle_study_agrees("configs/study/vehicle_oversteer.study", 40, 6);
-  vehicle_study_agrees("configs/study/vehicle_laps.study", 200, 2);
+  static row rows[MAX_ROWS];
+  const char *page = "docs/results-vehicle.md", *raw = "## The studies as `fdi mc` prints them",
+             *rule = "### The seed's rule as", *grid = "### The laps per `persist`";
+  study_agrees_with_page(page, raw, rule, "configs/study/vehicle_oversteer.study", 40, 9, rows);
+  study_agrees_with_page(page, raw, rule, "configs/study/vehicle_laps.study", 200, 3, rows);
+  study_agrees_with_page(page, rule, grid, "configs/study/vehicle_oversteer_persist1.study", 40, 3,
+                         rows);
+  int n = page_agrees(page, grid, "## Where this falls short",
+                      "configs/study/vehicle_laps_persist.study", 60, 9, rows, parse_grid);
+  double fa[3][3] = {{0}}; /* persist 1..3 x yaw, ay, combined */
+  for (int i = 0; i < n; i++)
+    for (int p = 1; p <= 3; p++) {
+      char key[96];
+      static const char *const m[3] = {"yaw_rate", "lateral_acc", "combined"};
+      for (int k = 0; k < 3; k++) {
+        snprintf(key, sizeof key, "yaw_obs.persist=%d ay_obs.persist=%d %s", p, p, m[k]);
+        if (!strcmp(rows[i].key, key)) fa[p - 1][k] = rows[i].false_alarms;
+      }
+    }
+  for (int p = 0; p < 3; p++)
+    if (!(fa[p][2] <= fmin(fa[p][0], fa[p][1])))
+      fail_msg("persist %d: combined false alarms %.3f above an observer's (%.3f, %.3f)", p + 1,
+               fa[p][2], fa[p][0], fa[p][1]);
 }
 
 /* The study's estimators start from a theta0 pasted in its config; the config names the run

@@ -25,7 +25,7 @@ static fdi_engine *diag(const char *params) {
 static void flags(fdi_engine *e, int a, int b, int c) {
   const int v[3] = {a, b, c};
   for (int i = 0; i < 3; i++) {
-    char name[16];
+    char name[32];
     snprintf(name, sizeof name, "f.OUT[%d]", i);
     assert_int_equal(
         fdi_engine_write(e, ref_of(e, name), v[i] < 0 ? NAN : v[i], v[i] < 0 ? FDI_BAD : FDI_GOOD),

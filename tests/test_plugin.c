@@ -66,7 +66,7 @@ static void test_plugin_load_errors_name_line_and_cause(void **state) {
   static const struct {
     const char *plugin, *expect;
   } cases[] = {
-      {"wrong_abi", "was built for block ABI version 6, this program has 5: rebuild it"},
+      {"wrong_abi", "was built for block ABI version 7, this program has 6: rebuild it"},
       {"no_entry", "has no entry point fdi_plugin_entry()"},
       {"duplicate_type", "duplicate block type 'gain'"},
   };

@@ -302,7 +302,7 @@ static void test_mc_prints_wilson_intervals(void **state) {
     assert_near(hi[2], 100.0 * (centre + half), 0.06);
     rows++;
   }
-  assert_int_equal(rows, 2);
+  assert_int_equal(rows, 3); /* the two observers and their combination */
 }
 
 /* One run's alarm load as fdi sim's summary says it: annunciated, floods, chattering alarms. */

@@ -526,6 +526,21 @@ static void bench_kalman(int with_overhead) {
   }
 }
 
+/* calc: a 10-operation expression with a conditional and a function, run by its stack machine,
+ * beside the hand-wired blocks that compute the same (gain, sum, max, a comparison, select) */
+static void bench_calc(void) {
+  bench_block("block.calc(10 ops)",
+              "{ name = \"b\"; type = \"calc\"; n = 2; "
+              "expr = \"A > 0 ? (A - 32) / 1.8 + max(B, 0.5) : -A^2 + 1\"; }",
+              "\"src.OUT -> b.IN[0]\", \"src.OUT -> b.IN[1]\"");
+  bench_block("block.calc(A*B+C)", "{ name = \"b\"; type = \"calc\"; n = 3; expr = \"A*B + C\"; }",
+              "\"src.OUT -> b.IN[0]\", \"src.OUT -> b.IN[1]\", \"src.OUT -> b.IN[2]\"");
+  bench_block("block.product+sum",
+              "{ name = \"p\"; type = \"product\"; }, { name = \"b\"; type = \"sum\"; }",
+              "\"src.OUT -> p.IN[0]\", \"src.OUT -> p.IN[1]\", \"p.OUT -> b.IN[0]\", "
+              "\"src.OUT -> b.IN[1]\"");
+}
+
 /* Seed 003's estimator and controller: param_estimate with and without the physical fit,
  * pfc with the step, ramp and parabola bases. */
 static void bench_seed003(void) {
@@ -580,13 +595,19 @@ int main(int argc, char **argv) {
       bench_auth();
       return 0;
     }
+    if (strcmp(argv[1], "calc") == 0) {
+      bench_block("scan.overhead", "", "");
+      bench_calc();
+      return 0;
+    }
     if (strcmp(argv[1], "seed003") == 0) {
       bench_block("scan.overhead", "", "");
       bench_seed003();
       return 0;
     }
-    fprintf(stderr,
-            "usage: bench [lcm | auth | kalman | glr | seed003]  (no argument: every figure)\n");
+    fprintf(
+        stderr,
+        "usage: bench [lcm | auth | kalman | glr | seed003 | calc]  (no argument: every figure)\n");
     return 2;
   }
   bench_auth();
@@ -686,11 +707,7 @@ int main(int argc, char **argv) {
               "{ name = \"b\"; type = \"select\"; n = 3; }",
               "\"src.OUT -> g.IN\", \"src.OUT -> b.IN[0]\", \"g.OUT -> b.IN[1]\", "
               "\"src.OUT -> b.IN[2]\"");
-  /* calc: a 10-operation expression with a conditional and a function, run by its stack machine */
-  bench_block("block.calc(10 ops)",
-              "{ name = \"b\"; type = \"calc\"; n = 2; "
-              "expr = \"A > 0 ? (A - 32) / 1.8 + max(B, 0.5) : -A^2 + 1\"; }",
-              "\"src.OUT -> b.IN[0]\", \"src.OUT -> b.IN[1]\"");
+  bench_calc();
   bench_block("block.ton", "{ name = \"b\"; type = \"ton\"; PT = 0.5; }", "\"src.OUT -> b.IN\"");
 
   /* A plant alone, its inputs constant (CVODE continues without restarts), and with inputs

@@ -11,7 +11,8 @@ static const fdi_param_desc params[] = {
                  .kind = FDI_PARAM_REAL_ARRAY,
                  .required = 1,
                  .min_len = 1,
-                 .description = "the value; an array gives a vector output"},
+                 .description = "the value; an array gives a vector output",
+                 .tunable = FDI_TUNE_ENGINEER},
 };
 
 static const fdi_port_desc outputs[] = {
@@ -27,6 +28,17 @@ static fdi_status constant_init(void *state, fdi_init_ctx *ctx) {
   constant_state *s = state;
   s->value = ctx->params[P_VALUE].array;
   s->n = ctx->params[P_VALUE].len;
+  return FDI_OK;
+}
+
+/* A new value while running, of the same width (the output's is fixed at load). */
+static fdi_status constant_retune(void *state, fdi_init_ctx *ctx, int changed) {
+  constant_state *s = state;
+  (void)changed;
+  if (ctx->params[P_VALUE].len != s->n)
+    return fdi_param_error(ctx, P_VALUE, "has %d elements; the output has %d, fixed at load",
+                           ctx->params[P_VALUE].len, s->n);
+  s->value = ctx->params[P_VALUE].array;
   return FDI_OK;
 }
 
@@ -48,4 +60,5 @@ const fdi_block_type fdi_type_constant = {
     .state_size = sizeof(constant_state),
     .init = constant_init,
     .step = constant_step,
+    .retune = constant_retune,
 };

@@ -7,7 +7,7 @@
 enum { P_K, P_WIDTH };
 
 static const fdi_param_desc params[] = {
-    FDI_REAL_PARAM(P_K, "k", 1.0, "gain"),
+    FDI_REAL_PARAM(P_K, "k", 1.0, "gain", .tunable = FDI_TUNE_ENGINEER),
     FDI_INT_PARAM(P_WIDTH, "width", 1, "number of elements", .limits = FDI_HAS_MIN, .min = 1),
 };
 
@@ -25,6 +25,11 @@ typedef struct {
 static fdi_status gain_init(void *state, fdi_init_ctx *ctx) {
   ((gain_state *)state)->k = ctx->params[P_K].real;
   return FDI_OK;
+}
+
+static fdi_status gain_retune(void *state, fdi_init_ctx *ctx, int changed) {
+  (void)changed;
+  return gain_init(state, ctx);
 }
 
 static void gain_step(void *state, const fdi_io *io) {
@@ -49,5 +54,6 @@ const fdi_block_type fdi_type_gain = {
     .n_params = FDI_COUNT(params),
     .state_size = sizeof(gain_state),
     .init = gain_init,
+    .retune = gain_retune,
     .step = gain_step,
 };

@@ -99,3 +99,11 @@ double fdi_loop_mode_out(const fdi_loop *l) {
 uint8_t fdi_loop_bkcal_quality(const fdi_loop *l) {
   return l->mode == FDI_LOOP_CAS && !l->shed ? FDI_GOOD : FDI_UNCERTAIN;
 }
+
+void fdi_loop_retune(fdi_loop *l, const fdi_loop *fresh, int sp_written, int mode_written) {
+  l->out_min = fresh->out_min, l->out_max = fresh->out_max, l->rate = fresh->rate;
+  l->pv_lo = fresh->pv_lo, l->pv_hi = fresh->pv_hi, l->sp_lo = fresh->sp_lo,
+  l->sp_hi = fresh->sp_hi;
+  if (sp_written) l->sp_local = fresh->sp_local;
+  if (mode_written) l->mode_param = l->mode = fresh->mode_param;
+}

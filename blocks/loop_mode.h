@@ -30,12 +30,13 @@ extern const char *const fdi_loop_bad_pv[]; /* "hold", "manual" */
 #define FDI_LOOP_PARAM_MODE                                                                        \
   {                                                                                                \
     .name = "mode", .kind = FDI_PARAM_ENUM, .def_str = "auto", .enum_values = fdi_loop_modes,      \
-    .description = "mode when the MODE input is unwired: man, auto, cas"                           \
+    .description = "mode when the MODE input is unwired: man, auto, cas",                          \
+    .tunable = FDI_TUNE_OPERATOR                                                                   \
   }
 #define FDI_LOOP_PARAM_SP                                                                          \
   {                                                                                                \
     .name = "sp", .kind = FDI_PARAM_REAL, .def = 0.0,                                              \
-    .description = "local setpoint when the SP input is unwired"                                   \
+    .description = "local setpoint when the SP input is unwired", .tunable = FDI_TUNE_OPERATOR     \
   }
 #define FDI_LOOP_PARAM_PV_TRACKING                                                                 \
   {                                                                                                \
@@ -127,6 +128,11 @@ double fdi_loop_manual(const fdi_loop *l, const fdi_signal *man, double prev);
 /* MODE_OUT's value, and BKCAL_OUT's quality: GOOD in CAS (not shed), else UNCERTAIN ("I do not
  * follow your OUT": the master's IMAN). */
 double fdi_loop_mode_out(const fdi_loop *l);
+/* A write while running (a block's retune): the limits, rate and ranges of `fresh` (the loop as
+ * init sets it up from the new parameters); the local setpoint only when it is the one written
+ * (else it keeps what it has tracked), the mode when it is (from the next scan; the block's own
+ * rules make the change bumpless). */
+void fdi_loop_retune(fdi_loop *l, const fdi_loop *fresh, int sp_written, int mode_written);
 uint8_t fdi_loop_bkcal_quality(const fdi_loop *l);
 
 #endif

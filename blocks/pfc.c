@@ -110,16 +110,16 @@ static const fdi_param_desc params[] = {
                    .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
     FDI_REAL_PARAM(P_CLTR, "cltr", 0.0,
                    "closed-loop response time to 95 % (3 tau_ref); give it or tau_ref",
-                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s", .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_TAU_REF, "tau_ref", 0.0,
                    "reference trajectory time constant (CLTR / 3); or give cltr",
-                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s", .tunable = FDI_TUNE_ENGINEER),
     FDI_INT_PARAM(P_H, "h", 1, "coincidence horizon, samples", .limits = FDI_HAS_MIN | FDI_HAS_MAX,
                   .min = 1, .max = 10000),
-    FDI_REAL_PARAM(P_MV_MIN, "mv_min", 0.0, "MV low limit"),
-    FDI_REAL_PARAM(P_MV_MAX, "mv_max", 100.0, "MV high limit"),
+    FDI_REAL_PARAM(P_MV_MIN, "mv_min", 0.0, "MV low limit", .tunable = FDI_TUNE_ENGINEER),
+    FDI_REAL_PARAM(P_MV_MAX, "mv_max", 100.0, "MV high limit", .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_RATE, "mv_rate", 0.0, "MV rate limit, units per second (0: none)",
-                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "1/s"),
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "1/s", .tunable = FDI_TUNE_ENGINEER),
     [P_MODE] = FDI_LOOP_PARAM_MODE,
     [P_SP] = FDI_LOOP_PARAM_SP,
     [P_PV_TRACK] = FDI_LOOP_PARAM_PV_TRACKING,
@@ -453,6 +453,20 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
 
 static void pfc_reset(void *state) { rest(state); }
 
+/* The closed-loop response time, the MV limits, the setpoint or the mode written while running:
+ * the reference trajectory's factors as init computes them, the model and its state untouched.
+ * PFC has no integral to re-align: at zero error a new CLTR moves nothing, with an error the MV
+ * follows the new trajectory from the next scan (within its rate limit). */
+static fdi_status pfc_retune(void *state, fdi_init_ctx *ctx, int changed) {
+  pfc_state *s = state, t;
+  fdi_status st = pfc_init(&t, ctx); /* its arrays in the scratch memory ctx gives */
+  if (st != FDI_OK) return st;
+  s->beta_h = t.beta_h, s->dmu_dsp = t.dmu_dsp;
+  memcpy(s->beta_hj, t.beta_hj, sizeof s->beta_hj);
+  fdi_loop_retune(&s->loop, &t.loop, changed == P_SP, changed == P_MODE);
+  return FDI_OK;
+}
+
 /* A DV that may be fed forward: usable, within its range, and its feedforward's effect on the
  * MV within FDI_LOOP_PLAUSIBLE_SPANS output spans (derived from the tuning): a finite glitch
  * would otherwise stay in the feedforward's lag for hundreds of dv_tau. */
@@ -607,4 +621,5 @@ const fdi_block_type fdi_type_pfc = {
     .init = pfc_init,
     .step = pfc_step,
     .reset = pfc_reset,
+    .retune = pfc_retune,
 };

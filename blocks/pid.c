@@ -75,25 +75,27 @@ static const fdi_param_desc params[] = {
     FDI_ENUM_PARAM(P_ACTION, "action", "reverse", actions,
                    "reverse: e = SP - PV (OUT rises when PV is low); direct: PV - SP"),
     FDI_REAL_PARAM(P_K, "K", 1.0, "proportional gain (controller gain Kc)", .limits = FDI_HAS_MIN,
-                   .min = 0.0),
+                   .min = 0.0, .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_TI, "Ti", 0.0, "isa: integral time (0: no integral action)",
-                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s", .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_TD, "Td", 0.0, "isa: derivative time (0: none)", .limits = FDI_HAS_MIN,
-                   .min = 0.0, .unit = "s"),
+                   .min = 0.0, .unit = "s", .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_KI, "Ki", 0.0, "parallel: integral gain", .limits = FDI_HAS_MIN, .min = 0.0,
-                   .unit = "1/s"),
+                   .unit = "1/s", .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_KD, "Kd", 0.0, "parallel: derivative gain", .limits = FDI_HAS_MIN, .min = 0.0,
-                   .unit = "s"),
+                   .unit = "s", .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_N, "N", 10.0, "derivative filter: Tf = Td / N (parallel: Kd / (K N))",
-                   .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0),
+                   .limits = FDI_HAS_MIN | FDI_MIN_OPEN, .min = 0.0, .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_TF, "Tf", 0.0, "derivative filter time constant (0: from N)",
-                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
-    FDI_REAL_PARAM(P_B, "b", 1.0, "setpoint weight of the proportional term"),
-    FDI_REAL_PARAM(P_C, "c", 0.0, "setpoint weight of the derivative term (0: derivative on PV)"),
-    FDI_REAL_PARAM(P_OUT_MIN, "out_min", 0.0, "OUT low limit"),
-    FDI_REAL_PARAM(P_OUT_MAX, "out_max", 100.0, "OUT high limit"),
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s", .tunable = FDI_TUNE_ENGINEER),
+    FDI_REAL_PARAM(P_B, "b", 1.0, "setpoint weight of the proportional term",
+                   .tunable = FDI_TUNE_ENGINEER),
+    FDI_REAL_PARAM(P_C, "c", 0.0, "setpoint weight of the derivative term (0: derivative on PV)",
+                   .tunable = FDI_TUNE_ENGINEER),
+    FDI_REAL_PARAM(P_OUT_MIN, "out_min", 0.0, "OUT low limit", .tunable = FDI_TUNE_ENGINEER),
+    FDI_REAL_PARAM(P_OUT_MAX, "out_max", 100.0, "OUT high limit", .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_RATE, "out_rate", 0.0, "OUT rate limit, units per second (0: none)",
-                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "1/s"),
+                   .limits = FDI_HAS_MIN, .min = 0.0, .unit = "1/s", .tunable = FDI_TUNE_ENGINEER),
     FDI_ENUM_PARAM(P_AW, "antiwindup", "back_calculation", windups,
                    "back_calculation (tracking time Tt), conditional integration, or none"),
     FDI_REAL_PARAM(
@@ -101,7 +103,8 @@ static const fdi_param_desc params[] = {
         "back-calculation tracking time (0: sqrt(Ti Td), or Ti for a PI); at least the task period",
         .limits = FDI_HAS_MIN, .min = 0.0, .unit = "s"),
     FDI_REAL_PARAM(P_FF_GAIN, "ff_gain", 1.0,
-                   "feedforward: ff_gain x FF is added to OUT before the limits"),
+                   "feedforward: ff_gain x FF is added to OUT before the limits",
+                   .tunable = FDI_TUNE_ENGINEER),
     FDI_REAL_PARAM(P_OUT0, "out0", 0.0,
                    "operating point: OUT before the first scan and the integral's start (OUT(0) = "
                    "out0 + P + D)"),
@@ -205,6 +208,23 @@ static fdi_status pid_init(void *state, fdi_init_ctx *ctx) {
     return fdi_param_error(ctx, P_OUT0, "out0 = %g is outside [out_min, out_max]", s->out);
   s->out0 = s->I = s->out; /* the integral starts as the bias: OUT(0) = out0 + P + D */
   ctx->out[O_OUT][0] = (fdi_signal){.v = s->out, .q = FDI_GOOD};
+  return FDI_OK;
+}
+
+/* A tuning, limit, setpoint or mode written while running: the gains and filters as init makes
+ * them from the new parameters, the integral kept; after a tuning change the next law scan
+ * starts from the OUT applied (the resync of a return to AUTO), so that a new K, Ti or Td does
+ * not kick OUT. */
+static fdi_status pid_retune(void *state, fdi_init_ctx *ctx, int changed) {
+  pid_state *s = state, t;
+  fdi_status st = pid_init(&t, ctx);
+  if (st != FDI_OK) return st;
+  s->kp = t.kp, s->ki = t.ki, s->kd = t.kd, s->ad = t.ad, s->bd = t.bd, s->b = t.b, s->c = t.c;
+  s->aw_gain = t.aw_gain, s->ff_gain = t.ff_gain;
+  fdi_loop_retune(&s->loop, &t.loop, changed == P_SP, changed == P_MODE);
+  /* a new setpoint acts as a wired one does (the b weighting decides its kick); a mode has its
+   * own bumpless transfer */
+  if (changed != P_SP && changed != P_MODE) s->resync = 1;
   return FDI_OK;
 }
 
@@ -337,5 +357,6 @@ const fdi_block_type fdi_type_pid = {
     .state_size = sizeof(pid_state),
     .init = pid_init,
     .step = pid_step,
+    .retune = pid_retune,
     .reset = pid_reset,
 };

@@ -558,6 +558,10 @@ uint64_t fdi_engine_sim_ticks(const fdi_engine *e) { return e ? e->sim_ticks : 0
 
 void fdi_engine_free(fdi_engine *e) {
   if (!e) return;
+  for (int i = 0; i < e->n_writes; i++) free(e->writes[i]);
+  free(e->writes);
+  for (int i = 0; i < e->n_retired; i++) free(e->retired[i]);
+  free(e->retired);
   /* A load that ran out of memory may leave a count set and its array NULL: each is checked. */
   for (int i = 0; e->labels && i < e->n_labels; i++) free(e->labels[i].text);
   free(e->labels);

@@ -72,6 +72,10 @@ struct fdi_engine {
   } * labels;
   int n_labels;
   uint64_t sim_ticks;
+  char **writes; /* "block.param=value" written while running, in order */
+  int n_writes;
+  void **retired; /* parameter memory a write replaced: a block may still point into it */
+  int n_retired;
   char error[FDI_ERR_LEN]; /* last message: a block fault, or a failed lookup */
   int faulted;             /* a block raised a fault: ticks refused until reset */
 };

@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fdi/csv.h"
 #include "fdi/rng.h"
 #include "engine_internal.h"
 
@@ -34,6 +35,7 @@ typedef struct {
 typedef struct {
   const char *file;    /* name used in messages */
   const char *context; /* set while applying an override: messages name it instead of a line */
+  int writing;         /* a write while running: file is the assignment, no line */
   override *over;
   int n_over;
   char dir[4096]; /* directory of the config, for relative plugin paths ("" = cwd) */
@@ -62,6 +64,8 @@ static fdi_status fail(loader *L, int line, const char *fmt, ...) {
   va_end(ap);
   if (L->context)
     fdi_fmt(L->err, L->len, "%s: --set %s: %s", L->file, L->context, msg);
+  else if (L->writing)
+    fdi_fmt(L->err, L->len, "%s", msg);
   else if (line > 0)
     fdi_fmt(L->err, L->len, "%s:%d: %s", L->file, line, msg);
   else
@@ -1421,4 +1425,209 @@ fdi_engine *fdi_engine_load_string(const char *text, const char *name, const fdi
     return NULL;
   }
   return load(&L, opt, text);
+}
+
+/* ---- Writes while running -------------------------------------------------------------------- */
+
+/* A value in config syntax (what fdi_engine_get_param and a write's old value say). */
+static void format_value(const fdi_param_desc *d, const fdi_param_value *v, char *buf, size_t len) {
+  char num[32];
+  size_t n = 0;
+  buf[0] = '\0';
+  switch (d->kind) {
+  case FDI_PARAM_REAL: snprintf(buf, len, "%s", fdi_shortest(num, v->real)); return;
+  case FDI_PARAM_INT: snprintf(buf, len, "%ld", v->integer); return;
+  case FDI_PARAM_BOOL: snprintf(buf, len, "%s", v->integer ? "true" : "false"); return;
+  case FDI_PARAM_STRING:
+  case FDI_PARAM_ENUM: snprintf(buf, len, "\"%s\"", v->string ? v->string : ""); return;
+  case FDI_PARAM_REAL_ARRAY:
+  case FDI_PARAM_STRING_ARRAY:
+    n += (size_t)snprintf(buf + n, len - n, "[");
+    for (int k = 0; k < v->len && n < len; k++) {
+      if (d->kind == FDI_PARAM_REAL_ARRAY)
+        n += (size_t)snprintf(buf + n, len - n, "%s%s", k ? ", " : "",
+                              fdi_shortest(num, v->array[k]));
+      else
+        n += (size_t)snprintf(buf + n, len - n, "%s\"%s\"", k ? ", " : "", v->strings[k]);
+    }
+    if (n < len) snprintf(buf + n, len - n, "]");
+    return;
+  }
+}
+
+/* "block.param" (up to '=' or the end) into its block and parameter index; err says why not. */
+static fdi_status find_target(const fdi_engine *e, const char *text, size_t n, fdi_block **b,
+                              int *param, char *err, size_t len) {
+  const char *dot = memchr(text, '.', n);
+  char block[128], name[128], hint[160];
+  size_t nb = dot ? (size_t)(dot - text) : 0, np = dot ? n - nb - 1 : 0;
+  while (nb > 0 && text[nb - 1] == ' ') nb--;
+  while (np > 0 && dot[np] == ' ') np--;
+  const char *pn = dot ? dot + 1 : "";
+  while (np > 0 && *pn == ' ') pn++, np--;
+  if (!dot || nb == 0 || np == 0 || nb >= sizeof block || np >= sizeof name) {
+    fdi_fmt(err, len, "'%.*s': write block.param", (int)n, text);
+    return FDI_ERR_ARG;
+  }
+  memcpy(block, text, nb), block[nb] = '\0';
+  memcpy(name, pn, np), name[np] = '\0';
+  int bi = fdi_engine_find_block(e, block);
+  if (bi < 0) {
+    fdi_fmt(err, len, "no block '%s'%s", block,
+            did_you_mean(hint, sizeof hint, block, e->n_blocks, block_name_at, e));
+    return FDI_ERR_NOT_FOUND;
+  }
+  *b = &e->blocks[bi];
+  *param = find_param((*b)->type, name);
+  if (*param < 0) {
+    char names[1024];
+    list_names(names, sizeof names, (*b)->type->n_params, param_name_at, (*b)->type);
+    fdi_fmt(err, len, "block '%s' (%s) has no parameter '%s'%s; its parameters: %s", block,
+            (*b)->type->name, name,
+            did_you_mean(hint, sizeof hint, name, (*b)->type->n_params, param_name_at, (*b)->type),
+            names);
+    return FDI_ERR_NOT_FOUND;
+  }
+  return FDI_OK;
+}
+
+fdi_status fdi_engine_get_param(const fdi_engine *e, const char *name, char *buf, size_t len) {
+  fdi_block *b;
+  int i;
+  char err[FDI_ERR_LEN];
+  fdi_status st = find_target(e, name, strlen(name), &b, &i, err, sizeof err);
+  if (st != FDI_OK) {
+    snprintf(buf, len, "%s", err);
+    return st;
+  }
+  format_value(&b->type->params[i], &b->params[i], buf, len);
+  return FDI_OK;
+}
+
+int fdi_engine_write_count(const fdi_engine *e) { return e->n_writes; }
+const char *fdi_engine_write_at(const fdi_engine *e, int i) {
+  return i >= 0 && i < e->n_writes ? e->writes[i] : NULL;
+}
+
+/* The memory set_param gave a parameter (an array, a string), or NULL. */
+static void *owned(const fdi_param_desc *d, const fdi_param_value *v) {
+  if (d->kind == FDI_PARAM_REAL_ARRAY) return (void *)v->array;
+  if (d->kind == FDI_PARAM_STRING_ARRAY) return (void *)v->strings;
+  if (d->kind == FDI_PARAM_STRING || d->kind == FDI_PARAM_ENUM) return (void *)v->string;
+  return NULL;
+}
+
+fdi_status fdi_engine_set_param(fdi_engine *e, const char *a, int role, char *old, size_t old_len,
+                                char *err, size_t len) {
+  const char *eq = strchr(a, '=');
+  fdi_block *b;
+  int i;
+  fdi_status st = find_target(e, a, eq ? (size_t)(eq - a) : strlen(a), &b, &i, err, len);
+  if (st != FDI_OK) return st;
+  if (!eq) {
+    fdi_fmt(err, len, "'%s': write block.param=value", a);
+    return FDI_ERR_ARG;
+  }
+  const fdi_block_type *t = b->type;
+  const fdi_param_desc *d = &t->params[i];
+  if (!d->tunable || !t->retune) {
+    fdi_fmt(err, len,
+            "block '%s' (%s): parameter '%s' is not tunable while the diagram runs (the block "
+            "takes it at load only): change it in the config",
+            b->name, t->name, d->name);
+    return FDI_ERR_PARAM;
+  }
+  if (role && role < d->tunable) {
+    fdi_fmt(err, len,
+            "block '%s' (%s): parameter '%s' is an engineer's to write (tuning, limits); an "
+            "operator writes setpoints, modes and manual outputs",
+            b->name, t->name, d->name);
+    return FDI_ERR_PARAM;
+  }
+  if (e->faulted) {
+    fdi_fmt(err, len, "the run stopped on a block fault: %s", e->error);
+    return FDI_ERR_RUNTIME;
+  }
+  /* the value as the loader reads it, into a scratch copy of the parameters */
+  config_t cfg;
+  config_init(&cfg);
+  char buf[4096];
+  snprintf(buf, sizeof buf, "v = %s;", eq + 1);
+  loader L = {.file = a, .err = err, .len = len, .e = e, .text = eq + 1, .writing = 1};
+  int n = t->n_params;
+  fdi_param_value *np = malloc((size_t)(n ? n : 1) * sizeof *np);
+  int *nl = malloc((size_t)(n ? n : 1) * sizeof *nl);
+  if (!np || !nl) {
+    free(np), free(nl), config_destroy(&cfg);
+    fdi_fmt(err, len, "out of memory");
+    return FDI_ERR_NOMEM;
+  }
+  memcpy(np, b->params, (size_t)n * sizeof *np);
+  memcpy(nl, b->param_line, (size_t)n * sizeof *nl);
+  nl[i] = 0;
+  fdi_block tmp = *b;
+  tmp.params = np, tmp.param_line = nl;
+  if (config_read_string(&cfg, buf) != CONFIG_TRUE) {
+    fdi_fmt(err, len, "block '%s' (%s): parameter '%s': cannot read the value '%s': %s", b->name,
+            t->name, d->name, eq + 1, config_error_text(&cfg));
+    st = FDI_ERR_PARAM;
+  } else {
+    const config_setting_t *v = config_lookup(&cfg, "v");
+    st = check_finite(&L, v);
+    if (st == FDI_OK) st = set_param(&L, &tmp, i, v);
+  }
+  if (st == FDI_OK) {
+    /* the block takes it: a context like init's, with scratch outputs and memory */
+    fdi_signal **outs = calloc((size_t)t->n_outputs + 1, sizeof *outs);
+    void *scratch = b->extra_size ? calloc(1, b->extra_size) : NULL;
+    int ok = outs && (!b->extra_size || scratch);
+    for (int p = 0; ok && p < t->n_outputs; p++)
+      ok = (outs[p] = calloc((size_t)b->out_width[p] + 1, sizeof(fdi_signal))) != NULL;
+    char msg[FDI_ERR_LEN] = "";
+    fdi_init_ctx ctx = {.instance = b->name,
+                        .params = np,
+                        .in_width = b->in_width,
+                        .out_width = b->out_width,
+                        .dt = b->io.dt,
+                        .seed = b->seed,
+                        .extra = scratch,
+                        .out = outs,
+                        .bad_param = -1,
+                        .msg = msg,
+                        .msg_len = sizeof msg};
+    if (!ok) {
+      fdi_fmt(err, len, "out of memory");
+      st = FDI_ERR_NOMEM;
+    } else if (t->retune(b->state, &ctx, i) != FDI_OK) {
+      fdi_fmt(err, len, "block '%s' (%s): parameter '%s': %s", b->name, t->name, d->name,
+              msg[0] ? msg : "refused");
+      st = FDI_ERR_PARAM;
+    }
+    for (int p = 0; outs && p < t->n_outputs; p++) free(outs[p]);
+    free(outs), free(scratch);
+  }
+  if (st == FDI_OK) {
+    if (old) format_value(d, &b->params[i], old, old_len);
+    void *prev = b->param_line[i] ? owned(d, &b->params[i]) : NULL;
+    void **r = prev ? realloc(e->retired, (size_t)(e->n_retired + 1) * sizeof *r) : e->retired;
+    char **w = realloc(e->writes, (size_t)(e->n_writes + 1) * sizeof *w);
+    char *text = malloc(strlen(a) + 1);
+    if (w) e->writes = w;
+    if (r) e->retired = r;
+    if (!w || !text || (prev && !r)) {
+      free(text);
+      st = FDI_ERR_NOMEM; /* not taken: the block has it, though; say so */
+      fdi_fmt(err, len, "out of memory recording the write");
+    } else {
+      if (prev) e->retired[e->n_retired++] = prev; /* the block may have pointed into it */
+      strcpy(text, a);
+      e->writes[e->n_writes++] = text;
+      b->params[i] = np[i];
+      b->param_line[i] = nl[i] ? nl[i] : 1;
+    }
+  }
+  if (st != FDI_OK && nl[i]) free(owned(d, &np[i]));
+  free(np), free(nl);
+  config_destroy(&cfg);
+  return st;
 }

@@ -5,7 +5,9 @@
  * The file (host byte order; the header says which, and a snapshot from a host of another order
  * or double size is refused):
  *   "FDISNAP\n", u32 format (1), u32 0x01020304, u32 sizeof(double), u32 blocks, u32 tasks,
- *   u64 fingerprint of the config, u64 tick, per task u64 scans,
+ *   u64 fingerprint of the config, u64 tick, per task u64 scans, u32 writes and each write
+ *   ("block.param=value" made while running, u32 length and the text; restore makes them
+ *   again before it compares the fingerprint),
  *   per block: u32 name length and the name, u32 type length and the type, u64 state size,
  *   u64 extra size, u64 signals (inputs then outputs, each a double and a quality byte),
  *   the signals, the state, the extra memory, u64 capability size and its bytes.
@@ -104,6 +106,9 @@ fdi_status fdi_engine_snapshot(fdi_engine *e, FILE *f, char *err, size_t len) {
            put32(f, (uint32_t)sizeof(double)) && put32(f, (uint32_t)e->n_blocks) &&
            put32(f, (uint32_t)e->n_tasks) && put64(f, fingerprint(e)) && put64(f, e->tick);
   for (int k = 0; ok && k < e->n_tasks; k++) ok = put64(f, e->tasks[k].scans);
+  ok = ok && put32(f, (uint32_t)e->n_writes);
+  for (int w = 0; ok && w < e->n_writes; w++)
+    ok = put32(f, (uint32_t)strlen(e->writes[w])) && put(f, e->writes[w], strlen(e->writes[w]));
   for (int i = 0; ok && i < e->n_blocks; i++) {
     fdi_block *b = &e->blocks[i];
     const fdi_block_type *t = b->type;
@@ -263,8 +268,10 @@ static int get_signals(FILE *f, fdi_signal *const *ports, const int *width, int 
   return 1;
 }
 
-/* One block's record, checked against the block, into it. */
-static fdi_status restore_block(FILE *f, fdi_block *b, char *err, size_t len) {
+/* One block's record, checked against the block, into it; mask: its address words (computed
+ * before the snapshot's writes were made again, from the block as loaded). */
+static fdi_status restore_block(FILE *f, fdi_block *b, const unsigned char *mask, char *err,
+                                size_t len) {
   const fdi_block_type *t = b->type;
   char name[256], type[256];
   uint32_t nl, tl;
@@ -297,9 +304,9 @@ static fdi_status restore_block(FILE *f, fdi_block *b, char *err, size_t len) {
             (unsigned long long)sig);
     return FDI_ERR_CONFIG;
   }
-  unsigned char *mask = calloc(1, ss + xs + 1), *bytes = malloc(ss + xs + 1);
-  if (!mask || !bytes || address_words(b, mask) != 0) {
-    free(mask), free(bytes);
+  unsigned char *bytes = malloc(ss + xs + 1);
+  if (!mask || !bytes) {
+    free(bytes);
     fdi_fmt(err, len, "block '%s' (%s): cannot rebuild its addresses", b->name, t->name);
     return FDI_ERR_RUNTIME;
   }
@@ -325,8 +332,24 @@ static fdi_status restore_block(FILE *f, fdi_block *b, char *err, size_t len) {
       free(buf);
     }
   }
-  free(mask), free(bytes);
+  free(bytes);
   return st;
+}
+
+/* Every block's address words, from the blocks as loaded (NULL entries: out of memory). */
+static unsigned char **all_masks(const fdi_engine *e) {
+  unsigned char **m = calloc((size_t)e->n_blocks + 1, sizeof *m);
+  for (int i = 0; m && i < e->n_blocks; i++) {
+    const fdi_block *b = &e->blocks[i];
+    m[i] = calloc(1, b->type->state_size + b->extra_size + 1);
+    if (m[i] && address_words(b, m[i]) != 0) free(m[i]), m[i] = NULL;
+  }
+  return m;
+}
+
+static void free_masks(unsigned char **m, int n) {
+  for (int i = 0; m && i < n; i++) free(m[i]);
+  free(m);
 }
 
 fdi_status fdi_engine_restore(fdi_engine *e, FILE *f, char *err, size_t len) {
@@ -359,27 +382,56 @@ fdi_status fdi_engine_restore(fdi_engine *e, FILE *f, char *err, size_t len) {
       free(scans);
       return refuse(err, len, "the snapshot is truncated or damaged");
     }
+  /* the addresses first, from the blocks as loaded; then the writes made while the saved run
+   * ran, made again: its parameters are the config's then */
+  unsigned char **masks = all_masks(e);
+  if (!masks) {
+    free(scans);
+    return refuse(err, len, "out of memory");
+  }
+  uint32_t nw;
+  fdi_status ws = get32(f, &nw) ? FDI_OK : FDI_ERR_CONFIG;
+  for (uint32_t w = 0; ws == FDI_OK && w < nw; w++) {
+    uint32_t wl;
+    char text[4096], why[FDI_ERR_LEN];
+    if (!get32(f, &wl) || wl >= sizeof text || !get(f, text, wl)) {
+      ws = FDI_ERR_CONFIG;
+      break;
+    }
+    text[wl] = '\0';
+    if (fdi_engine_set_param(e, text, 0, NULL, 0, why, sizeof why) != FDI_OK) {
+      fdi_fmt(err, len, "the snapshot's write %s is refused here: %s", text, why);
+      fdi_engine_reset(e);
+      free(scans), free_masks(masks, e->n_blocks);
+      return FDI_ERR_CONFIG;
+    }
+  }
+  if (ws != FDI_OK) {
+    free(scans), free_masks(masks, e->n_blocks);
+    return refuse(err, len, "the snapshot is truncated or damaged");
+  }
   if (fp != fingerprint(e)) {
     /* name the first difference a block record shows, else say the parameters or wiring */
     fdi_status st = FDI_OK;
     for (int i = 0; i < e->n_blocks && st == FDI_OK; i++)
-      st = restore_block(f, &e->blocks[i], err, len);
+      st = restore_block(f, &e->blocks[i], masks[i], err, len);
     if (st == FDI_OK)
       fdi_fmt(err, len,
               "the snapshot was taken of another configuration: the parameters, the "
               "seed or the wiring differ");
     fdi_engine_reset(e);
-    free(scans);
+    free(scans), free_masks(masks, e->n_blocks);
     return FDI_ERR_CONFIG;
   }
   for (int i = 0; i < e->n_blocks; i++) {
-    fdi_status st = restore_block(f, &e->blocks[i], err, len);
+    fdi_status st = restore_block(f, &e->blocks[i], masks[i], err, len);
     if (st != FDI_OK) {
       fdi_engine_reset(e); /* nothing half restored */
-      free(scans);
+      free(scans), free_masks(masks, e->n_blocks);
       return st;
     }
   }
+  free_masks(masks, e->n_blocks);
   e->tick = tick;
   for (uint32_t k = 0; k < nt; k++) e->tasks[k].scans = scans[k];
   free(scans);

@@ -135,8 +135,12 @@ static void print_type_md(const fdi_block_type *t) {
       char def[128], range[256];
       format_default(d, def, sizeof def);
       format_range(d, range, sizeof range, " \\| ");
-      printf("| `%s` | %s | %s | %s | %s | %s |\n", d->name, kind_str(d->kind), def, range,
-             or_empty(d->unit), or_empty(d->description));
+      /* a parameter that may be written while running says by whom (fdi_engine_set_param) */
+      const char *live = d->tunable == FDI_TUNE_OPERATOR   ? " (written live: operator)"
+                         : d->tunable == FDI_TUNE_ENGINEER ? " (written live: engineer)"
+                                                           : "";
+      printf("| `%s` | %s | %s | %s | %s | %s%s |\n", d->name, kind_str(d->kind), def, range,
+             or_empty(d->unit), or_empty(d->description), t->retune ? live : "");
     }
   }
 }
@@ -299,7 +303,7 @@ typedef struct {
   int have_ticks, have_seed, quality, stats, verbose;
   double speed, onset, snapshot_at, snapshot_every;
   const char *output, *snapshot, *restore;
-  cli_list sets;
+  cli_list sets, writes;
 } sim_opts;
 
 static const cli_option sim_options[] = {
@@ -335,6 +339,9 @@ static const cli_option sim_options[] = {
     CLI_OPT("snapshot-every", 0, CLI_REAL, sim_opts, snapshot_every, "S",
             "with --snapshot: every S s of run time", .limits = FDI_HAS_MIN | FDI_MIN_OPEN,
             .wants = "a positive time in seconds"),
+    CLI_OPT("write", 'w', CLI_LIST, sim_opts, writes, "T:B.P=V",
+            "at T s of run time write parameter P of block B to V, as an operator\n"
+            "or engineer would while it runs (a tunable parameter; repeatable)"),
     CLI_OPT("restore", 0, CLI_STRING, sim_opts, restore, "FILE",
             "carry on from a snapshot of the same config: the run resumes at its\n"
             "time, up to the same end (--ticks counts from the snapshot)"),
@@ -471,6 +478,27 @@ static fdi_exit run_sim(void *opts, char **args, int n_args) {
     if (quality) fprintf(out, ",%s.q", names[i]);
   }
   fputc('\n', out);
+  /* the scheduled writes: their times, each made once, in the order given */
+  double *write_at = calloc((size_t)o->writes.n + 1, sizeof *write_at);
+  const char **write_what = calloc((size_t)o->writes.n + 1, sizeof *write_what);
+  if (!write_at || !write_what) {
+    free(write_at), free(write_what);
+    fprintf(stderr, "fdi sim: out of memory\n");
+    rc = FDI_EXIT_RUN;
+    goto done;
+  }
+  for (int i = 0; i < o->writes.n; i++) {
+    char *end;
+    write_at[i] = strtod(o->writes.v[i], &end);
+    write_what[i] = *end == ':' ? end + 1 : NULL;
+    if (end == o->writes.v[i] || !write_what[i] || !isfinite(write_at[i])) {
+      fprintf(stderr, "fdi sim: --write %s: write T:block.param=value (T in seconds)\n",
+              o->writes.v[i]);
+      free(write_at), free(write_what);
+      rc = FDI_EXIT_USAGE;
+      goto done;
+    }
+  }
   watch = fdi_alarm_watch_new(e, onset);
   double next_snapshot = isfinite(o->snapshot_at)      ? o->snapshot_at
                          : isfinite(o->snapshot_every) ? fdi_engine_time(e) + o->snapshot_every
@@ -485,6 +513,21 @@ static fdi_exit run_sim(void *opts, char **args, int n_args) {
       }
       next_snapshot = isfinite(o->snapshot_every) ? next_snapshot + o->snapshot_every : INFINITY;
     }
+    for (int i = 0; i < o->writes.n && rc == FDI_EXIT_OK; i++) {
+      if (!write_what[i] || t < write_at[i] - 1e-9 * fdi_engine_base_tick(e)) continue;
+      char old[512], why[FDI_ERR_LEN], now[512];
+      if (fdi_engine_set_param(e, write_what[i], 0, old, sizeof old, why, sizeof why) != FDI_OK) {
+        fprintf(stderr, "fdi sim: t = %g s: write %s refused: %s\n", t, write_what[i], why);
+        rc = FDI_EXIT_USAGE;
+        break;
+      }
+      char target[256];
+      snprintf(target, sizeof target, "%.*s", (int)strcspn(write_what[i], "="), write_what[i]);
+      fdi_engine_get_param(e, target, now, sizeof now);
+      fprintf(stderr, "fdi sim: t = %g s: wrote %s: %s -> %s\n", t, target, old, now);
+      write_what[i] = NULL; /* made */
+    }
+    if (rc != FDI_EXIT_OK) break;
     fdi_status st = fdi_engine_run(e, 1, speed);
     if (st != FDI_OK) {
       fprintf(stderr, "fdi sim: %s\n", fdi_engine_error(e));
@@ -502,6 +545,7 @@ static fdi_exit run_sim(void *opts, char **args, int n_args) {
     }
     fputc('\n', out);
   }
+  free(write_at), free(write_what);
   if (rc == FDI_EXIT_OK && o->snapshot && !isfinite(o->snapshot_at) &&
       !isfinite(o->snapshot_every) && write_snapshot(e, o->snapshot) != 0)
     rc = FDI_EXIT_RUN;

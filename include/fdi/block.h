@@ -144,7 +144,14 @@ typedef struct {
   const char *const *enum_values; /* enums: NULL-terminated list of names */
   const char *unit;
   const char *description;
+  /* Whether it may be written while the diagram runs (fdi_engine_set_param), and by whom:
+   * FDI_TUNE_OPERATOR (setpoints, modes, manual outputs), FDI_TUNE_ENGINEER (tuning, limits);
+   * 0: fixed at load (it sizes memory, or the block cannot take it bumplessly). A type with a
+   * tunable parameter has a retune function. */
+  int tunable;
 } fdi_param_desc;
+
+enum { FDI_TUNE_OPERATOR = 1, FDI_TUNE_ENGINEER = 2 };
 
 /* A parameter value after validation, indexed like the type's params[]. */
 typedef struct fdi_param_value {
@@ -268,6 +275,12 @@ typedef struct fdi_block_type {
   /* Optional: releases what init acquired beyond the engine's memory (a plant's solver). Called
    * once for every block whose init succeeded, when the engine is freed. */
   void (*destroy)(void *state);
+  /* Optional: a tunable parameter was written while running (fdi_engine_set_param), between two
+   * scans: ctx->params holds every parameter with the new value at index `changed`, and outputs
+   * and extra memory that are not the block's (scratch); the block takes it from the next scan,
+   * bumplessly where it has a rule for it, or refuses with fdi_param_error (the old value
+   * stays). */
+  fdi_status (*retune)(void *state, fdi_init_ctx *ctx, int changed);
   /* Optional capabilities (above). */
   const fdi_alarm_board_ops *alarm_board;
   const fdi_host_input_ops *host_input;

@@ -136,6 +136,21 @@ FDI_API fdi_status fdi_engine_restore(fdi_engine *e, FILE *f, char *err, size_t 
  * then renamed over path, so that a reader (a restart) never finds half a snapshot. */
 FDI_API fdi_status fdi_engine_snapshot_file(fdi_engine *e, const char *path, char *err, size_t len);
 
+/* Writing a running diagram (docs/engine.md, "Writing parameters while running"):
+ * fdi_engine_set_param takes "block.param=value" (config syntax), between two ticks, checks the
+ * value as the loader does (kind, range, enum), refuses a parameter its block does not declare
+ * tunable, and hands it to the block, which takes it from the next scan. The old value in
+ * config syntax goes to old (may be NULL), the reason for a refusal to err. role: the writer's
+ * (FDI_TUNE_OPERATOR or FDI_TUNE_ENGINEER; an engineer may write what an operator may), 0: any.
+ * fdi_engine_get_param writes a parameter's current value, in config syntax, to buf. */
+FDI_API fdi_status fdi_engine_set_param(fdi_engine *e, const char *assignment, int role, char *old,
+                                        size_t old_len, char *err, size_t len);
+FDI_API fdi_status fdi_engine_get_param(const fdi_engine *e, const char *name, char *buf,
+                                        size_t len);
+/* The writes applied since load, in order, as "block.param=value" (a snapshot carries them). */
+FDI_API int fdi_engine_write_count(const fdi_engine *e);
+FDI_API const char *fdi_engine_write_at(const fdi_engine *e, int i);
+
 FDI_API double fdi_engine_time(const fdi_engine *e);      /* time of the next tick, s */
 FDI_API double fdi_engine_base_tick(const fdi_engine *e); /* s */
 FDI_API uint64_t fdi_engine_seed(const fdi_engine *e);

@@ -14,6 +14,8 @@
 #include "fdi_alarm_command_t.h"
 #include "fdi_alarm_reply_t.h"
 #include "fdi_alarm_t.h"
+#include "fdi_write_command_t.h"
+#include "fdi_write_reply_t.h"
 #include "wire.h"
 
 /* The station's key file: the one given, else $FDI_LCM_KEYS; NULL none. */
@@ -157,6 +159,121 @@ fdi_status fdi_live_send_alarm_command(const char *url, const char *channel, con
            w.t, w.applied ? "" : ": ", w.reason, w.sender,
            w.verified ? ", authenticated" : ", NOT authenticated: no key for it here");
   return w.applied ? FDI_OK : FDI_ERR_RUNTIME; /* RUNTIME: the diagram refused it */
+}
+
+/* What fdi set and fdi get wait for: the diagram's answer to their one write. */
+typedef struct {
+  const char *who;
+  int64_t epoch;
+  const fdi_auth *auth;
+  int got, verified;
+  fdi_live_write_answer *a;
+} write_wait;
+
+static void on_write_reply(const lcm_recv_buf_t *rb, const char *channel, void *user) {
+  write_wait *w = user;
+  fdi_wire_write_reply r;
+  if (fdi_wire_decode_write_reply(rb->data, rb->data_size, __fdi_write_reply_t_get_hash(), &r) !=
+      FDI_WIRE_OK)
+    return;
+  if (strcmp(r.operator_id, w->who) != 0 || r.command_epoch != w->epoch) return; /* another's */
+  int verified = 0;
+  if (w->auth && fdi_auth_has_key(w->auth, r.auth.sender)) {
+    if (fdi_auth_verify(w->auth, channel, rb->data, &r.auth) != FDI_AUTH_OK) return; /* forged */
+    verified = 1;
+  }
+  if (w->got && w->verified && !verified) return; /* a verified answer is not replaced */
+  w->got = 1, w->verified = verified;
+  fdi_live_write_answer *a = w->a;
+  a->applied = r.applied != 0, a->verified = verified, a->t = r.t, a->scan = r.scan;
+  snprintf(a->reason, sizeof a->reason, "%s", r.reason);
+  snprintf(a->old, sizeof a->old, "%s", r.old);
+  snprintf(a->now, sizeof a->now, "%s", r.now);
+  snprintf(a->role, sizeof a->role, "%s", r.role);
+  snprintf(a->sender, sizeof a->sender, "%s", r.auth.sender);
+}
+
+fdi_status fdi_live_send_write(const char *url, const char *channel, const char *target,
+                               const char *value, const char *operator_id, const char *keys,
+                               double wait, fdi_live_report_fn report, void *user,
+                               fdi_live_write_answer *answer, char *err, size_t len) {
+  fdi_live_write_answer scratch;
+  fdi_live_write_answer *a = answer ? answer : &scratch;
+  memset(a, 0, sizeof *a);
+  const char *dot = target ? strchr(target, '.') : NULL;
+  if (!dot || dot == target || !dot[1] || strchr(target, '=')) {
+    snprintf(err, len, "'%s': name block.param", target ? target : "");
+    return FDI_ERR_ARG;
+  }
+  if ((size_t)(dot - target) > FDI_WIRE_MAX_STRING || strlen(dot + 1) > FDI_WIRE_MAX_STRING ||
+      (value && strlen(value) > FDI_WIRE_MAX_STRING)) {
+    snprintf(err, len, "a block, parameter or value is at most %d characters", FDI_WIRE_MAX_STRING);
+    return FDI_ERR_ARG;
+  }
+  const char *who = operator_id && *operator_id ? operator_id : "operator";
+  if (strlen(who) > FDI_WIRE_MAX_SENDER) {
+    snprintf(err, len, "a sender's name is at most %d characters", FDI_WIRE_MAX_SENDER);
+    return FDI_ERR_ARG;
+  }
+  fdi_auth *auth = NULL;
+  if (keys_path(keys) && !(auth = fdi_auth_load(keys_path(keys), who, err, len)))
+    return FDI_ERR_IO; /* not sent */
+  if (!auth)
+    note(report, user,
+         "fdi set: no key file (--keys, FDI_LCM_KEYS): the write goes unsigned, and a diagram "
+         "with a key refuses it (docs/security.md)");
+  lcm_t *lcm = open_lcm(url, err, len);
+  if (!lcm) {
+    fdi_auth_free(auth);
+    return FDI_ERR_IO;
+  }
+  const char *ch = channel ? channel : "FDI_WRITES";
+  char reply_ch[160], block[FDI_WIRE_MAX_STRING + 1];
+  snprintf(reply_ch, sizeof reply_ch, "%s_REPLY", ch);
+  snprintf(block, sizeof block, "%.*s", (int)(dot - target), target);
+  write_wait w = {.who = who, .auth = auth, .a = a};
+  if (wait > 0.0) lcm_subscribe(lcm, reply_ch, on_write_reply, &w); /* before the write leaves */
+  fdi_write_command_t c = {.utime = fdi_auth_now_us(),
+                           .block = block,
+                           .param = (char *)(dot + 1),
+                           .value = (char *)(value ? value : ""),
+                           .operator_id = (char *)who};
+  c.auth = (fdi_auth_t){.sender = (char *)who, .epoch = c.utime, .counter = 1};
+  w.epoch = c.auth.epoch;
+  int n = fdi_write_command_t_encoded_size(&c), rc = -1;
+  unsigned char *buf = n > 0 ? malloc((size_t)n) : NULL;
+  if (buf && fdi_write_command_t_encode(buf, 0, n, &c) == n) {
+    fdi_auth_sign(auth, ch, buf, (size_t)n);
+    rc = lcm_publish(lcm, ch, buf, (unsigned)n);
+  }
+  free(buf);
+  for (double end = now_s() + wait, now; rc == 0 && !w.got && (now = now_s()) < end;)
+    lcm_handle_timeout(lcm, (int)fmax(1.0, fmin(100.0, (end - now) * 1000.0)));
+  lcm_destroy(lcm);
+  fdi_auth_free(auth);
+  if (rc != 0) {
+    snprintf(err, len, "could not publish the write (LCM error %d)", rc);
+    return FDI_ERR_IO;
+  }
+  if (!(wait > 0.0)) {
+    snprintf(err, len, "sent (not waiting for an answer)");
+    return FDI_OK;
+  }
+  if (!w.got) {
+    snprintf(err, len,
+             "no answer on %s within %g s: no diagram takes writes on %s, or it refused this one "
+             "unheard (unsigned, or not authenticated: its log says which)",
+             reply_ch, wait, ch);
+    return FDI_ERR_IO;
+  }
+  if (a->applied)
+    snprintf(err, len, "%s = %s (was %s) at t = %.2f s, from scan %lld, as %s (answered by '%s'%s)",
+             target, a->now, a->old, a->t, (long long)a->scan, a->role, a->sender,
+             a->verified ? ", authenticated" : ", NOT authenticated: no key for it here");
+  else
+    snprintf(err, len, "refused at t = %.2f s: %s (answered by '%s'%s)", a->t, a->reason, a->sender,
+             a->verified ? ", authenticated" : ", NOT authenticated: no key for it here");
+  return a->applied ? FDI_OK : FDI_ERR_RUNTIME;
 }
 
 /* The latest message of each alarm heard, by block and index. */

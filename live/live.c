@@ -45,6 +45,8 @@
 #include "fdi/csv.h"
 #include "fdi/fdi.h"
 #include "fdi_alarm_command_t.h"
+#include "fdi_write_command_t.h"
+#include "fdi_write_reply_t.h"
 #include "fdi_alarm_reply_t.h"
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
@@ -151,6 +153,13 @@ struct live {
   fdi_alarm_watch *watch;
   char alarm_commands[128]; /* channel of operators' alarm commands, "" none */
   char alarm_replies[128];  /* where each command is answered (alarm_reply_t) */
+  char writes[128];         /* channel of parameter writes (write_command_t), "" none */
+  char write_replies[128];  /* where each is answered and audited (write_reply_t) */
+  char engineers[FDI_AUTH_MAX_SENDERS][FDI_WIRE_MAX_SENDER + 1]; /* the engineer role */
+  int n_engineers;
+  fdi_replay write_replay;
+  int64_t write_counter;
+  long writes_applied, writes_refused;
   int64_t reply_counter;
   long commands_applied, commands_refused;
   fdi_view *view;
@@ -433,6 +442,33 @@ static int parse_links(live *L, const config_setting_t *g, char *err, size_t len
   return 0;
 }
 
+/* lcm.writes = "CHANNEL" (parameters written while running, docs/live.md) and its replies
+ * (lcm.write_replies, else the channel with _REPLY). */
+static int parse_writes_channel(live *L, const config_setting_t *g, char *err, size_t len) {
+  const config_setting_t *c = config_setting_get_member(g, "writes");
+  if (!c) return 0;
+  const char *ch = config_setting_get_string(c);
+  int line = (int)config_setting_source_line(c);
+  if (!ch || !*ch)
+    return fail(err, len, L->path, line, "writes is the channel parameter writes come on, a string",
+                NULL);
+  if (bad_channel(ch, err, len, L->path, line)) return -1;
+  snprintf(L->writes, sizeof L->writes, "%s", ch);
+  const config_setting_t *r = config_setting_get_member(g, "write_replies");
+  const char *rc = r ? config_setting_get_string(r) : NULL;
+  if (r && !rc)
+    return fail(err, len, L->path, (int)config_setting_source_line(r),
+                "write_replies is the channel writes are answered on, a string", NULL);
+  if (rc)
+    snprintf(L->write_replies, sizeof L->write_replies, "%s", rc);
+  else
+    snprintf(L->write_replies, sizeof L->write_replies, "%s_REPLY", ch);
+  return bad_channel(L->write_replies, err, len, L->path,
+                     r ? (int)config_setting_source_line(r) : line)
+             ? -1
+             : 0;
+}
+
 static int parse_commands_channel(live *L, const config_setting_t *g, char *err, size_t len) {
   const config_setting_t *c = config_setting_get_member(g, "alarm_commands");
   if (!c) return 0;
@@ -474,7 +510,8 @@ static int parse_security(live *L, const config_setting_t *g, char *keys_out, si
   int line = (int)config_setting_source_line(sec);
   if (!config_setting_is_group(sec))
     return fail(err, len, L->path, line, "security is a group: { keys = \"FILE\"; ... }", NULL);
-  static const char *const known[] = {"keys", "identity", "max_skew", "operators", "insecure"};
+  static const char *const known[] = {"keys",      "identity", "max_skew",
+                                      "operators", "insecure", "engineers"};
   for (int i = 0; i < config_setting_length(sec); i++) {
     const char *nm = config_setting_name(config_setting_get_elem(sec, (unsigned)i));
     int ok = 0;
@@ -482,7 +519,8 @@ static int parse_security(live *L, const config_setting_t *g, char *keys_out, si
     if (!ok)
       return fail(err, len, L->path,
                   (int)config_setting_source_line(config_setting_get_elem(sec, (unsigned)i)),
-                  "security has keys, identity, max_skew, operators and insecure; not", nm);
+                  "security has keys, identity, max_skew, operators, engineers and insecure; not",
+                  nm);
   }
   const char *v;
   if (config_setting_lookup_string(sec, "keys", &v)) snprintf(keys_out, keys_len, "%s", v);
@@ -510,6 +548,9 @@ static int parse_security(live *L, const config_setting_t *g, char *keys_out, si
     if (take_senders(L, ops, "operators", 0, L->operators, &L->n_operators, err, len)) return -1;
     if (L->n_operators == 0) L->n_operators = -1; /* an empty list: nobody */
   }
+  const config_setting_t *eng = config_setting_get_member(sec, "engineers");
+  if (eng && take_senders(L, eng, "engineers", 0, L->engineers, &L->n_engineers, err, len))
+    return -1;
   return 0;
 }
 
@@ -568,6 +609,7 @@ static int load_lcm_section(live *L, const char *path, const char *url_override,
     if (!rc) rc = parse_security(L, g, keys, keys_len, err, len);
     if (!rc) rc = parse_links(L, g, err, len);
     if (!rc) rc = parse_commands_channel(L, g, err, len);
+    if (!rc) rc = parse_writes_channel(L, g, err, len);
   }
   if (url_override) snprintf(url, url_len, "%s", url_override);
   config_destroy(&cfg);
@@ -913,16 +955,18 @@ static void refuse_command(live *L, const char *channel, size_t size, const char
     ;
 
 static void refuse_command(live *L, const char *channel, size_t size, const char *fmt, ...) {
-  L->commands_refused++;
-  if (L->commands_refused > MAX_REJECT_LINES) return;
+  int is_write = L->writes[0] && strcmp(channel, L->writes) == 0;
+  long *count = is_write ? &L->writes_refused : &L->commands_refused;
+  if (++*count > MAX_REJECT_LINES) return;
   char why[512];
   va_list ap;
   va_start(ap, fmt);
   vsnprintf(why, sizeof why, fmt, ap);
   va_end(ap);
-  say(L, FDI_LIVE_REJECTED, "t = %.2f s: lcm: %s: refused an alarm command (%zu bytes): %s",
-      fdi_engine_time(L->e), channel, size, why);
-  if (L->commands_refused == MAX_REJECT_LINES)
+  say(L, FDI_LIVE_REJECTED, "t = %.2f s: lcm: %s: refused %s (%zu bytes): %s",
+      fdi_engine_time(L->e), channel, is_write ? "a parameter write" : "an alarm command", size,
+      why);
+  if (*count == MAX_REJECT_LINES)
     say(L, FDI_LIVE_REJECTED, "lcm: %s: further refused commands are counted, not shown", channel);
 }
 
@@ -995,6 +1039,95 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
       L->auth && !L->readonly ? "authenticated" : "NOT authenticated", c.command,
       all ? "every alarm" : "'", all ? "" : c.alarm, all ? "" : "'", c.block, for_text,
       ok ? "" : ": refused: ", why);
+}
+
+/* The role a write's sender has: an engineer when lcm.security.engineers names it, else an
+ * operator; without a key (--insecure: a trusted network) any. */
+static int role_of(const live *L, const char *sender) {
+  if (!L->auth) return 0;
+  for (int i = 0; i < L->n_engineers; i++)
+    if (strcmp(L->engineers[i], sender) == 0) return FDI_TUNE_ENGINEER;
+  return FDI_TUNE_OPERATOR;
+}
+
+static const char *role_name(int role) {
+  return role == FDI_TUNE_ENGINEER ? "engineer" : role == FDI_TUNE_OPERATOR ? "operator" : "any";
+}
+
+/* A parameter write (fdi set) or read (fdi get, an empty value): decoded by the checked
+ * decoder, authenticated, the sender's role from lcm.security, made between two scans (it
+ * takes effect at the next), answered on the reply channel with the value before and after
+ * (the read-back and the audit record lcm-logger keeps), and logged. */
+static void on_write_command(const lcm_recv_buf_t *rb, const char *channel, void *user) {
+  live *L = user;
+  fdi_wire_write_command c;
+  char why[FDI_ERR_LEN] = "";
+  fdi_wire_error we =
+      fdi_wire_decode_write_command(rb->data, rb->data_size, __fdi_write_command_t_get_hash(), &c);
+  if (we != FDI_WIRE_OK)
+    return refuse_command(L, channel, rb->data_size, "not a parameter write: %s",
+                          fdi_wire_error_text(we));
+  if (!L->auth && !L->insecure)
+    return refuse_command(L, channel, rb->data_size,
+                          "this run has no key, and writes from the network are not taken "
+                          "unauthenticated (docs/security.md; --insecure takes them)");
+  /* who may write: the operators and the engineers */
+  char allow[2 * FDI_AUTH_MAX_SENDERS][FDI_WIRE_MAX_SENDER + 1];
+  int n_allow = 0;
+  for (int i = 0; i < L->n_operators && n_allow < 2 * FDI_AUTH_MAX_SENDERS; i++)
+    snprintf(allow[n_allow++], sizeof allow[0], "%s", L->operators[i]);
+  for (int i = 0; i < L->n_engineers && n_allow < 2 * FDI_AUTH_MAX_SENDERS; i++)
+    snprintf(allow[n_allow++], sizeof allow[0], "%s", L->engineers[i]);
+  int new_epoch, first;
+  int ad = admit(L, channel, rb->data, c.utime, &c.auth, allow, n_allow, &L->write_replay,
+                 &new_epoch, &first, why, sizeof why);
+  if (ad != ADMITTED)
+    return refuse_command(L, channel, rb->data_size, "%s%s",
+                          ad == NOT_AUTHENTIC ? "not authenticated: " : "", why);
+  if (L->auth && strcmp(c.operator_id, c.auth.sender) != 0)
+    return refuse_command(L, channel, rb->data_size, "it names '%s' but is signed by '%s'",
+                          c.operator_id, c.auth.sender);
+  int role = role_of(L, c.auth.sender);
+  char target[2 * FDI_WIRE_MAX_STRING + 2], assignment[3 * FDI_WIRE_MAX_STRING + 4];
+  char old[FDI_WIRE_MAX_STRING + 1] = "", now[FDI_WIRE_MAX_STRING + 1] = "";
+  snprintf(target, sizeof target, "%s.%s", c.block, c.param);
+  int reading = !c.value[0], ok;
+  if (reading) {
+    ok = fdi_engine_get_param(L->e, target, now, sizeof now) == FDI_OK;
+    if (!ok) snprintf(why, sizeof why, "%s", now), now[0] = '\0';
+    snprintf(old, sizeof old, "%s", now);
+  } else {
+    snprintf(assignment, sizeof assignment, "%s=%s", target, c.value);
+    ok = fdi_engine_set_param(L->e, assignment, role, old, sizeof old, why, sizeof why) == FDI_OK;
+    if (ok) fdi_engine_get_param(L->e, target, now, sizeof now);
+    if (ok)
+      L->writes_applied++;
+    else
+      L->writes_refused++;
+  }
+  if (!L->readonly) {
+    char reason[FDI_WIRE_MAX_STRING + 1];
+    snprintf(reason, sizeof reason, "%.255s", ok ? "" : why);
+    fdi_write_reply_t r = {.utime = fdi_auth_now_us(),
+                           .operator_id = (char *)c.operator_id,
+                           .role = (char *)role_name(role),
+                           .command_epoch = c.auth.epoch,
+                           .block = (char *)c.block,
+                           .param = (char *)c.param,
+                           .value = (char *)c.value,
+                           .applied = (int8_t)(ok != 0),
+                           .reason = reason,
+                           .old = old,
+                           .now = now,
+                           .t = fdi_engine_time(L->e),
+                           .scan = L->last_done + 1};
+    SEND_SIGNED(L, L->write_replies, &L->write_counter, fdi_write_reply_t, &r);
+  }
+  if (reading) return; /* a read changes nothing: the reply is its record */
+  say(L, FDI_LIVE_EVENT, "t = %.2f s: %s '%s' (%s): %s = %s%s%s%s%s", fdi_engine_time(L->e),
+      role_name(role), c.operator_id, L->auth ? "authenticated" : "NOT authenticated", target,
+      c.value, ok ? " (was " : ": refused: ", ok ? old : why, ok ? ")" : "",
+      ok ? ", from the next scan" : "");
 }
 
 /* Writes values into the input block; a value the block refuses (outside its lo/hi, or not
@@ -1233,7 +1366,7 @@ static int setup_security(live *L, const fdi_live_options *o, char *keys, size_t
               who, o->config, L->sub[i].channel, L->sub[i].from[j], keys);
           return -1;
         }
-    if (L->alarm_commands[0] && L->n_operators == 0) {
+    if ((L->alarm_commands[0] || L->writes[0]) && L->n_operators == 0) {
       /* by default every key holder that is neither this process nor a peer it takes samples
        * or commands from */
       for (int i = 0; i < fdi_auth_key_count(L->auth) && L->n_operators < FDI_AUTH_MAX_SENDERS;
@@ -1582,6 +1715,7 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
     for (int i = 0; i < L.n_sub; i++) /* names checked against LCM's limit with the config */
       fdi_udpm_rx_subscribe(L.rx, L.sub[i].channel, on_message, &L.sub[i]);
     if (L.alarm_commands[0]) fdi_udpm_rx_subscribe(L.rx, L.alarm_commands, on_alarm_command, &L);
+    if (L.writes[0]) fdi_udpm_rx_subscribe(L.rx, L.writes, on_write_command, &L);
   } else {
     for (int i = 0; i < L.n_sub; i++) {
       lcm_subscription_t *sub = lcm_subscribe(L.lcm, L.sub[i].channel, on_message, &L.sub[i]);
@@ -1590,6 +1724,7 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
       if (sub) lcm_subscription_set_queue_capacity(sub, L.readonly ? 1000000 : 1000);
     }
     if (L.alarm_commands[0]) lcm_subscribe(L.lcm, L.alarm_commands, on_alarm_command, &L);
+    if (L.writes[0]) lcm_subscribe(L.lcm, L.writes, on_write_command, &L);
   }
   if (o->view > 0 || (o->view < 0 && isatty(STDOUT_FILENO))) {
     char title[512];
@@ -1681,6 +1816,9 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
   if (L.alarm_commands[0])
     say(&L, FDI_LIVE_SUMMARY, "fdi %s: %ld operator alarm commands applied, %ld refused",
         is_plant ? "plant" : "run", L.commands_applied, L.commands_refused);
+  if (L.writes[0])
+    say(&L, FDI_LIVE_SUMMARY, "fdi run: %ld parameter writes applied, %ld refused",
+        L.writes_applied, L.writes_refused);
   say_alarm_summary(&L, is_plant ? "fdi plant: " : "fdi run: ");
 done:
   if (L.view) fdi_view_close(L.view, fdi_engine_time(L.e), L.report ? NULL : stderr);

@@ -191,6 +191,38 @@ fdi_wire_error fdi_wire_decode_alarm(const void *buf, size_t len, int64_t hash, 
   return FDI_WIRE_OK;
 }
 
+fdi_wire_error fdi_wire_decode_write_command(const void *buf, size_t len, int64_t hash,
+                                             fdi_wire_write_command *c) {
+  reader r;
+  if (begin(&r, buf, len, hash, 16)) return r.err;
+  c->utime = get_i64(&r);
+  c->block = get_string(&r, FDI_WIRE_MAX_STRING);
+  c->param = get_string(&r, FDI_WIRE_MAX_STRING);
+  c->value = get_string(&r, FDI_WIRE_MAX_STRING);
+  c->operator_id = get_string(&r, FDI_WIRE_MAX_STRING);
+  return finish(&r, &c->auth);
+}
+
+fdi_wire_error fdi_wire_decode_write_reply(const void *buf, size_t len, int64_t hash,
+                                           fdi_wire_write_reply *r) {
+  reader rd;
+  if (begin(&rd, buf, len, hash, 16)) return rd.err;
+  r->utime = get_i64(&rd);
+  r->operator_id = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->role = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->command_epoch = get_i64(&rd);
+  r->block = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->param = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->value = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->applied = get_i8(&rd);
+  r->reason = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->old = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->now = get_string(&rd, FDI_WIRE_MAX_STRING);
+  r->t = get_f64(&rd);
+  r->scan = get_i64(&rd);
+  return finish(&rd, &r->auth);
+}
+
 fdi_wire_error fdi_wire_decode_alarm_reply(const void *buf, size_t len, int64_t hash,
                                            fdi_wire_alarm_reply *r) {
   reader rd;

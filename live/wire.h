@@ -104,6 +104,29 @@ typedef struct {
 fdi_wire_error fdi_wire_decode_alarm_reply(const void *buf, size_t len, int64_t hash,
                                            fdi_wire_alarm_reply *r);
 
+/* A write to a running diagram's parameter (write_command_t); the strings point into the
+ * datagram. */
+typedef struct {
+  int64_t utime;
+  const char *block, *param, *value, *operator_id;
+  fdi_wire_auth auth;
+} fdi_wire_write_command;
+
+fdi_wire_error fdi_wire_decode_write_command(const void *buf, size_t len, int64_t hash,
+                                             fdi_wire_write_command *c);
+
+/* A diagram's answer to a write (write_reply_t); the strings point into the datagram. */
+typedef struct {
+  int64_t utime, command_epoch, scan;
+  const char *operator_id, *role, *block, *param, *value, *reason, *old, *now;
+  int8_t applied;
+  double t;
+  fdi_wire_auth auth;
+} fdi_wire_write_reply;
+
+fdi_wire_error fdi_wire_decode_write_reply(const void *buf, size_t len, int64_t hash,
+                                           fdi_wire_write_reply *r);
+
 /* Text of a decode error. */
 const char *fdi_wire_error_text(fdi_wire_error e);
 

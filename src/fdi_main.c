@@ -39,6 +39,8 @@ static const char *const main_usage =
     "  plant      run a plant config as its own process, exchanging signals over LCM\n"
     "  run        run a diagram live against a plant over LCM\n"
     "  alarm      acknowledge, shelve, ... a live diagram's alarms, or list them (over LCM)\n"
+    "  set        write a live diagram's parameter: setpoint, mode, tuning (over LCM)\n"
+    "  get        read a live diagram's parameter as it is now (over LCM)\n"
     "  keygen     write a key file for authenticated live runs (docs/security.md)\n"
     "  mc         run a Monte-Carlo study over fault scenarios and seeds, on all cores\n"
     "  identify   identify a Takagi-Sugeno (ts) or fuzzy relational (frm) model from CSV\n"
@@ -1069,6 +1071,101 @@ static fdi_exit cmd_alarm(int argc, char **argv) {
   return cli_main(&alarm_spec, argc, argv, &o, run_alarm);
 }
 
+/* ---- fdi set, fdi get ----------------------------------------------------------------------- */
+
+typedef struct {
+  const char *url, *channel, *who, *keys;
+  double wait;
+  int have_wait;
+} write_opts;
+
+static const cli_option write_options[] = {
+    CLI_OPT("lcm", 'l', CLI_STRING, write_opts, url, "URL",
+            "LCM provider (default: LCM's, as fdi run without --lcm)"),
+    CLI_OPT("channel", 'c', CLI_STRING, write_opts, channel, "C",
+            "the diagram's lcm.writes channel (default FDI_WRITES)"),
+    CLI_OPT("as", 'u', CLI_STRING, write_opts, who, "NAME",
+            "who writes: the name signed as, logged and audited (default: $USER);\n"
+            "its role (operator or engineer) is the diagram's lcm.security"),
+    CLI_OPT("keys", 'k', CLI_STRING, write_opts, keys, "FILE",
+            "key file with the writer's key (default $FDI_LCM_KEYS)"),
+    CLI_OPT("wait", 'w', CLI_REAL, write_opts, wait, "S",
+            "how long to wait for the diagram's answer (default 2 s; 0: none)",
+            .limits = FDI_HAS_MIN, .wants = "a number of seconds",
+            .given = CLI_GIVEN(write_opts, have_wait)),
+};
+
+static const cli_spec set_spec = {
+    .name = "set",
+    .synopsis = "usage: fdi set [options] BLOCK.PARAM=VALUE\n",
+    .about = "Writes a parameter of a live diagram (`fdi run` with lcm.writes): a setpoint or a "
+             "mode\n(an operator's), tuning or a limit (an engineer's), VALUE in config syntax "
+             "(1.2, \"man\").\nThe diagram checks it as its loader checks a config, takes it "
+             "between two scans (from\nthe next one), and answers on the channel + _REPLY: the "
+             "value before and after, or why\nit refused (not tunable, out of range, the wrong "
+             "role); lcm-logger keeps the answers,\nthe run's audit trail (docs/live.md).\n",
+    .options = write_options,
+    .n_options = FDI_COUNT(write_options),
+    .epilogue = "Exit status: 0 applied, 1 refused, not sent or no answer, 2 usage.\n",
+    .min_args = 1,
+    .max_args = 1,
+};
+
+static const cli_spec get_spec = {
+    .name = "get",
+    .synopsis = "usage: fdi get [options] BLOCK.PARAM\n",
+    .about = "Reads a parameter of a live diagram (`fdi run` with lcm.writes) as it is now, in "
+             "config\nsyntax: an empty write, answered like one.\n",
+    .options = write_options,
+    .n_options = FDI_COUNT(write_options),
+    .epilogue = "Exit status: 0 read, 1 no such parameter, not sent or no answer, 2 usage.\n",
+    .min_args = 1,
+    .max_args = 1,
+};
+
+static fdi_exit write_or_read(const cli_spec *spec, const write_opts *o, const char *target,
+                              const char *value) {
+  char err[FDI_ERR_LEN], name[512];
+  snprintf(name, sizeof name, "%.*s", (int)strcspn(target, "="), target);
+  const char *who = o->who ? o->who : getenv("USER");
+  fdi_live_write_answer a;
+  fdi_status st =
+      fdi_live_send_write(o->url, o->channel, name, value, who ? who : "", o->keys,
+                          o->have_wait ? o->wait : 2.0, NULL, NULL, &a, err, sizeof err);
+  if (st != FDI_OK)
+    return cli_fail(spec, fdi_exit_of(st), "%s%s", st == FDI_ERR_RUNTIME ? "the diagram " : "",
+                    err);
+  if (value)
+    printf("fdi set: %s\n", err);
+  else
+    printf("%s = %s\n", name, a.now);
+  return FDI_EXIT_OK;
+}
+
+static fdi_exit run_set(void *opts, char **args, int n_args) {
+  (void)n_args;
+  const char *eq = strchr(args[0], '=');
+  if (!eq || !eq[1]) return cli_fail(&set_spec, FDI_EXIT_USAGE, "write BLOCK.PARAM=VALUE");
+  return write_or_read(&set_spec, opts, args[0], eq + 1);
+}
+
+static fdi_exit run_get(void *opts, char **args, int n_args) {
+  (void)n_args;
+  if (strchr(args[0], '='))
+    return cli_fail(&get_spec, FDI_EXIT_USAGE, "name BLOCK.PARAM (fdi set writes it)");
+  return write_or_read(&get_spec, opts, args[0], NULL);
+}
+
+static fdi_exit cmd_set(int argc, char **argv) {
+  write_opts o = {0};
+  return cli_main(&set_spec, argc, argv, &o, run_set);
+}
+
+static fdi_exit cmd_get(int argc, char **argv) {
+  write_opts o = {0};
+  return cli_main(&get_spec, argc, argv, &o, run_get);
+}
+
 /* ---- fdi keygen --------------------------------------------------------------------------- */
 
 static const cli_spec keygen_spec = {
@@ -1191,6 +1288,8 @@ static const command commands[] = {
     {"plant", cmd_plant, &plant_spec},
     {"run", cmd_run, &run_spec},
     {"alarm", cmd_alarm, &alarm_spec},
+    {"set", cmd_set, &set_spec},
+    {"get", cmd_get, &get_spec},
     {"keygen", cmd_keygen, &keygen_spec},
     {"mc", cmd_mc, &mc_spec},
     {"identify", fdi_identify_main, &fdi_identify_ts_spec},

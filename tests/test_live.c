@@ -18,6 +18,7 @@
 #include "fdi_alarm_t.h"
 #include "fdi_commands_t.h"
 #include "fdi_signals_t.h"
+#include "fdi_write_reply_t.h"
 #include "../live/auth.h"
 #include "../live/udpm_rx.h"
 #include "fdi/live.h"
@@ -932,6 +933,112 @@ static void test_an_operator_acknowledges_and_shelves_over_lcm(void **state) {
 /* A shelve's --for is the operator's wall clock: a diagram at twice real time shelves for 1 s
  * of wall clock = 2 s of its run, and the alarm comes back 2 s of run time later (it came back
  * after 1 s of run time, half a second of wall clock, before). */
+/* Parameters written over LCM while the diagram runs (fdi set, fdi get): an operator writes the
+ * setpoint; the operator's write of the gain is refused by role, the engineer's applied; a read
+ * gives the value back; a parameter that is not tunable is refused with the reason; an unsigned
+ * write is not taken and gets no answer. Every authenticated write is answered on the reply
+ * channel (the audit trail) and logged with who and what. */
+static int write_replies, write_applied;
+static void on_write_reply(const lcm_recv_buf_t *rb, const char *ch, void *user) {
+  (void)ch, (void)user;
+  fdi_write_reply_t r;
+  if (fdi_write_reply_t_decode(rb->data, 0, (int)rb->data_size, &r) < 0) return;
+  write_replies++;
+  write_applied += r.applied != 0;
+  fdi_write_reply_t_decode_cleanup(&r);
+}
+
+static void test_parameters_written_live_with_roles(void **state) {
+  (void)state;
+  char url[128], cmd[2048], log[512], out[7][512], arg[7][700];
+  url_for(29, url, sizeof url);
+  snprintf(log, sizeof log, "%s/tests/live29.log", build_dir());
+  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' %s > /dev/null 2> %s",
+           build_dir(), url, "tests/data/live_write_diagram.cfg", log);
+  pid_t diagram = spawn(cmd);
+  lcm_t *lcm = lcm_create(url);
+  assert_non_null(lcm);
+  heard h = {.last_seq = -1};
+  lcm_subscribe(lcm, "FDI_COMMANDS", on_commands, &h);
+  lcm_subscribe(lcm, "FDI_WRITES_REPLY", on_write_reply, NULL);
+  static const char *const what[7] = {"set -u tester pid.sp=5.0",
+                                      "set -u tester pid.K=2.0",
+                                      "set -u chief pid.K=2.0",
+                                      "get -u tester pid.K",
+                                      "set -u chief 'pid.form=\"parallel\"'",
+                                      "set -u tester --wait 0.5 pid.sp=9.0",
+                                      "get -u tester pid.SP"};
+  const int at[7] = {20, 40, 60, 80, 100, 120, 140};
+  const char *cmds[7];
+  for (int i = 0; i < 7; i++) {
+    snprintf(out[i], sizeof out[i], "%s/tests/live29_%d.txt", build_dir(), i);
+    /* the unsigned one: no key file at all for it */
+    snprintf(arg[i], sizeof arg[i], "%s > %s 2>&1", what[i], out[i]);
+    cmds[i] = arg[i];
+  }
+  pid_t pids[7];
+  /* fdi alarm's player spawns `fdi alarm ARGS`: these are `fdi set`/`fdi get`, so spawn here */
+  handshake(lcm, &h);
+  double start = now_s();
+  for (int k = 1; k < 200; k++) {
+    sleep_until_s(start + 0.05 * (k - 1));
+    send_sample(lcm, k, 1.0, 0.0);
+    for (int c = 0; c < 7; c++)
+      if (at[c] == k) {
+        char line[1200];
+        snprintf(line, sizeof line, "%sexec %s/fdi %s", c == 5 ? "FDI_LCM_KEYS= " : "", build_dir(),
+                 cmds[c]);
+        /* --lcm after the command word */
+        char full[1400];
+        const char *sp = strchr(cmds[c], ' ');
+        snprintf(full, sizeof full, "%sexec %s/fdi %.*s --lcm '%s'%s",
+                 c == 5 ? "FDI_LCM_KEYS= " : "", build_dir(), (int)(sp - cmds[c]), cmds[c], url,
+                 sp);
+        (void)line;
+        pids[c] = spawn(full);
+      }
+    lcm_handle_timeout(lcm, 0);
+  }
+  int rc = wait_exit(diagram);
+  int st[7];
+  for (int c = 0; c < 7; c++) st[c] = wait_exit(pids[c]);
+  while (lcm_handle_timeout(lcm, 300) > 0) {
+  }
+  lcm_destroy(lcm);
+  char *text = read_text(log);
+  if (rc != 0) fail_msg("fdi run exited %d:\n%s", rc, text);
+  const int want_status[7] = {0, 1, 0, 0, 1, 1, 1};
+  for (int c = 0; c < 7; c++)
+    if (st[c] != want_status[c]) {
+      char *o = read_text(out[c]);
+      fail_msg("fdi %s: exit %d, expected %d:\n%s\n--- diagram:\n%s", what[c], st[c],
+               want_status[c], o, text);
+    }
+  assert_non_null(strstr(text, "operator 'tester' (authenticated): pid.sp = 5.0 (was 0), from the "
+                               "next scan"));
+  assert_non_null(strstr(text, "operator 'tester' (authenticated): pid.K = 2.0: refused: block "
+                               "'pid' (pid): parameter 'K' is an engineer's to write"));
+  assert_non_null(strstr(text, "engineer 'chief' (authenticated): pid.K = 2.0 (was 0.5), from "
+                               "the next scan"));
+  assert_non_null(strstr(text, "is not tunable while the diagram runs"));
+  assert_non_null(strstr(text, "lcm: FDI_WRITES: refused a parameter write")); /* unsigned */
+  assert_non_null(strstr(text, "2 parameter writes applied, 3 refused")); /* reads not counted */
+  char *o = read_text(out[3]);
+  assert_string_equal(o, "pid.K = 2\n");
+  free(o);
+  o = read_text(out[0]);
+  assert_non_null(strstr(o, "fdi set: pid.sp = 5 (was 0) at t = "));
+  assert_non_null(strstr(o, "as operator (answered by 'diagram', authenticated)"));
+  free(o);
+  o = read_text(out[6]);
+  assert_non_null(strstr(o, "has no parameter 'SP' (did you mean 'sp'?)"));
+  free(o);
+  /* answered: the 6 authenticated ones (2 applied, 1 read, 3 refused), not the unsigned one */
+  assert_int_equal(write_replies, 6);
+  assert_int_equal(write_applied, 3);
+  free(text);
+}
+
 static void test_a_shelve_lasts_wall_clock_seconds_at_any_speed(void **state) {
   (void)state;
   char url[128], cmd[2048], log[512];
@@ -1430,12 +1537,12 @@ static void test_a_stalled_plant_re_anchors_instead_of_bursting(void **state) {
 /* Key files for the run and for a forger; FDI_LCM_KEYS names the run's to every child. */
 static void make_keys(void) {
   char err[256];
-  const char *names[] = {"plant", "diagram", "tester"};
+  const char *names[] = {"plant", "diagram", "tester", "chief"};
   snprintf(keys_path, sizeof keys_path, "%s/tests/live.keys", build_dir());
   snprintf(forger_path, sizeof forger_path, "%s/tests/live_forger.keys", build_dir());
   remove(keys_path), remove(forger_path);
-  if (fdi_auth_keygen(keys_path, names, 3, err, sizeof err) ||
-      fdi_auth_keygen(forger_path, names, 3, err, sizeof err)) {
+  if (fdi_auth_keygen(keys_path, names, 4, err, sizeof err) ||
+      fdi_auth_keygen(forger_path, names, 4, err, sizeof err)) {
     fprintf(stderr, "test_live: %s\n", err);
     exit(1);
   }
@@ -1532,6 +1639,7 @@ int main(void) {
       cmocka_unit_test(test_a_real_time_plant_holds_stale_commands_then_falls_back),
       cmocka_unit_test(test_fdi_sim_realtime_paces_by_the_wall_clock),
       cmocka_unit_test(test_an_operator_acknowledges_and_shelves_over_lcm),
+      cmocka_unit_test(test_parameters_written_live_with_roles),
       cmocka_unit_test(test_a_shelve_lasts_wall_clock_seconds_at_any_speed),
       cmocka_unit_test(test_the_terminal_view_draws_in_a_pseudo_terminal),
       cmocka_unit_test(test_forged_replayed_and_malformed_messages_change_nothing),

@@ -106,6 +106,25 @@ FDI_API fdi_status fdi_live_send_alarm_command(const char *url, const char *chan
                                                double wait, fdi_live_report_fn report, void *user,
                                                char *err, size_t len);
 
+/* A diagram's answer to a parameter write (fdi set) or read (fdi get). */
+typedef struct {
+  int applied, verified; /* applied (or read); the answer's tag checked with a key here */
+  double t;              /* the run's time then, s */
+  int64_t scan;          /* the scan it takes effect at */
+  char old[256], now[256], reason[256], role[16], sender[64];
+} fdi_live_write_answer;
+
+/* Writes target ("block.param") of a live diagram to value (config syntax; "" or NULL reads
+ * it): publishes one fdi.write_command_t on channel (NULL: FDI_WRITES), signed with
+ * operator_id's key from keys (NULL: $FDI_LCM_KEYS), and waits up to `wait` seconds for the
+ * fdi.write_reply_t on channel + "_REPLY" into answer (may be NULL). err gets a line for the
+ * user either way. FDI_OK applied (or read), FDI_ERR_RUNTIME refused by the diagram (err: its
+ * reason), FDI_ERR_ARG a malformed target, FDI_ERR_IO not sent or no answer. */
+FDI_API fdi_status fdi_live_send_write(const char *url, const char *channel, const char *target,
+                                       const char *value, const char *operator_id, const char *keys,
+                                       double wait, fdi_live_report_fn report, void *user,
+                                       fdi_live_write_answer *answer, char *err, size_t len);
+
 /* Listens on channel (NULL: FDI_ALARMS) for wait seconds and writes the latest state of every
  * alarm heard to out, one line each, and how many to *heard: with a key file (keys, else
  * $FDI_LCM_KEYS), only alarms whose tag verifies (the others are counted, through report).

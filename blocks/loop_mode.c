@@ -61,6 +61,7 @@ double fdi_loop_begin(fdi_loop *l, const fdi_signal *mode, const fdi_signal *sp,
     if (m >= FDI_LOOP_MAN && m <= FDI_LOOP_CAS) l->mode = (int)m;
   }
   if (!pv_ok && l->bad_manual) l->mode = FDI_LOOP_MAN;
+  if (l->mode != FDI_LOOP_MAN) l->man_written = 0; /* a written output lasts one MAN spell */
   double used = l->sp_local;
   l->shed = 0;
   if (l->mode == FDI_LOOP_CAS) {
@@ -89,7 +90,18 @@ double fdi_loop_limit(const fdi_loop *l, double prev, double out) {
 }
 
 double fdi_loop_manual(const fdi_loop *l, const fdi_signal *man, double prev) {
-  return fdi_loop_clamp(l, man && fdi_usable(man) ? man->v : prev);
+  double v = man && fdi_usable(man) ? man->v : l->man_written ? l->man_value : prev;
+  return fdi_loop_clamp(l, v);
+}
+
+fdi_status fdi_loop_write_manual(fdi_loop *l, fdi_init_ctx *ctx, int param) {
+  if (l->mode != FDI_LOOP_MAN)
+    return fdi_param_error(ctx, param,
+                           "a manual output is taken in MAN, and the loop is in %s: write "
+                           "mode = \"man\" first",
+                           l->mode == FDI_LOOP_CAS ? "CAS" : "AUTO");
+  l->man_value = ctx->params[param].real, l->man_written = 1;
+  return FDI_OK;
 }
 
 double fdi_loop_mode_out(const fdi_loop *l) {

@@ -38,6 +38,13 @@ extern const char *const fdi_loop_bad_pv[]; /* "hold", "manual" */
     .name = "sp", .kind = FDI_PARAM_REAL, .def = 0.0,                                              \
     .description = "local setpoint when the SP input is unwired", .tunable = FDI_TUNE_OPERATOR     \
   }
+#define FDI_LOOP_PARAM_MAN_OUT                                                                     \
+  {                                                                                                \
+    .name = "man_out", .kind = FDI_PARAM_REAL, .def = 0.0,                                         \
+    .description = "MAN: the operator's output when MAN_OUT is unwired, written while running "    \
+                   "(until then OUT holds where MAN found it)",                                    \
+    .tunable = FDI_TUNE_OPERATOR                                                                   \
+  }
 #define FDI_LOOP_PARAM_PV_TRACKING                                                                 \
   {                                                                                                \
     .name = "pv_tracking", .kind = FDI_PARAM_BOOL, .def = 1,                                       \
@@ -92,7 +99,9 @@ typedef struct {
   double sp_local, out_min, out_max, rate; /* rate: most OUT may move in one scan (0: none) */
   double pv_lo, pv_hi, sp_lo, sp_hi;       /* engineering ranges (+-inf: none) */
   double sp_last;                          /* the last setpoint taken from SP */
-  int shed, iman;                          /* this scan's: CAS shed to AUTO, tracking a slave */
+  double man_value;                        /* a manual output written in this MAN spell */
+  int man_written;
+  int shed, iman; /* this scan's: CAS shed to AUTO, tracking a slave */
 } fdi_loop;
 
 /* From the shared parameters' values; rate_per_s is converted with the task period dt. */
@@ -133,6 +142,10 @@ double fdi_loop_mode_out(const fdi_loop *l);
  * (else it keeps what it has tracked), the mode when it is (from the next scan; the block's own
  * rules make the change bumpless). */
 void fdi_loop_retune(fdi_loop *l, const fdi_loop *fresh, int sp_written, int mode_written);
+/* The manual output written while running (parameter man_out): taken in MAN when MAN_OUT is
+ * unwired, until the loop leaves MAN; refused (FDI_ERR_PARAM, with the reason) in another
+ * mode. */
+fdi_status fdi_loop_write_manual(fdi_loop *l, fdi_init_ctx *ctx, int param);
 uint8_t fdi_loop_bkcal_quality(const fdi_loop *l);
 
 #endif

@@ -85,7 +85,8 @@ enum {
   P_C,
   P_BASIS,
   P_H2,
-  P_H3
+  P_H3,
+  P_MAN_OUT
 };
 enum { I_PV, I_SP, I_CAS, I_MODE, I_MAN, I_DV, I_BKCAL };
 enum { O_OUT, O_YM, O_RES, O_SP, O_MODE, O_BKCAL };
@@ -161,6 +162,7 @@ static const fdi_param_desc params[] = {
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0, .max = 10000),
     FDI_INT_PARAM(P_H3, "h3", 0, "third coincidence point, samples (parabola; 0: 3 h)",
                   .limits = FDI_HAS_MIN | FDI_HAS_MAX, .min = 0, .max = 10000),
+    [P_MAN_OUT] = FDI_LOOP_PARAM_MAN_OUT,
 };
 
 static const fdi_port_desc inputs[] = {
@@ -459,6 +461,7 @@ static void pfc_reset(void *state) { rest(state); }
  * follows the new trajectory from the next scan (within its rate limit). */
 static fdi_status pfc_retune(void *state, fdi_init_ctx *ctx, int changed) {
   pfc_state *s = state, t;
+  if (changed == P_MAN_OUT) return fdi_loop_write_manual(&s->loop, ctx, P_MAN_OUT);
   fdi_status st = pfc_init(&t, ctx); /* its arrays in the scratch memory ctx gives */
   if (st != FDI_OK) return st;
   s->beta_h = t.beta_h, s->dmu_dsp = t.dmu_dsp;

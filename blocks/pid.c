@@ -59,7 +59,8 @@ enum {
   P_PV_LO,
   P_PV_HI,
   P_SP_LO,
-  P_SP_HI
+  P_SP_HI,
+  P_MAN_OUT
 };
 enum { I_PV, I_SP, I_CAS, I_MODE, I_MAN, I_FF, I_BKCAL, I_TRK_VAL, I_TRK_IN };
 enum { O_OUT, O_SP, O_MODE, O_BKCAL, O_ERR, O_LIMITED };
@@ -116,6 +117,7 @@ static const fdi_param_desc params[] = {
     [P_PV_HI] = FDI_LOOP_PARAM_PV_HI,
     [P_SP_LO] = FDI_LOOP_PARAM_SP_LO,
     [P_SP_HI] = FDI_LOOP_PARAM_SP_HI,
+    [P_MAN_OUT] = FDI_LOOP_PARAM_MAN_OUT,
 };
 
 static const fdi_port_desc inputs[] = {
@@ -217,6 +219,7 @@ static fdi_status pid_init(void *state, fdi_init_ctx *ctx) {
  * not kick OUT. */
 static fdi_status pid_retune(void *state, fdi_init_ctx *ctx, int changed) {
   pid_state *s = state, t;
+  if (changed == P_MAN_OUT) return fdi_loop_write_manual(&s->loop, ctx, P_MAN_OUT);
   fdi_status st = pid_init(&t, ctx);
   if (st != FDI_OK) return st;
   s->kp = t.kp, s->ki = t.ki, s->kd = t.kd, s->ad = t.ad, s->bd = t.bd, s->b = t.b, s->c = t.c;

@@ -91,4 +91,8 @@ int fdi_order_task(fdi_engine *e, int task, const int *edge_src, const int *edge
 fdi_status fdi_init_blocks(fdi_engine *e, char *err, size_t len, int *err_line, int *err_block,
                            int *err_param);
 
+/* A snapshot's write made again at restore (snapshot.c): checked as any write, stored even if
+ * the block's state-dependent retune refuses it (the snapshot's state follows). */
+fdi_status fdi_restore_param(fdi_engine *e, const char *assignment, char *err, size_t len);
+
 #endif

@@ -1517,8 +1517,11 @@ static void *owned(const fdi_param_desc *d, const fdi_param_value *v) {
   return NULL;
 }
 
-fdi_status fdi_engine_set_param(fdi_engine *e, const char *a, int role, char *old, size_t old_len,
-                                char *err, size_t len) {
+/* force: a snapshot's write made again at restore: the saved run took it, and the state comes
+ * from the snapshot, so a refusal that depends on the block's state (a manual output outside
+ * MAN) does not stop it. */
+static fdi_status write_param(fdi_engine *e, const char *a, int role, char *old, size_t old_len,
+                              char *err, size_t len, int force) {
   const char *eq = strchr(a, '=');
   fdi_block *b;
   int i;
@@ -1598,7 +1601,7 @@ fdi_status fdi_engine_set_param(fdi_engine *e, const char *a, int role, char *ol
     if (!ok) {
       fdi_fmt(err, len, "out of memory");
       st = FDI_ERR_NOMEM;
-    } else if (t->retune(b->state, &ctx, i) != FDI_OK) {
+    } else if (t->retune(b->state, &ctx, i) != FDI_OK && !force) {
       fdi_fmt(err, len, "block '%s' (%s): parameter '%s': %s", b->name, t->name, d->name,
               msg[0] ? msg : "refused");
       st = FDI_ERR_PARAM;
@@ -1630,4 +1633,13 @@ fdi_status fdi_engine_set_param(fdi_engine *e, const char *a, int role, char *ol
   free(np), free(nl);
   config_destroy(&cfg);
   return st;
+}
+
+fdi_status fdi_engine_set_param(fdi_engine *e, const char *assignment, int role, char *old,
+                                size_t old_len, char *err, size_t len) {
+  return write_param(e, assignment, role, old, old_len, err, len, 0);
+}
+
+fdi_status fdi_restore_param(fdi_engine *e, const char *assignment, char *err, size_t len) {
+  return write_param(e, assignment, 0, NULL, 0, err, len, 1);
 }

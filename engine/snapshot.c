@@ -399,7 +399,7 @@ fdi_status fdi_engine_restore(fdi_engine *e, FILE *f, char *err, size_t len) {
       break;
     }
     text[wl] = '\0';
-    if (fdi_engine_set_param(e, text, 0, NULL, 0, why, sizeof why) != FDI_OK) {
+    if (fdi_restore_param(e, text, why, sizeof why) != FDI_OK) {
       fdi_fmt(err, len, "the snapshot's write %s is refused here: %s", text, why);
       fdi_engine_reset(e);
       free(scans), free_masks(masks, e->n_blocks);

@@ -638,10 +638,11 @@ static void test_long_dead_time_is_sized_from_the_period(void **state) {
   print_message("pfc instance: %zu bytes without dead time, %zu with 3000 samples\n", without,
                 with);
   assert_int_equal(with - without, (size_t)d * sizeof(double));
-  /* about 3 kB, most of it 32 parameter values of 48 bytes (24 before the transfer-function
-   * and state-space models and the polynomial basis: 2.1 kB); the model's arrays are sized by
-   * its order and the basis, 16 doubles for these two states and the step basis */
-  assert_true(without < 3072);
+  /* about 3 kB, most of it 33 parameter values of 48 bytes (24 before the transfer-function
+   * and state-space models, the polynomial basis and the manual output written live: 2.1 kB);
+   * the model's arrays are sized by its order and the basis, 16 doubles for these two states
+   * and the step basis */
+  assert_true(without < 3200);
 
   /* Beyond the history's bound the load fails and names the parameter. */
   snprintf(cfg, sizeof cfg, fmt, "1e9");

@@ -92,6 +92,49 @@ static void test_setpoint_and_mode_written_by_an_operator(void **state) {
   fdi_engine_free(e);
 }
 
+/* The manual output written: refused outside MAN (the reason says to write the mode first); in
+ * MAN with MAN_OUT unwired OUT goes to it (within the rate limit) and the return to AUTO is
+ * bumpless; a later MAN holds OUT where it finds it (the written value lasted one MAN spell);
+ * a snapshot taken in MAN with a written output restores as it was. */
+static void test_a_manual_output_written_in_man(void **state) {
+  (void)state;
+  fdi_engine *e = pid_loop();
+  for (int k = 0; k < 20; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  char err[FDI_ERR_LEN];
+  assert_int_not_equal(
+      fdi_engine_set_param(e, "pid.man_out=3.0", FDI_TUNE_OPERATOR, NULL, 0, err, sizeof err),
+      FDI_OK);
+  assert_non_null(strstr(err, "a manual output is taken in MAN, and the loop is in AUTO"));
+  set_ok(e, "pid.mode=\"man\"", FDI_TUNE_OPERATOR, NULL, 0);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  double held = value_of(e, "pid.OUT");
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pid.OUT"), held, 0.0); /* MAN holds where it found OUT */
+  set_ok(e, "pid.man_out=3.0", FDI_TUNE_OPERATOR, NULL, 0);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pid.OUT"), 3.0, 0.0);
+  FILE *f = tmpfile();
+  assert_int_equal(fdi_engine_snapshot(e, f, err, sizeof err), FDI_OK);
+  rewind(f);
+  fdi_engine *r = pid_loop();
+  if (fdi_engine_restore(r, f, err, sizeof err) != FDI_OK) fail_msg("%s", err);
+  fclose(f);
+  assert_int_equal(fdi_engine_tick(r), FDI_OK);
+  assert_near(value_of(r, "pid.OUT"), 3.0, 0.0);
+  fdi_engine_free(r);
+  set_ok(e, "pid.mode=\"auto\"", FDI_TUNE_OPERATOR, NULL, 0);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pid.OUT"), 3.0, 1e-12); /* bumpless: the law starts from OUT */
+  for (int k = 0; k < 5; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  set_ok(e, "pid.mode=\"man\"", FDI_TUNE_OPERATOR, NULL, 0);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  held = value_of(e, "pid.OUT");
+  assert_true(fabs(held - 3.0) > 1e-6); /* the old written 3.0 does not come back */
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pid.OUT"), held, 0.0);
+  fdi_engine_free(e);
+}
+
 /* A PFC at rest (error zero) takes a new CLTR without moving its MV; the new trajectory acts on
  * the next setpoint step (a slower CLTR, a smaller first move). */
 static void test_a_pfc_cltr_written_at_rest_moves_nothing(void **state) {
@@ -231,6 +274,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_a_pid_gain_written_in_a_transient_does_not_kick),
       cmocka_unit_test(test_setpoint_and_mode_written_by_an_operator),
+      cmocka_unit_test(test_a_manual_output_written_in_man),
       cmocka_unit_test(test_a_pfc_cltr_written_at_rest_moves_nothing),
       cmocka_unit_test(test_refusals_name_the_reason),
       cmocka_unit_test(test_a_snapshot_carries_the_writes),

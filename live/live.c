@@ -160,6 +160,12 @@ struct live {
   fdi_replay write_replay;
   int64_t write_counter;
   long writes_applied, writes_refused;
+  /* a replayed log: the writes the recorded run applied (its answers), to make at their scans */
+  struct replay_write {
+    int64_t scan;
+    char text[3 * FDI_WIRE_MAX_STRING + 4];
+  } replay_writes[64];
+  int n_replay_writes;
   int64_t reply_counter;
   long commands_applied, commands_refused;
   fdi_view *view;
@@ -1130,6 +1136,51 @@ static void on_write_command(const lcm_recv_buf_t *rb, const char *channel, void
       ok ? ", from the next scan" : "");
 }
 
+/* A replayed log (readonly): the recorded run's answers to its writes say what it applied and
+ * from which scan; the replay makes exactly those again there (not the raw commands, which the
+ * recorded run judged by keys and roles the replay does not have). */
+static void on_replayed_write(const lcm_recv_buf_t *rb, const char *channel, void *user) {
+  (void)channel;
+  live *L = user;
+  fdi_wire_write_reply r;
+  if (fdi_wire_decode_write_reply(rb->data, rb->data_size, __fdi_write_reply_t_get_hash(), &r) !=
+          FDI_WIRE_OK ||
+      !r.applied || !r.value[0])
+    return;
+  if (L->n_replay_writes >= (int)(sizeof L->replay_writes / sizeof L->replay_writes[0])) {
+    say(L, FDI_LIVE_ERROR, "replay: more than 64 writes pending; %s.%s = %s dropped", r.block,
+        r.param, r.value);
+    return;
+  }
+  struct replay_write *w = &L->replay_writes[L->n_replay_writes++];
+  w->scan = r.scan;
+  snprintf(w->text, sizeof w->text, "%s.%s=%s", r.block, r.param, r.value);
+}
+
+/* Before scan seq of a replay: the recorded writes due by then, in their order. */
+static void make_replayed_writes(live *L, int64_t seq) {
+  int kept = 0;
+  for (int i = 0; i < L->n_replay_writes; i++) {
+    struct replay_write *w = &L->replay_writes[i];
+    if (w->scan > seq) {
+      L->replay_writes[kept++] = *w;
+      continue;
+    }
+    char old[FDI_WIRE_MAX_STRING + 1], why[FDI_ERR_LEN];
+    if (fdi_engine_set_param(L->e, w->text, 0, old, sizeof old, why, sizeof why) == FDI_OK) {
+      L->writes_applied++;
+      say(L, FDI_LIVE_EVENT, "t = %.2f s: replayed write: %s (was %s), from scan %lld%s",
+          fdi_engine_time(L->e), w->text, old, (long long)seq,
+          w->scan < seq ? " (its answer came late in the log)" : "");
+    } else {
+      L->writes_refused++;
+      say(L, FDI_LIVE_ERROR, "t = %.2f s: replayed write %s refused: %s", fdi_engine_time(L->e),
+          w->text, why);
+    }
+  }
+  L->n_replay_writes = kept;
+}
+
 /* Writes values into the input block; a value the block refuses (outside its lo/hi, or not
  * finite) is stored BAD by fdi_engine_write: say so for the first few, count them all. */
 static void write_inputs(live *L, sub_link *k, const double *v, const uint8_t *q, uint8_t worst,
@@ -1554,6 +1605,7 @@ static fdi_status run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, con
         return FDI_ERR_IO;
       }
       int complete = all_have(L, seq);
+      if (L->readonly) make_replayed_writes(L, seq);
       apply_sample(L, seq, t);
       if (fdi_engine_tick(L->e) != FDI_OK) goto fault;
       fdi_alarm_watch_scan(L->watch, t, on_alarm_change, L);
@@ -1715,7 +1767,7 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
     for (int i = 0; i < L.n_sub; i++) /* names checked against LCM's limit with the config */
       fdi_udpm_rx_subscribe(L.rx, L.sub[i].channel, on_message, &L.sub[i]);
     if (L.alarm_commands[0]) fdi_udpm_rx_subscribe(L.rx, L.alarm_commands, on_alarm_command, &L);
-    if (L.writes[0]) fdi_udpm_rx_subscribe(L.rx, L.writes, on_write_command, &L);
+    if (L.writes[0] && !L.readonly) fdi_udpm_rx_subscribe(L.rx, L.writes, on_write_command, &L);
   } else {
     for (int i = 0; i < L.n_sub; i++) {
       lcm_subscription_t *sub = lcm_subscribe(L.lcm, L.sub[i].channel, on_message, &L.sub[i]);
@@ -1724,7 +1776,8 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
       if (sub) lcm_subscription_set_queue_capacity(sub, L.readonly ? 1000000 : 1000);
     }
     if (L.alarm_commands[0]) lcm_subscribe(L.lcm, L.alarm_commands, on_alarm_command, &L);
-    if (L.writes[0]) lcm_subscribe(L.lcm, L.writes, on_write_command, &L);
+    if (L.writes[0] && !L.readonly) lcm_subscribe(L.lcm, L.writes, on_write_command, &L);
+    if (L.writes[0] && L.readonly) lcm_subscribe(L.lcm, L.write_replies, on_replayed_write, &L);
   }
   if (o->view > 0 || (o->view < 0 && isatty(STDOUT_FILENO))) {
     char title[512];

@@ -953,8 +953,19 @@ static void test_parameters_written_live_with_roles(void **state) {
   char url[128], cmd[2048], log[512], out[7][512], arg[7][700];
   url_for(29, url, sizeof url);
   snprintf(log, sizeof log, "%s/tests/live29.log", build_dir());
-  snprintf(cmd, sizeof cmd, "exec %s/fdi run --realtime --lcm '%s' %s > /dev/null 2> %s",
-           build_dir(), url, "tests/data/live_write_diagram.cfg", log);
+  /* lcm-logger records the run, writes and answers included, for the replay at the end */
+  char lcmlog[512];
+  snprintf(lcmlog, sizeof lcmlog, "%s/tests/live29.lcmlog", build_dir());
+  remove(lcmlog);
+  snprintf(cmd, sizeof cmd, "exec lcm-logger --lcm-url='%s' -q -f %s > /dev/null 2>&1", url,
+           lcmlog);
+  pid_t logger = spawn(cmd);
+  for (int i = 0; i < 100 && access(lcmlog, F_OK) != 0; i++) sleep_ms(50);
+  sleep_ms(300);
+  snprintf(cmd, sizeof cmd,
+           "exec %s/fdi run --realtime --lcm '%s' -o %s/tests/live29_diagram.csv %s > /dev/null "
+           "2> %s",
+           build_dir(), url, build_dir(), "tests/data/live_write_diagram.cfg", log);
   pid_t diagram = spawn(cmd);
   lcm_t *lcm = lcm_create(url);
   assert_non_null(lcm);
@@ -1036,6 +1047,34 @@ static void test_parameters_written_live_with_roles(void **state) {
   /* answered: the 6 authenticated ones (2 applied, 1 read, 3 refused), not the unsigned one */
   assert_int_equal(write_replies, 6);
   assert_int_equal(write_applied, 3);
+  free(text);
+  /* The log replayed through the diagram alone makes the recorded writes again where they
+   * were: the same record, the setpoint and gain changes included. */
+  sleep_ms(300);
+  kill(logger, SIGINT);
+  wait_exit(logger);
+  snprintf(cmd, sizeof cmd,
+           "%s/fdi run --lcm 'file://%s?speed=0' --no-view -o %s/tests/live29_replay.csv %s 2> "
+           "%s/tests/live29_replay.log",
+           build_dir(), lcmlog, build_dir(), "tests/data/live_write_diagram.cfg", build_dir());
+  assert_int_equal(system(cmd), 0);
+  char path[600];
+  snprintf(path, sizeof path, "%s/tests/live29_diagram.csv", build_dir());
+  char *live = read_text(path);
+  snprintf(path, sizeof path, "%s/tests/live29_replay.csv", build_dir());
+  char *replay = read_text(path);
+  if (strcmp(live, replay) != 0) {
+    size_t i = 0;
+    while (live[i] && live[i] == replay[i]) i++;
+    fail_msg("the replay differs from the live run at byte %zu: ...%.80s... vs ...%.80s...", i,
+             live + (i > 20 ? i - 20 : 0), replay + (i > 20 ? i - 20 : 0));
+  }
+  assert_non_null(strstr(live, ",5,0")); /* the written setpoint is in the record */
+  free(live), free(replay);
+  snprintf(path, sizeof path, "%s/tests/live29_replay.log", build_dir());
+  text = read_text(path);
+  assert_non_null(strstr(text, "replayed write: pid.K=2.0 (was 0.5), from scan 61"));
+  assert_non_null(strstr(text, "2 parameter writes applied, 0 refused"));
   free(text);
 }
 

@@ -417,8 +417,8 @@ static void test_live_security_settings_and_key_files_are_checked(void **state) 
     const char *lcm, *want;
   } cases[] = {
       {"security = 5;", "sec.cfg:4: lcm: security is a group"},
-      {"security = { key = \"x\"; };",
-       "sec.cfg:4: lcm: security has keys, identity, max_skew, operators and insecure; not key"},
+      {"security = { key = \"x\"; };", "sec.cfg:4: lcm: security has keys, identity, max_skew, "
+                                       "operators, engineers and insecure; not key"},
       {"security = { max_skew = -1.0; };", "sec.cfg:4: lcm: max_skew is the most seconds"},
       {"security = { identity = \"\"; };",
        "sec.cfg:4: lcm: identity is a name of 1 to 63 characters"},

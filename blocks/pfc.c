@@ -199,6 +199,10 @@ typedef struct {
   double beta_hj[3], ffhj[3], hj[3]; /* beta^hj, the DV's factor, hj in samples */
   double g[3];    /* nb > 1: mu0 = g . rhs (the first row of the basis matrix's inverse) */
   double dmu_dsp; /* d mu0 / d SP: the law's inverse (BKCAL_OUT) */
+  /* a CLTR written while running: the old trajectory's factors until the next law scan, which
+   * turns the difference into a bump that decays along the new trajectory (no kick) */
+  int retuned;
+  double old_beta_h, old_beta_hj[3], old_dmu_dsp, bump, bump_decay;
   double sp_prev, dsp_prev; /* the last SP used and its last change (NAN: none) */
   double ad, kd, ffh;       /* disturbance model: lag, gain, its h-step factor */
   double dv_lo, dv_hi;      /* DV engineering range */
@@ -274,6 +278,7 @@ static void rest(pfc_state *s) {
   s->xd = 0.0;
   s->dv_last = NAN;
   s->sp_prev = s->dsp_prev = NAN;
+  s->bump = 0.0, s->retuned = 0;
   for (int i = 0; i <= s->d; i++) s->hist[i] = 0.0; /* ym at rest */
   s->head = s->stepped = 0;
   fdi_loop_reset(&s->loop);
@@ -455,15 +460,22 @@ static fdi_status pfc_init(void *state, fdi_init_ctx *ctx) {
 
 static void pfc_reset(void *state) { rest(state); }
 
-/* The closed-loop response time, the MV limits, the setpoint or the mode written while running:
- * the reference trajectory's factors as init computes them, the model and its state untouched.
- * PFC has no integral to re-align: at zero error a new CLTR moves nothing, with an error the MV
- * follows the new trajectory from the next scan (within its rate limit). */
+/* The closed-loop response time, the MV limits, the setpoint, the mode or the manual output
+ * written while running: the reference trajectory's factors as init computes them, the model
+ * and its state untouched. A new CLTR is made bumpless at the next law scan: the MV the old
+ * trajectory would give there, the difference then decaying along the new one (pfc_step). */
 static fdi_status pfc_retune(void *state, fdi_init_ctx *ctx, int changed) {
   pfc_state *s = state, t;
   if (changed == P_MAN_OUT) return fdi_loop_write_manual(&s->loop, ctx, P_MAN_OUT);
   fdi_status st = pfc_init(&t, ctx); /* its arrays in the scratch memory ctx gives */
   if (st != FDI_OK) return st;
+  if ((changed == P_CLTR || changed == P_TAU_REF) && !s->retuned) {
+    s->retuned = 1; /* the law as it was, for the next scan's bump */
+    s->old_beta_h = s->beta_h, s->old_dmu_dsp = s->dmu_dsp;
+    memcpy(s->old_beta_hj, s->beta_hj, sizeof s->beta_hj);
+  }
+  /* the bump decays as the new reference trajectory does: beta per sample */
+  s->bump_decay = pow(t.beta_h, 1.0 / (double)ctx->params[P_H].integer);
   s->beta_h = t.beta_h, s->dmu_dsp = t.dmu_dsp;
   memcpy(s->beta_hj, t.beta_hj, sizeof s->beta_hj);
   fdi_loop_retune(&s->loop, &t.loop, changed == P_SP, changed == P_MODE);
@@ -494,6 +506,14 @@ static double pfc_poly_mu0(const pfc_state *s, const pfc_terms *t, double sp, do
     mu0 += s->g[j] * ((1.0 - s->beta_hj[j]) * (sp - cv) + inc + ym - t->free[j] - t->ff[j]);
   }
   return mu0;
+}
+
+/* The law's MV (before the limits and any bump): the polynomial basis's, or the step basis's
+ * closed form. */
+static double pfc_law(const pfc_state *s, const pfc_terms *t, double sp, double cv, double ym,
+                      double free, double ff) {
+  return s->nb > 1 ? s->mv0 + pfc_poly_mu0(s, t, sp, cv, ym)
+                   : s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym - free - ff) / s->Sh;
 }
 
 static void pfc_step(void *state, const fdi_io *io) {
@@ -553,9 +573,16 @@ static void pfc_step(void *state, const fdi_io *io) {
   } else if (!pv_ok) {
     q = FDI_UNCERTAIN; /* hold: no MV from a bad measurement */
   } else {
-    double raw = s->nb > 1 ? s->mv0 + pfc_poly_mu0(s, &t, sp, cv, ym_now)
-                           : s->mv0 + ((1.0 - s->beta_h) * (sp - cv) + ym_now - free - ff) / s->Sh,
-           span = l->out_max - l->out_min;
+    double raw = pfc_law(s, &t, sp, cv, ym_now, free, ff), span = l->out_max - l->out_min;
+    if (s->retuned) { /* the first law scan after a new CLTR: no kick, the bump then decays */
+      pfc_state old = *s;
+      old.beta_h = s->old_beta_h, old.dmu_dsp = s->old_dmu_dsp;
+      memcpy(old.beta_hj, s->old_beta_hj, sizeof old.beta_hj);
+      double was = pfc_law(&old, &t, sp, cv, ym_now, free, ff);
+      if (isfinite(was - raw)) s->bump += was - raw;
+      s->retuned = 0;
+    }
+    raw += s->bump;
     if (fabs(raw - fdi_loop_clamp(l, raw)) <= FDI_LOOP_PLAUSIBLE_SPANS * span) {
       mv = fdi_loop_limit(l, s->mv, raw);
       unlimited = mv == raw;
@@ -566,6 +593,8 @@ static void pfc_step(void *state, const fdi_io *io) {
     }
   }
   s->mv = mv;
+  s->bump *= s->bump_decay; /* 0 until a CLTR is written; then along the new trajectory */
+  if (!(fabs(s->bump) >= 1e-300)) s->bump = 0.0;
   /* Outputs, then the model advances with the MV applied. */
   io->out[O_OUT][0] = (fdi_signal){.v = mv, .q = q};
   double ym_pv = s->pv0 + ym_delayed + s->xd; /* in PV units */
@@ -583,10 +612,10 @@ static void pfc_step(void *state, const fdi_io *io) {
     fdi_set(&io->out[O_BKCAL][0], sp, qb);
   else if (pv_ok && s->nb > 1) /* mu0 is linear in SP: move SP by what the MV lacks */
     fdi_set(&io->out[O_BKCAL][0],
-            sp + (mv - s->mv0 - pfc_poly_mu0(s, &t, sp, cv, ym_now)) / s->dmu_dsp, qb);
+            sp + (mv - s->bump - s->mv0 - pfc_poly_mu0(s, &t, sp, cv, ym_now)) / s->dmu_dsp, qb);
   else if (pv_ok)
     fdi_set(&io->out[O_BKCAL][0],
-            cv + (s->Sh * (mv - s->mv0) - ym_now + free + ff) / (1.0 - s->beta_h), qb);
+            cv + (s->Sh * (mv - s->bump - s->mv0) - ym_now + free + ff) / (1.0 - s->beta_h), qb);
   else
     io->out[O_BKCAL][0].q = FDI_BAD;
   double xn[PFC_MAX_N];

@@ -162,6 +162,39 @@ static void test_a_pfc_cltr_written_at_rest_moves_nothing(void **state) {
   fdi_engine_free(b);
 }
 
+/* A PFC's CLTR written in a transient: the first scan gives the MV the old trajectory would
+ * (no kick), the difference then decays along the new trajectory; a plain change would have
+ * moved the MV by (beta_old^h - beta_new^h) eps / S_h at once. */
+static void test_a_pfc_cltr_written_in_a_transient_does_not_kick(void **state) {
+  (void)state;
+  const char *cfg =
+      "base_tick = 1.0;\n"
+      "blocks = ( { name = \"sp\"; type = \"source.step\"; t0 = 2.0; final = 1.0; },\n"
+      "  { name = \"c\"; type = \"pfc\"; K = 1.0; T1 = 10.0; cltr = 30.0;"
+      " h = 3; mv_min = -100.0; mv_max = 100.0; },\n"
+      "  { name = \"p\"; type = \"plant.first_order\"; K = 1.0; T = 10.0; } );\n"
+      "connections = [ \"sp.OUT -> c.SP\", \"p.Y -> c.PV\", \"c.OUT -> p.U\" ];\n";
+  fdi_engine *a = load_ok(cfg), *b = load_ok(cfg);
+  for (int k = 0; k < 6; k++) fdi_engine_tick(a), fdi_engine_tick(b);
+  double eps = value_of(a, "c.SP_USED") - value_of(a, "p.Y");
+  set_ok(a, "c.cltr=6.0", FDI_TUNE_ENGINEER, NULL, 0);
+  fdi_engine_tick(a), fdi_engine_tick(b);
+  double h = 3.0, ah = pow(exp(-1.0 / 10.0), h), Sh = 1.0 - ah;
+  double plain = (pow(exp(-1.0 / 10.0), h) - pow(exp(-1.0 / 2.0), h)) * eps / Sh;
+  print_message("error %.3f: a plain CLTR change would move the MV by %.3f; it moved by %.2g "
+                "against the unwritten run\n",
+                eps, plain, value_of(a, "c.OUT") - value_of(b, "c.OUT"));
+  assert_true(fabs(plain) > 0.05);
+  assert_near(value_of(a, "c.OUT"), value_of(b, "c.OUT"), 1e-12); /* no kick */
+  for (int k = 0; k < 60; k++) fdi_engine_tick(a), fdi_engine_tick(b);
+  /* the new trajectory (2 s) has long taken over: the written loop has settled, the old one
+   * (10 s) is still on its way */
+  assert_near(value_of(a, "p.Y"), 1.0, 1e-3);
+  assert_true(fabs(value_of(a, "p.Y") - value_of(b, "p.Y")) > 1e-3);
+  fdi_engine_free(a);
+  fdi_engine_free(b);
+}
+
 /* Every refusal says why, and changes nothing. */
 static void test_refusals_name_the_reason(void **state) {
   (void)state;
@@ -276,6 +309,7 @@ int main(void) {
       cmocka_unit_test(test_setpoint_and_mode_written_by_an_operator),
       cmocka_unit_test(test_a_manual_output_written_in_man),
       cmocka_unit_test(test_a_pfc_cltr_written_at_rest_moves_nothing),
+      cmocka_unit_test(test_a_pfc_cltr_written_in_a_transient_does_not_kick),
       cmocka_unit_test(test_refusals_name_the_reason),
       cmocka_unit_test(test_a_snapshot_carries_the_writes),
       cmocka_unit_test(test_fdi_sim_writes_at_their_times),

@@ -79,6 +79,42 @@ static void note(fdi_live_report_fn report, void *user, const char *line) {
     fprintf(stderr, "%s\n", line);
 }
 
+/* A station's one message, encoded in buf (n bytes, or n <= 0: could not be encoded): signed,
+ * published on ch, and waited for until *got or `wait` s; lcm and auth are released. 1: answered;
+ * 0: sent, not waiting (err says so); -1: not sent or no answer (err says which, *st the status).
+ */
+static int send_and_wait(lcm_t *lcm, fdi_auth *auth, const char *ch, const char *reply_ch,
+                         unsigned char *buf, int n, double wait, const int *got, const char *what,
+                         fdi_status *st, char *err, size_t len) {
+  int rc = -1;
+  if (buf && n > 0) {
+    fdi_auth_sign(auth, ch, buf, (size_t)n);
+    rc = lcm_publish(lcm, ch, buf, (unsigned)n);
+  }
+  for (double end = now_s() + wait, now; rc == 0 && !*got && (now = now_s()) < end;)
+    lcm_handle_timeout(lcm, (int)fmax(1.0, fmin(100.0, (end - now) * 1000.0)));
+  lcm_destroy(lcm);
+  fdi_auth_free(auth);
+  *st = FDI_ERR_IO;
+  if (rc != 0) {
+    snprintf(err, len, "could not publish the %s (LCM error %d)", what, rc);
+    return -1;
+  }
+  if (!(wait > 0.0)) {
+    snprintf(err, len, "sent (not waiting for an answer)");
+    *st = FDI_OK;
+    return 0;
+  }
+  if (!*got) {
+    snprintf(err, len,
+             "no answer on %s within %g s: no diagram takes %ss on %s, or it refused this one "
+             "unheard (unsigned, or not authenticated: its log says which)",
+             reply_ch, wait, what, ch);
+    return -1;
+  }
+  return 1;
+}
+
 fdi_status fdi_live_send_alarm_command(const char *url, const char *channel, const char *block,
                                        const char *alarm, const char *command, double duration,
                                        const char *operator_id, const char *keys, double wait,
@@ -129,32 +165,14 @@ fdi_status fdi_live_send_alarm_command(const char *url, const char *channel, con
   /* a station's run is one command: its epoch is the moment, its counter 1 */
   c.auth = (fdi_auth_t){.sender = (char *)who, .epoch = c.utime, .counter = 1};
   w.epoch = c.auth.epoch;
-  int n = fdi_alarm_command_t_encoded_size(&c), rc = -1;
+  int n = fdi_alarm_command_t_encoded_size(&c);
   unsigned char *buf = n > 0 ? malloc((size_t)n) : NULL;
-  if (buf && fdi_alarm_command_t_encode(buf, 0, n, &c) == n) {
-    fdi_auth_sign(auth, ch, buf, (size_t)n);
-    rc = lcm_publish(lcm, ch, buf, (unsigned)n);
-  }
+  if (buf && fdi_alarm_command_t_encode(buf, 0, n, &c) != n) n = 0;
+  fdi_status st;
+  int answered =
+      send_and_wait(lcm, auth, ch, reply_ch, buf, n, wait, &w.got, "command", &st, err, len);
   free(buf);
-  for (double end = now_s() + wait, now; rc == 0 && !w.got && (now = now_s()) < end;)
-    lcm_handle_timeout(lcm, (int)fmax(1.0, fmin(100.0, (end - now) * 1000.0)));
-  lcm_destroy(lcm);
-  fdi_auth_free(auth);
-  if (rc != 0) {
-    snprintf(err, len, "could not publish the command (LCM error %d)", rc);
-    return FDI_ERR_IO;
-  }
-  if (!(wait > 0.0)) {
-    snprintf(err, len, "sent (not waiting for an answer)");
-    return FDI_OK;
-  }
-  if (!w.got) {
-    snprintf(err, len,
-             "no answer on %s within %g s: no diagram takes commands on %s, or it refused this "
-             "one unheard (unsigned, or not authenticated: its log says which)",
-             reply_ch, wait, ch);
-    return FDI_ERR_IO;
-  }
+  if (answered <= 0) return st;
   snprintf(err, len, "%s at t = %.2f s%s%s (answered by '%s'%s)", w.applied ? "applied" : "refused",
            w.t, w.applied ? "" : ": ", w.reason, w.sender,
            w.verified ? ", authenticated" : ", NOT authenticated: no key for it here");
@@ -240,32 +258,14 @@ fdi_status fdi_live_send_write(const char *url, const char *channel, const char 
                            .operator_id = (char *)who};
   c.auth = (fdi_auth_t){.sender = (char *)who, .epoch = c.utime, .counter = 1};
   w.epoch = c.auth.epoch;
-  int n = fdi_write_command_t_encoded_size(&c), rc = -1;
+  int n = fdi_write_command_t_encoded_size(&c);
   unsigned char *buf = n > 0 ? malloc((size_t)n) : NULL;
-  if (buf && fdi_write_command_t_encode(buf, 0, n, &c) == n) {
-    fdi_auth_sign(auth, ch, buf, (size_t)n);
-    rc = lcm_publish(lcm, ch, buf, (unsigned)n);
-  }
+  if (buf && fdi_write_command_t_encode(buf, 0, n, &c) != n) n = 0;
+  fdi_status st;
+  int answered =
+      send_and_wait(lcm, auth, ch, reply_ch, buf, n, wait, &w.got, "write", &st, err, len);
   free(buf);
-  for (double end = now_s() + wait, now; rc == 0 && !w.got && (now = now_s()) < end;)
-    lcm_handle_timeout(lcm, (int)fmax(1.0, fmin(100.0, (end - now) * 1000.0)));
-  lcm_destroy(lcm);
-  fdi_auth_free(auth);
-  if (rc != 0) {
-    snprintf(err, len, "could not publish the write (LCM error %d)", rc);
-    return FDI_ERR_IO;
-  }
-  if (!(wait > 0.0)) {
-    snprintf(err, len, "sent (not waiting for an answer)");
-    return FDI_OK;
-  }
-  if (!w.got) {
-    snprintf(err, len,
-             "no answer on %s within %g s: no diagram takes writes on %s, or it refused this one "
-             "unheard (unsigned, or not authenticated: its log says which)",
-             reply_ch, wait, ch);
-    return FDI_ERR_IO;
-  }
+  if (answered <= 0) return st;
   if (a->applied)
     snprintf(err, len, "%s = %s (was %s) at t = %.2f s, from scan %lld, as %s (answered by '%s'%s)",
              target, a->now, a->old, a->t, (long long)a->scan, a->role, a->sender,

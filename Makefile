@@ -84,7 +84,7 @@ $(BUILD)/engine/version.o: VERSION
 
 # The man page, from the help texts: fdi --help and --version by help2man, each command's usage
 # as a COMMANDS section.
-FDI_COMMANDS := blocks check sim linearize plant run alarm keygen mc identify fmea tree
+FDI_COMMANDS := blocks check sim linearize plant run alarm set get keygen mc identify fmea tree
 $(MAN_PAGE): $(FDI) man/fdi.h2m
 	@{ echo "[COMMANDS]"; for c in $(FDI_COMMANDS); do echo ".SS fdi $$c"; echo ".nf"; \
 	  ./$(FDI) help $$c | sed -e 's/\\/\\e/g' -e "s/^[.']/\\\\\&&/"; echo ".fi"; done; } > $(BUILD)/fdi-commands.h2m

@@ -18,7 +18,8 @@ enum { O_HH, O_H, O_L, O_LL, O_LEVEL, O_INVALID };
 
 static const double plus_inf[] = {INFINITY}, minus_inf[] = {-INFINITY}, zero[] = {0.0};
 
-#define LIMIT(id, nm, def, what) FDI_ONE_OR_N_PARAM(id, nm, def, 0, 0, 0, NULL, what)
+#define LIMIT(id, nm, def, what)                                                                   \
+  FDI_ONE_OR_N_PARAM(id, nm, def, 0, 0, 0, NULL, what, .tunable = FDI_TUNE_ENGINEER)
 
 static const fdi_param_desc params[] = {
     FDI_INT_PARAM(P_WIDTH, "width", 1, "number of process values",
@@ -28,7 +29,8 @@ static const fdi_param_desc params[] = {
     LIMIT(P_L, "l", minus_inf, "low limit (-inf: none)"),
     LIMIT(P_LL, "ll", minus_inf, "low-low limit (-inf: none)"),
     FDI_ONE_OR_N_PARAM(P_DEADBAND, "deadband", zero, FDI_HAS_MIN, 0.0, 0, NULL,
-                       "a condition clears this far back inside its limit (PV units)"),
+                       "a condition clears this far back inside its limit (PV units)",
+                       .tunable = FDI_TUNE_ENGINEER),
 };
 
 static const fdi_port_desc inputs[] = {
@@ -85,6 +87,16 @@ static fdi_status limit_alarm_init(void *state, fdi_init_ctx *ctx) {
   return FDI_OK;
 }
 
+/* A limit or the deadband written while running: checked as init checks them (one value or
+ * one per PV, the limits in order); the step reads them from the engine's parameters, so the
+ * new value is in force from the next scan, and a raised condition clears by the new limit's
+ * deadband rule. */
+static fdi_status limit_alarm_retune(void *state, fdi_init_ctx *ctx, int changed) {
+  (void)state, (void)changed;
+  limit_alarm_state t;
+  return limit_alarm_init(&t, ctx); /* its conditions in the scratch memory ctx gives */
+}
+
 /* One high (sign +1) or low (sign -1) condition with its deadband. */
 static uint8_t judge(uint8_t on, double v, double limit, double deadband, double sign) {
   if (!isfinite(limit)) return 0;
@@ -128,6 +140,7 @@ const fdi_block_type fdi_type_limit_alarm = {
     .state_size = sizeof(limit_alarm_state),
     .extra_size = limit_alarm_extra,
     .init = limit_alarm_init,
+    .retune = limit_alarm_retune,
     .step = limit_alarm_step,
     .reset = limit_alarm_reset,
 };

@@ -246,6 +246,46 @@ static void test_refusals_name_the_reason(void **state) {
   fdi_engine_free(e);
 }
 
+/* A limit alarm's high limit written while running: in force from the next scan (PV 7 above a
+ * new h of 5), the deadband rule clears it by the new limit; limits out of order refused by the
+ * block's own check; a snapshot after the write restores the new limit. */
+static void test_a_limit_written_while_running(void **state) {
+  (void)state;
+  const char *cfg = "base_tick = 1.0;\n"
+                    "blocks = ( { name = \"pv\"; type = \"input\"; },\n"
+                    "  { name = \"lim\"; type = \"limit_alarm\"; h = 10.0; l = 0.0;"
+                    " deadband = 1.0; } );\n"
+                    "connections = [ \"pv.OUT -> lim.PV\" ];\n";
+  fdi_engine *e = load_ok(cfg);
+  assert_int_equal(fdi_engine_write(e, ref_of(e, "pv.OUT"), 7.0, FDI_GOOD), FDI_OK);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "lim.H"), 0.0, 0.0);
+  set_ok(e, "lim.h=5.0", FDI_TUNE_ENGINEER, NULL, 0);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "lim.H"), 1.0, 0.0);
+  char err[FDI_ERR_LEN];
+  assert_int_not_equal(fdi_engine_set_param(e, "lim.l=6.0", 0, NULL, 0, err, sizeof err), FDI_OK);
+  assert_non_null(strstr(err, "l (6) is not below h (5)"));
+  FILE *f = tmpfile();
+  assert_int_equal(fdi_engine_snapshot(e, f, err, sizeof err), FDI_OK);
+  rewind(f);
+  fdi_engine *r = load_ok(cfg);
+  if (fdi_engine_restore(r, f, err, sizeof err) != FDI_OK) fail_msg("%s", err);
+  fclose(f);
+  /* 4.5: inside h = 5 but not beyond its deadband (4): still raised; 3.9: cleared */
+  for (int k = 0; k < 2; k++) {
+    fdi_engine *x = k ? r : e;
+    assert_int_equal(fdi_engine_write(x, ref_of(x, "pv.OUT"), 4.5, FDI_GOOD), FDI_OK);
+    assert_int_equal(fdi_engine_tick(x), FDI_OK);
+    assert_near(value_of(x, "lim.H"), 1.0, 0.0);
+    assert_int_equal(fdi_engine_write(x, ref_of(x, "pv.OUT"), 3.9, FDI_GOOD), FDI_OK);
+    assert_int_equal(fdi_engine_tick(x), FDI_OK);
+    assert_near(value_of(x, "lim.H"), 0.0, 0.0);
+  }
+  fdi_engine_free(e);
+  fdi_engine_free(r);
+}
+
 /* A snapshot taken after writes restores into a fresh load of the config: the writes are made
  * again, and the run carries on as the written one. */
 static void test_a_snapshot_carries_the_writes(void **state) {
@@ -311,6 +351,7 @@ int main(void) {
       cmocka_unit_test(test_a_pfc_cltr_written_at_rest_moves_nothing),
       cmocka_unit_test(test_a_pfc_cltr_written_in_a_transient_does_not_kick),
       cmocka_unit_test(test_refusals_name_the_reason),
+      cmocka_unit_test(test_a_limit_written_while_running),
       cmocka_unit_test(test_a_snapshot_carries_the_writes),
       cmocka_unit_test(test_fdi_sim_writes_at_their_times),
   };

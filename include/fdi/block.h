@@ -314,9 +314,10 @@ typedef struct fdi_block_type {
 /* The descriptor of a real-array parameter given either as one value for every element or as
  * one value per element: the one way to declare it (check the length with fdi_param_one_or_n at
  * init, read element i with fdi_param_elem). def: a one-element default; lim, lo, hi: the range
- * of every element (fdi_param_desc.limits, min, max); unit may be NULL. */
-#define FDI_ONE_OR_N_PARAM(id, nm, def, lim, lo, hi, un, text)                                     \
-  FDI_ONE_OR_N_DESC_(id, nm, lim, lo, hi, un, text, .def_array = def, .def_array_len = 1)
+ * of every element (fdi_param_desc.limits, min, max); unit may be NULL; after the description
+ * any other field by name (.tunable = FDI_TUNE_ENGINEER). */
+#define FDI_ONE_OR_N_PARAM(id, nm, def, lim, lo, hi, un, ...)                                      \
+  FDI_ONE_OR_N_DESC_(id, nm, lim, lo, hi, un, __VA_ARGS__, .def_array = def, .def_array_len = 1)
 
 /* The same without a default: the config must give it. */
 #define FDI_ONE_OR_N_REQUIRED(id, nm, lim, lo, hi, un, text)                                       \

@@ -79,6 +79,37 @@ static void note(fdi_live_report_fn report, void *user, const char *line) {
     fprintf(stderr, "%s\n", line);
 }
 
+/* A station for one message: the sender's name checked, its key loaded (none: said, unsigned),
+ * LCM opened. *who gets the name; NULL with err and *st set when it cannot be. tool: "fdi alarm",
+ * "fdi set"; what: "command", "write". */
+static lcm_t *open_station(const char *url, const char *operator_id, const char *keys,
+                           const char *tool, const char *what, fdi_live_report_fn report,
+                           void *user, const char **who, fdi_auth **auth, fdi_status *st, char *err,
+                           size_t len) {
+  *who = operator_id && *operator_id ? operator_id : "operator";
+  *auth = NULL;
+  *st = FDI_ERR_ARG;
+  if (strlen(*who) > FDI_WIRE_MAX_SENDER) {
+    snprintf(err, len, "a sender's name is at most %d characters", FDI_WIRE_MAX_SENDER);
+    return NULL;
+  }
+  /* signed with the sender's own key, so that the diagram knows who acted */
+  *st = FDI_ERR_IO;
+  if (keys_path(keys) && !(*auth = fdi_auth_load(keys_path(keys), *who, err, len)))
+    return NULL; /* not sent */
+  if (!*auth) {
+    char line[256];
+    snprintf(line, sizeof line,
+             "%s: no key file (--keys, FDI_LCM_KEYS): the %s goes unsigned, and a diagram with a "
+             "key refuses it (docs/security.md)",
+             tool, what);
+    note(report, user, line);
+  }
+  lcm_t *lcm = open_lcm(url, err, len);
+  if (!lcm) fdi_auth_free(*auth), *auth = NULL;
+  return lcm;
+}
+
 /* A station's one message, encoded in buf (n bytes, or n <= 0: could not be encoded): signed,
  * published on ch, and waited for until *got or `wait` s; lcm and auth are released. 1: answered;
  * 0: sent, not waiting (err says so); -1: not sent or no answer (err says which, *st the status).
@@ -133,24 +164,12 @@ fdi_status fdi_live_send_alarm_command(const char *url, const char *channel, con
     snprintf(err, len, "a shelve duration is 0 or more seconds, not %g", duration);
     return FDI_ERR_ARG;
   }
-  const char *who = operator_id && *operator_id ? operator_id : "operator";
-  if (strlen(who) > FDI_WIRE_MAX_SENDER) {
-    snprintf(err, len, "an operator's name is at most %d characters", FDI_WIRE_MAX_SENDER);
-    return FDI_ERR_ARG;
-  }
-  /* signed with the operator's own key, so that the diagram knows who acted */
-  fdi_auth *auth = NULL;
-  if (keys_path(keys) && !(auth = fdi_auth_load(keys_path(keys), who, err, len)))
-    return FDI_ERR_IO; /* not sent */
-  if (!auth)
-    note(report, user,
-         "fdi alarm: no key file (--keys, FDI_LCM_KEYS): the command goes unsigned, and a "
-         "diagram with a key refuses it (docs/security.md)");
-  lcm_t *lcm = open_lcm(url, err, len);
-  if (!lcm) {
-    fdi_auth_free(auth);
-    return FDI_ERR_IO;
-  }
+  const char *who;
+  fdi_auth *auth;
+  fdi_status st;
+  lcm_t *lcm = open_station(url, operator_id, keys, "fdi alarm", "command", report, user, &who,
+                            &auth, &st, err, len);
+  if (!lcm) return st;
   const char *ch = channel ? channel : "FDI_ALARM_COMMANDS";
   char reply_ch[160];
   snprintf(reply_ch, sizeof reply_ch, "%s_REPLY", ch);
@@ -168,7 +187,6 @@ fdi_status fdi_live_send_alarm_command(const char *url, const char *channel, con
   int n = fdi_alarm_command_t_encoded_size(&c);
   unsigned char *buf = n > 0 ? malloc((size_t)n) : NULL;
   if (buf && fdi_alarm_command_t_encode(buf, 0, n, &c) != n) n = 0;
-  fdi_status st;
   int answered =
       send_and_wait(lcm, auth, ch, reply_ch, buf, n, wait, &w.got, "command", &st, err, len);
   free(buf);
@@ -228,23 +246,12 @@ fdi_status fdi_live_send_write(const char *url, const char *channel, const char 
     snprintf(err, len, "a block, parameter or value is at most %d characters", FDI_WIRE_MAX_STRING);
     return FDI_ERR_ARG;
   }
-  const char *who = operator_id && *operator_id ? operator_id : "operator";
-  if (strlen(who) > FDI_WIRE_MAX_SENDER) {
-    snprintf(err, len, "a sender's name is at most %d characters", FDI_WIRE_MAX_SENDER);
-    return FDI_ERR_ARG;
-  }
-  fdi_auth *auth = NULL;
-  if (keys_path(keys) && !(auth = fdi_auth_load(keys_path(keys), who, err, len)))
-    return FDI_ERR_IO; /* not sent */
-  if (!auth)
-    note(report, user,
-         "fdi set: no key file (--keys, FDI_LCM_KEYS): the write goes unsigned, and a diagram "
-         "with a key refuses it (docs/security.md)");
-  lcm_t *lcm = open_lcm(url, err, len);
-  if (!lcm) {
-    fdi_auth_free(auth);
-    return FDI_ERR_IO;
-  }
+  const char *who;
+  fdi_auth *auth;
+  fdi_status st;
+  lcm_t *lcm = open_station(url, operator_id, keys, "fdi set", "write", report, user, &who, &auth,
+                            &st, err, len);
+  if (!lcm) return st;
   const char *ch = channel ? channel : "FDI_WRITES";
   char reply_ch[160], block[FDI_WIRE_MAX_STRING + 1];
   snprintf(reply_ch, sizeof reply_ch, "%s_REPLY", ch);
@@ -261,7 +268,6 @@ fdi_status fdi_live_send_write(const char *url, const char *channel, const char 
   int n = fdi_write_command_t_encoded_size(&c);
   unsigned char *buf = n > 0 ? malloc((size_t)n) : NULL;
   if (buf && fdi_write_command_t_encode(buf, 0, n, &c) != n) n = 0;
-  fdi_status st;
   int answered =
       send_and_wait(lcm, auth, ch, reply_ch, buf, n, wait, &w.got, "write", &st, err, len);
   free(buf);

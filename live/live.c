@@ -993,6 +993,37 @@ static void reply_command(live *L, const fdi_wire_alarm_command *c, int applied,
   SEND_SIGNED(L, L->alarm_replies, &L->reply_counter, fdi_alarm_reply_t, &r);
 }
 
+/* A station's command past the checks every kind shares: a key here (or --insecure, or a
+ * replayed log), its sender allowed, authentic and not replayed, and naming itself. 1:
+ * admitted; 0: refused and said. what: "commands", "writes". */
+static int admit_station(live *L, const char *channel, const lcm_recv_buf_t *rb, int64_t utime,
+                         const fdi_wire_auth *auth, const char *who,
+                         char (*allow)[FDI_WIRE_MAX_SENDER + 1], int n_allow, fdi_replay *rp,
+                         const char *what) {
+  char why[FDI_ERR_LEN] = "";
+  if (!L->auth && !L->insecure && !L->readonly) {
+    refuse_command(L, channel, rb->data_size,
+                   "this run has no key, and %s from the network are not taken unauthenticated "
+                   "(docs/security.md; --insecure takes them)",
+                   what);
+    return 0;
+  }
+  int new_epoch, first;
+  int ad = admit(L, channel, rb->data, utime, auth, allow, n_allow, rp, &new_epoch, &first, why,
+                 sizeof why);
+  if (ad != ADMITTED) {
+    refuse_command(L, channel, rb->data_size, "%s%s",
+                   ad == NOT_AUTHENTIC ? "not authenticated: " : "", why);
+    return 0;
+  }
+  if (L->auth && strcmp(who, auth->sender) != 0) {
+    refuse_command(L, channel, rb->data_size, "it names '%s' but is signed by '%s'", who,
+                   auth->sender);
+    return 0;
+  }
+  return 1;
+}
+
 /* An operator's command (fdi alarm, or any station): decoded by the checked decoder,
  * authenticated, applied at the next scan, logged with who sent it, and answered. */
 static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void *user) {
@@ -1004,20 +1035,9 @@ static void on_alarm_command(const lcm_recv_buf_t *rb, const char *channel, void
   if (we != FDI_WIRE_OK)
     return refuse_command(L, channel, rb->data_size, "not an alarm command: %s",
                           fdi_wire_error_text(we));
-  if (!L->auth && !L->insecure && !L->readonly)
-    return refuse_command(L, channel, rb->data_size,
-                          "this run has no key, and commands from the network are not taken "
-                          "unauthenticated (docs/security.md; --insecure takes them)");
-  int new_epoch, first;
-  int ad = admit(L, channel, rb->data, c.utime, &c.auth, L->operators,
-                 L->n_operators > 0 ? L->n_operators : 0, &L->cmd_replay, &new_epoch, &first, why,
-                 sizeof why);
-  if (ad != ADMITTED)
-    return refuse_command(L, channel, rb->data_size, "%s%s",
-                          ad == NOT_AUTHENTIC ? "not authenticated: " : "", why);
-  if (L->auth && strcmp(c.operator_id, c.auth.sender) != 0)
-    return refuse_command(L, channel, rb->data_size, "it names operator '%s' but is signed by '%s'",
-                          c.operator_id, c.auth.sender);
+  if (!admit_station(L, channel, rb, c.utime, &c.auth, c.operator_id, L->operators,
+                     L->n_operators > 0 ? L->n_operators : 0, &L->cmd_replay, "commands"))
+    return;
   /* A shelve's duration is the operator's wall clock: in real time at X times it lasts X times
    * as many seconds of the run (in lockstep, with no pace, it is run time). */
   double duration = c.duration, scale = !L->lockstep && L->speed > 0.0 ? L->speed : 1.0;
@@ -1073,10 +1093,6 @@ static void on_write_command(const lcm_recv_buf_t *rb, const char *channel, void
   if (we != FDI_WIRE_OK)
     return refuse_command(L, channel, rb->data_size, "not a parameter write: %s",
                           fdi_wire_error_text(we));
-  if (!L->auth && !L->insecure)
-    return refuse_command(L, channel, rb->data_size,
-                          "this run has no key, and writes from the network are not taken "
-                          "unauthenticated (docs/security.md; --insecure takes them)");
   /* who may write: the operators and the engineers */
   char allow[2 * FDI_AUTH_MAX_SENDERS][FDI_WIRE_MAX_SENDER + 1];
   int n_allow = 0;
@@ -1084,15 +1100,9 @@ static void on_write_command(const lcm_recv_buf_t *rb, const char *channel, void
     snprintf(allow[n_allow++], sizeof allow[0], "%s", L->operators[i]);
   for (int i = 0; i < L->n_engineers && n_allow < 2 * FDI_AUTH_MAX_SENDERS; i++)
     snprintf(allow[n_allow++], sizeof allow[0], "%s", L->engineers[i]);
-  int new_epoch, first;
-  int ad = admit(L, channel, rb->data, c.utime, &c.auth, allow, n_allow, &L->write_replay,
-                 &new_epoch, &first, why, sizeof why);
-  if (ad != ADMITTED)
-    return refuse_command(L, channel, rb->data_size, "%s%s",
-                          ad == NOT_AUTHENTIC ? "not authenticated: " : "", why);
-  if (L->auth && strcmp(c.operator_id, c.auth.sender) != 0)
-    return refuse_command(L, channel, rb->data_size, "it names '%s' but is signed by '%s'",
-                          c.operator_id, c.auth.sender);
+  if (!admit_station(L, channel, rb, c.utime, &c.auth, c.operator_id, allow, n_allow,
+                     &L->write_replay, "writes"))
+    return;
   int role = role_of(L, c.auth.sender);
   char target[2 * FDI_WIRE_MAX_STRING + 2], assignment[3 * FDI_WIRE_MAX_STRING + 4];
   char old[FDI_WIRE_MAX_STRING + 1] = "", now[FDI_WIRE_MAX_STRING + 1] = "";

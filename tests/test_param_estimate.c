@@ -114,6 +114,14 @@ static void test_physical_parameters_exactly(void **state) {
   assert_int_equal(fdi_engine_read(plain, ref_of(plain, "pe.PHYS[2]")).q, FDI_BAD);
   fdi_engine_free(e);
   fdi_engine_free(plain);
+  /* phys0 given: DPHYS against it from the first estimate, no learning */
+  e = reactor_lag(40.0, "known_lag = 120.0; phys0 = [-0.5, 900.0, 10.0];");
+  for (int k = 0; k < 600; k++) assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_near(value_of(e, "pe.COUNT"), 1.0, 0.0);
+  assert_int_equal(fdi_engine_read(e, ref_of(e, "pe.DPHYS[2]")).q, FDI_GOOD);
+  assert_near(value_of(e, "pe.DPHYS[2]"), 30.0, 40e-4);
+  assert_near(value_of(e, "pe.DPHYS[1]"), 0.0, 900e-4);
+  fdi_engine_free(e);
   /* the physical fit is output error's; phys0 needs it and three values */
   const char *head = "blocks = ( { name = \"c\"; type = \"constant\"; value = 1.0; },"
                      " { name = \"pe\"; type = \"param_estimate\"; ";

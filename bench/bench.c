@@ -29,6 +29,7 @@
 #include <unistd.h>
 
 #include <fdi/fdi.h>
+#include <fdi/plant.h>
 #include <fdi/sim.h>
 
 #include <sodium.h>
@@ -170,6 +171,80 @@ static void bench_ts(void) {
   fdi_engine_free(e);
   printf("bench %-24s %8.1f us/scan (%.3g scans/s, %.0fx real time at 0.1 s)\n", "diesel_bank",
          s * 1e6, 1.0 / s, 0.1 / s);
+}
+
+/* The diesel bank's scan beside the three-tank LQ diagram's, alternated (A B A B) in one run:
+ * the ratio is the issue's figure. Where the bank's time goes: the engine alone (its config
+ * for recording identification data: drive cycle, TVA loop, plant, noise), the model's
+ * right-hand side by itself, and the integrator's counters per scan. */
+static double us_per_scan(const char *path, long scans, fdi_plant_stats *st) {
+  char err[FDI_ERR_LEN];
+  fdi_engine *e = fdi_engine_load(path, &plants, err, sizeof err);
+  if (!e) {
+    fprintf(stderr, "bench: %s\n", err);
+    exit(1);
+  }
+  double t0 = now_s();
+  fdi_engine_run(e, scans, 0.0);
+  double s = (now_s() - t0) / (double)scans;
+  if (st) fdi_plant_get_stats(fdi_engine_block_state(e, fdi_engine_find_block(e, "eng")), st);
+  fdi_engine_free(e);
+  return s * 1e6;
+}
+
+static double diesel_rhs_ns(void) {
+  char err[FDI_ERR_LEN];
+  fdi_engine *e = fdi_engine_load("configs/diesel/diesel_record.cfg", &plants, err, sizeof err);
+  if (!e) {
+    fprintf(stderr, "bench: %s\n", err);
+    exit(1);
+  }
+  fdi_engine_run(e, 3000, 0.0); /* a point of the drive cycle, not the rest point */
+  const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "eng"));
+  const fdi_plant_model *m = fdi_plant_model_of(ps);
+  double x[16], dx[16], sum = 0.0;
+  memcpy(x, fdi_plant_state_of(ps), (size_t)m->n_states * sizeof x[0]);
+  enum { N = 200000 };
+  double t0 = now_s();
+  for (int k = 0; k < N; k++) {
+    x[0] += 1e-12; /* a new point each time, so nothing is hoisted */
+    m->rhs(0.0, x, fdi_plant_input_of(ps), dx, fdi_plant_data_of(ps));
+    sum += dx[0];
+  }
+  double ns = (now_s() - t0) / N * 1e9;
+  fdi_engine_free(e);
+  if (sum == 42.0) printf(" "); /* keep the results live */
+  return ns;
+}
+
+static void bench_diesel(void) {
+  double bank[REPEATS], eng[REPEATS], lq[REPEATS], ratio[REPEATS];
+  fdi_plant_stats st = {0};
+  enum { BANK_SCANS = 10000 };
+  for (int r = 0; r < REPEATS; r++) {
+    bank[r] = us_per_scan("configs/diesel/diesel_bank.cfg", BANK_SCANS, &st);
+    eng[r] = us_per_scan("configs/diesel/diesel_record.cfg", BANK_SCANS, NULL);
+    lq[r] = us_per_scan("configs/three_tank_lq.cfg", 50000, NULL);
+    ratio[r] = bank[r] / lq[r];
+  }
+  double rhs = diesel_rhs_ns();
+  qsort(bank, REPEATS, sizeof bank[0], cmp_double);
+  qsort(eng, REPEATS, sizeof eng[0], cmp_double);
+  qsort(lq, REPEATS, sizeof lq[0], cmp_double);
+  qsort(ratio, REPEATS, sizeof ratio[0], cmp_double);
+  printf("bench %-24s %8.2f us/scan (1000 s of drive cycle from rest, loaded each time)\n",
+         "diesel_bank", bank[REPEATS / 2]);
+  printf("bench %-24s %8.2f us/scan (the same without the estimators, thresholds, isolation)\n",
+         "diesel_engine", eng[REPEATS / 2]);
+  printf("bench %-24s %8.1f ns/evaluation\n", "diesel_air.rhs", rhs);
+  double n = BANK_SCANS;
+  printf("bench %-24s %8.2f steps, %.2f rhs evaluations (%.2f of them for %.2f Jacobians), "
+         "%.2f LU factorisations a scan (%s)\n",
+         "diesel_air.solver", st.steps / n, st.rhs_evals / n + 7.0 * st.jac_evals / n,
+         7.0 * st.jac_evals / n, st.jac_evals / n, st.lin_setups / n, st.solver);
+  printf("bench %-24s %8.2f us/scan\n", "diagram.three_tank_lq", lq[REPEATS / 2]);
+  printf("bench %-24s %8.2f (median of %d pairs, range %.2f-%.2f)\n", "diesel_bank/three_tank_lq",
+         ratio[REPEATS / 2], REPEATS, ratio[0], ratio[REPEATS - 1]);
 }
 
 static double run_seconds(const char *cmd) {
@@ -857,14 +932,20 @@ int main(int argc, char **argv) {
       bench_scale();
       return 0;
     }
+    if (strcmp(argv[1], "diesel") == 0) {
+      bench_diesel();
+      return 0;
+    }
     if (strcmp(argv[1], "io") == 0) {
       bench_block("scan.overhead", "", "");
       bench_io();
       return 0;
     }
-    fprintf(stderr, "usage: bench [lcm | auth | kalman | glr | seed003 | calc | io | scale | frm]  "
-                    "(no argument: "
-                    "every figure)\n");
+    fprintf(
+        stderr,
+        "usage: bench [lcm | auth | kalman | glr | seed003 | calc | io | scale | frm | diesel]  "
+        "(no argument: "
+        "every figure)\n");
     return 2;
   }
   bench_auth();

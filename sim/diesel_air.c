@@ -178,7 +178,6 @@ static const char *const state_units[] = {"bar", "bar", "bar", "1e4 rad/s", "%",
 typedef struct {
   double tau_tva, tau_egr, Vd, Vic, Vim, Vem, eta_vol, c_wall, eta_ex, Rc, phi_max, psi_max, eta_c,
       eps_ic, A_th, A_egr, A_t, K_t, eta_tm, J_t, tau_oil, foul_eff;
-  double crit_a, crit_e; /* critical pressure ratios of air and exhaust gas */
 } diesel_data;
 
 /* Everything the right-hand side and the outputs need, from a state and an input. */
@@ -188,26 +187,20 @@ typedef struct {
 
 /* Isentropic flow function of an orifice, Psi(Pi) with Pi = p_down / p_up in (0, 1]: choked
  * below the critical ratio, linearised to zero over the last 3 % so that its slope is finite. */
-/* crit: the critical pressure ratio (2 / (gamma + 1))^(gamma / (gamma - 1)), computed once at
- * setup (per call it was a third of the right-hand side's powers). */
-static double critical_ratio(double gamma) {
-  return pow(2.0 / (gamma + 1.0), gamma / (gamma - 1.0));
-}
-
-static double orifice_psi(double pr, double gamma, double crit) {
+static double orifice_psi(double pr, double gamma) {
+  double crit = pow(2.0 / (gamma + 1.0), gamma / (gamma - 1.0));
   if (pr < crit) pr = crit;
   double p = pr > PI_LIN ? PI_LIN : pr;
-  /* p^(2/gamma) - p^((gamma+1)/gamma) = a^2 - p a with a = p^(1/gamma): one power, not two */
-  double a = pow(p, 1.0 / gamma);
-  double psi = sqrt(2.0 * gamma / (gamma - 1.0) * (a * a - p * a));
+  double psi =
+      sqrt(2.0 * gamma / (gamma - 1.0) * (pow(p, 2.0 / gamma) - pow(p, (gamma + 1.0) / gamma)));
   if (pr > PI_LIN) psi *= (1.0 - pr) / (1.0 - PI_LIN);
   return psi;
 }
 
 /* Mass flow through an orifice of area A from (p_up, T_up) to p_down, in kg/s (p in Pa). */
 static double orifice_flow(double A, double p_up, double T_up, double p_down, double R,
-                           double gamma, double crit) {
-  return A * p_up / sqrt(R * T_up) * orifice_psi(p_down / p_up, gamma, crit);
+                           double gamma) {
+  return A * p_up / sqrt(R * T_up) * orifice_psi(p_down / p_up, gamma);
 }
 
 static double clamp(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
@@ -241,8 +234,8 @@ static void flows(const diesel_data *d, const double *x, const double *u, diesel
   f->T_ic = f->T_c - d->eps_ic * (f->T_c - f->T_amb);
   /* Throttle: compressible flow either way. */
   double A_th = throttle_area(d, x[X_TVA]);
-  f->W_th = p_ic >= p_im ? orifice_flow(A_th, p_ic, f->T_ic, p_im, R_A, GAMMA_A, d->crit_a)
-                         : -orifice_flow(A_th, p_im, f->T_ic, p_ic, R_A, GAMMA_A, d->crit_a);
+  f->W_th = p_ic >= p_im ? orifice_flow(A_th, p_ic, f->T_ic, p_im, R_A, GAMMA_A)
+                         : -orifice_flow(A_th, p_im, f->T_ic, p_ic, R_A, GAMMA_A);
   /* Cylinders: speed-density flow; the charge picks up part of the wall (oil) temperature. */
   double T_oil = x[X_OIL] + KELVIN;
   f->W_f = fuel * 1e-6 * N_CYL * n / 120.0;
@@ -252,7 +245,7 @@ static void flows(const diesel_data *d, const double *x, const double *u, diesel
   f->T_em = T_ch + d->eta_ex * Q_HV * f->W_f / (CP_E * (f->W_ei + f->W_f) + 1e-9);
   /* EGR valve: exhaust to intake only (no backflow of fresh air). */
   double A_egr = d->A_egr * clamp(x[X_EGR], 0.0, 100.0) / 100.0;
-  f->W_egr = p_em > p_im ? orifice_flow(A_egr, p_em, f->T_em, p_im, R_E, GAMMA_E, d->crit_e) : 0.0;
+  f->W_egr = p_em > p_im ? orifice_flow(A_egr, p_em, f->T_em, p_im, R_E, GAMMA_E) : 0.0;
   /* Turbine: W-E's flow form sqrt(1 - Pi^K_t), fixed geometry; isentropic power. */
   double pit = p_em > P_AMB ? P_AMB / p_em : 1.0;
   f->W_t = d->A_t * p_em / sqrt(R_E * f->T_em) * sqrt(fmax(0.0, 1.0 - pow(pit, d->K_t)));
@@ -375,9 +368,7 @@ static fdi_status diesel_setup(void *data, double *x0, double *u0, fdi_init_ctx 
                      .eta_tm = p[P_ETA_T].real,
                      .J_t = p[P_J_T].real,
                      .tau_oil = p[P_TAU_OIL].real,
-                     .foul_eff = p[P_FOUL_EFF].real,
-                     .crit_a = critical_ratio(GAMMA_A),
-                     .crit_e = critical_ratio(GAMMA_E)};
+                     .foul_eff = p[P_FOUL_EFF].real};
   u0[U_N] = p[P_N0].real;
   u0[U_FUEL] = p[P_FUEL0].real;
   u0[U_EGR] = p[P_EGR0].real;

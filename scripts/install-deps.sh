@@ -22,6 +22,7 @@ packages=(
   libzip-dev           # fdi fmu writes FMUs, the fmu block unpacks them
   libxml2-dev          # the fmu block: an FMU's modelDescription.xml
   python3-venv         # the venv of the tests' independent checkers (below)
+  slurm-wlm            # test_slurm: fdi mc --shard as a Slurm array job and a merge (munge comes with it)
 )
 # `make fuzz` only (libFuzzer comes with clang): scripts/install-deps.sh --fuzz
 if [ "${1:-}" = "--fuzz" ]; then

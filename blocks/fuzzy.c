@@ -4,15 +4,20 @@
 #include <math.h>
 
 /* Inlined where the inference calls it: a call per membership was a fifth of an inference. */
+static inline double mf_segment(const fdi_mf *mf, int i, double x) {
+  double w = mf->x[i] - mf->x[i - 1];
+  if (w <= 0.0) return mf->y[i];
+  return mf->y[i - 1] + (mf->y[i] - mf->y[i - 1]) * (x - mf->x[i - 1]) / w;
+}
+
 static inline double mf_eval(const fdi_mf *mf, double x) {
   if (x <= mf->x[0]) return mf->y[0];
-  for (int i = 1; i < mf->n; i++)
-    if (x <= mf->x[i]) {
-      double w = mf->x[i] - mf->x[i - 1];
-      if (w <= 0.0) return mf->y[i];
-      return mf->y[i - 1] + (mf->y[i] - mf->y[i - 1]) * (x - mf->x[i - 1]) / w;
-    }
-  return mf->y[mf->n - 1];
+  /* the segment x is on, found without a loop for the shapes there are (2 to 4 points) */
+  int n = mf->n;
+  if (n == 2) return x <= mf->x[1] ? mf_segment(mf, 1, x) : mf->y[1];
+  for (int i = 1; i < n; i++)
+    if (x <= mf->x[i]) return mf_segment(mf, i, x);
+  return mf->y[n - 1];
 }
 
 double fdi_mf_eval(const fdi_mf *mf, double x) { return mf_eval(mf, x); }
@@ -151,6 +156,14 @@ static void insert(double *pts, int *n, double z, double lo, double hi) {
   (*n)++;
 }
 
+/* A set clipped at L on [a, b], where it is one line: its ends as limits from inside, from two
+ * interior points (at a or b itself a set with a vertical edge has the other side's value). */
+static void clipped_ends(const fdi_mf *m, double L, double a, double b, double *va, double *vb) {
+  double q1 = fmin(L, fdi_mf_eval(m, a + 0.25 * (b - a))),
+         q3 = fmin(L, fdi_mf_eval(m, a + 0.75 * (b - a)));
+  *va = 1.5 * q1 - 0.5 * q3, *vb = 1.5 * q3 - 0.5 * q1;
+}
+
 static int breakpoints(const fdi_fis *f, const double *level, double *pts) {
   int n = 0;
   insert(pts, &n, f->lo, f->lo, f->hi);
@@ -182,10 +195,9 @@ static int breakpoints(const fdi_fis *f, const double *level, double *pts) {
     for (int p = 0; p < na; p++)
       for (int r = p + 1; r < na; r++) {
         int k = act[p], l = act[r];
-        double ka = fmin(level[k], fdi_mf_eval(&f->out[k], a)),
-               kb = fmin(level[k], fdi_mf_eval(&f->out[k], b));
-        double la = fmin(level[l], fdi_mf_eval(&f->out[l], a)),
-               lb = fmin(level[l], fdi_mf_eval(&f->out[l], b));
+        double ka, kb, la, lb;
+        clipped_ends(&f->out[k], level[k], a, b, &ka, &kb);
+        clipped_ends(&f->out[l], level[l], a, b, &la, &lb);
         double da = ka - la, db = kb - lb;
         if ((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0))
           insert(pts, &n, a + (b - a) * da / (da - db), f->lo, f->hi);
@@ -212,12 +224,74 @@ static void sort_small(double *t, int n) {
 static double min2(double a, double b) { return a < b ? a : b; }
 static double max2(double a, double b) { return a > b ? a : b; }
 
-/* Interval i of the grid: each fired set k is min(L_k, v0 + dv t) for t in [0, 1]. The clip
- * levels split it where a set meets its level; between those splits every clipped set is
- * linear, and the aggregate (their max) changes line only where two of them cross. Divisions are
- * few (1 / dv is precomputed): a scan's cost is mostly here. */
+/* An interval where one set k is above 0 (the box's two ends): linear, or two pieces meeting
+ * at its clip level; the operations of centroid_interval's one-set case. */
+static void interval_one_set(const fdi_fis *f, int i, int k, const double *level, double *area_sum,
+                             double *moment_sum) {
+  double L = level[k], x0 = f->v0[i][k], dv = f->v1[i][k] - x0;
+  double t = (L - x0) * f->inv_dv[i][k];
+  double za = f->grid[i], h = f->grid[i + 1] - za;
+  double m0 = min2(L, x0), m1 = min2(L, x0 + dv);
+  if (!(t > 0.0 && t < 1.0)) {
+    add_linear(za, za + h, m0, m1, area_sum, moment_sum);
+  } else {
+    double zc = za + h * t;
+    add_linear(za, zc, m0, L, area_sum, moment_sum);
+    add_linear(zc, za + h, L, m1, area_sum, moment_sum);
+  }
+}
+
+/* An interval where exactly two sets k0 < k1 are above 0 (in seed 000's box, every interval
+ * but the two ends): what centroid_interval does, the same operations in the same order, with
+ * the two sets in registers instead of gathered into arrays. */
+static void interval_two_sets(const fdi_fis *f, int i, int k0, int k1, const double *level,
+                              double *area_sum, double *moment_sum) {
+  double area_acc = *area_sum, moment_acc = *moment_sum, *area = &area_acc, *moment = &moment_acc;
+  double L0 = level[k0], a0 = f->v0[i][k0], d0 = f->v1[i][k0] - a0;
+  double L1 = level[k1], a1 = f->v0[i][k1], d1 = f->v1[i][k1] - a1;
+  double c0 = (L0 - a0) * f->inv_dv[i][k0], c1 = (L1 - a1) * f->inv_dv[i][k1];
+  double cut[4];
+  int nc = 0;
+  cut[nc++] = 0.0;
+  if (c0 > 0.0 && c0 < 1.0) cut[nc++] = c0;
+  if (c1 > 0.0 && c1 < 1.0) cut[nc++] = c1;
+  if (nc == 3 && cut[1] > cut[2]) {
+    double x = cut[1];
+    cut[1] = cut[2], cut[2] = x;
+  }
+  cut[nc++] = 1.0;
+  double za = f->grid[i], h = f->grid[i + 1] - za;
+  double fa0 = min2(L0, a0 + d0 * cut[0]), fa1 = min2(L1, a1 + d1 * cut[0]);
+  double mu_a = max2(max2(0.0, fa0), fa1);
+  for (int c = 0; c + 1 < nc; c++) {
+    double ta = cut[c], tb = cut[c + 1];
+    double fb0 = min2(L0, a0 + d0 * tb), fb1 = min2(L1, a1 + d1 * tb);
+    double mu_b = max2(max2(0.0, fb0), fb1);
+    if (tb > ta) {
+      double da = fa0 - fa1, db = fb0 - fb1, t_prev = ta, prev = mu_a;
+      if ((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0)) { /* where the two cross */
+        double tx = ta + (tb - ta) * da / (da - db);
+        double mu = max2(max2(0.0, min2(L0, a0 + d0 * tx)), min2(L1, a1 + d1 * tx));
+        if (tx > t_prev) add_linear(za + h * t_prev, za + h * tx, prev, mu, area, moment);
+        t_prev = tx, prev = mu;
+      }
+      if (tb > t_prev) add_linear(za + h * t_prev, za + h * tb, prev, mu_b, area, moment);
+    }
+    fa0 = fb0, fa1 = fb1, mu_a = mu_b;
+  }
+  *area_sum = area_acc, *moment_sum = moment_acc;
+}
+
+/* Interval i of the grid where three or more sets are above 0 (one and two have their own
+ * functions above, the same operations unrolled): each fired set k is min(L_k, v0 + dv t) for t
+ * in [0, 1]. The clip levels split it where a set meets its level; between those splits every
+ * clipped set is linear, and the aggregate (their max) changes line only where two of them
+ * cross. Divisions are few (1 / dv is precomputed): a scan's cost is mostly here. */
 static void centroid_interval(const fdi_fis *f, int i, unsigned sets, const double *level,
-                              double *area, double *moment) {
+                              double *area_sum, double *moment_sum) {
+  /* the sums in locals (registers) here, stored once at the end: the same additions in the same
+   * order as adding to *area_sum each time */
+  double area_acc = *area_sum, moment_acc = *moment_sum, *area = &area_acc, *moment = &moment_acc;
   double L[FDI_FUZZY_SETS], v0[FDI_FUZZY_SETS], dv[FDI_FUZZY_SETS], cut[FDI_FUZZY_SETS + 2];
   int na = 0, nc = 0;
   cut[nc++] = 0.0;
@@ -231,50 +305,39 @@ static void centroid_interval(const fdi_fis *f, int i, unsigned sets, const doub
     na++;
   }
   double za = f->grid[i], h = f->grid[i + 1] - za;
-  if (na == 1) { /* one set here: linear, or two pieces meeting at its clip level */
-    double m0 = min2(L[0], v0[0]), m1 = min2(L[0], v0[0] + dv[0]);
-    if (nc == 1) {
-      add_linear(za, za + h, m0, m1, area, moment);
-    } else {
-      double zc = za + h * cut[1];
-      add_linear(za, zc, m0, L[0], area, moment);
-      add_linear(zc, za + h, L[0], m1, area, moment);
-    }
-    return;
-  }
   sort_small(cut + 1, nc - 1);
   cut[nc++] = 1.0;
+  /* Every set at each cut point once (fa at a piece's left end, fb at its right end, which is
+   * the next piece's left end), and the aggregate there: only the crossings are new points. */
+  double fa[FDI_FUZZY_SETS], fb[FDI_FUZZY_SETS], mu_a = 0.0;
+  for (int a = 0; a < na; a++) mu_a = max2(mu_a, fa[a] = min2(L[a], v0[a] + dv[a] * cut[0]));
   for (int c = 0; c + 1 < nc; c++) {
-    double ta = cut[c], tb = cut[c + 1];
-    if (!(tb > ta)) continue;
-    double t[FDI_FUZZY_SETS * FDI_FUZZY_SETS + 2];
-    int nt = 0;
-    t[nt++] = ta;
-    if (na > 1) {
-      double fa[FDI_FUZZY_SETS], fb[FDI_FUZZY_SETS];
-      for (int a = 0; a < na; a++) {
-        fa[a] = min2(L[a], v0[a] + dv[a] * ta);
-        fb[a] = min2(L[a], v0[a] + dv[a] * tb);
-      }
+    double ta = cut[c], tb = cut[c + 1], mu_b = 0.0;
+    for (int a = 0; a < na; a++) mu_b = max2(mu_b, fb[a] = min2(L[a], v0[a] + dv[a] * tb));
+    if (tb > ta) {
+      /* where two sets cross between ta and tb (each is one line there), in order */
+      double t[FDI_FUZZY_SETS * FDI_FUZZY_SETS];
+      int nt = 0;
       for (int p = 0; p < na; p++)
         for (int q = p + 1; q < na; q++) {
           double da = fa[p] - fa[q], db = fb[p] - fb[q];
           if ((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0))
             t[nt++] = ta + (tb - ta) * da / (da - db);
         }
-      sort_small(t + 1, nt - 1);
+      sort_small(t, nt);
+      double t_prev = ta, prev = mu_a;
+      for (int m = 0; m < nt; m++) {
+        double mu = 0.0;
+        for (int a = 0; a < na; a++) mu = max2(mu, min2(L[a], v0[a] + dv[a] * t[m]));
+        if (t[m] > t_prev) add_linear(za + h * t_prev, za + h * t[m], prev, mu, area, moment);
+        t_prev = t[m], prev = mu;
+      }
+      if (tb > t_prev) add_linear(za + h * t_prev, za + h * tb, prev, mu_b, area, moment);
     }
-    t[nt++] = tb;
-    /* the max at each split point: every set is on one line between ta and tb */
-    double prev = 0.0;
-    for (int m = 0; m < nt; m++) {
-      double mu = 0.0;
-      for (int a = 0; a < na; a++) mu = max2(mu, min2(L[a], v0[a] + dv[a] * t[m]));
-      if (m > 0 && t[m] > t[m - 1])
-        add_linear(za + h * t[m - 1], za + h * t[m], prev, mu, area, moment);
-      prev = mu;
-    }
+    for (int a = 0; a < na; a++) fa[a] = fb[a];
+    mu_a = mu_b;
   }
+  *area_sum = area_acc, *moment_sum = moment_acc;
 }
 
 /* The centroid for given clip levels, on the prepared grid. */
@@ -284,8 +347,22 @@ static double centroid_of_levels(const fdi_fis *f, const double *level) {
   double area = 0.0, moment = 0.0;
   /* nor do the sets that are 0 all along an interval */
   for (int i = 0; fired && i + 1 < f->n_grid; i++)
-    if (fired & f->nonzero[i])
-      centroid_interval(f, i, fired & f->nonzero[i], level, &area, &moment);
+    if (fired & f->nonzero[i]) {
+      unsigned sets = fired & f->nonzero[i], rest = sets & (sets - 1);
+      if (!rest) { /* one set: its index */
+        int k = 0;
+        while (!(sets >> k & 1u)) k++;
+        interval_one_set(f, i, k, level, &area, &moment);
+      } else if (!(rest & (rest - 1))) { /* two sets: their indices */
+        int k0 = 0, k1;
+        while (!(sets >> k0 & 1u)) k0++;
+        k1 = k0 + 1;
+        while (!(rest >> k1 & 1u)) k1++;
+        interval_two_sets(f, i, k0, k1, level, &area, &moment);
+      } else {
+        centroid_interval(f, i, sets, level, &area, &moment);
+      }
+    }
   return area > 0.0 ? moment / area : 0.5 * (f->lo + f->hi);
 }
 
@@ -327,9 +404,13 @@ double fdi_fis_centroid_reference(const fdi_fis *f, double x1, double x2) {
   double area = 0.0, moment = 0.0;
   for (int i = 0; i + 1 < n; i++) {
     double a = pts[i], b = pts[i + 1];
-    if (b > a)
-      add_linear(a, b, fdi_fis_aggregate(f, level, a), fdi_fis_aggregate(f, level, b), &area,
-                 &moment);
+    if (!(b > a)) continue;
+    /* The aggregate's ends on this piece as limits from inside, from two interior points (it is
+     * linear here): a set with a vertical edge jumps at a breakpoint, and its value at the
+     * point itself belongs to one side only. */
+    double q1 = fdi_fis_aggregate(f, level, a + 0.25 * (b - a)),
+           q3 = fdi_fis_aggregate(f, level, a + 0.75 * (b - a));
+    add_linear(a, b, 1.5 * q1 - 0.5 * q3, 1.5 * q3 - 0.5 * q1, &area, &moment);
   }
   return area > 0.0 ? moment / area : 0.5 * (f->lo + f->hi);
 }

@@ -98,6 +98,76 @@ static void test_fast_centroid_equals_the_general_method(void **state) {
   assert_true(worst < 1e-14);
 }
 
+/* The same on random systems of up to five output sets (triangles, trapezoids, shoulders, some
+ * with a vertical edge, on and past the universe's ends) and random rule tables with gaps, so that
+ * intervals with one, two and three or more fired sets (each its own code) all occur. */
+static fdi_mf random_set(unsigned long *seed, double lo, double hi) {
+  double p[4];
+  for (int i = 0; i < 4; i++) {
+    *seed = *seed * 6364136223846793005ul + 1442695040888963407ul;
+    p[i] = lo + (hi - lo) * (double)(*seed >> 11) / 9007199254740992.0;
+  }
+  for (int i = 1; i < 4; i++)
+    for (int j = i; j > 0 && p[j - 1] > p[j]; j--) {
+      double x = p[j];
+      p[j] = p[j - 1], p[j - 1] = x;
+    }
+  *seed = *seed * 6364136223846793005ul + 1442695040888963407ul;
+  unsigned r = (unsigned)(*seed >> 40);
+  if (r % 5 == 0) p[1] = p[0]; /* a vertical edge */
+  switch ((r >> 4) % 4) {
+  case 0: return fdi_mf_triangle(p[0], p[1], p[2]);
+  case 1: return fdi_mf_trapezoid(p[0], p[1], p[2], p[3]);
+  case 2: return fdi_mf_left_shoulder(p[0], p[1]);
+  default: return fdi_mf_right_shoulder(p[0], p[1]);
+  }
+}
+
+static void test_fast_centroid_on_random_systems(void **state) {
+  (void)state;
+  unsigned long seed = 4242;
+  double worst = 0.0;
+  long intervals[4] = {0, 0, 0, 0}; /* fired sets in an interval: 1, 2, 3 or more */
+  for (int sys = 0; sys < 2000; sys++) {
+    fdi_fis f = {.lo = 0.0, .hi = 1.0};
+    seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+    f.n1 = 1 + (int)(seed >> 33) % 5, f.n2 = 1 + (int)(seed >> 43) % 5;
+    f.n_out = 1 + (int)(seed >> 53) % 5;
+    for (int k = 0; k < f.n1; k++) f.in1[k] = random_set(&seed, -1.0, 1.0);
+    for (int k = 0; k < f.n2; k++) f.in2[k] = random_set(&seed, -1.0, 1.0);
+    for (int k = 0; k < f.n_out; k++) f.out[k] = random_set(&seed, -0.2, 1.2);
+    for (int i = 0; i < FDI_FUZZY_SETS; i++)
+      for (int j = 0; j < FDI_FUZZY_SETS; j++) {
+        seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+        int r = (int)(seed >> 33) % 10;
+        f.rule[i][j] = r == 0 ? -1 : r % f.n_out;
+      }
+    fdi_fis_prepare(&f);
+    for (int trial = 0; trial < 50; trial++) {
+      seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+      double x1 = 2.4 * (double)(seed >> 11) / 9007199254740992.0 - 1.2;
+      seed = seed * 6364136223846793005ul + 1442695040888963407ul;
+      double x2 = 2.4 * (double)(seed >> 11) / 9007199254740992.0 - 1.2;
+      double level[FDI_FUZZY_SETS];
+      fdi_fis_clip(&f, x1, x2, level);
+      unsigned fired = 0;
+      for (int k = 0; k < f.n_out; k++) fired |= (unsigned)(level[k] > 0.0) << k;
+      for (int i = 0; i + 1 < f.n_grid; i++) {
+        int n = 0;
+        for (unsigned b = fired & f.nonzero[i]; b; b &= b - 1) n++;
+        if (n > 0) intervals[n > 3 ? 3 : n]++;
+      }
+      double d = fabs(fdi_fis_centroid(&f, x1, x2) - fdi_fis_centroid_reference(&f, x1, x2));
+      if (d > worst) worst = d;
+    }
+  }
+  print_message("random systems: intervals with 1, 2, 3 or more fired sets %ld, %ld, %ld; worst "
+                "|difference| from the general method %.2g\n",
+                intervals[1], intervals[2], intervals[3], worst);
+  assert_true(intervals[1] > 1000 && intervals[2] > 1000 && intervals[3] > 1000);
+  assert_true(worst < 1e-14);
+}
+
 /* The memo gives what the centroid gives, bit for bit, in stretches of 50 inputs: random ones,
  * the estimator at rest (d_eps inside Null, lambda fixed: the levels repeat), and lambda fixed
  * where Small and Mean overlap with d_eps random (its memberships reused, the levels changing). */
@@ -684,6 +754,7 @@ int main(void) {
       cmocka_unit_test(test_centroids_by_hand),
       cmocka_unit_test(test_centroid_equals_fine_sampling),
       cmocka_unit_test(test_fast_centroid_equals_the_general_method),
+      cmocka_unit_test(test_fast_centroid_on_random_systems),
       cmocka_unit_test(test_memo_centroid_is_the_centroid),
       cmocka_unit_test(test_lambda_one_converges_to_the_true_parameters),
       cmocka_unit_test(test_constant_forgetting_equals_weighted_batch_least_squares),

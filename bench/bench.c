@@ -247,6 +247,66 @@ static void bench_diesel(void) {
          ratio[REPEATS / 2], REPEATS, ratio[0], ratio[REPEATS - 1]);
 }
 
+/* Replaces the first `from` in buf (of size len) by `to`; 0 when there is none or no room. */
+static int replace_once(char *buf, size_t len, const char *from, const char *to) {
+  char *c = strstr(buf, from);
+  size_t nf = strlen(from), nt = strlen(to), rest = strlen(c ? c + nf : "");
+  if (!c || (size_t)(c - buf) + nt + rest + 1 > len) return 0;
+  memmove(c + nt, c + nf, rest + 1);
+  memcpy(c, to, nt);
+  return 1;
+}
+
+/* The parity study's diagram (configs/three_tank_parity.cfg, the config of bench/
+ * parity_study_numpy.py's comparison): its scan, the same diagram with the plant's three levels
+ * held by constants (what the blocks cost without the integration), and one load of the config
+ * (fdi mc loads it for every run). */
+static void bench_parity(void) {
+  static char text[1 << 16], held[1 << 16];
+  if (!read_file("configs/three_tank_parity.cfg", text, sizeof text)) return;
+  const char *tank =
+      "{ name = \"tank\"; type = \"plant.three_tank\"; h0 = [400.0, 300.0, 200.0]; },";
+  char *at = strstr(text, tank);
+  if (!at) {
+    fprintf(stderr, "bench: configs/three_tank_parity.cfg: no tank block as expected\n");
+    return;
+  }
+  /* the levels as constants, the plant's connections and its place in the task changed */
+  snprintf(held, sizeof held, "%.*s%s%s", (int)(at - text), text,
+           "{ name = \"tank_h1\"; type = \"constant\"; value = 400.0; }, "
+           "{ name = \"tank_h2\"; type = \"constant\"; value = 300.0; }, "
+           "{ name = \"tank_h3\"; type = \"constant\"; value = 200.0; },",
+           at + strlen(tank));
+  const char *edits[][2] = {{"\"tank.H1 ->", "\"tank_h1.OUT ->"},
+                            {"\"tank.H2 ->", "\"tank_h2.OUT ->"},
+                            {"\"tank.H3 ->", "\"tank_h3.OUT ->"},
+                            {"\"lq.U[0] -> tank.Q1\", ", ""},
+                            {"\"lq.U[1] -> tank.Q2\", ", ""},
+                            {"\"tank\", ", "\"tank_h1\", \"tank_h2\", \"tank_h3\", "}};
+  for (size_t i = 0; i < sizeof edits / sizeof edits[0]; i++)
+    if (!replace_once(held, sizeof held, edits[i][0], edits[i][1])) {
+      fprintf(stderr, "bench: configs/three_tank_parity.cfg: no '%s'\n", edits[i][0]);
+      return;
+    }
+  double t_whole = ns_per_tick(text), t_held = ns_per_tick(held);
+  char err[FDI_ERR_LEN];
+  double t0 = now_s();
+  enum { LOADS = 200 };
+  for (int i = 0; i < LOADS; i++) {
+    fdi_engine *e = fdi_engine_load("configs/three_tank_parity.cfg", &plants, err, sizeof err);
+    if (!e) {
+      fprintf(stderr, "bench: %s\n", err);
+      return;
+    }
+    fdi_engine_free(e);
+  }
+  double load = (now_s() - t0) / LOADS;
+  printf("bench %-24s %8.1f ns/scan\n", "diagram.three_tank_parity", t_whole);
+  printf("bench %-24s %8.1f ns/scan (the plant's levels held by constants)\n",
+         "diagram.parity(no plant)", t_held);
+  printf("bench %-24s %8.1f us/load\n", "load.three_tank_parity", load * 1e6);
+}
+
 static double run_seconds(const char *cmd) {
   double t0 = now_s();
   if (system(cmd) != 0) return -1.0;
@@ -932,6 +992,10 @@ int main(int argc, char **argv) {
       bench_scale();
       return 0;
     }
+    if (strcmp(argv[1], "parity") == 0) {
+      bench_parity();
+      return 0;
+    }
     if (strcmp(argv[1], "diesel") == 0) {
       bench_diesel();
       return 0;
@@ -941,11 +1005,10 @@ int main(int argc, char **argv) {
       bench_io();
       return 0;
     }
-    fprintf(
-        stderr,
-        "usage: bench [lcm | auth | kalman | glr | seed003 | calc | io | scale | frm | diesel]  "
-        "(no argument: "
-        "every figure)\n");
+    fprintf(stderr, "usage: bench [lcm | auth | kalman | glr | seed003 | calc | io | scale | frm | "
+                    "diesel | parity]  "
+                    "(no argument: "
+                    "every figure)\n");
     return 2;
   }
   bench_auth();

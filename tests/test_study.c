@@ -1282,6 +1282,35 @@ static void test_diesel_glr_agrees_with_its_page(void **state) {
                          "In the paper's terms", "configs/study/diesel_glr.study", 12, 8, rows);
 }
 
+/* bench/parity_study_numpy.py, the parity study written again in numpy (bench/ compares its
+ * speed with fdi mc's): an independent implementation of the protocol (plant, LQ loop, noise,
+ * faults, parity residual, CUSUMs, isolation, the judging of first events) agrees with fdi mc
+ * cell by cell within the sampling error (detections and false alarms within 4 standard
+ * deviations of the difference of two binomial counts, mean delays within 4 standard errors),
+ * and the same comparison catches a changed CUSUM (arl0 2000 instead of 200 000: earlier
+ * detections, false alarms). */
+static void test_numpy_parity_study_agrees_with_fdi_mc(void **state) {
+  (void)state;
+  const char *b = build_dir(), *study = "configs/study/three_tank_parity.study";
+  static char out[1 << 14];
+  char cmd[1024];
+  const char *sets[2] = {"", "--set steps.arl0=2000"};
+  for (int changed = 0; changed < 2; changed++) {
+    snprintf(cmd, sizeof cmd, "%s/fdi mc -n 50 %s -o %s/tests/numpy_runs.csv %s > /dev/null 2>&1",
+             b, sets[changed], b, study);
+    assert_int_equal(run_command(cmd, out, sizeof out), 0);
+    snprintf(cmd, sizeof cmd,
+             "bench/parity_study_numpy.py -n 50 --all --compare %s/tests/numpy_runs.csv 2>&1", b);
+    int rc = run_command(cmd, out, sizeof out);
+    const char *last = strstr(out, "compare: ");
+    if (!last) fail_msg("%s: %s", cmd, out);
+    print_message("%s%s", changed ? "with arl0 = 2000: " : "", last);
+    if (!changed && rc != 0) fail_msg("numpy and fdi mc disagree:\n%s", out);
+    if (changed && rc == 0) fail_msg("a changed CUSUM was not noticed:\n%s", out);
+  }
+  assert_non_null(strstr(out, "DIFFERS"));
+}
+
 /* Two groups: the mechanics of fdi mc and the study files (make test), and the results pages
  * rerun from the shipped studies (`test_study --pages`, make check-pages, which CI runs after
  * make test): minutes of Monte-Carlo runs, kept out of the quick suite, not out of CI. */
@@ -1297,6 +1326,7 @@ int main(int argc, char **argv) {
       cmocka_unit_test(test_mc_shards_merge_to_the_whole_run),
       cmocka_unit_test(test_missed_counts_a_run_whose_only_alarm_was_before_the_onset),
       cmocka_unit_test(test_study_window_and_set_keys),
+      cmocka_unit_test(test_numpy_parity_study_agrees_with_fdi_mc),
   };
   const struct CMUnitTest pages[] = {
       cmocka_unit_test(test_small_study_agrees_with_the_published_one),

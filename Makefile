@@ -66,7 +66,7 @@ CLI_OBJ := $(patsubst %.c,$(BUILD)/%.o,$(sort $(wildcard src/*.c)))
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 # the longest first, so that the parallel run ends together (scripts/run-tests.sh)
-TEST_SLOW := $(addprefix $(BUILD)/tests/,test_live test_diesel test_rls test_static_limits test_param_estimate)
+TEST_SLOW := $(addprefix $(BUILD)/tests/,test_live test_slurm test_diesel test_rls test_static_limits test_param_estimate)
 TEST_ORDER = $(filter $(TEST_SLOW),$(TEST_BIN)) $(filter-out $(TEST_SLOW),$(TEST_BIN))
 # A C++ host: every public header compiles as C++ and the libraries link into it.
 CPP_TEST := $(BUILD)/tests/test_cpp_host

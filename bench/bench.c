@@ -826,12 +826,28 @@ static char *big_diagram(int n) {
 }
 
 /* Load time, scan cost per block and memory per block against the number of blocks. */
+/* ns a block-scan of a loaded engine, over about 2e6 block-scans after a tenth as many. */
+static double scan_ns_per_block(fdi_engine *e) {
+  int n = fdi_engine_block_count(e), ticks = (int)(2e6 / n) + 10;
+  fdi_engine_run(e, ticks / 10 + 1, 0.0);
+  double t0 = now_s();
+  fdi_engine_run(e, ticks, 0.0);
+  return (now_s() - t0) / ticks / n * 1e9;
+}
+
 static void bench_scale(void) {
   const int sizes[] = {10, 100, 1000, 2000, 5000, 10000, 20000};
+  char err[FDI_ERR_LEN];
+  char *small_text = big_diagram(10);
+  fdi_engine *small = fdi_engine_load_string(small_text, "bench", &plants, err, sizeof err);
+  if (!small) {
+    fprintf(stderr, "bench: %s\n", err);
+    exit(1);
+  }
   for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++) {
     int n = sizes[si];
-    char *text = big_diagram(n), err[FDI_ERR_LEN];
-    double load[REPEATS], scan[REPEATS];
+    char *text = big_diagram(n);
+    double load[REPEATS], scan[REPEATS], ratio[REPEATS];
     size_t mem = 0;
     int reps = n >= 10000 ? 3 : REPEATS;
     for (int r = 0; r < reps; r++) {
@@ -842,21 +858,26 @@ static void bench_scale(void) {
         fprintf(stderr, "bench: %s\n", err);
         exit(1);
       }
-      int ticks = (int)(2e6 / n) + 10;
-      fdi_engine_run(e, ticks / 10 + 1, 0.0);
-      t0 = now_s();
-      fdi_engine_run(e, ticks, 0.0);
-      scan[r] = (now_s() - t0) / ticks / fdi_engine_block_count(e) * 1e9;
+      /* each figure beside the 10-block diagram's, measured right after it: the ratio is
+       * taken pair by pair (the machine's speed drifts between pairs) */
+      double ref = scan_ns_per_block(small);
+      scan[r] = scan_ns_per_block(e);
+      ratio[r] = scan[r] / ref;
       if (r == 0)
         for (int b = 0; b < fdi_engine_block_count(e); b++) mem += fdi_engine_block_memory(e, b);
       fdi_engine_free(e);
     }
     qsort(load, (size_t)reps, sizeof load[0], cmp_double);
     qsort(scan, (size_t)reps, sizeof scan[0], cmp_double);
-    printf("bench scale(%5d blocks)    load %8.2f ms  scan %6.1f ns/block  %6.0f bytes/block\n", n,
-           load[reps / 2] * 1e3, scan[reps / 2], (double)mem / n);
+    qsort(ratio, (size_t)reps, sizeof ratio[0], cmp_double);
+    printf("bench scale(%5d blocks)    load %8.2f ms  scan %6.1f ns/block (%.2fx 10 blocks', "
+           "%.2f-%.2f)  %6.0f bytes/block\n",
+           n, load[reps / 2] * 1e3, scan[reps / 2], ratio[reps / 2], ratio[0], ratio[reps - 1],
+           (double)mem / n);
     free(text);
   }
+  fdi_engine_free(small);
+  free(small_text);
 }
 
 /* ---- device I/O ---------------------------------------------------------------------------- */

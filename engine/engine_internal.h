@@ -11,7 +11,14 @@ typedef struct {
 } fdi_copy;
 
 typedef struct {
+  /* What a scan touches, together at the start (two cache lines): in a diagram of thousands of
+   * blocks the scan walks them from memory, and the fault's message is cold. */
   const fdi_block_type *type;
+  void *state;
+  int copy_first, copy_count; /* range in engine->copies */
+  fdi_io io;
+  fdi_block_fault fault; /* code read every scan, the message only on a fault */
+  int initialized;       /* init succeeded: destroy is owed (here: no padding after fault) */
   char *name;
   int line;                /* of the block's entry in the config */
   int task;                /* index of the task that runs it */
@@ -20,14 +27,9 @@ typedef struct {
   int *in_width, *out_width;
   fdi_signal **in, **out; /* per port, `width` elements each */
   unsigned char *in_connected;
-  void *state;
   void *extra;
   size_t extra_size;
-  uint64_t seed;   /* per-instance seed */
-  int initialized; /* init succeeded: destroy is owed */
-  fdi_block_fault fault;
-  fdi_io io;
-  int copy_first, copy_count; /* range in engine->copies */
+  uint64_t seed; /* per-instance seed */
 } fdi_block;
 
 typedef struct {
@@ -47,6 +49,14 @@ typedef struct {
   double worst_late;
 } fdi_task;
 
+/* The blocks' scan-time memory (their state, port widths, connection flags, signal pointers and
+ * signals) from one bump allocator in declaration order, so that a scan over thousands of
+ * blocks walks memory in order rather than through as many separate heap chunks mixed with
+ * parameters and names: zeroed, aligned for any object, freed with the engine; NULL when out of
+ * memory. */
+struct fdi_engine;
+void *fdi_engine_arena(struct fdi_engine *e, size_t bytes);
+
 /* The name index of e's blocks (engine.c): made for n blocks; adds block i (its name set);
  * 0 when out of memory. */
 struct fdi_engine;
@@ -64,6 +74,7 @@ struct fdi_engine {
   unsigned name_cap;
   fdi_copy *copies;
   int n_copies;
+  struct fdi_arena_chunk *arena; /* fdi_engine_arena's chunks, the newest first */
   fdi_task *tasks;
   int n_tasks;
   double base_tick;

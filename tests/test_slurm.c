@@ -1,8 +1,8 @@
 /* A study spread over a real Slurm (docs/cli.md, "Spreading a study over machines"): a private
  * one-node cluster (munged, slurmctld, slurmd, started and stopped by scripts/slurm-study.sh),
  * an array job of `fdi mc --shard I/N` tasks and a merge job that waits for them (afterok). The
- * merge's summary and CSV are the whole run's byte for byte. Skipped when Slurm is not installed
- * (scripts/install-deps.sh installs slurm-wlm). */
+ * merge's summary (with table 8) and CSV are the whole run's byte for byte. Skipped when Slurm is
+ * not installed (scripts/install-deps.sh installs slurm-wlm). */
 #include <stdlib.h>
 #include <string.h>
 
@@ -46,22 +46,16 @@ static void run_on_slurm(const char *study, int shards, int runs, const char *ta
   assert_non_null(strstr(out, "merge job"));
 }
 
-/* The parity study of the docs' example in 4 shards of 6 runs a cell. */
+/* The parity study of the docs' example in 5 shards of 4 runs a cell, with seed 002's table 8
+ * after the summary (each of the 22 cells has fewer seeds than there are shards for some). */
 static void test_slurm_array_and_merge_give_the_whole_run(void **state) {
   (void)state;
-  run_on_slurm("configs/study/three_tank_parity.study", 4, 6, "");
-}
-
-/* Seed 002's table 8 from the same kind of run: more shards than a cell has seeds. */
-static void test_slurm_table8_from_shards(void **state) {
-  (void)state;
-  run_on_slurm("configs/study/three_tank_parity.study", 7, 3, "--table8");
+  run_on_slurm("configs/study/three_tank_parity.study", 5, 4, "--table8");
 }
 
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_slurm_array_and_merge_give_the_whole_run),
-      cmocka_unit_test(test_slurm_table8_from_shards),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -449,7 +449,11 @@ static int send_polling(int fd, int port, char c, size_t size) {
   return sendto(fd, buf, size, 0, (struct sockaddr *)&to, sizeof to) == (ssize_t)size ? 0 : -1;
 }
 
-static double multicast_polling_us(size_t size, int n) {
+/* One side sends a datagram of size_a bytes; the other, on receiving it, answers with nb
+ * datagrams of the sizes in b, of which the first is the one the first side waits for (the
+ * others it drains while waiting for the next): the lockstep's pattern, a sensors message from
+ * the plant, and the commands (waited for) and the residuals from the diagram. */
+static double multicast_polling_us(size_t size_a, const size_t *b, int nb, int n) {
   const int port = 7692;
   int r1 = group_socket(port, 1), r2 = group_socket(port, 1), t1 = group_socket(port, 0),
       t2 = group_socket(port, 0);
@@ -457,16 +461,19 @@ static double multicast_polling_us(size_t size, int n) {
   if (r1 >= 0 && r2 >= 0 && t1 >= 0 && t2 >= 0) {
     pid_t child = fork();
     if (child == 0) {
-      for (int i = 0; i < n + 10; i++)
-        if (wait_polling(r2, 'a', size) || send_polling(t2, port, 'b', size)) _exit(1);
+      for (int i = 0; i < n + 10; i++) {
+        if (wait_polling(r2, 'a', size_a)) _exit(1);
+        for (int k = 0; k < nb; k++)
+          if (send_polling(t2, port, (char)('b' + k), b[k])) _exit(1);
+      }
       _exit(0);
     }
     int ok = child > 0;
     for (int i = 0; ok && i < 10; i++)
-      ok = !send_polling(t1, port, 'a', size) && !wait_polling(r1, 'b', size);
+      ok = !send_polling(t1, port, 'a', size_a) && !wait_polling(r1, 'b', b[0]);
     double t0 = now_s();
     for (int i = 0; ok && i < n; i++)
-      ok = !send_polling(t1, port, 'a', size) && !wait_polling(r1, 'b', size);
+      ok = !send_polling(t1, port, 'a', size_a) && !wait_polling(r1, 'b', b[0]);
     if (ok) us = (now_s() - t0) / n * 1e6;
     if (child > 0) {
       if (!ok) kill(child, SIGKILL);
@@ -594,16 +601,19 @@ static void lcm_round_trip(void) {
       {"lcm.lockstep(lcm thread,spin 0)", "", plant_lcm, diagram_lcm, 0},
       {"lcm.lockstep(lcm thread,spin 0,one cpu)", "taskset -c 0", plant_lcm, diagram_lcm, 0},
   };
-  /* the floor polled as the live loop polls, with datagrams of a lockstep sample's size (a
-   * signals message of three values with its authentication trailer is about 200 bytes) */
-  for (int k = 0; k < 2; k++) {
-    size_t size = k ? 200 : 1;
-    double us = multicast_polling_us(size, 20000);
-    if (us > 0.0)
-      printf("bench %-24s %8.1f us/round trip (plain sockets, two processes, %zu bytes each "
-             "way)\n",
-             "udp.multicast(polling)", us, size);
-  }
+  /* the floor polled as the live loop polls: one byte each way, and the datagrams of a
+   * lockstep sample (counted on the group during a run: the plant's FDI_SENSORS, 177 bytes
+   * with its authentication trailer; the diagram's FDI_COMMANDS, 163, then FDI_RESIDUALS, 208) */
+  const size_t one_byte[1] = {1}, diagram_sends[2] = {163, 208};
+  double floor_1 = multicast_polling_us(1, one_byte, 1, 20000);
+  double floor_ls = multicast_polling_us(177, diagram_sends, 2, 20000);
+  if (floor_1 > 0.0)
+    printf("bench %-24s %8.1f us/round trip (plain sockets, two processes, 1 byte each way)\n",
+           "udp.multicast(polling)", floor_1);
+  if (floor_ls > 0.0)
+    printf("bench %-24s %8.1f us/round trip (plain sockets, two processes, the lockstep's "
+           "datagrams: 177 bytes one way, 163 + 208 back)\n",
+           "udp.multicast(polling)", floor_ls);
   for (int pin = 0; pin <= pin_ok; pin++) {
     double us = multicast_round_trip_us(pin, 20000);
     if (us > 0.0)
@@ -625,9 +635,14 @@ static void lcm_round_trip(void) {
       slope[k] = (b - a) / 10000 * 1e6;
     }
     qsort(slope, 5, sizeof slope[0], cmp_double);
+    /* the floor again right after: the ratio is to the mean of the two */
+    double floor_after = multicast_polling_us(177, diagram_sends, 2, 20000),
+           floor = 0.5 * (floor_ls + floor_after);
     printf("bench %-24s %8.1f us/sample (two processes; one engine: %.1f us/sample, LCM adds "
-           "%.1f; spread %.1f to %.1f)\n",
-           runs[r].name, slope[2], one, slope[2] - one, slope[0], slope[4]);
+           "%.1f; spread %.1f to %.1f; %.2fx the lockstep's datagrams polled, %.1f us)\n",
+           runs[r].name, slope[2], one, slope[2] - one, slope[0], slope[4], slope[2] / floor,
+           floor);
+    floor_ls = floor_after;
   }
 }
 

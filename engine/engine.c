@@ -7,7 +7,6 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
-#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -18,31 +17,6 @@ static unsigned name_hash(const char *s) { /* FNV-1a */
   unsigned h = 2166136261u;
   for (; *s; s++) h = (h ^ (unsigned char)*s) * 16777619u;
   return h;
-}
-
-/* ---- Scan-time memory ----------------------------------------------------------------------- */
-
-struct fdi_arena_chunk {
-  struct fdi_arena_chunk *next;
-  size_t used, cap;
-  max_align_t data[]; /* cap bytes */
-};
-
-void *fdi_engine_arena(fdi_engine *e, size_t bytes) {
-  const size_t align = _Alignof(max_align_t);
-  bytes = (bytes + align - 1) / align * align;
-  struct fdi_arena_chunk *c = e->arena;
-  if (!c || c->cap - c->used < bytes) {
-    size_t cap = bytes > 65536 ? bytes : 65536; /* chunks of 64 kB, or one for a large block */
-    c = calloc(1, sizeof *c + cap);
-    if (!c) return NULL;
-    c->cap = cap;
-    c->next = e->arena;
-    e->arena = c;
-  }
-  void *p = (char *)c->data + c->used;
-  c->used += bytes;
-  return p;
 }
 
 int fdi_engine_index_blocks(fdi_engine *e, int n) {
@@ -673,13 +647,12 @@ void fdi_engine_free(fdi_engine *e) {
       }
     }
     if (b->initialized && b->type->destroy) b->type->destroy(b->state);
-    /* state, widths, flags and signals are the arena's */
-    free(b->name), free(b->params), free(b->param_line), free(b->extra);
-  }
-  while (e->arena) {
-    struct fdi_arena_chunk *next = e->arena->next;
-    free(e->arena);
-    e->arena = next;
+    if (b->in)
+      for (int p = 0; p < b->type->n_inputs; p++) free(b->in[p]);
+    if (b->out)
+      for (int p = 0; p < b->type->n_outputs; p++) free(b->out[p]);
+    free(b->name), free(b->params), free(b->param_line), free(b->in_width), free(b->out_width);
+    free(b->in), free(b->out), free(b->in_connected), free(b->state), free(b->extra);
   }
   free(e->blocks);
   free(e->copies);

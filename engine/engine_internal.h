@@ -49,14 +49,6 @@ typedef struct {
   double worst_late;
 } fdi_task;
 
-/* The blocks' scan-time memory (their state, port widths, connection flags, signal pointers and
- * signals) from one bump allocator in declaration order, so that a scan over thousands of
- * blocks walks memory in order rather than through as many separate heap chunks mixed with
- * parameters and names: zeroed, aligned for any object, freed with the engine; NULL when out of
- * memory. */
-struct fdi_engine;
-void *fdi_engine_arena(struct fdi_engine *e, size_t bytes);
-
 /* The name index of e's blocks (engine.c): made for n blocks; adds block i (its name set);
  * 0 when out of memory. */
 struct fdi_engine;
@@ -74,7 +66,6 @@ struct fdi_engine {
   unsigned name_cap;
   fdi_copy *copies;
   int n_copies;
-  struct fdi_arena_chunk *arena; /* fdi_engine_arena's chunks, the newest first */
   fdi_task *tasks;
   int n_tasks;
   double base_tick;

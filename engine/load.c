@@ -658,13 +658,11 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
   }
 
   /* Port widths and signal buffers. */
-  /* From the engine's arena, with the signals and the state below: a block's scan-time memory
-   * in one piece, just after the previous block's. */
-  b->in_width = fdi_engine_arena(L->e, ((size_t)t->n_inputs + 1) * sizeof(int));
-  b->out_width = fdi_engine_arena(L->e, ((size_t)t->n_outputs + 1) * sizeof(int));
-  b->in = fdi_engine_arena(L->e, ((size_t)t->n_inputs + 1) * sizeof(fdi_signal *));
-  b->out = fdi_engine_arena(L->e, ((size_t)t->n_outputs + 1) * sizeof(fdi_signal *));
-  b->in_connected = fdi_engine_arena(L->e, (size_t)t->n_inputs + 1);
+  b->in_width = calloc((size_t)t->n_inputs + 1, sizeof(int));
+  b->out_width = calloc((size_t)t->n_outputs + 1, sizeof(int));
+  b->in = calloc((size_t)t->n_inputs + 1, sizeof(fdi_signal *));
+  b->out = calloc((size_t)t->n_outputs + 1, sizeof(fdi_signal *));
+  b->in_connected = calloc((size_t)t->n_inputs + 1, 1);
   L->driven[index] = NULL;
   if (!b->in_width || !b->out_width || !b->in || !b->out || !b->in_connected)
     return fail(L, line, "out of memory");
@@ -677,7 +675,7 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
       if (w < 1 || w > 1000000)
         return fail(L, line, "block '%s' (%s): port '%s' would have width %d (from parameter '%s')",
                     name, t->name, pd->name, w, pd->width_param ? pd->width_param : "?");
-      fdi_signal *buf = fdi_engine_arena(L->e, (size_t)w * sizeof *buf);
+      fdi_signal *buf = calloc((size_t)w, sizeof *buf);
       if (!buf) return fail(L, line, "out of memory");
       for (int k = 0; k < w; k++) buf[k].q = FDI_BAD;
       if (dir) {
@@ -694,7 +692,7 @@ static fdi_status load_block(loader *L, int index, const config_setting_t *g) {
   if (!L->driven[index]) return fail(L, line, "out of memory");
 
   /* State, zeroed; the extra memory waits for the task period (fdi_init_blocks). */
-  b->state = fdi_engine_arena(L->e, t->state_size ? t->state_size : 1);
+  b->state = calloc(1, t->state_size ? t->state_size : 1);
   if (!b->state) return fail(L, line, "out of memory");
   return FDI_OK;
 }

@@ -145,6 +145,11 @@ struct live {
   int is_plant;
   long overruns, not_sent;
   double worst_late;
+  /* Lockstep: the time from the peer's message being complete (the wait over) to this
+   * process's answer sent, summed over the samples answered: this process's share of each
+   * sample's round trip (summary). answer_from: the wait's end, 0 when none is open. */
+  double answer_from, answer_sum;
+  long answers;
   double last_t;
   int status_every;
   fdi_ref status[MAX_SIG];
@@ -1563,6 +1568,8 @@ static fdi_status run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, con
       else if (o->n_drop)
         say(L, FDI_LIVE_EVENT, "t = %.2f s: sample %lld not sent (--drop)", t, (long long)seq);
       if (skip) L->not_sent++;
+      if (L->answer_from > 0.0 && !skip) L->answer_sum += wall() - L->answer_from, L->answers++;
+      L->answer_from = 0.0;
       if (L->lockstep || k == 0) {
         /* Until the commands for sample k arrive, say it again every 0.1 s: a message may be
          * lost. The first sample is said again after 2 ms, then 4 and 8, then every 10 ms: the
@@ -1585,6 +1592,7 @@ static fdi_status run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, con
                 (long long)seq, L->sub[i].channel, L->peer_timeout);
             return FDI_ERR_IO;
           }
+        if (L->lockstep && k > 0) L->answer_from = wall();
         apply_commands(L, seq, t);
         if (!L->lockstep) start = wall(); /* the pace counts from the handshake */
       } else {
@@ -1605,6 +1613,7 @@ static fdi_status run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, con
        * quarter period) or late beyond `timeout`: the scan runs with the inputs BAD. */
       double deadline = wall() + (k == 0 ? L->peer_timeout : L->timeout);
       wait_for(L, all_have, seq, deadline, L->lockstep || k == 0 ? 0.0 : 0.25 * P);
+      double waited = wall();
       int any = 0;
       for (int i = 0; i < L->n_sub; i++) {
         any |= has_sample(&L->sub[i], seq) || L->sub[i].newest > seq;
@@ -1620,6 +1629,7 @@ static fdi_status run_loop(live *L, int is_plant, uint64_t ticks, FILE *csv, con
       if (fdi_engine_tick(L->e) != FDI_OK) goto fault;
       fdi_alarm_watch_scan(L->watch, t, on_alarm_change, L);
       publish_all(L, seq, t);
+      if (L->lockstep && k > 0) L->answer_sum += wall() - waited, L->answers++;
       L->last_done = seq;
       L->last_t = t;
       if (!L->lockstep && k == 0) L->anchor = wall();
@@ -1869,6 +1879,11 @@ fdi_status fdi_live_run(int is_plant, const fdi_live_options *o) {
         "fdi %s: of the rejected, %ld not authenticated, %ld replayed, %ld ahead of what "
         "the peer can have sent; %ld rejoins of a restarted peer",
         is_plant ? "plant" : "run", unauth, replayed, ahead, rejoined);
+  if (L.answers > 0)
+    say(&L, FDI_LIVE_SUMMARY,
+        "fdi %s: %.1f us a sample from the peer's message to this process's answer (%ld "
+        "samples: decoding, checking, the scan, encoding, signing, sending)",
+        is_plant ? "plant" : "run", L.answer_sum / (double)L.answers * 1e6, L.answers);
   if (L.stalls)
     say(&L, FDI_LIVE_SUMMARY,
         "fdi plant: %ld stalls (%.3g s in all): re-anchored to the wall clock", L.stalls,

@@ -130,6 +130,31 @@ static void assert_lockstep_equals_one_process(int test) {
   assert_non_null(strstr(log, "t = 204.68 s: ALARM from isolate: fault 1 (h1 sensor)"));
   assert_non_null(strstr(log, "0 messages lost, 0 rejected, 0 communication alarms"));
   free(log);
+  /* Each side's share of a sample: from the peer's message to its own answer, over every
+   * sample it answered (the diagram all but its first, the plant all but the first and the
+   * last: the one it sends before the diagram's first answer, and the one after the end) */
+  for (int i = 0; i < 2; i++) {
+    snprintf(path, sizeof path, "%s/tests/live%d_%s.log", build_dir(), test, side[i]);
+    log = read_text(path);
+    const char *at = strstr(log, "us a sample from the peer's message to this process's answer");
+    if (!at) fail_msg("%s: no answer time in the summary", path);
+    while (at > log && at[-1] != ' ') at--;
+    while (at > log && at[-1] == ' ') at--;
+    while (at > log && at[-1] != ' ') at--;
+    double us = 0.0;
+    long samples = 0;
+    assert_int_equal(sscanf(at,
+                            "%lf us a sample from the peer's message to this process's "
+                            "answer (%ld samples",
+                            &us, &samples),
+                     2);
+    print_message("%s: %.1f us a sample answering, over %ld samples\n", side[i], us, samples);
+    assert_true(us > 0.0 && us < 1e5);
+    /* (a diagram restarted warm after 200 samples answers the other 300 but its first) */
+    if (i ? samples != 499 && samples != 299 : samples != 498)
+      fail_msg("%s answered %ld samples", side[i], samples);
+    free(log);
+  }
 }
 
 static void test_lockstep_over_udpm_is_bit_identical_to_one_process(void **state) {

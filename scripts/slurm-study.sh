@@ -6,7 +6,8 @@
 #   scripts/slurm-study.sh FDI STUDY SHARDS RUNS WORKDIR [SUMMARY_OPTIONS]
 # (SUMMARY_OPTIONS, such as --table8, go to the merge, which prints the summary.)
 # Writes WORKDIR/summary.md (the merge's output) and WORKDIR/runs.csv; exit 0 when the merge job
-# finished. Exit 77 when Slurm or munge is not installed (scripts/install-deps.sh installs both).
+# finished. Exit 77 when Slurm or munge is not installed (scripts/install-deps.sh installs both)
+# or when not run as root.
 set -euo pipefail
 if [ $# -lt 5 ] || [ $# -gt 6 ]; then
   echo "usage: $0 FDI STUDY SHARDS RUNS WORKDIR [SUMMARY_OPTIONS]" >&2
@@ -20,6 +21,12 @@ for p in munged slurmctld slurmd sbatch squeue sinfo; do
   fi
 done
 PATH=$PATH:/usr/sbin
+if [ "$(id -u)" -ne 0 ]; then
+  # slurmd starts each job's slurmstepd as the job's user; a cluster of one unprivileged user is
+  # not what Slurm supports, so this runs where CI runs it, as root
+  echo "slurm-study: needs root (slurmd launches the jobs); skipped" >&2
+  exit 77
+fi
 rm -rf "$work"
 mkdir -p "$work"/{munge,sock,spool,state,log,job}
 work=$(realpath "$work")

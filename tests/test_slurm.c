@@ -2,7 +2,8 @@
  * one-node cluster (munged, slurmctld, slurmd, started and stopped by scripts/slurm-study.sh),
  * an array job of `fdi mc --shard I/N` tasks and a merge job that waits for them (afterok). The
  * merge's summary (with table 8) and CSV are the whole run's byte for byte. Skipped when Slurm is
- * not installed (scripts/install-deps.sh installs slurm-wlm). */
+ * not installed (scripts/install-deps.sh installs slurm-wlm) or the test does not run as root
+ * (slurmd launches the jobs). */
 #include <stdlib.h>
 #include <string.h>
 

@@ -1092,6 +1092,8 @@ int main(int argc, char **argv) {
   bench_io();
   bench_scale();
   bench_ts();
+  bench_diesel();
+  bench_parity();
   bench_frm();
   bench_glr();
   bench_seed003();

@@ -101,6 +101,30 @@ out:
   free(seen), free(path), free(via);
 }
 
+/* A min-heap of block indices (the ready blocks of the ordering, the smallest first). */
+static void heap_push(int *heap, int *n, int v) {
+  int at = (*n)++;
+  heap[at] = v;
+  while (at > 0 && heap[(at - 1) / 2] > heap[at]) {
+    int p = (at - 1) / 2, t = heap[p];
+    heap[p] = heap[at], heap[at] = t, at = p;
+  }
+}
+
+static int heap_pop(int *heap, int *n) {
+  int top = heap[0];
+  heap[0] = heap[--*n];
+  for (int at = 0;;) {
+    int l = 2 * at + 1, r = l + 1, m = at;
+    if (l < *n && heap[l] < heap[m]) m = l;
+    if (r < *n && heap[r] < heap[m]) m = r;
+    if (m == at) break;
+    int t = heap[m];
+    heap[m] = heap[at], heap[at] = t, at = m;
+  }
+  return top;
+}
+
 /* Kahn's algorithm, always taking the ready block declared first: the order is deterministic
  * and follows the config where the wiring leaves a choice. Edges into blocks with update()
  * are ignored, since such blocks read their inputs only at the end of the scan. Edges from
@@ -138,17 +162,8 @@ int fdi_order_task(fdi_engine *e, int task, const int *edge_src, const int *edge
   for (int i = 0; i < n; i++) first[i + 1] += first[i];
   for (int k = 0; k < n_edges; k++) out[first[edge_src[k]] + done[edge_src[k]]++] = edge_dst[k];
   memset(done, 0, ((size_t)n + 1) * sizeof(int));
-#define HEAP_PUSH(v)                                                                               \
-  do {                                                                                             \
-    int at_ = nh++;                                                                                \
-    heap[at_] = (v);                                                                               \
-    while (at_ > 0 && heap[(at_ - 1) / 2] > heap[at_]) {                                           \
-      int p_ = (at_ - 1) / 2, t_ = heap[p_];                                                       \
-      heap[p_] = heap[at_], heap[at_] = t_, at_ = p_;                                              \
-    }                                                                                              \
-  } while (0)
   for (int i = 0; i < n; i++)
-    if (e->blocks[i].task == task && indeg[i] == 0) HEAP_PUSH(i);
+    if (e->blocks[i].task == task && indeg[i] == 0) heap_push(heap, &nh, i);
   t->n = 0;
   while (t->n < members) {
     if (nh == 0) {
@@ -156,26 +171,16 @@ int fdi_order_task(fdi_engine *e, int task, const int *edge_src, const int *edge
       free(indeg), free(done), free(first), free(out), free(heap);
       return -1;
     }
-    int pick = heap[0];
-    heap[0] = heap[--nh];
-    for (int at = 0;;) { /* sift down */
-      int l = 2 * at + 1, r = l + 1, m = at;
-      if (l < nh && heap[l] < heap[m]) m = l;
-      if (r < nh && heap[r] < heap[m]) m = r;
-      if (m == at) break;
-      int tmp = heap[m];
-      heap[m] = heap[at], heap[at] = tmp, at = m;
-    }
+    int pick = heap_pop(heap, &nh);
     done[pick] = 1;
     t->order[t->n++] = pick;
     if (e->blocks[pick].type->update) t->latch[t->n_latch++] = pick;
     for (int k = first[pick]; k < first[pick + 1]; k++) {
       int d = out[k];
       if (e->blocks[d].task == task && !e->blocks[d].type->update && --indeg[d] == 0 && !done[d])
-        HEAP_PUSH(d);
+        heap_push(heap, &nh, d);
     }
   }
-#undef HEAP_PUSH
   free(indeg), free(done), free(first), free(out), free(heap);
   return 0;
 }

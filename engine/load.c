@@ -75,27 +75,27 @@ static fdi_status fail(loader *L, int line, const char *fmt, ...) {
   return FDI_ERR_CONFIG;
 }
 
+/* The start of line `line` (from 1) of the config's text, by an index of line starts made on
+ * first use (a line number per connection stays linear in the number of connections); NULL
+ * past the end or when out of memory. */
+static const char *line_text(loader *L, int line) {
+  if (!L->line_start) {
+    int n = 1;
+    for (const char *p = L->text; *p; p++) n += *p == '\n';
+    L->line_start = malloc((size_t)n * sizeof *L->line_start);
+    if (!L->line_start) return NULL;
+    L->n_lines = 0;
+    L->line_start[L->n_lines++] = 0;
+    for (const char *p = L->text; *p; p++)
+      if (*p == '\n') L->line_start[L->n_lines++] = (long)(p + 1 - L->text);
+  }
+  return line >= 1 && line <= L->n_lines ? L->text + L->line_start[line - 1] : NULL;
+}
+
 /* libconfig records a setting's line once it has read the next token, so the last element of
  * an array whose closing bracket sits on a line of its own is reported on the bracket's line.
  * Step back to the element's own line in that case. */
-/* The start of line `line` (from 1) of the config's text, by an index of line starts made once
- * (a line number per connection stays linear in the number of connections); NULL past the end. */
-static const char *line_text(const loader *L, int line) {
-  loader *M = (loader *)L; /* the index is a cache */
-  if (!M->line_start) {
-    int n = 1;
-    for (const char *p = L->text; *p; p++) n += *p == '\n';
-    M->line_start = malloc((size_t)n * sizeof *M->line_start);
-    if (!M->line_start) return NULL;
-    M->n_lines = 0;
-    M->line_start[M->n_lines++] = 0;
-    for (const char *p = L->text; *p; p++)
-      if (*p == '\n') M->line_start[M->n_lines++] = (long)(p + 1 - L->text);
-  }
-  return line >= 1 && line <= M->n_lines ? L->text + M->line_start[line - 1] : NULL;
-}
-
-static int line_of(const loader *L, const config_setting_t *s) {
+static int line_of(loader *L, const config_setting_t *s) {
   if (!s) return 0;
   int line = (int)config_setting_source_line(s);
   const config_setting_t *parent = config_setting_parent(s);

@@ -4,20 +4,15 @@
 #include <math.h>
 
 /* Inlined where the inference calls it: a call per membership was a fifth of an inference. */
-static inline double mf_segment(const fdi_mf *mf, int i, double x) {
-  double w = mf->x[i] - mf->x[i - 1];
-  if (w <= 0.0) return mf->y[i];
-  return mf->y[i - 1] + (mf->y[i] - mf->y[i - 1]) * (x - mf->x[i - 1]) / w;
-}
-
 static inline double mf_eval(const fdi_mf *mf, double x) {
   if (x <= mf->x[0]) return mf->y[0];
-  /* the segment x is on, found without a loop for the shapes there are (2 to 4 points) */
-  int n = mf->n;
-  if (n == 2) return x <= mf->x[1] ? mf_segment(mf, 1, x) : mf->y[1];
-  for (int i = 1; i < n; i++)
-    if (x <= mf->x[i]) return mf_segment(mf, i, x);
-  return mf->y[n - 1];
+  for (int i = 1; i < mf->n; i++)
+    if (x <= mf->x[i]) {
+      double w = mf->x[i] - mf->x[i - 1];
+      if (w <= 0.0) return mf->y[i];
+      return mf->y[i - 1] + (mf->y[i] - mf->y[i - 1]) * (x - mf->x[i - 1]) / w;
+    }
+  return mf->y[mf->n - 1];
 }
 
 double fdi_mf_eval(const fdi_mf *mf, double x) { return mf_eval(mf, x); }
@@ -226,18 +221,18 @@ static double max2(double a, double b) { return a > b ? a : b; }
 
 /* An interval where one set k is above 0 (the box's two ends): linear, or two pieces meeting
  * at its clip level; the operations of centroid_interval's one-set case. */
-static void interval_one_set(const fdi_fis *f, int i, int k, const double *level, double *area_sum,
-                             double *moment_sum) {
+static void interval_one_set(const fdi_fis *f, int i, int k, const double *level, double *area,
+                             double *moment) {
   double L = level[k], x0 = f->v0[i][k], dv = f->v1[i][k] - x0;
   double t = (L - x0) * f->inv_dv[i][k];
   double za = f->grid[i], h = f->grid[i + 1] - za;
   double m0 = min2(L, x0), m1 = min2(L, x0 + dv);
   if (!(t > 0.0 && t < 1.0)) {
-    add_linear(za, za + h, m0, m1, area_sum, moment_sum);
+    add_linear(za, za + h, m0, m1, area, moment);
   } else {
     double zc = za + h * t;
-    add_linear(za, zc, m0, L, area_sum, moment_sum);
-    add_linear(zc, za + h, L, m1, area_sum, moment_sum);
+    add_linear(za, zc, m0, L, area, moment);
+    add_linear(zc, za + h, L, m1, area, moment);
   }
 }
 
@@ -245,8 +240,7 @@ static void interval_one_set(const fdi_fis *f, int i, int k, const double *level
  * but the two ends): what centroid_interval does, the same operations in the same order, with
  * the two sets in registers instead of gathered into arrays. */
 static void interval_two_sets(const fdi_fis *f, int i, int k0, int k1, const double *level,
-                              double *area_sum, double *moment_sum) {
-  double area_acc = *area_sum, moment_acc = *moment_sum, *area = &area_acc, *moment = &moment_acc;
+                              double *area, double *moment) {
   double L0 = level[k0], a0 = f->v0[i][k0], d0 = f->v1[i][k0] - a0;
   double L1 = level[k1], a1 = f->v0[i][k1], d1 = f->v1[i][k1] - a1;
   double c0 = (L0 - a0) * f->inv_dv[i][k0], c1 = (L1 - a1) * f->inv_dv[i][k1];
@@ -279,7 +273,6 @@ static void interval_two_sets(const fdi_fis *f, int i, int k0, int k1, const dou
     }
     fa0 = fb0, fa1 = fb1, mu_a = mu_b;
   }
-  *area_sum = area_acc, *moment_sum = moment_acc;
 }
 
 /* Interval i of the grid where three or more sets are above 0 (one and two have their own
@@ -288,10 +281,7 @@ static void interval_two_sets(const fdi_fis *f, int i, int k0, int k1, const dou
  * clipped set is linear, and the aggregate (their max) changes line only where two of them
  * cross. Divisions are few (1 / dv is precomputed): a scan's cost is mostly here. */
 static void centroid_interval(const fdi_fis *f, int i, unsigned sets, const double *level,
-                              double *area_sum, double *moment_sum) {
-  /* the sums in locals (registers) here, stored once at the end: the same additions in the same
-   * order as adding to *area_sum each time */
-  double area_acc = *area_sum, moment_acc = *moment_sum, *area = &area_acc, *moment = &moment_acc;
+                              double *area, double *moment) {
   double L[FDI_FUZZY_SETS], v0[FDI_FUZZY_SETS], dv[FDI_FUZZY_SETS], cut[FDI_FUZZY_SETS + 2];
   int na = 0, nc = 0;
   cut[nc++] = 0.0;
@@ -337,7 +327,6 @@ static void centroid_interval(const fdi_fis *f, int i, unsigned sets, const doub
     for (int a = 0; a < na; a++) fa[a] = fb[a];
     mu_a = mu_b;
   }
-  *area_sum = area_acc, *moment_sum = moment_acc;
 }
 
 /* The centroid for given clip levels, on the prepared grid. */

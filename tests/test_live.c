@@ -138,14 +138,12 @@ static void assert_lockstep_equals_one_process(int test) {
     log = read_text(path);
     const char *at = strstr(log, "us a sample from the peer's message to this process's answer");
     if (!at) fail_msg("%s: no answer time in the summary", path);
-    while (at > log && at[-1] != ' ') at--;
-    while (at > log && at[-1] == ' ') at--;
-    while (at > log && at[-1] != ' ') at--;
+    while (at > log && at[-1] != '\n') at--; /* the line: "fdi plant: 15.9 us a sample ..." */
     double us = 0.0;
     long samples = 0;
     assert_int_equal(sscanf(at,
-                            "%lf us a sample from the peer's message to this process's "
-                            "answer (%ld samples",
+                            "%*[^:]: %lf us a sample from the peer's message to this "
+                            "process's answer (%ld samples",
                             &us, &samples),
                      2);
     print_message("%s: %.1f us a sample answering, over %ld samples\n", side[i], us, samples);

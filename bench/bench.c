@@ -173,32 +173,38 @@ static void bench_ts(void) {
          s * 1e6, 1.0 / s, 0.1 / s);
 }
 
-/* The diesel bank's scan beside the three-tank LQ diagram's, alternated (A B A B) in one run:
+/* The diesel bank's scan beside the three-tank LQ diagram's, taken in turn in one run:
  * the ratio is the issue's figure. Where the bank's time goes: the engine alone (its config
  * for recording identification data: drive cycle, TVA loop, plant, noise), the model's
  * right-hand side by itself, and the integrator's counters per scan. */
-static double us_per_scan(const char *path, long scans, fdi_plant_stats *st) {
+static fdi_engine *load_or_exit(const char *path) {
   char err[FDI_ERR_LEN];
   fdi_engine *e = fdi_engine_load(path, &plants, err, sizeof err);
   if (!e) {
     fprintf(stderr, "bench: %s\n", err);
     exit(1);
   }
+  return e;
+}
+
+/* us a scan over `scans` scans from the start; with st, the solver's counters of its plant
+ * block "eng" and the plant's number of states. */
+static double us_per_scan(const char *path, long scans, fdi_plant_stats *st, int *n_states) {
+  fdi_engine *e = load_or_exit(path);
   double t0 = now_s();
   fdi_engine_run(e, scans, 0.0);
   double s = (now_s() - t0) / (double)scans;
-  if (st) fdi_plant_get_stats(fdi_engine_block_state(e, fdi_engine_find_block(e, "eng")), st);
+  if (st) {
+    const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "eng"));
+    fdi_plant_get_stats(ps, st);
+    *n_states = fdi_plant_model_of(ps)->n_states;
+  }
   fdi_engine_free(e);
   return s * 1e6;
 }
 
 static double diesel_rhs_ns(void) {
-  char err[FDI_ERR_LEN];
-  fdi_engine *e = fdi_engine_load("configs/diesel/diesel_record.cfg", &plants, err, sizeof err);
-  if (!e) {
-    fprintf(stderr, "bench: %s\n", err);
-    exit(1);
-  }
+  fdi_engine *e = load_or_exit("configs/diesel/diesel_record.cfg");
   fdi_engine_run(e, 3000, 0.0); /* a point of the drive cycle, not the rest point */
   const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "eng"));
   const fdi_plant_model *m = fdi_plant_model_of(ps);
@@ -220,11 +226,12 @@ static double diesel_rhs_ns(void) {
 static void bench_diesel(void) {
   double bank[REPEATS], eng[REPEATS], lq[REPEATS], ratio[REPEATS];
   fdi_plant_stats st = {0};
+  int nx = 0;
   enum { BANK_SCANS = 10000 };
   for (int r = 0; r < REPEATS; r++) {
-    bank[r] = us_per_scan("configs/diesel/diesel_bank.cfg", BANK_SCANS, &st);
-    eng[r] = us_per_scan("configs/diesel/diesel_record.cfg", BANK_SCANS, NULL);
-    lq[r] = us_per_scan("configs/three_tank_lq.cfg", 50000, NULL);
+    bank[r] = us_per_scan("configs/diesel/diesel_bank.cfg", BANK_SCANS, &st, &nx);
+    eng[r] = us_per_scan("configs/diesel/diesel_record.cfg", BANK_SCANS, NULL, NULL);
+    lq[r] = us_per_scan("configs/three_tank_lq.cfg", 50000, NULL, NULL);
     ratio[r] = bank[r] / lq[r];
   }
   double rhs = diesel_rhs_ns();
@@ -237,11 +244,12 @@ static void bench_diesel(void) {
   printf("bench %-24s %8.2f us/scan (the same without the estimators, thresholds, isolation)\n",
          "diesel_engine", eng[REPEATS / 2]);
   printf("bench %-24s %8.1f ns/evaluation\n", "diesel_air.rhs", rhs);
-  double n = BANK_SCANS;
+  /* CVODE's counts leave out the Jacobian's difference quotients: one evaluation a state */
+  double n = BANK_SCANS, jac_rhs = (double)nx * (double)st.jac_evals / n;
   printf("bench %-24s %8.2f steps, %.2f rhs evaluations (%.2f of them for %.2f Jacobians), "
          "%.2f LU factorisations a scan (%s)\n",
-         "diesel_air.solver", st.steps / n, st.rhs_evals / n + 7.0 * st.jac_evals / n,
-         7.0 * st.jac_evals / n, st.jac_evals / n, st.lin_setups / n, st.solver);
+         "diesel_air.solver", st.steps / n, st.rhs_evals / n + jac_rhs, jac_rhs, st.jac_evals / n,
+         st.lin_setups / n, st.solver);
   printf("bench %-24s %8.2f us/scan\n", "diagram.three_tank_lq", lq[REPEATS / 2]);
   printf("bench %-24s %8.2f (median of %d pairs, range %.2f-%.2f)\n", "diesel_bank/three_tank_lq",
          ratio[REPEATS / 2], REPEATS, ratio[0], ratio[REPEATS - 1]);
@@ -289,17 +297,9 @@ static void bench_parity(void) {
       return;
     }
   double t_whole = ns_per_tick(text), t_held = ns_per_tick(held);
-  char err[FDI_ERR_LEN];
   double t0 = now_s();
   enum { LOADS = 200 };
-  for (int i = 0; i < LOADS; i++) {
-    fdi_engine *e = fdi_engine_load("configs/three_tank_parity.cfg", &plants, err, sizeof err);
-    if (!e) {
-      fprintf(stderr, "bench: %s\n", err);
-      return;
-    }
-    fdi_engine_free(e);
-  }
+  for (int i = 0; i < LOADS; i++) fdi_engine_free(load_or_exit("configs/three_tank_parity.cfg"));
   double load = (now_s() - t0) / LOADS;
   printf("bench %-24s %8.1f ns/scan\n", "diagram.three_tank_parity", t_whole);
   printf("bench %-24s %8.1f ns/scan (the plant's levels held by constants)\n",
@@ -840,7 +840,6 @@ static char *big_diagram(int n) {
   return all;
 }
 
-/* Load time, scan cost per block and memory per block against the number of blocks. */
 /* ns a block-scan of a loaded engine, over about 2e6 block-scans after a tenth as many. */
 static double scan_ns_per_block(fdi_engine *e) {
   int n = fdi_engine_block_count(e), ticks = (int)(2e6 / n) + 10;
@@ -850,6 +849,8 @@ static double scan_ns_per_block(fdi_engine *e) {
   return (now_s() - t0) / ticks / n * 1e9;
 }
 
+/* Load time, scan cost per block (beside the 10-block diagram's) and memory per block against
+ * the number of blocks. */
 static void bench_scale(void) {
   const int sizes[] = {10, 100, 1000, 2000, 5000, 10000, 20000};
   char err[FDI_ERR_LEN];
@@ -991,60 +992,37 @@ static void bench_io(void) {
   printf("bench %-24s %8.2f us/round trip\n", "tcp.echo(loopback)", floor_us[REPEATS / 2]);
 }
 
+/* bench_kalman with its own reference figures, as a group of its own */
+static void bench_kalman_alone(void) { bench_kalman(1); }
+
 int main(int argc, char **argv) {
   if (argc > 1) { /* one group of figures: `build/bench/bench lcm` */
-    if (strcmp(argv[1], "lcm") == 0) {
-      lcm_round_trip();
-      return 0;
-    }
-    if (strcmp(argv[1], "kalman") == 0) {
-      bench_kalman(1);
-      return 0;
-    }
-    if (strcmp(argv[1], "glr") == 0) {
-      bench_block("scan.overhead", "", "");
-      bench_glr();
-      return 0;
-    }
-    if (strcmp(argv[1], "auth") == 0) {
-      bench_auth();
-      return 0;
-    }
-    if (strcmp(argv[1], "calc") == 0) {
-      bench_block("scan.overhead", "", "");
-      bench_calc();
-      return 0;
-    }
-    if (strcmp(argv[1], "seed003") == 0) {
-      bench_block("scan.overhead", "", "");
-      bench_seed003();
-      return 0;
-    }
-    if (strcmp(argv[1], "frm") == 0) {
-      bench_frm();
-      return 0;
-    }
-    if (strcmp(argv[1], "scale") == 0) {
-      bench_scale();
-      return 0;
-    }
-    if (strcmp(argv[1], "parity") == 0) {
-      bench_parity();
-      return 0;
-    }
-    if (strcmp(argv[1], "diesel") == 0) {
-      bench_diesel();
-      return 0;
-    }
-    if (strcmp(argv[1], "io") == 0) {
-      bench_block("scan.overhead", "", "");
-      bench_io();
-      return 0;
-    }
-    fprintf(stderr, "usage: bench [lcm | auth | kalman | glr | seed003 | calc | io | scale | frm | "
-                    "diesel | parity]  "
-                    "(no argument: "
-                    "every figure)\n");
+    /* some groups' figures are read against the empty scan of the same run */
+    static const struct {
+      const char *name;
+      void (*run)(void);
+      int with_overhead;
+    } groups[] = {{"lcm", lcm_round_trip, 0},
+                  {"auth", bench_auth, 0},
+                  {"kalman", bench_kalman_alone, 0},
+                  {"glr", bench_glr, 1},
+                  {"seed003", bench_seed003, 1},
+                  {"calc", bench_calc, 1},
+                  {"io", bench_io, 1},
+                  {"scale", bench_scale, 0},
+                  {"frm", bench_frm, 0},
+                  {"diesel", bench_diesel, 0},
+                  {"parity", bench_parity, 0}};
+    for (size_t g = 0; g < sizeof groups / sizeof groups[0]; g++)
+      if (strcmp(argv[1], groups[g].name) == 0) {
+        if (groups[g].with_overhead) bench_block("scan.overhead", "", "");
+        groups[g].run();
+        return 0;
+      }
+    fprintf(stderr, "usage: bench [");
+    for (size_t g = 0; g < sizeof groups / sizeof groups[0]; g++)
+      fprintf(stderr, "%s%s", g ? " | " : "", groups[g].name);
+    fprintf(stderr, "]  (no argument: every figure)\n");
     return 2;
   }
   bench_auth();

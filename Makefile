@@ -66,8 +66,9 @@ CLI_OBJ := $(patsubst %.c,$(BUILD)/%.o,$(sort $(wildcard src/*.c)))
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 # the longest first, so that the parallel run ends together (scripts/run-tests.sh)
-TEST_SLOW := $(addprefix $(BUILD)/tests/,test_live test_slurm test_diesel test_rls test_static_limits test_param_estimate)
-TEST_ORDER = $(filter $(TEST_SLOW),$(TEST_BIN)) $(filter-out $(TEST_SLOW),$(TEST_BIN))
+TEST_SLOW := $(addprefix $(BUILD)/tests/,test_live test_diesel test_static_limits test_param_estimate \
+  test_study test_fmu test_cli test_frm test_slurm test_bad_values test_modbus)
+TEST_ORDER = $(filter $(TEST_BIN),$(TEST_SLOW)) $(filter-out $(TEST_SLOW),$(TEST_BIN))
 # A C++ host: every public header compiles as C++ and the libraries link into it.
 CPP_TEST := $(BUILD)/tests/test_cpp_host
 TEST_BIN += $(CPP_TEST)
@@ -86,7 +87,7 @@ SHARED_LIB := $(BUILD)/libfdi.so
 FDI := $(BUILD)/fdi
 PUBLIC_LINK_CHECK := $(BUILD)/fdi-public-api
 
-.PHONY: all deps test check-pages check valgrind bench run spy demo study fuzzy-search docs plots format format-check install clean lcm-bindings fuzz
+.PHONY: all deps test check-pages check-soak check valgrind bench run spy demo study fuzzy-search docs plots format format-check install clean lcm-bindings fuzz
 
 all: $(STATIC_LIB) $(SHARED_LIB) $(SIM_LIB) $(SIM_SHARED) $(LCM_LIB) $(LCM_SHARED) $(FDI) $(FMU_RUNTIME) $(PUBLIC_LINK_CHECK) $(MAN_PAGE) $(TEST_BIN) $(PLUGIN_SO) $(EXAMPLE_BIN) lcm-bindings
 
@@ -177,7 +178,10 @@ $(FMU_RUNTIME): $(BUILD)/fmu/fmi2_cs.o $(SIM_LIB) $(STATIC_LIB) fmu/exports.map
 	$(CC) $(SHARED_LDFLAGS) -Wl,--version-script=fmu/exports.map $(LDFLAGS_ALL) -o $@ $(filter %.o %.a,$^) $(LIBS) -lm
 
 # Python and Java bindings (lcm-spy reads the jar: see docs/live.md).
-lcm-bindings: $(LCM_TYPES) | deps
+# Generated again only when a type changes (javac took 3 s of every make).
+LCM_BINDINGS := $(BUILD)/lcm/bindings.stamp
+lcm-bindings: $(LCM_BINDINGS)
+$(LCM_BINDINGS): $(LCM_TYPES) | deps
 	@mkdir -p $(BUILD)/lcm/python $(BUILD)/lcm/java
 	lcm-gen -p --ppath $(BUILD)/lcm/python $(LCM_TYPES)
 	lcm-gen -j --jpath $(BUILD)/lcm/java $(LCM_TYPES)
@@ -185,6 +189,7 @@ lcm-bindings: $(LCM_TYPES) | deps
 	  javac -nowarn -cp /usr/share/java/lcm.jar -d $(BUILD)/lcm/java/classes $(BUILD)/lcm/java/fdi/*.java && \
 	  jar cf $(LCM_JAR) -C $(BUILD)/lcm/java/classes . && echo "wrote $(LCM_JAR)"; \
 	else echo "lcm-bindings: javac or /usr/share/java/lcm.jar missing: no jar for lcm-spy"; fi
+	@touch $@
 
 # The embedding example links the core library alone: no SUNDIALS, no LCM.
 $(EXAMPLE_BIN): $(BUILD)/docs/examples/embed.o $(STATIC_LIB)
@@ -245,16 +250,19 @@ $(BUILD)/tests/plugins/%.so: tests/plugins/%.c include/fdi/plugin.h include/fdi/
 	$(CC) $(ALL_CFLAGS) -shared -o $@ $< $(SAN)
 
 # Every test runs even when one fails; the target fails if any did.
-test: all
+test: all $(FORMAT_STAMP)
 	@scripts/check-block-deps.sh
 	@scripts/check-exports.sh $(BUILD)
-	@$(MAKE) -s format-check
 	@FDI_BUILD=$(BUILD) TEST_WRAPPER="$(TEST_WRAPPER)" scripts/run-tests.sh $(TEST_ORDER)
 
 # The results pages rerun from the shipped studies (minutes of Monte-Carlo runs): CI runs it
 # after make test (.ci/run).
 check-pages: all
 	FDI_BUILD=$(BUILD) ./$(BUILD)/tests/test_study --pages
+
+# The long runs make test shortens: the RLS covariance over 10^8 scans instead of 10^6.
+check-soak: all
+	FDI_BUILD=$(BUILD) FDI_SOAK=1 ./$(BUILD)/tests/test_rls
 
 check:
 	$(MAKE) BUILD=build/san SAN="-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=all" \
@@ -382,10 +390,15 @@ FORMATTED := $(wildcard include/fdi/*.h blocks/*.[ch] sim/*.[ch] io/*.[ch] fmu/*
 format:
 	clang-format -i $(FORMATTED)
 
-# Part of `make test`: the sources are as clang-format (.clang-format) writes them.
+# The sources are as clang-format (.clang-format) writes them. make test checks them again only
+# when one has changed since the last check that passed (the stamp).
 format-check:
-	@clang-format --dry-run -Werror $(FORMATTED) || \
+	@printf '%s\n' $(FORMATTED) | xargs -P 2 -n 40 clang-format --dry-run -Werror || \
 	  { echo "format-check: run 'make format'"; exit 1; }
+FORMAT_STAMP := $(BUILD)/format.stamp
+$(FORMAT_STAMP): $(FORMATTED) .clang-format
+	@$(MAKE) -s format-check
+	@mkdir -p $(@D) && touch $@
 
 LIB_PCS := fdi fdi-sim fdi-lcm
 install: $(STATIC_LIB) $(SHARED_LIB) $(SIM_LIB) $(SIM_SHARED) $(LCM_LIB) $(LCM_SHARED) $(FDI) $(MAN_PAGE)

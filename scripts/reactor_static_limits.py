@@ -119,7 +119,8 @@ print("\nsweep of the bias: settled points from %.0f s outside the band" % T_FAU
 print("  bias (K)   measured   predicted")
 sweep = []
 for bias in (-0.2, -0.3, -0.4, -0.5, -0.6, -0.8, -1.0):
-    sel = settled(run("tbias.bias=%g" % bias), T_FAULT, math.inf)
+    # the config's own bias is the first run's (the same seeds): not run again
+    sel = settled(rows if bias == BIAS else run("tbias.bias=%g" % bias), T_FAULT, math.inf)
     measured = outside(sel) / len(sel)
     pred = 0.0
     ref = [r for r in judged if r["t"] >= T_FAULT]

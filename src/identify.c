@@ -22,6 +22,7 @@
  * Linear algebra by LAPACKE (Debian liblapacke-dev); this tool is offline, the block is not.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <dlfcn.h>
 #include <errno.h>
 #include <getopt.h>
 #include <lapacke.h>
@@ -315,13 +316,16 @@ static int gk(const model *md, const double *Z, long N, int d, double *U, double
       double logdet = 0.0;
       for (int a = 0; a < d; a++) logdet += log(lam[a]);
       double scale = exp(logdet / d);
+      /* The sample's coordinates on the eigenvectors, t = Q' (z - v): the loop over a outside
+       * lets the d sums run side by side, each still added in the order of a. */
       for (long k = 0; k < N; k++) {
-        double q = 0.0;
-        for (int c = 0; c < d; c++) {
-          double t = 0.0;
-          for (int a = 0; a < d; a++) t += (Z[k * d + a] - v[a]) * Q[a * d + c];
-          q += t * t / lam[c];
+        double t[MAX_ORDER * (MAX_INPUTS + 1) + 1], q = 0.0;
+        for (int c = 0; c < d; c++) t[c] = 0.0;
+        for (int a = 0; a < d; a++) {
+          double dz = Z[k * d + a] - v[a];
+          for (int c = 0; c < d; c++) t[c] += dz * Q[a * d + c];
         }
+        for (int c = 0; c < d; c++) q += t[c] * t[c] / lam[c];
         D2[i * N + k] = fmax(scale * q, 1e-300);
       }
     }
@@ -1066,7 +1070,25 @@ static fdi_exit choose_order(model *md, const dataset *est, const dataset *val) 
   return FDI_EXIT_OK;
 }
 
+/* One BLAS thread unless OPENBLAS_NUM_THREADS says otherwise: the matrices here are a few
+ * dozen columns wide, where OpenBLAS's threads took twice the processor time for the same wall
+ * time (26 s against 12 s, docs/performance.md), and its threaded sums made the identified
+ * model depend on the machine's number of cores (the 13th digit, one thread against two).
+ * Another BLAS has no such symbol and is left as it is. */
+static void blas_one_thread(void) {
+  if (getenv("OPENBLAS_NUM_THREADS")) return;
+  void *self = dlopen(NULL, RTLD_LAZY);
+  void *sym = self ? dlsym(self, "openblas_set_num_threads") : NULL;
+  if (sym) {
+    void (*set_threads)(int);
+    memcpy(&set_threads, &sym, sizeof set_threads);
+    set_threads(1);
+  }
+  if (self) dlclose(self);
+}
+
 fdi_exit fdi_identify_main(int argc, char **argv) {
+  blas_one_thread();
   if (argc >= 2 && !strcmp(argv[1], "frm")) return fdi_identify_frm_main(argc - 1, argv + 1);
   if (argc >= 2 && !strcmp(argv[1], "ss")) return fdi_identify_ss_main(argc - 1, argv + 1);
   if (argc < 2 || strcmp(argv[1], "ts")) {

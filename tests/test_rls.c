@@ -510,16 +510,15 @@ static void test_noise_free_data_never_calibrate(void **state) {
 
 /* ---- Numerical safety --------------------------------------------------------------------- */
 
-static int under_valgrind(void) {
-  const char *pre = getenv("LD_PRELOAD");
-  return pre && strstr(pre, "vgpreload");
-}
-
 static void test_covariance_stays_positive_definite_and_bounded(void **state) {
   (void)state;
-  /* 10^8 steps of a constant, unexciting input with lambda = 0.96: without care P grows as
-   * 0.96^-k and overflows within 20 000 steps. Under valgrind 10^6 steps say the same. */
-  long steps = under_valgrind() ? 1000000L : 100000000L;
+  /* A constant, unexciting input with lambda = 0.96: without care P grows as 0.96^-k and
+   * overflows within 20 000 steps. make test runs 10^6 steps, 50 times that; make check-soak
+   * (FDI_SOAK=1, CI runs it) 10^8, 116 days of 0.1 s scans, for the rounding's slow walk in
+   * the last bits of P (a unit in the last place every few thousand steps). */
+  const char *soak = getenv("FDI_SOAK");
+  long steps = soak && *soak && strcmp(soak, "0") ? 100000000L : 1000000L;
+  print_message("%ld steps\n", steps);
   fdi_engine *e =
       rls_engine("forgetting = \"constant\"; lambda0 = 0.96; G = 0.1; trace_max = 1000.0;");
   fdi_engine_write(e, ref_of(e, "y.OUT[0]"), 400.0, FDI_GOOD);

@@ -34,6 +34,11 @@
 
 #include <sodium.h>
 
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
 #include "../live/auth.h"
 #include "../live/wire.h"
 #include "../tests/alloc_counter.h"
@@ -223,8 +228,121 @@ static double diesel_rhs_ns(void) {
   return ns;
 }
 
+/* CVODE's own cost on this problem: the diesel's linearisation at a point of the drive cycle,
+ * dx/dt = A (x - x0) + B (u(t) - u0) with u(t) the inputs the plant block received scan by
+ * scan, at the plant's tolerances on the same (absolute) states, restarted each scan as the
+ * plant is, with A as the analytic Jacobian.
+ * Its right-hand side is a 7 x 7 product (tens of ns): what a scan costs here is the solver's
+ * own work at the stiffness and accuracy of the real model, which no faster model can remove. */
+enum { LIN_MAX = 8, LIN_MAXU = 8 };
+typedef struct {
+  int n;
+  double A[LIN_MAX * LIN_MAX], b[LIN_MAX], x0[LIN_MAX];
+} linear_model;
+
+static int linear_rhs(sunrealtype t, N_Vector x, N_Vector dx, void *user) {
+  (void)t;
+  const linear_model *lm = user;
+  const double *xv = N_VGetArrayPointer(x);
+  double *d = N_VGetArrayPointer(dx);
+  for (int i = 0; i < lm->n; i++) {
+    double s = lm->b[i];
+    for (int j = 0; j < lm->n; j++) s += lm->A[i * lm->n + j] * (xv[j] - lm->x0[j]);
+    d[i] = s;
+  }
+  return 0;
+}
+
+static int linear_jac(sunrealtype t, N_Vector x, N_Vector fx, SUNMatrix J, void *user, N_Vector t1,
+                      N_Vector t2, N_Vector t3) {
+  (void)t, (void)x, (void)fx, (void)t1, (void)t2, (void)t3;
+  const linear_model *lm = user;
+  for (int i = 0; i < lm->n; i++)
+    for (int j = 0; j < lm->n; j++) SM_ELEMENT_D(J, i, j) = lm->A[i * lm->n + j];
+  return 0;
+}
+
+typedef struct {
+  double us, steps, rhs, setups;
+} solver_floor;
+
+static solver_floor diesel_cvode_floor(long scans) {
+  solver_floor out = {0};
+  fdi_engine *e = load_or_exit("configs/diesel/diesel_record.cfg");
+  fdi_engine_run(e, 3000, 0.0);
+  const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "eng"));
+  const fdi_plant_model *m = fdi_plant_model_of(ps);
+  int n = m->n_states, nu = m->n_inputs;
+  if (n > LIN_MAX || nu > LIN_MAXU) {
+    fdi_engine_free(e);
+    return out;
+  }
+  linear_model lm = {.n = n};
+  double B[LIN_MAX * LIN_MAXU], C[64 * LIN_MAX], D[64 * LIN_MAXU], u0[LIN_MAXU];
+  memcpy(u0, fdi_plant_input_of(ps), (size_t)nu * sizeof u0[0]);
+  memcpy(lm.x0, fdi_plant_state_of(ps), (size_t)n * sizeof lm.x0[0]);
+  if (m->n_outputs > 64 ||
+      fdi_plant_linearize(m, fdi_plant_data_of(ps), fdi_plant_state_of(ps), u0, lm.A, B, C, D)) {
+    fdi_engine_free(e);
+    return out;
+  }
+  double *u = malloc((size_t)scans * nu * sizeof *u);
+  for (long k = 0; u && k < scans; k++) { /* the inputs the plant saw, scan by scan */
+    fdi_engine_tick(e);
+    memcpy(u + k * nu, fdi_plant_input_of(ps), (size_t)nu * sizeof *u);
+  }
+  fdi_engine_free(e);
+  SUNContext sun = NULL;
+  N_Vector x = NULL;
+  SUNMatrix J = NULL;
+  SUNLinearSolver LS = NULL;
+  void *cv = NULL;
+  if (!u || SUNContext_Create(NULL, &sun) || !(x = N_VNew_Serial(n, sun)) ||
+      !(J = SUNDenseMatrix(n, n, sun)) || !(LS = SUNLinSol_Dense(x, J, sun)) ||
+      !(cv = CVodeCreate(CV_BDF, sun)))
+    goto out;
+  N_VEnableFusedOps_Serial(x, SUNTRUE);
+  memcpy(N_VGetArrayPointer(x), lm.x0, (size_t)n * sizeof lm.x0[0]);
+  CVodeInit(cv, linear_rhs, 0.0, x);
+  CVodeSStolerances(cv, 1e-6, 1e-8); /* the diesel plant's rtol and atol (engine.inc) */
+  CVodeSetUserData(cv, &lm);
+  CVodeSetMaxNumSteps(cv, 100000);
+  CVodeSetLinearSolver(cv, LS, J);
+  CVodeSetJacFn(cv, linear_jac);
+  double t = 0.0, t0 = now_s();
+  long steps = 0, rhs = 0, setups = 0;
+  for (long k = 0; k < scans; k++) {
+    for (int i = 0; i < n; i++) {
+      lm.b[i] = 0.0;
+      for (int j = 0; j < nu; j++) lm.b[i] += B[i * nu + j] * (u[k * nu + j] - u0[j]);
+    }
+    CVodeReInit(cv, t, x);
+    CVodeSetStopTime(cv, t + 0.1);
+    sunrealtype tret;
+    if (CVode(cv, t + 0.1, x, &tret, CV_NORMAL) < 0) goto out;
+    t = tret;
+    long v[3];
+    CVodeGetNumSteps(cv, &v[0]);
+    CVodeGetNumRhsEvals(cv, &v[1]);
+    CVodeGetNumLinSolvSetups(cv, &v[2]);
+    steps += v[0], rhs += v[1], setups += v[2];
+  }
+  out.us = (now_s() - t0) / (double)scans * 1e6;
+  out.steps = (double)steps / (double)scans, out.rhs = (double)rhs / (double)scans;
+  out.setups = (double)setups / (double)scans;
+out:
+  if (cv) CVodeFree(&cv);
+  if (LS) SUNLinSolFree(LS);
+  if (J) SUNMatDestroy(J);
+  if (x) N_VDestroy(x);
+  if (sun) SUNContext_Free(&sun);
+  free(u);
+  return out;
+}
+
 static void bench_diesel(void) {
-  double bank[REPEATS], eng[REPEATS], lq[REPEATS], ratio[REPEATS];
+  double bank[REPEATS], eng[REPEATS], lq[REPEATS], ratio[REPEATS], fl[REPEATS], fl_ratio[REPEATS];
+  solver_floor floor_st = {0};
   fdi_plant_stats st = {0};
   int nx = 0;
   enum { BANK_SCANS = 10000 };
@@ -232,13 +350,18 @@ static void bench_diesel(void) {
     bank[r] = us_per_scan("configs/diesel/diesel_bank.cfg", BANK_SCANS, &st, &nx);
     eng[r] = us_per_scan("configs/diesel/diesel_record.cfg", BANK_SCANS, NULL, NULL);
     lq[r] = us_per_scan("configs/three_tank_lq.cfg", 50000, NULL, NULL);
+    floor_st = diesel_cvode_floor(BANK_SCANS);
+    fl[r] = floor_st.us;
     ratio[r] = bank[r] / lq[r];
+    fl_ratio[r] = fl[r] / lq[r];
   }
   double rhs = diesel_rhs_ns();
   qsort(bank, REPEATS, sizeof bank[0], cmp_double);
   qsort(eng, REPEATS, sizeof eng[0], cmp_double);
   qsort(lq, REPEATS, sizeof lq[0], cmp_double);
   qsort(ratio, REPEATS, sizeof ratio[0], cmp_double);
+  qsort(fl, REPEATS, sizeof fl[0], cmp_double);
+  qsort(fl_ratio, REPEATS, sizeof fl_ratio[0], cmp_double);
   printf("bench %-24s %8.2f us/scan (1000 s of drive cycle from rest, loaded each time)\n",
          "diesel_bank", bank[REPEATS / 2]);
   printf("bench %-24s %8.2f us/scan (the same without the estimators, thresholds, isolation)\n",
@@ -250,9 +373,14 @@ static void bench_diesel(void) {
          "%.2f LU factorisations a scan (%s)\n",
          "diesel_air.solver", st.steps / n, st.rhs_evals / n + jac_rhs, jac_rhs, st.jac_evals / n,
          st.lin_setups / n, st.solver);
+  printf("bench %-24s %8.2f us/scan, %.2f steps, %.2f rhs evaluations, %.2f LU "
+         "factorisations a scan (CVODE BDF on the linearised model, the same inputs)\n",
+         "diesel_air.cvode_floor", fl[REPEATS / 2], floor_st.steps, floor_st.rhs, floor_st.setups);
   printf("bench %-24s %8.2f us/scan\n", "diagram.three_tank_lq", lq[REPEATS / 2]);
   printf("bench %-24s %8.2f (median of %d pairs, range %.2f-%.2f)\n", "diesel_bank/three_tank_lq",
          ratio[REPEATS / 2], REPEATS, ratio[0], ratio[REPEATS - 1]);
+  printf("bench %-24s %8.2f (median of %d pairs, range %.2f-%.2f)\n", "cvode_floor/three_tank_lq",
+         fl_ratio[REPEATS / 2], REPEATS, fl_ratio[0], fl_ratio[REPEATS - 1]);
 }
 
 /* Replaces the first `from` in buf (of size len) by `to`; 0 when there is none or no room. */

@@ -249,7 +249,9 @@ $(BUILD)/tests/plugins/%.so: tests/plugins/%.c include/fdi/plugin.h include/fdi/
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -shared -o $@ $< $(SAN)
 
-# Every test runs even when one fails; the target fails if any did.
+# Every test runs even when one fails; the target fails if any did. The format check (below)
+# runs again when a source has changed since the last one that passed.
+FORMAT_STAMP := $(BUILD)/format.stamp
 test: all $(FORMAT_STAMP)
 	@scripts/check-block-deps.sh
 	@scripts/check-exports.sh $(BUILD)
@@ -390,12 +392,10 @@ FORMATTED := $(wildcard include/fdi/*.h blocks/*.[ch] sim/*.[ch] io/*.[ch] fmu/*
 format:
 	clang-format -i $(FORMATTED)
 
-# The sources are as clang-format (.clang-format) writes them. make test checks them again only
-# when one has changed since the last check that passed (the stamp).
+# The sources are as clang-format (.clang-format) writes them.
 format-check:
 	@printf '%s\n' $(FORMATTED) | xargs -P 2 -n 40 clang-format --dry-run -Werror || \
 	  { echo "format-check: run 'make format'"; exit 1; }
-FORMAT_STAMP := $(BUILD)/format.stamp
 $(FORMAT_STAMP): $(FORMATTED) .clang-format
 	@$(MAKE) -s format-check
 	@mkdir -p $(@D) && touch $@

@@ -263,7 +263,7 @@ static int linear_jac(sunrealtype t, N_Vector x, N_Vector fx, SUNMatrix J, void 
 }
 
 typedef struct {
-  double us, steps, rhs, setups;
+  double us, steps, rhs, setups, rtol, atol;
 } solver_floor;
 
 static solver_floor diesel_cvode_floor(long scans) {
@@ -281,7 +281,9 @@ static solver_floor diesel_cvode_floor(long scans) {
   double B[LIN_MAX * LIN_MAXU], C[64 * LIN_MAX], D[64 * LIN_MAXU], u0[LIN_MAXU];
   memcpy(u0, fdi_plant_input_of(ps), (size_t)nu * sizeof u0[0]);
   memcpy(lm.x0, fdi_plant_state_of(ps), (size_t)n * sizeof lm.x0[0]);
-  if (m->n_outputs > 64 ||
+  char rtol[64] = "", atol[64] = ""; /* the plant block's own tolerances */
+  if (fdi_engine_get_param(e, "eng.rtol", rtol, sizeof rtol) != FDI_OK ||
+      fdi_engine_get_param(e, "eng.atol", atol, sizeof atol) != FDI_OK || m->n_outputs > 64 ||
       fdi_plant_linearize(m, fdi_plant_data_of(ps), fdi_plant_state_of(ps), u0, lm.A, B, C, D)) {
     fdi_engine_free(e);
     return out;
@@ -304,7 +306,7 @@ static solver_floor diesel_cvode_floor(long scans) {
   N_VEnableFusedOps_Serial(x, SUNTRUE);
   memcpy(N_VGetArrayPointer(x), lm.x0, (size_t)n * sizeof lm.x0[0]);
   CVodeInit(cv, linear_rhs, 0.0, x);
-  CVodeSStolerances(cv, 1e-6, 1e-8); /* the diesel plant's rtol and atol (engine.inc) */
+  CVodeSStolerances(cv, atof(rtol), atof(atol));
   CVodeSetUserData(cv, &lm);
   CVodeSetMaxNumSteps(cv, 100000);
   CVodeSetLinearSolver(cv, LS, J);
@@ -330,6 +332,7 @@ static solver_floor diesel_cvode_floor(long scans) {
   out.us = (now_s() - t0) / (double)scans * 1e6;
   out.steps = (double)steps / (double)scans, out.rhs = (double)rhs / (double)scans;
   out.setups = (double)setups / (double)scans;
+  out.rtol = atof(rtol), out.atol = atof(atol);
 out:
   if (cv) CVodeFree(&cv);
   if (LS) SUNLinSolFree(LS);
@@ -374,8 +377,10 @@ static void bench_diesel(void) {
          "diesel_air.solver", st.steps / n, st.rhs_evals / n + jac_rhs, jac_rhs, st.jac_evals / n,
          st.lin_setups / n, st.solver);
   printf("bench %-24s %8.2f us/scan, %.2f steps, %.2f rhs evaluations, %.2f LU "
-         "factorisations a scan (CVODE BDF on the linearised model, the same inputs)\n",
-         "diesel_air.cvode_floor", fl[REPEATS / 2], floor_st.steps, floor_st.rhs, floor_st.setups);
+         "factorisations a scan (CVODE BDF on the linearised model, the same inputs, rtol %g, "
+         "atol %g)\n",
+         "diesel_air.cvode_floor", fl[REPEATS / 2], floor_st.steps, floor_st.rhs, floor_st.setups,
+         floor_st.rtol, floor_st.atol);
   printf("bench %-24s %8.2f us/scan\n", "diagram.three_tank_lq", lq[REPEATS / 2]);
   printf("bench %-24s %8.2f (median of %d pairs, range %.2f-%.2f)\n", "diesel_bank/three_tank_lq",
          ratio[REPEATS / 2], REPEATS, ratio[0], ratio[REPEATS - 1]);

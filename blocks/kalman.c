@@ -490,7 +490,7 @@ static fdi_status kalman_init(void *state, fdi_init_ctx *ctx) {
     if (!(g->len == 1 && g->array[0] == 0.0)) {
       if ((st = given_gain(s, ctx)) != FDI_OK) return st;
     } else {
-      double P[MAX * MAX];
+      double P[MAX * MAX] = {0}; /* the solver fills n x n of it; all of it is copied below */
       if (fdi_dare_filter(s->Af, s->C, s->Qf, s->R, n, q, P) != 0 || gain_from(s, P) != 0)
         return fdi_param_error(ctx, P_MODE,
                                "steady_state: the Riccati equation has no stabilising solution: "

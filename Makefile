@@ -270,8 +270,11 @@ check:
 	$(MAKE) BUILD=build/san SAN="-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=all" \
 	  CFLAGS="-O1 -g" test
 
+# The test programs under memcheck, then the fdi program on every shipped config (the fdi
+# processes the tests start run outside the wrapper).
 valgrind: all
 	$(MAKE) TEST_WRAPPER="valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite --suppressions=tests/valgrind.supp" test
+	scripts/valgrind-configs.sh $(FDI)
 
 # libFuzzer on the config loader and the LCM decoder, FUZZ_SECONDS each (clang: install-deps.sh
 # --fuzz). New corpus entries go to build/fuzz/corpus, crashers to build/fuzz/crashes; copy a

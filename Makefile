@@ -272,9 +272,10 @@ check:
 
 # The test programs under memcheck, then the fdi program on every shipped config (the fdi
 # processes the tests start run outside the wrapper).
+VALGRIND := valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite --suppressions=tests/valgrind.supp
 valgrind: all
-	$(MAKE) TEST_WRAPPER="valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite --suppressions=tests/valgrind.supp" test
-	scripts/valgrind-configs.sh $(FDI)
+	$(MAKE) TEST_WRAPPER="$(VALGRIND)" test
+	VALGRIND="$(VALGRIND)" scripts/valgrind-configs.sh $(FDI)
 
 # libFuzzer on the config loader and the LCM decoder, FUZZ_SECONDS each (clang: install-deps.sh
 # --fuzz). New corpus entries go to build/fuzz/corpus, crashers to build/fuzz/crashes; copy a

@@ -273,7 +273,9 @@ static solver_floor diesel_cvode_floor(long scans) {
   const void *ps = fdi_engine_block_state(e, fdi_engine_find_block(e, "eng"));
   const fdi_plant_model *m = fdi_plant_model_of(ps);
   int n = m->n_states, nu = m->n_inputs;
-  if (n > LIN_MAX || nu > LIN_MAXU) {
+  /* (the linearisation covers the dynamic states only: all of them here) */
+  if (n > LIN_MAX || nu > LIN_MAXU || (m->n_dynamic && m->n_dynamic != n)) {
+    fprintf(stderr, "bench: diesel_air.cvode_floor: %d states, %d inputs: not measured\n", n, nu);
     fdi_engine_free(e);
     return out;
   }
@@ -285,6 +287,8 @@ static solver_floor diesel_cvode_floor(long scans) {
   if (fdi_engine_get_param(e, "eng.rtol", rtol, sizeof rtol) != FDI_OK ||
       fdi_engine_get_param(e, "eng.atol", atol, sizeof atol) != FDI_OK || m->n_outputs > 64 ||
       fdi_plant_linearize(m, fdi_plant_data_of(ps), fdi_plant_state_of(ps), u0, lm.A, B, C, D)) {
+    fprintf(stderr, "bench: diesel_air.cvode_floor: no tolerances or linearisation of 'eng': "
+                    "not measured\n");
     fdi_engine_free(e);
     return out;
   }
@@ -321,7 +325,10 @@ static solver_floor diesel_cvode_floor(long scans) {
     CVodeReInit(cv, t, x);
     CVodeSetStopTime(cv, t + 0.1);
     sunrealtype tret;
-    if (CVode(cv, t + 0.1, x, &tret, CV_NORMAL) < 0) goto out;
+    if (CVode(cv, t + 0.1, x, &tret, CV_NORMAL) < 0) {
+      fprintf(stderr, "bench: diesel_air.cvode_floor: CVODE failed at t = %g s\n", t);
+      goto out;
+    }
     t = tret;
     long v[3];
     CVodeGetNumSteps(cv, &v[0]);

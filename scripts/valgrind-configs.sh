@@ -2,12 +2,16 @@
 # Every shipped config through `fdi sim` under valgrind memcheck, TICKS scans each (default 300:
 # the loading, every block's init and the first scans), and one small study through `fdi mc`:
 # the fdi processes the test programs start are not under make valgrind's wrapper.
-#   scripts/valgrind-configs.sh [FDI]      (TICKS in the environment)
+#   VALGRIND="valgrind ..." scripts/valgrind-configs.sh [FDI]    (make valgrind sets VALGRIND,
+#   its one list of memcheck options; TICKS in the environment)
 set -uo pipefail
 fdi=${1:-build/fdi}
 ticks=${TICKS:-300}
-vg=(valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite
-    --suppressions=tests/valgrind.supp)
+if [ -z "${VALGRIND:-}" ]; then
+  echo "valgrind-configs: VALGRIND (the memcheck command) not set; run make valgrind" >&2
+  exit 2
+fi
+read -r -a vg <<< "$VALGRIND"
 failed=0
 run() { # a description, then the command; prints valgrind's report when it finds something
   local what=$1 out

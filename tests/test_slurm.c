@@ -48,7 +48,8 @@ static void run_on_slurm(const char *study, int shards, int runs, const char *ta
 }
 
 /* The parity study of the docs' example in 5 shards of 4 runs a cell, with seed 002's table 8
- * after the summary (each of the 22 cells has fewer seeds than there are shards for some). */
+ * after the summary: a cell has fewer runs than there are shards, so some shards hold none of
+ * it. */
 static void test_slurm_array_and_merge_give_the_whole_run(void **state) {
   (void)state;
   run_on_slurm("configs/study/three_tank_parity.study", 5, 4, "--table8");

@@ -247,7 +247,30 @@ fdi_status fdi_init_blocks(fdi_engine *e, char *err, size_t len, int *err_line, 
   return FDI_OK;
 }
 
-void fdi_engine_reset(fdi_engine *e) {
+/* Block b initialised again as the loader left it: destroyed, its state and memory cleared, its
+ * init called with its parameters and seed. Init succeeded at load with these parameters, so it
+ * succeeds again. */
+static void reinit_block(fdi_engine *e, fdi_block *b) {
+  char msg[8];
+  if (b->type->destroy) b->type->destroy(b->state);
+  memset(b->state, 0, b->type->state_size ? b->type->state_size : 1);
+  if (b->extra) memset(b->extra, 0, b->extra_size);
+  fdi_init_ctx ctx = {.instance = b->name,
+                      .params = b->params,
+                      .in_width = b->in_width,
+                      .out_width = b->out_width,
+                      .dt = e->tasks[b->task].period,
+                      .seed = b->seed,
+                      .extra = b->extra,
+                      .out = b->out,
+                      .bad_param = -1,
+                      .msg = msg,
+                      .msg_len = sizeof msg};
+  b->initialized = b->type->init(b->state, &ctx) == FDI_OK;
+}
+
+/* reinit: every block initialised again, its own reset passed over (it keeps the seed it had). */
+static void reset_engine(fdi_engine *e, int reinit) {
   if (!e) return;
   e->pace_anchor = 0.0; /* a paced run after a reset starts a new schedule */
   for (int i = 0; e->blocks && i < e->n_blocks; i++) {
@@ -257,27 +280,10 @@ void fdi_engine_reset(fdi_engine *e) {
       for (int k = 0; k < b->in_width[p]; k++) b->in[p][k] = (fdi_signal){.v = 0.0, .q = FDI_BAD};
     b->fault.code = 0;
     b->fault.msg[0] = '\0';
-    if (b->type->reset) {
+    if (b->type->reset && !reinit)
       b->type->reset(b->state);
-    } else {
-      /* Init succeeded at load with these parameters, so it succeeds again. */
-      char msg[8];
-      if (b->type->destroy) b->type->destroy(b->state);
-      memset(b->state, 0, b->type->state_size ? b->type->state_size : 1);
-      if (b->extra) memset(b->extra, 0, b->extra_size);
-      fdi_init_ctx ctx = {.instance = b->name,
-                          .params = b->params,
-                          .in_width = b->in_width,
-                          .out_width = b->out_width,
-                          .dt = e->tasks[b->task].period,
-                          .seed = b->seed,
-                          .extra = b->extra,
-                          .out = b->out,
-                          .bad_param = -1,
-                          .msg = msg,
-                          .msg_len = sizeof msg};
-      b->initialized = b->type->init(b->state, &ctx) == FDI_OK;
-    }
+    else
+      reinit_block(e, b);
   }
   for (int k = 0; k < e->n_tasks; k++) {
     fdi_task *t = &e->tasks[k];
@@ -287,6 +293,15 @@ void fdi_engine_reset(fdi_engine *e) {
   e->tick = 0;
   e->error[0] = '\0';
   e->faulted = 0;
+}
+
+void fdi_engine_reset(fdi_engine *e) { reset_engine(e, 0); }
+
+void fdi_engine_reseed(fdi_engine *e, uint64_t seed) {
+  if (!e) return;
+  e->seed = seed;
+  fdi_seed_blocks(e);
+  reset_engine(e, 1);
 }
 
 /* ---- Scans ---------------------------------------------------------------------------------- */

@@ -103,6 +103,9 @@ int fdi_order_task(fdi_engine *e, int task, const int *edge_src, const int *edge
 fdi_status fdi_init_blocks(fdi_engine *e, char *err, size_t len, int *err_line, int *err_block,
                            int *err_param);
 
+/* Each block's seed from the run's seed and the block's name (load.c). */
+void fdi_seed_blocks(fdi_engine *e);
+
 /* A snapshot's write made again at restore (snapshot.c): checked as any write, stored even if
  * the block's state-dependent retune refuses it (the snapshot's state follows). */
 fdi_status fdi_restore_param(fdi_engine *e, const char *assignment, char *err, size_t len);

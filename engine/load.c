@@ -1210,7 +1210,7 @@ static uint64_t name_hash(const char *s) {
 
 /* Per-instance seeds depend on the run seed and the instance name only, so adding a block
  * does not change the noise of the others. */
-static void seed_blocks(fdi_engine *e) {
+void fdi_seed_blocks(fdi_engine *e) {
   for (int i = 0; i < e->n_blocks; i++) {
     uint64_t s = e->seed ^ name_hash(e->blocks[i].name);
     e->blocks[i].io.fault = &e->blocks[i].fault;
@@ -1323,7 +1323,7 @@ static fdi_status build(loader *L, const fdi_load_options *opt) {
   if ((st = load_sim(L)) != FDI_OK) return st;
   if ((st = load_labels(L)) != FDI_OK) return st;
 
-  seed_blocks(e);
+  fdi_seed_blocks(e);
   char msg[FDI_ERR_LEN];
   int line = 0, bad_block = -1, bad_param = -1;
   if (fdi_init_blocks(e, msg, sizeof msg, &line, &bad_block, &bad_param) != FDI_OK) {

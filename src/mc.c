@@ -221,6 +221,18 @@ out:
   return rc;
 }
 
+/* The runs of a cell differ in their seed only: the engine of a process's last run is kept and
+ * reused for the next run of the same cell, drawn again with that run's seed (fdi_engine_reseed:
+ * the same run as a fresh load's, without the load's cost). The key is what the load reads: the
+ * config's path and every assignment, in order. */
+static fdi_engine *kept;
+static char kept_key[8192];
+
+static void drop_kept_engine(void) {
+  fdi_engine_free(kept);
+  kept = NULL;
+}
+
 /* One run: for each method, the first event's time and value (0 when none). */
 /* `o` carries the command line's overrides, applied to every run before the cell's own. */
 /* The order: the study's `set`, the command line's, the grid entry's (`extra`), the cell's. */
@@ -248,8 +260,20 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
                          .seed = (uint64_t)seed,
                          .overrides = sets,
                          .n_overrides = n};
-  fdi_engine *e = fdi_engine_load(s->config, &lo, err, len);
-  if (!e) return -1;
+  char key[sizeof kept_key];
+  size_t used = (size_t)snprintf(key, sizeof key, "%s", s->config);
+  for (int i = 0; i < n && used < sizeof key; i++)
+    used += (size_t)snprintf(key + used, sizeof key - used, "\n%s", sets[i]);
+  int keyed = used < sizeof key;
+  fdi_engine *e = NULL;
+  if (kept && keyed && strcmp(key, kept_key) == 0) {
+    e = kept;
+    fdi_engine_reseed(e, (uint64_t)seed);
+  } else {
+    drop_kept_engine();
+    if (!(e = fdi_engine_load(s->config, &lo, err, len))) return -1;
+  }
+  kept = NULL; /* taken: kept again only after a run that went well */
   fdi_ref refs[MAX_METHODS];
   for (int m = 0; m < s->n_methods; m++) {
     if (fdi_engine_find(e, s->method_signal[m], &refs[m]) != FDI_OK) {
@@ -307,7 +331,12 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
   }
   *alarms = (fdi_alarm_metrics){0};
   if (board >= 0) fdi_alarm_get_metrics(e, board, alarms);
-  fdi_engine_free(e);
+  if (keyed) {
+    kept = e;
+    memcpy(kept_key, key, used + 1);
+  } else {
+    fdi_engine_free(e);
+  }
   return 0;
 }
 
@@ -376,6 +405,7 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
       fprintf(stderr, "%s\n", err);
       return NULL;
     }
+    drop_kept_engine(); /* the workers load their own */
   }
   int progress[2];
   if (pipe(progress)) return NULL;

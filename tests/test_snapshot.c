@@ -106,6 +106,72 @@ static void test_every_config_restarts_warm(void **state) {
   assert_true(tested >= 20 && with_plant >= 10);
 }
 
+/* The run of path with seed `seed` for `ticks` ticks, its recorded signals into rec (their number
+ * returned); `reuse` (not NULL): on that engine, drawn again with the seed (fdi_engine_reseed)
+ * instead of a fresh load, after a run of its own. */
+static int run_seeded(const char *path, fdi_engine *reuse, uint64_t seed, long ticks, double *rec) {
+  char err[FDI_ERR_LEN];
+  fdi_load_options o = {.add_types = fdi_sim_add_types, .use_seed = 1, .seed = seed};
+  fdi_engine *e = reuse;
+  if (e)
+    fdi_engine_reseed(e, seed);
+  else if (!(e = fdi_engine_load(path, &o, err, sizeof err)))
+    fail_msg("%s: %s", path, err);
+  fdi_ref refs[256];
+  int n = signals(e, refs, 256);
+  for (long k = 0; k < ticks; k++) {
+    if (fdi_engine_tick(e) != FDI_OK) fail_msg("%s: %s", path, fdi_engine_error(e));
+    for (int i = 0; i < n; i++) rec[k * n + i] = fdi_engine_read(e, refs[i]).v;
+  }
+  if (!reuse) fdi_engine_free(e);
+  return n;
+}
+
+/* fdi mc reuses a cell's engine from run to run (fdi_engine_reseed): on every shipped config, an
+ * engine that ran with seed 3 and was drawn again with seed 7 makes seed 7's run of a fresh load,
+ * every recorded signal to the last bit. (Snapshots are not compared: a block's state holds
+ * addresses, which differ between engines.) */
+static void test_every_config_reseeds_as_a_fresh_load(void **state) {
+  (void)state;
+  const char *dirs[] = {"configs", "configs/diesel"};
+  static double a[600 * 256], b[600 * 256], c[600 * 256];
+  int tested = 0, seeded = 0;
+  for (int d = 0; d < 2; d++) {
+    DIR *dir = opendir(dirs[d]);
+    assert_non_null(dir);
+    struct dirent *ent;
+    while ((ent = readdir(dir))) {
+      size_t l = strlen(ent->d_name);
+      if (l < 5 || strcmp(ent->d_name + l - 4, ".cfg") != 0) continue;
+      char path[512], err[FDI_ERR_LEN];
+      snprintf(path, sizeof path, "%s/%s", dirs[d], ent->d_name);
+      fdi_load_options o = {.add_types = fdi_sim_add_types, .use_seed = 1, .seed = 3};
+      fdi_engine *e = fdi_engine_load(path, &o, err, sizeof err);
+      if (!e) fail_msg("%s: %s", path, err);
+      long ticks = (long)fdi_engine_sim_ticks(e);
+      if (ticks <= 1) { /* a live diagram: its inputs come from a plant process */
+        fdi_engine_free(e);
+        continue;
+      }
+      if (ticks > 600) ticks = 600;
+      run_seeded(path, e, 3, ticks, c); /* seed 3's run, on the engine to be reused */
+      int n_sig = run_seeded(path, NULL, 7, ticks, a);
+      assert_int_equal(run_seeded(path, e, 7, ticks, b), n_sig);
+      fdi_engine_free(e);
+      for (long r = 0; r < ticks * n_sig; r++)
+        if (memcmp(&a[r], &b[r], sizeof(double)) != 0)
+          fail_msg("%s: tick %ld, signal %ld: %.17g loaded, %.17g reseeded", path, r / n_sig,
+                   r % n_sig, a[r], b[r]);
+      seeded += memcmp(a, c, (size_t)(ticks * n_sig) * sizeof(double)) != 0;
+      tested++;
+    }
+    closedir(dir);
+  }
+  print_message("%d configs reseeded as freshly loaded; in %d the seed changes the run\n", tested,
+                seeded);
+  assert_true(tested >= 20 && seeded >= 10);
+}
+
 /* Across processes (other addresses for everything): `fdi sim --snapshot-at` after 200 ticks of
  * a 400-tick run, and `fdi sim --restore` for the other 200, give the saving run's CSV byte for
  * byte, on diagrams with plants, estimators, thresholds and alarms. */
@@ -192,6 +258,7 @@ static void test_refusals_name_the_reason(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_config_restarts_warm),
+      cmocka_unit_test(test_every_config_reseeds_as_a_fresh_load),
       cmocka_unit_test(test_across_processes),
       cmocka_unit_test(test_refusals_name_the_reason),
   };

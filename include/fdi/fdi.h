@@ -124,6 +124,10 @@ FDI_API fdi_status fdi_engine_run_task(fdi_engine *e, int task);
 FDI_API fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed);
 /* Back to the state after load: every block reset, time zero, statistics cleared. */
 FDI_API void fdi_engine_reset(fdi_engine *e);
+/* fdi_engine_reset to the state after a load with this seed instead (fdi mc's next run of a cell):
+ * the blocks' seeds drawn again and every block initialised again, so the run that follows is
+ * the one a freshly loaded engine would make with that seed. */
+FDI_API void fdi_engine_reseed(fdi_engine *e, uint64_t seed);
 
 /* A warm restart (docs/engine.md, "Snapshots"): fdi_engine_snapshot writes the run's state (the
  * tick, every block's state, memory and signals, a plant's integrator state) to f, between

@@ -407,8 +407,8 @@ static int replace_once(char *buf, size_t len, const char *from, const char *to)
 
 /* The parity study's diagram (configs/three_tank_parity.cfg, the config of bench/
  * parity_study_numpy.py's comparison): its scan, the same diagram with the plant's three levels
- * held by constants (what the blocks cost without the integration), and one load of the config
- * (fdi mc loads it for every run). */
+ * held by constants (what the blocks cost without the integration), one load of the config (fdi
+ * mc's first run of a cell in a worker) and one reseed (its next runs). */
 static void bench_parity(void) {
   static char text[1 << 16], held[1 << 16];
   if (!read_file("configs/three_tank_parity.cfg", text, sizeof text)) return;
@@ -441,10 +441,18 @@ static void bench_parity(void) {
   enum { LOADS = 200 };
   for (int i = 0; i < LOADS; i++) fdi_engine_free(load_or_exit("configs/three_tank_parity.cfg"));
   double load = (now_s() - t0) / LOADS;
+  /* what fdi mc does instead for a cell's next run: the same engine drawn with another seed */
+  fdi_engine *e = load_or_exit("configs/three_tank_parity.cfg");
+  t0 = now_s();
+  for (int i = 0; i < LOADS; i++) fdi_engine_reseed(e, (uint64_t)i + 2);
+  double reseed = (now_s() - t0) / LOADS;
+  fdi_engine_free(e);
   printf("bench %-24s %8.1f ns/scan\n", "diagram.three_tank_parity", t_whole);
   printf("bench %-24s %8.1f ns/scan (the plant's levels held by constants)\n",
          "diagram.parity(no plant)", t_held);
   printf("bench %-24s %8.1f us/load\n", "load.three_tank_parity", load * 1e6);
+  printf("bench %-24s %8.1f us/reseed (fdi mc's next run of a cell, instead of a load)\n",
+         "reseed.three_tank_parity", reseed * 1e6);
 }
 
 static double run_seconds(const char *cmd) {

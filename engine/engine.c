@@ -248,13 +248,13 @@ fdi_status fdi_init_blocks(fdi_engine *e, char *err, size_t len, int *err_line, 
 }
 
 /* Block b initialised again as the loader left it: destroyed, its state and memory cleared, its
- * init called with its parameters and seed. Init succeeded at load with these parameters, so it
- * succeeds again. */
-static void reinit_block(fdi_engine *e, fdi_block *b) {
-  char msg[8];
-  if (b->type->destroy) b->type->destroy(b->state);
+ * init called with its parameters and seed. 0 when its init refuses (a file or a device gone
+ * since the load), the reason in msg. */
+static int reinit_block(fdi_engine *e, fdi_block *b, char *msg, size_t len) {
+  if (b->type->destroy && b->initialized) b->type->destroy(b->state);
   memset(b->state, 0, b->type->state_size ? b->type->state_size : 1);
   if (b->extra) memset(b->extra, 0, b->extra_size);
+  msg[0] = '\0';
   fdi_init_ctx ctx = {.instance = b->name,
                       .params = b->params,
                       .in_width = b->in_width,
@@ -265,14 +265,17 @@ static void reinit_block(fdi_engine *e, fdi_block *b) {
                       .out = b->out,
                       .bad_param = -1,
                       .msg = msg,
-                      .msg_len = sizeof msg};
+                      .msg_len = len};
   b->initialized = b->type->init(b->state, &ctx) == FDI_OK;
+  return b->initialized;
 }
 
-/* reinit: every block initialised again, its own reset passed over (it keeps the seed it had). */
-static void reset_engine(fdi_engine *e, int reinit) {
-  if (!e) return;
+/* reinit: every block initialised again, its own reset passed over (it keeps the seed it had).
+ * A block that cannot be initialised again stops the engine as a fault does, with the reason. */
+static fdi_status reset_engine(fdi_engine *e, int reinit) {
+  if (!e) return FDI_ERR_ARG;
   e->pace_anchor = 0.0; /* a paced run after a reset starts a new schedule */
+  char first[FDI_ERR_LEN] = "";
   for (int i = 0; e->blocks && i < e->n_blocks; i++) {
     fdi_block *b = &e->blocks[i];
     preset_outputs(b);
@@ -280,10 +283,12 @@ static void reset_engine(fdi_engine *e, int reinit) {
       for (int k = 0; k < b->in_width[p]; k++) b->in[p][k] = (fdi_signal){.v = 0.0, .q = FDI_BAD};
     b->fault.code = 0;
     b->fault.msg[0] = '\0';
+    char msg[FDI_ERR_LEN];
     if (b->type->reset && !reinit)
       b->type->reset(b->state);
-    else
-      reinit_block(e, b);
+    else if (!reinit_block(e, b, msg, sizeof msg) && !first[0])
+      fdi_fmt(first, sizeof first, "block '%s' (%s): cannot be initialised again: %s", b->name,
+              b->type->name, msg[0] ? msg : "its init refused");
   }
   for (int k = 0; k < e->n_tasks; k++) {
     fdi_task *t = &e->tasks[k];
@@ -291,17 +296,18 @@ static void reset_engine(fdi_engine *e, int reinit) {
     t->exec_min = t->exec_max = t->exec_sum = t->worst_late = 0.0;
   }
   e->tick = 0;
-  e->error[0] = '\0';
-  e->faulted = 0;
+  fdi_fmt(e->error, sizeof e->error, "%s", first);
+  e->faulted = first[0] != '\0';
+  return e->faulted ? FDI_ERR_RUNTIME : FDI_OK;
 }
 
 void fdi_engine_reset(fdi_engine *e) { reset_engine(e, 0); }
 
-void fdi_engine_reseed(fdi_engine *e, uint64_t seed) {
-  if (!e) return;
+fdi_status fdi_engine_reseed(fdi_engine *e, uint64_t seed) {
+  if (!e) return FDI_ERR_ARG;
   e->seed = seed;
   fdi_seed_blocks(e);
-  reset_engine(e, 1);
+  return reset_engine(e, 1);
 }
 
 /* ---- Scans ---------------------------------------------------------------------------------- */

@@ -266,14 +266,11 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
     used += (size_t)snprintf(key + used, sizeof key - used, "\n%s", sets[i]);
   int keyed = used < sizeof key;
   fdi_engine *e = NULL;
-  if (kept && keyed && strcmp(key, kept_key) == 0) {
-    e = kept;
-    fdi_engine_reseed(e, (uint64_t)seed);
-  } else {
-    drop_kept_engine();
-    if (!(e = fdi_engine_load(s->config, &lo, err, len))) return -1;
-  }
-  kept = NULL; /* taken: kept again only after a run that went well */
+  if (kept && keyed && strcmp(key, kept_key) == 0 &&
+      fdi_engine_reseed(kept, (uint64_t)seed) == FDI_OK)
+    e = kept, kept = NULL; /* taken: kept again only after a run that went well */
+  drop_kept_engine();      /* another cell's, or one that could not be drawn again */
+  if (!e && !(e = fdi_engine_load(s->config, &lo, err, len))) return -1;
   fdi_ref refs[MAX_METHODS];
   for (int m = 0; m < s->n_methods; m++) {
     if (fdi_engine_find(e, s->method_signal[m], &refs[m]) != FDI_OK) {

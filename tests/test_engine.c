@@ -65,12 +65,36 @@ static const fdi_block_type fail_type = {.name = "test.fail",
                                          .init = fail_init,
                                          .step = fail_step};
 
+/* test.once: its init succeeds `inits_left` times, then refuses (a device or file gone since
+ * the load), to see what a reset or a reseed makes of a block that cannot start again. */
+static int inits_left;
+static const fdi_port_desc once_out[] = {{.name = "OUT", .description = "the seed's low bits"}};
+static fdi_status once_init(void *s, fdi_init_ctx *ctx) {
+  if (inits_left-- <= 0) {
+    snprintf(ctx->msg, ctx->msg_len, "the device is gone");
+    return FDI_ERR_PARAM;
+  }
+  *(double *)s = (double)(ctx->seed & 0xffff);
+  return FDI_OK;
+}
+static void once_step(void *s, const fdi_io *io) {
+  io->out[0][0] = (fdi_signal){.v = *(double *)s, .q = FDI_GOOD};
+}
+static const fdi_block_type once_type = {.name = "test.once",
+                                         .summary = "starts a given number of times",
+                                         .outputs = once_out,
+                                         .n_outputs = 1,
+                                         .state_size = sizeof(double),
+                                         .init = once_init,
+                                         .step = once_step};
+
 static fdi_registry *test_registry(void) {
   char err[FDI_ERR_LEN];
   fdi_registry *reg = fdi_registry_new();
   assert_non_null(reg);
   assert_int_equal(fdi_registry_add(reg, &busy_type, err, sizeof err), FDI_OK);
   assert_int_equal(fdi_registry_add(reg, &fail_type, err, sizeof err), FDI_OK);
+  assert_int_equal(fdi_registry_add(reg, &once_type, err, sizeof err), FDI_OK);
   return reg;
 }
 
@@ -230,6 +254,37 @@ static void test_reset_replays_the_run_exactly(void **state) {
   fdi_engine_free(e);
 }
 
+/* A reseed draws every block again from the new seed, as a load with it would; a block whose
+ * init refuses the second time stops the engine with its name and reason, and no tick runs. */
+static void test_reseed_is_a_load_with_that_seed_or_says_why_not(void **state) {
+  (void)state;
+  fdi_registry *reg = test_registry();
+  const char *cfg = "seed = 5;\nblocks = ( { name = \"b\"; type = \"test.once\"; } );\n"
+                    "base_tick = 0.1;\n";
+  inits_left = 3;
+  fdi_engine *fresh =
+      load_with(reg, "seed = 9;\nblocks = ( { name = \"b\"; type = \"test.once\"; } );\n"
+                     "base_tick = 0.1;\n");
+  fdi_engine *e = load_with(reg, cfg);
+  assert_int_equal(fdi_engine_tick(fresh), FDI_OK);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  double at5 = value_of(e, "b.OUT"), at9 = value_of(fresh, "b.OUT");
+  assert_true(at5 != at9); /* the seed reaches the block */
+  assert_int_equal(fdi_engine_reseed(e, 9), FDI_OK);
+  assert_int_equal(fdi_engine_seed(e), 9);
+  assert_near(fdi_engine_time(e), 0.0, 0.0);
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_true(value_of(e, "b.OUT") == at9);
+  /* the fourth init refuses */
+  assert_int_equal(fdi_engine_reseed(e, 5), FDI_ERR_RUNTIME);
+  assert_string_equal(fdi_engine_error(e),
+                      "block 'b' (test.once): cannot be initialised again: the device is gone");
+  assert_int_equal(fdi_engine_tick(e), FDI_ERR_RUNTIME);
+  fdi_engine_free(e); /* no destroy owed for the block that did not start */
+  fdi_engine_free(fresh);
+  fdi_registry_free(reg);
+}
+
 /* ---- Embedding API -------------------------------------------------------------------------- */
 
 static void test_find_resolves_and_rejects_references(void **state) {
@@ -374,6 +429,7 @@ int main(void) {
       cmocka_unit_test(test_overruns_and_worst_lateness_are_counted),
       cmocka_unit_test(test_block_fault_stops_the_run_and_names_block_and_time),
       cmocka_unit_test(test_reset_replays_the_run_exactly),
+      cmocka_unit_test(test_reseed_is_a_load_with_that_seed_or_says_why_not),
       cmocka_unit_test(test_find_resolves_and_rejects_references),
       cmocka_unit_test(test_registry_refuses_duplicates_and_incomplete_types),
   };

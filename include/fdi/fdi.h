@@ -122,12 +122,15 @@ FDI_API fdi_status fdi_engine_run_task(fdi_engine *e, int task);
  * carries over from the previous call when this one continues it (same speed, next tick), so
  * calling it one tick at a time is paced too. */
 FDI_API fdi_status fdi_engine_run(fdi_engine *e, uint64_t n_ticks, double speed);
-/* Back to the state after load: every block reset, time zero, statistics cleared. */
+/* Back to the state after load: every block reset, time zero, statistics cleared. A block that
+ * cannot be initialised again (one without a reset of its own, whose init now refuses) stops
+ * the engine as a fault does: ticks are refused and fdi_engine_error names it. */
 FDI_API void fdi_engine_reset(fdi_engine *e);
 /* fdi_engine_reset to the state after a load with this seed instead (fdi mc's next run of a cell):
  * the blocks' seeds drawn again and every block initialised again, so the run that follows is
- * the one a freshly loaded engine would make with that seed. */
-FDI_API void fdi_engine_reseed(fdi_engine *e, uint64_t seed);
+ * the one a freshly loaded engine would make with that seed (parameters written while running
+ * stay written). FDI_ERR_RUNTIME when a block's init refuses, as fdi_engine_reset. */
+FDI_API fdi_status fdi_engine_reseed(fdi_engine *e, uint64_t seed);
 
 /* A warm restart (docs/engine.md, "Snapshots"): fdi_engine_snapshot writes the run's state (the
  * tick, every block's state, memory and signals, a plant's integrator state) to f, between

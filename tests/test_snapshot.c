@@ -52,55 +52,68 @@ static int run_saving(const char *path, long ticks, long half, FILE *snap, doubl
   return 0;
 }
 
-static void test_every_config_restarts_warm(void **state) {
-  (void)state;
+/* The shipped configs (configs/ and configs/diesel/), their paths into path, their number
+ * returned. */
+enum { MAX_CONFIGS = 64 };
+static int shipped_configs(char path[][512]) {
   const char *dirs[] = {"configs", "configs/diesel"};
-  static double a[2000 * 256], b[2000 * 256];
-  int tested = 0, with_plant = 0;
+  int n = 0;
   for (int d = 0; d < 2; d++) {
     DIR *dir = opendir(dirs[d]);
     assert_non_null(dir);
     struct dirent *ent;
-    while ((ent = readdir(dir))) {
+    while ((ent = readdir(dir)) && n < MAX_CONFIGS) {
       size_t l = strlen(ent->d_name);
-      if (l < 5 || strcmp(ent->d_name + l - 4, ".cfg") != 0) continue;
-      char path[512], err[FDI_ERR_LEN];
-      snprintf(path, sizeof path, "%s/%s", dirs[d], ent->d_name);
-      fdi_engine *e = load(path, err, sizeof err);
-      if (!e) fail_msg("%s: %s", path, err);
-      long ticks = (long)fdi_engine_sim_ticks(e);
-      int plants = 0;
-      for (int i = 0; i < fdi_engine_block_count(e); i++)
-        plants += fdi_engine_block_type(e, i)->plant != NULL;
-      fdi_engine_free(e);
-      if (ticks <= 1) continue; /* a live diagram: its inputs come from a plant process */
-      if (ticks > 2000) ticks = 2000;
-      long half = ticks / 2;
-      FILE *snap = tmpfile();
-      assert_non_null(snap);
-      int n = 0, m = 0;
-      assert_int_equal(run_saving(path, ticks, half, snap, a, &n), 0);
-      rewind(snap);
-      e = load(path, err, sizeof err);
-      assert_non_null(e);
-      fdi_ref refs[256];
-      m = signals(e, refs, 256);
-      assert_int_equal(m, n);
-      if (fdi_engine_restore(e, snap, err, sizeof err) != FDI_OK) fail_msg("%s: %s", path, err);
-      fclose(snap);
-      assert_near(fdi_engine_time(e), half * fdi_engine_base_tick(e), 1e-9 * half);
-      for (long k = half; k < ticks; k++) {
-        if (fdi_engine_tick(e) != FDI_OK) fail_msg("%s: %s", path, fdi_engine_error(e));
-        for (int i = 0; i < n; i++) b[(k - half) * n + i] = fdi_engine_read(e, refs[i]).v;
-      }
-      fdi_engine_free(e);
-      for (long r = 0; r < (ticks - half) * n; r++)
-        if (memcmp(&a[r], &b[r], sizeof(double)) != 0)
-          fail_msg("%s: tick %ld, signal %ld: %.17g saved, %.17g restored", path, half + r / n,
-                   r % n, a[r], b[r]);
-      tested++, with_plant += plants > 0;
+      if (l >= 5 && strcmp(ent->d_name + l - 4, ".cfg") == 0)
+        snprintf(path[n++], 512, "%s/%s", dirs[d], ent->d_name);
     }
     closedir(dir);
+  }
+  return n;
+}
+
+static void test_every_config_restarts_warm(void **state) {
+  (void)state;
+  static double a[2000 * 256], b[2000 * 256];
+  int tested = 0, with_plant = 0;
+  static char paths[MAX_CONFIGS][512];
+  int n_paths = shipped_configs(paths);
+  for (int c = 0; c < n_paths; c++) {
+    const char *path = paths[c];
+    char err[FDI_ERR_LEN];
+    fdi_engine *e = load(path, err, sizeof err);
+    if (!e) fail_msg("%s: %s", path, err);
+    long ticks = (long)fdi_engine_sim_ticks(e);
+    int plants = 0;
+    for (int i = 0; i < fdi_engine_block_count(e); i++)
+      plants += fdi_engine_block_type(e, i)->plant != NULL;
+    fdi_engine_free(e);
+    if (ticks <= 1) continue; /* a live diagram: its inputs come from a plant process */
+    if (ticks > 2000) ticks = 2000;
+    long half = ticks / 2;
+    FILE *snap = tmpfile();
+    assert_non_null(snap);
+    int n = 0, m = 0;
+    assert_int_equal(run_saving(path, ticks, half, snap, a, &n), 0);
+    rewind(snap);
+    e = load(path, err, sizeof err);
+    assert_non_null(e);
+    fdi_ref refs[256];
+    m = signals(e, refs, 256);
+    assert_int_equal(m, n);
+    if (fdi_engine_restore(e, snap, err, sizeof err) != FDI_OK) fail_msg("%s: %s", path, err);
+    fclose(snap);
+    assert_near(fdi_engine_time(e), half * fdi_engine_base_tick(e), 1e-9 * half);
+    for (long k = half; k < ticks; k++) {
+      if (fdi_engine_tick(e) != FDI_OK) fail_msg("%s: %s", path, fdi_engine_error(e));
+      for (int i = 0; i < n; i++) b[(k - half) * n + i] = fdi_engine_read(e, refs[i]).v;
+    }
+    fdi_engine_free(e);
+    for (long r = 0; r < (ticks - half) * n; r++)
+      if (memcmp(&a[r], &b[r], sizeof(double)) != 0)
+        fail_msg("%s: tick %ld, signal %ld: %.17g saved, %.17g restored", path, half + r / n, r % n,
+                 a[r], b[r]);
+    tested++, with_plant += plants > 0;
   }
   print_message("%d configs (%d with plants) identical after a warm restart\n", tested, with_plant);
   assert_true(tested >= 20 && with_plant >= 10);
@@ -133,39 +146,32 @@ static int run_seeded(const char *path, fdi_engine *reuse, uint64_t seed, long t
  * addresses, which differ between engines.) */
 static void test_every_config_reseeds_as_a_fresh_load(void **state) {
   (void)state;
-  const char *dirs[] = {"configs", "configs/diesel"};
   static double a[600 * 256], b[600 * 256], c[600 * 256];
   int tested = 0, seeded = 0;
-  for (int d = 0; d < 2; d++) {
-    DIR *dir = opendir(dirs[d]);
-    assert_non_null(dir);
-    struct dirent *ent;
-    while ((ent = readdir(dir))) {
-      size_t l = strlen(ent->d_name);
-      if (l < 5 || strcmp(ent->d_name + l - 4, ".cfg") != 0) continue;
-      char path[512], err[FDI_ERR_LEN];
-      snprintf(path, sizeof path, "%s/%s", dirs[d], ent->d_name);
-      fdi_load_options o = {.add_types = fdi_sim_add_types, .use_seed = 1, .seed = 3};
-      fdi_engine *e = fdi_engine_load(path, &o, err, sizeof err);
-      if (!e) fail_msg("%s: %s", path, err);
-      long ticks = (long)fdi_engine_sim_ticks(e);
-      if (ticks <= 1) { /* a live diagram: its inputs come from a plant process */
-        fdi_engine_free(e);
-        continue;
-      }
-      if (ticks > 600) ticks = 600;
-      run_seeded(path, e, 3, ticks, c); /* seed 3's run, on the engine to be reused */
-      int n_sig = run_seeded(path, NULL, 7, ticks, a);
-      assert_int_equal(run_seeded(path, e, 7, ticks, b), n_sig);
+  static char paths[MAX_CONFIGS][512];
+  int n_paths = shipped_configs(paths);
+  for (int k = 0; k < n_paths; k++) {
+    const char *path = paths[k];
+    char err[FDI_ERR_LEN];
+    fdi_load_options o = {.add_types = fdi_sim_add_types, .use_seed = 1, .seed = 3};
+    fdi_engine *e = fdi_engine_load(path, &o, err, sizeof err);
+    if (!e) fail_msg("%s: %s", path, err);
+    long ticks = (long)fdi_engine_sim_ticks(e);
+    if (ticks <= 1) { /* a live diagram: its inputs come from a plant process */
       fdi_engine_free(e);
-      for (long r = 0; r < ticks * n_sig; r++)
-        if (memcmp(&a[r], &b[r], sizeof(double)) != 0)
-          fail_msg("%s: tick %ld, signal %ld: %.17g loaded, %.17g reseeded", path, r / n_sig,
-                   r % n_sig, a[r], b[r]);
-      seeded += memcmp(a, c, (size_t)(ticks * n_sig) * sizeof(double)) != 0;
-      tested++;
+      continue;
     }
-    closedir(dir);
+    if (ticks > 600) ticks = 600;
+    run_seeded(path, e, 3, ticks, c); /* seed 3's run, on the engine to be reused */
+    int n_sig = run_seeded(path, NULL, 7, ticks, a);
+    assert_int_equal(run_seeded(path, e, 7, ticks, b), n_sig);
+    fdi_engine_free(e);
+    for (long r = 0; r < ticks * n_sig; r++)
+      if (memcmp(&a[r], &b[r], sizeof(double)) != 0)
+        fail_msg("%s: tick %ld, signal %ld: %.17g loaded, %.17g reseeded", path, r / n_sig,
+                 r % n_sig, a[r], b[r]);
+    seeded += memcmp(a, c, (size_t)(ticks * n_sig) * sizeof(double)) != 0;
+    tested++;
   }
   print_message("%d configs reseeded as freshly loaded; in %d the seed changes the run\n", tested,
                 seeded);

@@ -284,7 +284,7 @@ static fdi_status reset_engine(fdi_engine *e, int reinit) {
     b->fault.code = 0;
     b->fault.msg[0] = '\0';
     char msg[FDI_ERR_LEN];
-    if (b->type->reset && !reinit)
+    if (b->type->reset && !reinit && b->initialized) /* one that did not start: init again */
       b->type->reset(b->state);
     else if (!reinit_block(e, b, msg, sizeof msg) && !first[0])
       fdi_fmt(first, sizeof first, "block '%s' (%s): cannot be initialised again: %s", b->name,

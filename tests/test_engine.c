@@ -66,26 +66,38 @@ static const fdi_block_type fail_type = {.name = "test.fail",
                                          .step = fail_step};
 
 /* test.once: its init succeeds `inits_left` times, then refuses (a device or file gone since
- * the load), to see what a reset or a reseed makes of a block that cannot start again. */
+ * the load), to see what a reset or a reseed makes of a block that cannot start again. It has a
+ * reset of its own, which a block that did not start must not be given. */
 static int inits_left;
+typedef struct {
+  double v;
+  uint64_t seed;
+  int started;
+} once_state;
 static const fdi_port_desc once_out[] = {{.name = "OUT", .description = "the seed's low bits"}};
 static fdi_status once_init(void *s, fdi_init_ctx *ctx) {
   if (inits_left-- <= 0) {
     snprintf(ctx->msg, ctx->msg_len, "the device is gone");
     return FDI_ERR_PARAM;
   }
-  *(double *)s = (double)(ctx->seed & 0xffff);
+  once_state *o = s;
+  *o = (once_state){.v = (double)(ctx->seed & 0xffff), .seed = ctx->seed, .started = 1};
   return FDI_OK;
 }
+static void once_reset(void *s) {
+  once_state *o = s;
+  o->v = o->started ? (double)(o->seed & 0xffff) : -1.0; /* -1: reset without a start */
+}
 static void once_step(void *s, const fdi_io *io) {
-  io->out[0][0] = (fdi_signal){.v = *(double *)s, .q = FDI_GOOD};
+  io->out[0][0] = (fdi_signal){.v = ((once_state *)s)->v, .q = FDI_GOOD};
 }
 static const fdi_block_type once_type = {.name = "test.once",
                                          .summary = "starts a given number of times",
                                          .outputs = once_out,
                                          .n_outputs = 1,
-                                         .state_size = sizeof(double),
+                                         .state_size = sizeof(once_state),
                                          .init = once_init,
+                                         .reset = once_reset,
                                          .step = once_step};
 
 static fdi_registry *test_registry(void) {
@@ -280,6 +292,17 @@ static void test_reseed_is_a_load_with_that_seed_or_says_why_not(void **state) {
   assert_string_equal(fdi_engine_error(e),
                       "block 'b' (test.once): cannot be initialised again: the device is gone");
   assert_int_equal(fdi_engine_tick(e), FDI_ERR_RUNTIME);
+  /* a reset runs its init, not its reset, since its state was never made: it starts with seed
+   * 5's value when the device is back */
+  inits_left = 1;
+  fdi_engine_reset(e);
+  assert_string_equal(fdi_engine_error(e), "");
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_true(value_of(e, "b.OUT") == at5);
+  fdi_engine_reset(e); /* started: its own reset now */
+  assert_int_equal(fdi_engine_tick(e), FDI_OK);
+  assert_true(value_of(e, "b.OUT") == at5);
+  assert_int_equal(fdi_engine_reseed(e, 5), FDI_ERR_RUNTIME);
   fdi_engine_free(e); /* no destroy owed for the block that did not start */
   fdi_engine_free(fresh);
   fdi_registry_free(reg);

@@ -236,9 +236,10 @@ static void drop_kept_engine(void) {
 /* One run: for each method, the first event's time and value (0 when none). */
 /* `o` carries the command line's overrides, applied to every run before the cell's own. */
 /* The order: the study's `set`, the command line's, the grid entry's (`extra`), the cell's. */
+/* `check`: the load, the lookups and the first scan only (the parent's check before forking). */
 static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell *c, int seed,
-                   double *t_event, int *v_event, double *t_iso, int *v_iso, int *symptom,
-                   fdi_alarm_metrics *alarms, char *err, size_t len) {
+                   int check, double *t_event, int *v_event, double *t_iso, int *v_iso,
+                   int *symptom, fdi_alarm_metrics *alarms, char *err, size_t len) {
   char set[256];
   const char *sets[2 * MAX_SETS + FDI_MC_MAX_OVERRIDES + 1];
   int n = 0;
@@ -301,7 +302,7 @@ static int run_one(const study *s, const fdi_mc_options *o, int grid, const cell
     fdi_engine_free(e);
     return -1;
   }
-  uint64_t ticks = s->ticks ? s->ticks : fdi_engine_sim_ticks(e);
+  uint64_t ticks = check ? 1 : s->ticks ? s->ticks : fdi_engine_sim_ticks(e);
   for (uint64_t k = 0; k < ticks; k++) {
     double t = fdi_engine_time(e);
     /* an evaluation window ends the observation, in fault-free cells too (the same span) */
@@ -398,7 +399,7 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
     double t[MAX_METHODS], ti[MAX_METHODS];
     int v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
     fdi_alarm_metrics al;
-    if (run_one(s, o, grid, &s->cells[0], 1, t, v, ti, vi, sy, &al, err, sizeof err)) {
+    if (run_one(s, o, grid, &s->cells[0], 1, 1, t, v, ti, vi, sy, &al, err, sizeof err)) {
       fprintf(stderr, "%s\n", err);
       return NULL;
     }
@@ -423,8 +424,13 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
         int seed = (int)(j % s->runs) + 1, v[MAX_METHODS], vi[MAX_METHODS], sy[MAX_SYMPTOMS];
         double t[MAX_METHODS], ti[MAX_METHODS];
         fdi_alarm_metrics al;
-        if (run_one(s, o, grid, c, seed, t, v, ti, vi, sy, &al, err, sizeof err)) {
-          fprintf(stderr, "%s\n", err);
+        if (run_one(s, o, grid, c, seed, 0, t, v, ti, vi, sy, &al, err, sizeof err)) {
+          /* which run: the parent's check scanned once only, a later failure is found here */
+          if (c->fault)
+            fprintf(stderr, "fdi mc: scenario '%s' (%s.%s = %.6g), seed %d: %s\n", c->scenario,
+                    c->block, c->param, c->value, seed, err);
+          else
+            fprintf(stderr, "fdi mc: scenario '%s', seed %d: %s\n", c->scenario, seed, err);
           _exit(1);
         }
         for (int m = 0; m < s->n_methods; m++) {

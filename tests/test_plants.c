@@ -398,6 +398,22 @@ static void test_solver_failure_stops_the_run_with_time_and_state(void **state) 
   snprintf(cmd, sizeof cmd, "%s/fdi sim -n 100 %s p.Y 2>&1", build_dir(), path);
   assert_int_equal(run_command(cmd, out, sizeof out), 1);
   assert_non_null(strstr(out, "fdi sim: t = 0.4 s: block 'p' (test.failing_plant): CVODE stopped"));
+
+  /* fdi mc: its check before the workers start scans once, so the failure at 0.4 s is a
+   * worker's, which names the run; the status is 1 and no summary is printed */
+  snprintf(path, sizeof path, "%s/tests/failing.study", build_dir());
+  f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "config = \"failing.cfg\";\nruns = 2;\nticks = 100;\nonset = 1.0;\n"
+             "methods = ( { name = \"m\"; fault = \"p.Y\"; } );\n"
+             "scenarios = ( { name = \"none\"; } );\n");
+  fclose(f);
+  snprintf(cmd, sizeof cmd, "%s/fdi mc -j 2 %s 2>&1", build_dir(), path);
+  assert_int_equal(run_command(cmd, out, sizeof out), 1);
+  if (!strstr(out, "fdi mc: scenario 'none', seed ") ||
+      !strstr(out, ": t = 0.4 s: block 'p' (test.failing_plant): CVODE stopped") ||
+      !strstr(out, "fdi mc: a worker failed (0 of 2 rows)") || strstr(out, "| m "))
+    fail_msg("unexpected output: %s", out);
 }
 
 /* ---- Closed loop ---------------------------------------------------------------------------- */

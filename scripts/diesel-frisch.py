@@ -65,11 +65,28 @@ models = {"r2": (["u1", "u2", "u3", "u4", "u5"], ["--fuzziness", "2"]),
           "r3": (["u1", "u2", "u3", "u5", "u6"], [])}
 
 
+def blas_env():
+    """The environment for fdi identify. OpenBLAS chooses its kernels by processor, and the
+    noise-free floor's r2 column is ill-conditioned enough to move with them (docs/results-
+    diesel.md gives it by kernel): the page is computed with the Haswell kernels, which every
+    x86-64 processor with AVX2 and FMA runs. OPENBLAS_CORETYPE set by the caller wins."""
+    env = dict(os.environ)
+    if "OPENBLAS_CORETYPE" not in env:
+        try:
+            with open("/proc/cpuinfo") as f:
+                cpu = f.read()
+        except OSError:
+            cpu = ""
+        if re.search(r"\bavx2\b", cpu) and re.search(r"\bfma\b", cpu):
+            env["OPENBLAS_CORETYPE"] = "Haswell"
+    return env
+
+
 def estimate(path, inputs, extra):
     cmd = [a.fdi, "identify", "ts", "--output", "y.OUT", "--inputs",
            ",".join(u + ".OUT" for u in inputs), "--order", "3", "--rules", "7", "--skip", "20",
            "--frisch", "-o", "/dev/null"] + extra + [path]
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=blas_env())
     if p.returncode:
         sys.exit("diesel-frisch.py: %s: %s" % (" ".join(cmd), p.stderr.strip()))
     line = next((l for l in p.stderr.splitlines() if "Frisch scheme per signal" in l), None)

@@ -1170,7 +1170,8 @@ static void test_diesel_table1_agrees_with_the_page_and_the_paper(void **state) 
 }
 
 /* Seed 002's table 5 (docs/results-diesel.md): scripts/diesel-frisch.py's rows, from cycles it
- * records afresh, are on the page as it prints them; and the noise the scheme finds for the
+ * records afresh, are on the page as it prints them (with the OpenBLAS kernels it names, as the
+ * page's noise-free floor moves with them); and the noise the scheme finds for the
  * output and u1..u4 is within 1 point of the noise injected (u5 and u6 are the page's gap). */
 static void test_diesel_table5_agrees_with_the_page(void **state) {
   (void)state;
@@ -1182,8 +1183,10 @@ static void test_diesel_table5_agrees_with_the_page(void **state) {
            build_dir(), build_dir(), build_dir());
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   char *page = read_text("docs/results-diesel.md");
-  const char *table = strstr(page, "## Table 5");
+  char *table = strstr(page, "## Table 5");
   assert_non_null(table);
+  char *end = strstr(table + 3, "\n## ");
+  if (end) *end = '\0'; /* this section only */
   int rows = 0;
   for (const char *p = strstr(out, "\n| "); p; p = strstr(p + 1, "\n| ")) {
     char text[512];

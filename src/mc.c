@@ -42,6 +42,7 @@
 #include <errno.h>
 #include <math.h>
 #include <libconfig.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -416,7 +417,11 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
     if (pids[w] == 0) {
       close(progress[0]);
       FILE *f = fopen(tmpl[w], "w");
-      if (!f) _exit(1);
+      /* a failed worker says so on the pipe ('!'), so that the others are stopped at once */
+      if (!f) {
+        if (write(progress[1], "!", 1) != 1) _exit(1);
+        _exit(1);
+      }
       long k = 0; /* this shard's jobs, dealt round-robin to the workers */
       for (long j = 0; j < jobs; j++) {
         if (!in_shard(o, j) || k++ % workers != w) continue;
@@ -431,6 +436,7 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
                     c->block, c->param, c->value, seed, err);
           else
             fprintf(stderr, "fdi mc: scenario '%s', seed %d: %s\n", c->scenario, seed, err);
+          if (write(progress[1], "!", 1) != 1) _exit(1);
           _exit(1);
         }
         for (int m = 0; m < s->n_methods; m++) {
@@ -457,7 +463,14 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
   int last_pct = -1, tty = isatty(2);
   char buf[256];
   ssize_t n;
-  while ((n = read(progress[0], buf, sizeof buf)) > 0) {
+  int stopped = 0;
+  while (!stopped && (n = read(progress[0], buf, sizeof buf)) > 0) {
+    for (ssize_t i = 0; i < n; i++) stopped |= buf[i] == '!';
+    if (stopped) { /* a run failed: the study has no summary, so the other workers stop now */
+      for (int w = 0; w < workers; w++)
+        if (pids[w] > 0) kill(pids[w], SIGTERM);
+      break;
+    }
     done += n;
     int pct = (int)(100 * done / (mine ? mine : 1));
     if (tty) {
@@ -474,7 +487,10 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
   int failed = 0;
   for (int w = 0; w < workers; w++) {
     int st;
-    waitpid(pids[w], &st, 0);
+    if (pids[w] <= 0 || waitpid(pids[w], &st, 0) != pids[w]) { /* a worker that never started */
+      failed = 1;
+      continue;
+    }
     failed |= !WIFEXITED(st) || WEXITSTATUS(st) != 0;
   }
   long want = mine * s->n_methods, nrows = 0;

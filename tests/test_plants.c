@@ -414,6 +414,24 @@ static void test_solver_failure_stops_the_run_with_time_and_state(void **state) 
       !strstr(out, ": t = 0.4 s: block 'p' (test.failing_plant): CVODE stopped") ||
       !strstr(out, "fdi mc: a worker failed (0 of 2 rows)") || strstr(out, "| m "))
     fail_msg("unexpected output: %s", out);
+
+  /* and the other workers stop when one run fails: job 0 (the failing cell) goes to the first
+   * worker, the 40 cells whose plant does not fail (0.15 s a run here) to both; the second
+   * worker would have written its 20 rows, it is stopped after a few at most */
+  f = fopen(path, "w");
+  assert_non_null(f);
+  fprintf(f, "config = \"failing.cfg\";\nruns = 1;\nticks = 100000;\nonset = 1.0;\n"
+             "methods = ( { name = \"m\"; fault = \"p.Y\"; } );\n"
+             "scenarios = ( { name = \"none\"; }, { name = \"fine\"; blocks = [\"p\"];\n"
+             "  param = \"t_fail\"; values = [");
+  for (int i = 0; i < 40; i++) fprintf(f, "%s1e9", i ? ", " : "");
+  fprintf(f, "]; } );\n");
+  fclose(f);
+  assert_int_equal(run_command(cmd, out, sizeof out), 1);
+  const char *at = strstr(out, "fdi mc: a worker failed (");
+  long rows = -1;
+  if (!at || sscanf(at, "fdi mc: a worker failed (%ld of 41 rows)", &rows) != 1 || rows > 5)
+    fail_msg("the other worker ran on (%ld rows): %s", rows, out);
 }
 
 /* ---- Closed loop ---------------------------------------------------------------------------- */

@@ -82,11 +82,14 @@ def blas_env():
     return env
 
 
+identify_env = blas_env()
+
+
 def estimate(path, inputs, extra):
     cmd = [a.fdi, "identify", "ts", "--output", "y.OUT", "--inputs",
            ",".join(u + ".OUT" for u in inputs), "--order", "3", "--rules", "7", "--skip", "20",
            "--frisch", "-o", "/dev/null"] + extra + [path]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=blas_env())
+    p = subprocess.run(cmd, capture_output=True, text=True, env=identify_env)
     if p.returncode:
         sys.exit("diesel-frisch.py: %s: %s" % (" ".join(cmd), p.stderr.strip()))
     line = next((l for l in p.stderr.splitlines() if "Frisch scheme per signal" in l), None)

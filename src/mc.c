@@ -386,6 +386,14 @@ static int in_shard(const fdi_mc_options *o, long job) {
   return o->shard_n <= 0 || job % o->shard_n == o->shard_i - 1;
 }
 
+/* A worker that cannot go on says so on the progress pipe ('!'), so that the parent stops the
+ * others at once, and exits. */
+static void worker_failed(int progress) {
+  ssize_t said = write(progress, "!", 1);
+  (void)said;
+  _exit(1);
+}
+
 /* Runs the study's jobs (this shard's, with grid entry `grid`, -1 none) on all workers; the
  * rows in job and method order. NULL on failure (the message printed). */
 static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long *n_rows) {
@@ -417,11 +425,7 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
     if (pids[w] == 0) {
       close(progress[0]);
       FILE *f = fopen(tmpl[w], "w");
-      /* a failed worker says so on the pipe ('!'), so that the others are stopped at once */
-      if (!f) {
-        if (write(progress[1], "!", 1) != 1) _exit(1);
-        _exit(1);
-      }
+      if (!f) worker_failed(progress[1]);
       long k = 0; /* this shard's jobs, dealt round-robin to the workers */
       for (long j = 0; j < jobs; j++) {
         if (!in_shard(o, j) || k++ % workers != w) continue;
@@ -431,13 +435,12 @@ static mc_row *run_jobs(const study *s, const fdi_mc_options *o, int grid, long 
         fdi_alarm_metrics al;
         if (run_one(s, o, grid, c, seed, 0, t, v, ti, vi, sy, &al, err, sizeof err)) {
           /* which run: the parent's check scanned once only, a later failure is found here */
+          char cell_of[256] = "";
           if (c->fault)
-            fprintf(stderr, "fdi mc: scenario '%s' (%s.%s = %.6g), seed %d: %s\n", c->scenario,
-                    c->block, c->param, c->value, seed, err);
-          else
-            fprintf(stderr, "fdi mc: scenario '%s', seed %d: %s\n", c->scenario, seed, err);
-          if (write(progress[1], "!", 1) != 1) _exit(1);
-          _exit(1);
+            snprintf(cell_of, sizeof cell_of, " (%s.%s = %.6g)", c->block, c->param, c->value);
+          fprintf(stderr, "fdi mc: scenario '%s'%s, seed %d: %s\n", c->scenario, cell_of, seed,
+                  err);
+          worker_failed(progress[1]);
         }
         for (int m = 0; m < s->n_methods; m++) {
           int fa = v[m] && (c->fault == 0 || t[m] < s->onset - 1e-9);

@@ -85,6 +85,16 @@ static int parse_grid(const char *text, row *rows) {
   return n;
 }
 
+/* The section of page (read_text's, changed in place) from `heading` to `until` (NULL: the next
+ * "## " heading). */
+static char *page_section(char *page, const char *path, const char *heading, const char *until) {
+  char *start = strstr(page, heading);
+  if (!start) fail_msg("%s: no section '%s'", path, heading);
+  char *end = until ? strstr(start, until) : strstr(start + 3, "\n## ");
+  if (end) *end = '\0';
+  return start;
+}
+
 /* `fdi mc -n runs STUDY` against the rows its page publishes between `heading` and `until` (NULL:
  * the next "## " heading), both read by `parse` (parse_mc: a study's table; parse_grid: a grid
  * study's): want_rows rows, each within 4 binomial standard errors of its published rates.
@@ -93,11 +103,8 @@ static int page_agrees(const char *page_path, const char *heading, const char *u
                        const char *study, int runs, int want_rows, row *rows,
                        int (*parse)(const char *, row *)) {
   char *page = read_text(page_path);
-  const char *start = strstr(page, heading);
-  if (!start) fail_msg("%s: no section '%s'", page_path, heading);
-  const char *end = until ? strstr(start, until) : strstr(start + 3, "\n## ");
-  static char section[1 << 15], out[1 << 16];
-  snprintf(section, sizeof section, "%.*s", (int)(end ? end - start : (long)strlen(start)), start);
+  const char *section = page_section(page, page_path, heading, until);
+  static char out[1 << 16];
   char cmd[1024];
   snprintf(cmd, sizeof cmd, "%s/fdi mc -n %d %s 2>/dev/null", build_dir(), runs, study);
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
@@ -1154,11 +1161,7 @@ static void diesel_table1(const char *variant, const char *page_table, const int
 static void test_diesel_table1_agrees_with_the_page_and_the_paper(void **state) {
   (void)state;
   char *page = read_text("docs/results-diesel.md");
-  const char *table = strstr(page, "## Table 1");
-  assert_non_null(table);
-  const char *end = strstr(table + 3, "\n## ");
-  static char section[1 << 14];
-  snprintf(section, sizeof section, "%.*s", (int)(end ? end - table : (long)strlen(table)), table);
+  const char *section = page_section(page, "docs/results-diesel.md", "## Table 1", NULL);
   /* the paper's table 1: rows u1..u6, y; columns cases 1..3 */
   static const int paper[7][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 1, 0},
                                   {0, 0, 0}, {0, 0, 1}, {1, 0, 0}};
@@ -1183,10 +1186,7 @@ static void test_diesel_table5_agrees_with_the_page(void **state) {
            build_dir(), build_dir(), build_dir());
   assert_int_equal(run_command(cmd, out, sizeof out), 0);
   char *page = read_text("docs/results-diesel.md");
-  char *table = strstr(page, "## Table 5");
-  assert_non_null(table);
-  char *end = strstr(table + 3, "\n## ");
-  if (end) *end = '\0'; /* this section only */
+  const char *table = page_section(page, "docs/results-diesel.md", "## Table 5", NULL);
   int rows = 0;
   for (const char *p = strstr(out, "\n| "); p; p = strstr(p + 1, "\n| ")) {
     char text[512];
